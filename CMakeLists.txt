@@ -1,0 +1,89 @@
+cmake_minimum_required(VERSION 3.16)
+project(tdvio VERSION 0.1.0 LANGUAGES CXX)
+
+# Options ---------------------------------------------------------------------
+option(TDVIO_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(TDVIO_BUILD_APPS "Build the command-line programs" ON)
+option(TDVIO_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+include(GNUInstallDirs)
+
+# Dependencies (all from Debian packages; see scripts/install_deps.sh) ------------
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(yaml-cpp REQUIRED)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs video calib3d features2d)
+find_package(apriltag QUIET)
+find_package(Threads REQUIRED)
+
+# The library ---------------------------------------------------------------------
+# Sources are globbed per module directory (src/<module>/*.cpp); headers live in
+# include/tdvio/<module>/ and tests in tests/<module>/ mirror them.
+file(GLOB_RECURSE TDVIO_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/*.cpp)
+add_library(tdvio ${TDVIO_SOURCES})
+add_library(tdvio::tdvio ALIAS tdvio)
+target_compile_features(tdvio PUBLIC cxx_std_17)
+set_target_properties(tdvio PROPERTIES CXX_EXTENSIONS OFF POSITION_INDEPENDENT_CODE ON)
+target_compile_options(tdvio PRIVATE -Wall -Wextra -Wpedantic)
+target_include_directories(tdvio PUBLIC
+  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(tdvio
+  PUBLIC Eigen3::Eigen ${OpenCV_LIBS} Threads::Threads
+  PRIVATE yaml-cpp)
+if(TARGET apriltag::apriltag)
+  target_link_libraries(tdvio PRIVATE apriltag::apriltag)
+  target_compile_definitions(tdvio PRIVATE TDVIO_HAVE_APRILTAG=1)
+endif()
+target_compile_definitions(tdvio PRIVATE TDVIO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+# Apps: apps/<name>.cpp -> tdvio_<name> ------------------------------------------
+if(TDVIO_BUILD_APPS)
+  file(GLOB TDVIO_APPS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/apps/*.cpp)
+  foreach(app_src ${TDVIO_APPS})
+    get_filename_component(app_name ${app_src} NAME_WE)
+    add_executable(tdvio_${app_name} ${app_src})
+    target_link_libraries(tdvio_${app_name} PRIVATE tdvio::tdvio)
+    target_compile_options(tdvio_${app_name} PRIVATE -Wall -Wextra)
+    install(TARGETS tdvio_${app_name} RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+  endforeach()
+endif()
+
+if(TDVIO_BUILD_BENCHMARKS)
+  find_package(benchmark QUIET)
+  if(benchmark_FOUND)
+    file(GLOB TDVIO_BENCHES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/apps/benchmarks/*.cpp)
+    foreach(bench_src ${TDVIO_BENCHES})
+      get_filename_component(bench_name ${bench_src} NAME_WE)
+      add_executable(tdvio_bench_${bench_name} ${bench_src})
+      target_link_libraries(tdvio_bench_${bench_name} PRIVATE tdvio::tdvio benchmark::benchmark)
+    endforeach()
+  endif()
+endif()
+
+# Tests: tests/<module>/<name>_test.cpp -> test_<module>_<name> --------------------
+if(TDVIO_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+
+# Install + package config (find_package(tdvio) -> tdvio::tdvio) ------------------
+include(CMakePackageConfigHelpers)
+install(TARGETS tdvio EXPORT tdvioTargets
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR}
+  INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(DIRECTORY include/tdvio DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(EXPORT tdvioTargets NAMESPACE tdvio:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/tdvio)
+configure_package_config_file(cmake/tdvioConfig.cmake.in
+  ${CMAKE_CURRENT_BINARY_DIR}/tdvioConfig.cmake
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/tdvio)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/tdvioConfigVersion.cmake
+  COMPATIBILITY SameMajorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/tdvioConfig.cmake
+  ${CMAKE_CURRENT_BINARY_DIR}/tdvioConfigVersion.cmake
+  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/tdvio)

@@ -1,0 +1,64 @@
+// Reader and writer of the dataset layout of DESIGN.md (EuRoC ASL folders):
+//   DIR/mav0/imu0/data.csv                      t_ns, w_xyz [rad/s], a_xyz [m/s^2]
+//   DIR/mav0/cam0/data.csv (+ data/*.png)       t_ns, filename
+//   DIR/mav0/cam0/features.csv                  t_ns, feature_id, u_px, v_px  (optional)
+//   DIR/mav0/state_groundtruth_estimate0/data.csv  t_ns, p, q(w x y z) [, v, bg, ba] (optional)
+//   DIR/landmarks.csv                           id, x, y, z   (optional; G or B frame)
+// Bad lines (malformed, NaN, non-monotonic or duplicate stamps) are skipped and counted
+// with file:line in the report; a missing required file throws tdvio::InputError.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "tdvio/core/types.h"
+
+namespace tdvio {
+
+/// What the reader skipped, and why (each message names file and line).
+struct DatasetReadReport {
+  int64_t imu_read = 0, imu_skipped = 0;
+  int64_t frames_read = 0, frames_skipped = 0;
+  int64_t features_read = 0, features_skipped = 0;
+  int64_t landmarks_read = 0, landmarks_skipped = 0;
+  int64_t groundtruth_read = 0, groundtruth_skipped = 0;
+  std::vector<std::string> messages;  ///< one per skipped line (capped, see max_messages)
+  int64_t messages_dropped = 0;       ///< messages beyond the cap (still counted above)
+
+  int64_t total_skipped() const {
+    return imu_skipped + frames_skipped + features_skipped + landmarks_skipped +
+           groundtruth_skipped;
+  }
+};
+
+struct DatasetReadOptions {
+  std::string camera = "cam0";
+  std::string imu = "imu0";
+  bool read_features = true;     ///< read cam0/features.csv when present
+  bool read_groundtruth = true;  ///< read state_groundtruth_estimate0 when present
+  bool read_landmarks = true;    ///< read DIR/landmarks.csv when present
+  int max_messages = 200;
+};
+
+struct Dataset {
+  std::string root;                        ///< the dataset folder
+  std::vector<ImuSample> imu;              ///< strictly increasing t_ns
+  std::vector<CameraFrame> frames;         ///< strictly increasing t_ns; features attached
+  std::vector<Landmark> landmarks;         ///< map-mode landmarks (G or B frame)
+  std::vector<GroundTruthSample> groundtruth;  ///< strictly increasing t_ns
+  bool has_features = false;               ///< features.csv was present
+  bool has_images = false;                 ///< at least one frame's PNG exists
+  DatasetReadReport report;
+};
+
+/// Reads a dataset folder. Throws InputError when DIR or mav0/imu0/data.csv is missing,
+/// or when neither cam0/data.csv nor cam0/features.csv exists.
+Dataset ReadDataset(const std::string& dir, const DatasetReadOptions& options = {});
+
+/// Writes imu0/data.csv, cam0/data.csv, cam0/features.csv (if any features),
+/// state_groundtruth_estimate0/data.csv (if any) and landmarks.csv (if any). Creates
+/// folders. Throws InputError if a file cannot be written.
+void WriteDataset(const std::string& dir, const Dataset& dataset);
+
+}  // namespace tdvio

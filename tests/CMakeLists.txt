@@ -1,0 +1,29 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# Every tests/<module>/<name>_test.cpp becomes its own executable, so one module's
+# tests build and run without the others.
+file(GLOB_RECURSE TDVIO_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
+foreach(test_src ${TDVIO_TEST_SOURCES})
+  get_filename_component(test_name ${test_src} NAME_WE)
+  get_filename_component(test_dir ${test_src} DIRECTORY)
+  get_filename_component(test_module ${test_dir} NAME)
+  set(target test_${test_module}_${test_name})
+  add_executable(${target} ${test_src})
+  target_link_libraries(${target} PRIVATE tdvio::tdvio GTest::gtest GTest::gtest_main yaml-cpp)
+  target_include_directories(${target} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_compile_definitions(${target} PRIVATE
+    TDVIO_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    TDVIO_SHARED_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data"
+    TDVIO_BINARY_DIR="${PROJECT_BINARY_DIR}")
+  gtest_discover_tests(${target} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+endforeach()
+
+# The installed package works for a separate consumer project.
+add_test(NAME install_consumer
+  COMMAND ${CMAKE_COMMAND}
+    -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
+    -DBINARY_DIR=${PROJECT_BINARY_DIR}
+    -DWORK_DIR=${PROJECT_BINARY_DIR}/install_consumer
+    -P ${CMAKE_CURRENT_SOURCE_DIR}/install/run_consumer.cmake)
+set_tests_properties(install_consumer PROPERTIES TIMEOUT 900)
