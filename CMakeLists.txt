@@ -16,14 +16,16 @@ include(GNUInstallDirs)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(yaml-cpp REQUIRED)
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs video calib3d features2d)
-find_package(apriltag QUIET)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(APRILTAG REQUIRED IMPORTED_TARGET apriltag)
 find_package(Threads REQUIRED)
 
 # The library ---------------------------------------------------------------------
 # Sources are globbed per module directory (src/<module>/*.cpp); headers live in
 # include/tdvio/<module>/ and tests in tests/<module>/ mirror them.
 file(GLOB_RECURSE TDVIO_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/*.cpp)
-add_library(tdvio ${TDVIO_SOURCES})
+# Shared, so that the private dependencies (yaml-cpp, apriltag) stay private to users.
+add_library(tdvio SHARED ${TDVIO_SOURCES})
 add_library(tdvio::tdvio ALIAS tdvio)
 target_compile_features(tdvio PUBLIC cxx_std_17)
 set_target_properties(tdvio PROPERTIES CXX_EXTENSIONS OFF POSITION_INDEPENDENT_CODE ON)
@@ -34,10 +36,7 @@ target_include_directories(tdvio PUBLIC
 target_link_libraries(tdvio
   PUBLIC Eigen3::Eigen ${OpenCV_LIBS} Threads::Threads
   PRIVATE yaml-cpp)
-if(TARGET apriltag::apriltag)
-  target_link_libraries(tdvio PRIVATE apriltag::apriltag)
-  target_compile_definitions(tdvio PRIVATE TDVIO_HAVE_APRILTAG=1)
-endif()
+target_link_libraries(tdvio PRIVATE PkgConfig::APRILTAG)
 target_compile_definitions(tdvio PRIVATE TDVIO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 # Apps: apps/<name>.cpp -> tdvio_<name> ------------------------------------------
