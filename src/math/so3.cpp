@@ -29,7 +29,8 @@ Eigen::Matrix3d Exp(const Eigen::Vector3d& phi) {
     b = 0.5 - theta2 / 24.0;
   } else {
     a = std::sin(theta) / theta;
-    b = (1.0 - std::cos(theta)) / theta2;
+    const double s = std::sin(0.5 * theta);
+    b = 2.0 * s * s / theta2;  // (1 - cos) / theta^2 without cancellation
   }
   return Eigen::Matrix3d::Identity() + a * K + b * K * K;
 }
@@ -74,7 +75,8 @@ Eigen::Matrix3d RightJacobian(const Eigen::Vector3d& phi) {
     a = 0.5 - theta2 / 24.0;
     b = 1.0 / 6.0 - theta2 / 120.0;
   } else {
-    a = (1.0 - std::cos(theta)) / theta2;
+    const double s = std::sin(0.5 * theta);
+    a = 2.0 * s * s / theta2;  // (1 - cos) / theta^2 without cancellation
     b = (theta - std::sin(theta)) / (theta2 * theta);
   }
   return Eigen::Matrix3d::Identity() - a * K + b * K * K;
