@@ -1,0 +1,47 @@
+// Tiny command-line parser shared by the apps: `--name value` options and `--flag` switches,
+// declared up front so an unknown or missing option is an error naming it.
+#pragma once
+
+#include <map>
+#include <string>
+#include <vector>
+
+namespace tdvio {
+
+class CliArgs {
+ public:
+  explicit CliArgs(std::string program) : program_(std::move(program)) {}
+
+  /// Declares `--name VALUE`. `default_value` empty and `required` -> must be given.
+  CliArgs& Option(const std::string& name, const std::string& help,
+                  const std::string& default_value = "", bool required = false);
+  /// Declares a switch `--name`.
+  CliArgs& Flag(const std::string& name, const std::string& help);
+
+  /// Parses argv. Returns "" on success, else the reason (unknown option, missing value...).
+  /// `--help` sets help_requested().
+  std::string Parse(int argc, char** argv);
+
+  bool help_requested() const { return help_; }
+  std::string Usage() const;
+
+  std::string Get(const std::string& name) const;
+  bool Has(const std::string& name) const;  ///< given on the command line
+  bool FlagSet(const std::string& name) const;
+  /// Typed getters; throw InputError naming the option on a bad number.
+  double GetDouble(const std::string& name) const;
+  long long GetInt(const std::string& name) const;
+
+ private:
+  struct Spec {
+    std::string help, default_value;
+    bool required = false, is_flag = false;
+  };
+  std::string program_;
+  std::vector<std::string> order_;
+  std::map<std::string, Spec> specs_;
+  std::map<std::string, std::string> values_;
+  bool help_ = false;
+};
+
+}  // namespace tdvio
