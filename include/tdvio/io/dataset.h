@@ -4,8 +4,16 @@
 //   DIR/mav0/cam0/features.csv                  t_ns, feature_id, u_px, v_px  (optional)
 //   DIR/mav0/state_groundtruth_estimate0/data.csv  t_ns, p, q(w x y z) [, v, bg, ba] (optional)
 //   DIR/landmarks.csv                           id, x, y, z   (optional; G or B frame)
-// Bad lines (malformed, NaN, non-monotonic or duplicate stamps) are skipped and counted
-// with file:line in the report; a missing required file throws tdvio::InputError.
+// Lines starting with '#' and blank lines are passed over. Bad lines (malformed, NaN/inf,
+// non-monotonic or duplicate stamps, a feature id repeated in one frame, a repeated
+// landmark id, a ground-truth quaternion whose norm is off by more than 1e-3) are skipped
+// and counted, with "file:line: reason" in the report; a missing required file throws
+// tdvio::InputError. features.csv must be sorted by t_ns (non-decreasing); a feature whose
+// t_ns is not in cam0/data.csv is skipped and counted (features_unmatched), and when
+// cam0/data.csv is absent the frames are made from the stamps of features.csv.
+// Numbers are kept as read (quaternions are not re-normalised), so that
+// ReadDataset(WriteDataset(x)) == x bit-exactly.
+// DIR may also be the mav0 folder itself.
 #pragma once
 
 #include <cstdint>
@@ -21,6 +29,8 @@ struct DatasetReadReport {
   int64_t imu_read = 0, imu_skipped = 0;
   int64_t frames_read = 0, frames_skipped = 0;
   int64_t features_read = 0, features_skipped = 0;
+  /// Of features_skipped: stamps not in cam0/data.csv (when that file exists).
+  int64_t features_unmatched = 0;
   int64_t landmarks_read = 0, landmarks_skipped = 0;
   int64_t groundtruth_read = 0, groundtruth_skipped = 0;
   std::vector<std::string> messages;  ///< one per skipped line (capped, see max_messages)
@@ -46,7 +56,7 @@ struct Dataset {
   std::vector<ImuSample> imu;              ///< strictly increasing t_ns
   std::vector<CameraFrame> frames;         ///< strictly increasing t_ns; features attached
   std::vector<Landmark> landmarks;         ///< map-mode landmarks (G or B frame)
-  std::vector<GroundTruthSample> groundtruth;  ///< strictly increasing t_ns
+  std::vector<GroundTruthSample> groundtruth;  ///< strictly increasing t_ns; q as read
   bool has_features = false;               ///< features.csv was present
   bool has_images = false;                 ///< at least one frame's PNG exists
   DatasetReadReport report;
@@ -56,9 +66,12 @@ struct Dataset {
 /// or when neither cam0/data.csv nor cam0/features.csv exists.
 Dataset ReadDataset(const std::string& dir, const DatasetReadOptions& options = {});
 
-/// Writes imu0/data.csv, cam0/data.csv, cam0/features.csv (if any features),
+/// Writes (under DIR/mav0) imu0/data.csv, cam0/data.csv, cam0/features.csv (if any features),
 /// state_groundtruth_estimate0/data.csv (if any) and landmarks.csv (if any). Creates
-/// folders. Throws InputError if a file cannot be written.
+/// folders. cam0/data.csv names the image of each frame by the file name of image_path, or
+/// "<t_ns>.png" when it is empty (images are not copied). Ground truth gets the columns
+/// every sample has (8: pose; 11: + velocity; 17: + velocity and biases). Numbers are
+/// printed in their shortest exact form. Throws InputError if a file cannot be written.
 void WriteDataset(const std::string& dir, const Dataset& dataset);
 
 }  // namespace tdvio
