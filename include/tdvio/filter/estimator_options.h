@@ -1,0 +1,89 @@
+// Options of the tdvio EKF (Li & Mourikis, IJRR 2014, sec. 4): priors, td model, noise,
+// gating, propagation limits and initialisation. Defaults in code; `validate()` returns ""
+// or the reason; LoadEstimatorOptions() reads YAML strictly (unknown key or bad type ->
+// InputError naming the file and the key); Print() dumps the effective configuration.
+// YAML layout: see config/estimator.yaml and PrintEstimatorOptions (same keys).
+#pragma once
+
+#include <ostream>
+#include <string>
+
+namespace tdvio {
+
+enum class FilterMode { kMap, kMsckf, kSlam };
+enum class TdModel { kConstant, kRandomWalk };          ///< sec. 4.2, eq. 12 or t_d' = n_d
+enum class InitMode { kStatic, kGroundTruth };
+enum class LandmarkFrame { kWorld, kBoard };             ///< map landmarks given in G or in B
+
+std::string FilterModeName(FilterMode m);                ///< "map" | "msckf" | "slam"
+std::string TdModelName(TdModel m);                      ///< "constant" | "random_walk"
+std::string InitModeName(InitMode m);                    ///< "static" | "groundtruth"
+bool ParseFilterMode(const std::string& s, FilterMode* m);
+bool ParseTdModel(const std::string& s, TdModel* m);
+bool ParseInitMode(const std::string& s, InitMode* m);
+
+/// Initial uncertainty and the static-initialisation window.
+struct InitOptions {
+  InitMode mode = InitMode::kStatic;
+  double static_window_s = 0.5;        ///< accelerometer averaged over the first samples
+  int min_static_samples = 10;
+  double sigma_roll_pitch_rad = 0.02;  ///< after init (per axis about G x, y)
+  double sigma_yaw_rad = 0.02;         ///< about G z (only meaningful with a world map)
+  double sigma_position_m = 0.05;
+  double sigma_velocity_mps = 0.5;     ///< static init: v = 0 with this sigma
+  double sigma_gyro_bias_rad_s = 0.01;
+  double sigma_accel_bias_mps2 = 0.1;
+  double sigma_board_gravity_rad = 0.02;  ///< R_G_B error about G x and y (board mode)
+
+  std::string validate() const;
+};
+
+struct EstimatorOptions {
+  FilterMode mode = FilterMode::kMap;  ///< only kMap is implemented so far
+
+  // What is estimated (a variable not estimated is held at its initial value).
+  bool estimate_td = true;
+  bool estimate_extrinsics = true;
+
+  // Priors (sigmas of the initial guess; wide enough for a hand-measured guess).
+  double prior_td_sigma_s = 0.030;
+  double prior_extrinsic_rotation_sigma_rad = 5.0 * 3.14159265358979323846 / 180.0;
+  double prior_extrinsic_translation_sigma_m = 0.05;  ///< per axis
+
+  // Time-offset model (sec. 4.2).
+  TdModel td_model = TdModel::kConstant;
+  double td_random_walk_sigma = 0.0;   ///< [s/sqrt(s)], > 0 with kRandomWalk
+
+  // Update (sec. 4.3).
+  double pixel_sigma_px = 1.0;
+  double timestamp_jitter_sigma_s = 0.0;  ///< eq. 32; 0 disables
+  double gating_probability = 0.99;       ///< per-observation chi-square gate (2 dof)
+  double min_depth_m = 0.05;
+
+  // Propagation (sec. 4.2, 4.4).
+  double max_imu_gap_s = 0.05;   ///< larger gaps between IMU samples are reported
+  double gravity_mps2 = 9.81;    ///< g_G = (0, 0, -gravity_mps2)
+
+  /// Frames waiting for IMU coverage (t_cam + td_hat beyond the newest IMU sample); the
+  /// oldest is dropped (and counted) beyond this.
+  int max_pending_frames = 50;
+  /// Check the whole covariance by Cholesky after each update (else only its diagonal).
+  bool check_covariance_pd = true;
+
+  InitOptions init;
+
+  /// "" when valid, else the reason (names the offending option).
+  std::string validate() const;
+  /// The effective configuration, in the YAML layout accepted by LoadEstimatorOptions.
+  void Print(std::ostream& os) const;
+};
+
+/// Reads options from a YAML file; keys not given keep their defaults. Throws InputError
+/// naming the file and key for an unknown key, a bad type or a bad enum value, and
+/// (after loading) if validate() fails.
+EstimatorOptions LoadEstimatorOptions(const std::string& path);
+/// Same, from YAML text; `source` names it in error messages.
+EstimatorOptions ParseEstimatorOptions(const std::string& yaml_text,
+                                       const std::string& source = "<string>");
+
+}  // namespace tdvio

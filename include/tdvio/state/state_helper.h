@@ -1,0 +1,67 @@
+// The only code that changes the state covariance (OpenVINS StateHelper-like):
+// adding variables, propagation (Li & Mourikis eq. 19), EKF update (eq. 28-31, Joseph
+// form), clone augmentation (eq. 36-37) and marginalisation. Derivations:
+// docs/math/error_state.md. Every function that can break the covariance throws
+// tdvio::FilterError with the reason (the Estimator turns it into a clean stop).
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "tdvio/state/state.h"
+
+namespace tdvio {
+
+struct UpdateInfo {
+  int rows = 0;          ///< measurement rows used
+  double chi2 = 0.0;     ///< r^T S^-1 r of the whole update
+};
+
+class StateHelper {
+ public:
+  /// Puts a variable of the state into the covariance with the prior `cov` (size x size,
+  /// symmetric PD) and zero cross-covariance. Throws FilterError if it already is, or if
+  /// cov is not symmetric PD.
+  static void AddToCovariance(State* state, Variable* var, const Eigen::MatrixXd& cov);
+
+  /// Overwrites the joint covariance block of the listed (estimated) variables and sets
+  /// their cross-covariance with all others to zero.
+  static void SetInitialCovariance(State* state, const std::vector<Variable*>& vars,
+                                   const Eigen::MatrixXd& cov);
+
+  /// P[v,v] <- Phi P[v,v] Phi^T + Q and P[v,o] <- Phi P[v,o] for the listed variables v
+  /// (eq. 19-20; all other variables are constant). Sets the state's time to t_ns.
+  static void Propagate(State* state, const std::vector<Variable*>& vars,
+                        const Eigen::MatrixXd& Phi, const Eigen::MatrixXd& Q, int64_t t_ns);
+
+  /// EKF update with r = z - h(x_hat) ~= H dx + n, n ~ N(0, R), H over the listed variables
+  /// (in that order; all estimated). Joseph form P+ = (I-KH)P(I-KH)^T + K R K^T, evaluated
+  /// as P - K M^T - M K^T + K S K^T with M = P H^T (O(n^2 k)). Applies dx = K r to every
+  /// estimated variable. Throws FilterError if S or the new P is not PD (state unchanged).
+  static UpdateInfo EkfUpdate(State* state, const std::vector<Variable*>& vars,
+                              const Eigen::MatrixXd& H, const Eigen::VectorXd& r,
+                              const Eigen::MatrixXd& R, bool check_full_pd = true);
+
+  /// Clones the current IMU pose as the pose of the frame stamped t_cam_ns (IMU time
+  /// t_cam + td_hat = state->t_ns()). Covariance augmented by eq. 36 with
+  /// J = d clone / d [imu, td]: I on (theta, p) and [R_G_I w_I; v_G_I] on td (eq. 37 for
+  /// the IMU pose; OpenVINS augment_clone). w_I_rad_s is the bias-corrected rate at
+  /// t_ns. Throws FilterError if a clone with that key exists.
+  static PoseVariable* AugmentClone(State* state, int64_t t_cam_ns,
+                                    const Eigen::Vector3d& w_I_rad_s);
+
+  /// d clone / d td of AugmentClone (6x1), in the error convention.
+  static Eigen::Matrix<double, 6, 1> CloneTdJacobian(const ImuStateValue& imu,
+                                                     const Eigen::Vector3d& w_I_rad_s);
+
+  /// Removes an estimated variable from the covariance (rows/cols) and, for a clone or
+  /// the board gravity, from the state. The IMU state cannot be marginalised.
+  static void Marginalize(State* state, Variable* var);
+
+  /// Throws FilterError if P is not symmetric PD (full Cholesky) or has a non-finite entry.
+  static void CheckCovariance(const State& state, const char* where);
+};
+
+}  // namespace tdvio

@@ -1,0 +1,104 @@
+#include "tdvio/propagation/imu_integrator.h"
+
+#include "tdvio/core/time.h"
+#include "tdvio/math/so3.h"
+
+namespace tdvio {
+
+namespace {
+
+// d/dt q = 1/2 q (x) [0, w] (Hamilton, body rate), as a 4-vector (w, x, y, z).
+Eigen::Vector4d QDot(const Eigen::Vector4d& q, const Eigen::Vector3d& w) {
+  const Eigen::Quaterniond qq(q(0), q(1), q(2), q(3));
+  const Eigen::Quaterniond d = qq * Eigen::Quaterniond(0.0, w.x(), w.y(), w.z());
+  return 0.5 * Eigen::Vector4d(d.w(), d.x(), d.y(), d.z());
+}
+
+}  // namespace
+
+Eigen::Quaterniond IntegrateRotation(const Eigen::Vector3d& w0, const Eigen::Vector3d& w1,
+                                     double dt_s) {
+  // RK4 of eq. 14 with w(t) linear between w0 and w1.
+  const Eigen::Vector3d wm = 0.5 * (w0 + w1);
+  const Eigen::Vector4d q0(1.0, 0.0, 0.0, 0.0);
+  const Eigen::Vector4d k1 = QDot(q0, w0);
+  const Eigen::Vector4d k2 = QDot(q0 + 0.5 * dt_s * k1, wm);
+  const Eigen::Vector4d k3 = QDot(q0 + 0.5 * dt_s * k2, wm);
+  const Eigen::Vector4d k4 = QDot(q0 + dt_s * k3, w1);
+  const Eigen::Vector4d q = q0 + dt_s / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+  return Eigen::Quaterniond(q(0), q(1), q(2), q(3)).normalized();
+}
+
+void PropagateImuStep(const ImuStateValue& x0, const ImuSample& s0, const ImuSample& s1,
+                      const ImuNoise& noise, const Eigen::Vector3d& g_G, ImuStateValue* x1,
+                      Matrix15d* Phi, Matrix15d* Qd) {
+  using so3::Skew;
+  const double dt = DtSeconds(s1.t_ns, s0.t_ns);
+  const double h = 0.5 * dt;
+  const Eigen::Vector3d w0 = s0.w_I_rad_s - x0.bg_rad_s;
+  const Eigen::Vector3d w1 = s1.w_I_rad_s - x0.bg_rad_s;
+  const Eigen::Vector3d wm = 0.5 * (w0 + w1);
+  const Eigen::Vector3d a0 = s0.a_I_mps2 - x0.ba_mps2;
+  const Eigen::Vector3d a1 = s1.a_I_mps2 - x0.ba_mps2;
+  const Eigen::Vector3d am = 0.5 * (a0 + a1);
+
+  // Orientation (eq. 14) at the middle and the end of the step.
+  const Eigen::Quaterniond dq_m = IntegrateRotation(w0, wm, h);
+  const Eigen::Quaterniond dq_1 = (dq_m * IntegrateRotation(wm, w1, h)).normalized();
+  const Eigen::Matrix3d A0 = x0.q_G_I.toRotationMatrix();
+  const Eigen::Matrix3d Am = A0 * dq_m.toRotationMatrix();
+  const Eigen::Matrix3d A1 = A0 * dq_1.toRotationMatrix();
+
+  // Specific force in G at 0, dt/2, dt; eq. 17-18 (rotated to G) by Simpson's rule
+  // (exact for the cubic integrand (dt - tau) f(tau) of y).
+  const Eigen::Vector3d f0 = A0 * a0, fm = Am * am, f1 = A1 * a1;
+  const Eigen::Vector3d s = dt / 6.0 * (f0 + 4.0 * fm + f1);
+  const Eigen::Vector3d y = dt * dt / 6.0 * (f0 + 2.0 * fm);
+
+  ImuStateValue out = x0;
+  out.q_G_I = (x0.q_G_I * dq_1).normalized();
+  out.v_G_I = x0.v_G_I + s + g_G * dt;                                 // eq. 15
+  out.p_G_I = x0.p_G_I + x0.v_G_I * dt + y + 0.5 * g_G * dt * dt;      // eq. 16
+  *x1 = out;
+
+  if (Phi == nullptr && Qd == nullptr) return;
+
+  // Error-state transition (docs/math/propagation.md), G-frame orientation error.
+  const Eigen::Matrix3d I3 = Eigen::Matrix3d::Identity();
+  const Eigen::Matrix3d J1 = dt / 6.0 * (A0 + 4.0 * Am + A1);          // int_0^dt A
+  const Eigen::Matrix3d Bm = dt / 24.0 * (5.0 * A0 + 8.0 * Am - A1);   // int_0^{dt/2} A
+  Matrix15d F = Matrix15d::Identity();
+  F.block<3, 3>(ImuState::kTheta, ImuState::kBg) = -J1;
+  F.block<3, 3>(ImuState::kV, ImuState::kTheta) = -Skew(s);
+  F.block<3, 3>(ImuState::kV, ImuState::kBg) = dt / 6.0 * (4.0 * Skew(fm) * Bm + Skew(f1) * J1);
+  F.block<3, 3>(ImuState::kV, ImuState::kBa) = -J1;
+  F.block<3, 3>(ImuState::kP, ImuState::kTheta) = -Skew(y);
+  F.block<3, 3>(ImuState::kP, ImuState::kV) = dt * I3;
+  F.block<3, 3>(ImuState::kP, ImuState::kBg) = dt * dt / 3.0 * Skew(fm) * Bm;
+  F.block<3, 3>(ImuState::kP, ImuState::kBa) = -dt * dt / 6.0 * (A0 + 2.0 * Am);
+  if (Phi != nullptr) *Phi = F;
+
+  if (Qd != nullptr) {
+    // Noise [n_g, n_a, n_wg, n_wa] enters as G(tau); trapezoid over the step:
+    // Qd ~= dt/2 (Phi G0 Qc G0^T Phi^T + G1 Qc G1^T).
+    Eigen::Matrix<double, 12, 12> Qc = Eigen::Matrix<double, 12, 12>::Zero();
+    Qc.block<3, 3>(0, 0) = noise.gyro_noise_density * noise.gyro_noise_density * I3;
+    Qc.block<3, 3>(3, 3) = noise.accel_noise_density * noise.accel_noise_density * I3;
+    Qc.block<3, 3>(6, 6) = noise.gyro_random_walk * noise.gyro_random_walk * I3;
+    Qc.block<3, 3>(9, 9) = noise.accel_random_walk * noise.accel_random_walk * I3;
+    auto G = [&](const Eigen::Matrix3d& A) {
+      Eigen::Matrix<double, 15, 12> Gm = Eigen::Matrix<double, 15, 12>::Zero();
+      Gm.block<3, 3>(ImuState::kTheta, 0) = -A;
+      Gm.block<3, 3>(ImuState::kV, 3) = -A;
+      Gm.block<3, 3>(ImuState::kBg, 6) = I3;
+      Gm.block<3, 3>(ImuState::kBa, 9) = I3;
+      return Gm;
+    };
+    const Eigen::Matrix<double, 15, 12> G0 = F * G(A0);
+    const Eigen::Matrix<double, 15, 12> G1 = G(A1);
+    Matrix15d Q = 0.5 * dt * (G0 * Qc * G0.transpose() + G1 * Qc * G1.transpose());
+    *Qd = 0.5 * (Q + Q.transpose());
+  }
+}
+
+}  // namespace tdvio

@@ -1,0 +1,126 @@
+#include "tdvio/propagation/propagator.h"
+
+#include <cmath>
+#include <sstream>
+
+#include "tdvio/core/error.h"
+#include "tdvio/core/time.h"
+#include "tdvio/state/state_helper.h"
+
+namespace tdvio {
+
+std::string PropagatorOptions::validate() const {
+  std::ostringstream why;
+  if (!(std::isfinite(gravity_mps2) && gravity_mps2 > 0)) {
+    why << "gravity_mps2 must be finite and positive (got " << gravity_mps2 << ")";
+  } else if (!(std::isfinite(max_imu_gap_s) && max_imu_gap_s > 0)) {
+    why << "max_imu_gap_s must be finite and positive (got " << max_imu_gap_s << ")";
+  } else if (!(std::isfinite(td_random_walk_sigma) && td_random_walk_sigma >= 0)) {
+    why << "td_random_walk_sigma must be finite and >= 0 (got " << td_random_walk_sigma << ")";
+  } else if (td_model == TdModel::kRandomWalk && td_random_walk_sigma <= 0) {
+    why << "td_model random_walk needs td_random_walk_sigma > 0";
+  }
+  return why.str();
+}
+
+Propagator::Propagator(const PropagatorOptions& options, const ImuNoise& noise)
+    : options_(options), noise_(noise) {
+  const std::string why = options_.validate();
+  if (!why.empty()) throw InputError("PropagatorOptions: " + why);
+}
+
+PropagationResult Propagator::PredictValue(const ImuBuffer& buffer, const ImuStateValue& x0,
+                                           int64_t t0_ns, int64_t t1_ns, ImuStateValue* x1,
+                                           Matrix15d* Phi, Matrix15d* Qd) const {
+  PropagationResult res;
+  res.t_ns = t0_ns;
+  if (t1_ns < t0_ns) {
+    std::ostringstream os;
+    os << "target t=" << t1_ns << " ns is before the state time " << t0_ns << " ns";
+    res.message = os.str();
+    return res;
+  }
+  if (!buffer.Covers(t0_ns) || !buffer.Covers(t1_ns)) {
+    std::ostringstream os;
+    os << "IMU buffer ";
+    if (buffer.empty()) {
+      os << "is empty";
+    } else {
+      os << "[" << buffer.oldest_t_ns() << ", " << buffer.newest_t_ns() << "] ns";
+    }
+    os << " does not cover [" << t0_ns << ", " << t1_ns << "] ns";
+    res.message = os.str();
+    return res;
+  }
+  Matrix15d Phi_total = Matrix15d::Identity();
+  Matrix15d Q_total = Matrix15d::Zero();
+  ImuStateValue x = x0;
+  const ImuSample end = buffer.Interpolate(t1_ns);
+  if (t1_ns > t0_ns) {
+    const std::vector<ImuSample> s = buffer.Between(t0_ns, t1_ns);
+    const Eigen::Vector3d g = gravity_G();
+    const bool need_cov = (Phi != nullptr || Qd != nullptr);
+    for (size_t i = 0; i + 1 < s.size(); ++i) {
+      const double dt = DtSeconds(s[i + 1].t_ns, s[i].t_ns);
+      if (dt <= 0) continue;
+      if (dt > options_.max_imu_gap_s) ++res.gaps;
+      res.max_step_s = std::max(res.max_step_s, dt);
+      ImuStateValue xn;
+      if (need_cov) {
+        Matrix15d F, Q;
+        PropagateImuStep(x, s[i], s[i + 1], noise_, g, &xn, &F, &Q);
+        Phi_total = F * Phi_total;
+        Q_total = F * Q_total * F.transpose() + Q;
+      } else {
+        PropagateImuStep(x, s[i], s[i + 1], noise_, g, &xn);
+      }
+      x = xn;
+      ++res.steps;
+    }
+  }
+  if (!x.q_G_I.coeffs().allFinite() || !x.p_G_I.allFinite() || !x.v_G_I.allFinite() ||
+      !Phi_total.allFinite() || !Q_total.allFinite()) {
+    res.message = "propagation produced a non-finite state";
+    return res;
+  }
+  if (res.gaps > 0) {
+    std::ostringstream os;
+    os << res.gaps << " IMU gap(s) over " << options_.max_imu_gap_s << " s (longest "
+       << res.max_step_s << " s) in [" << t0_ns << ", " << t1_ns << "] ns";
+    res.message = os.str();
+  }
+  res.ok = true;
+  res.t_ns = t1_ns;
+  res.w_I_rad_s = end.w_I_rad_s - x.bg_rad_s;
+  res.a_I_mps2 = end.a_I_mps2 - x.ba_mps2;
+  *x1 = x;
+  if (Phi != nullptr) *Phi = Phi_total;
+  if (Qd != nullptr) *Qd = Q_total;
+  return res;
+}
+
+PropagationResult Propagator::Propagate(const ImuBuffer& buffer, int64_t t_ns,
+                                        State* state) const {
+  ImuStateValue x1;
+  Matrix15d Phi, Qd;
+  const int64_t t0 = state->t_ns();
+  PropagationResult res = PredictValue(buffer, state->imu().value(), t0, t_ns, &x1, &Phi, &Qd);
+  if (!res.ok) return res;
+  if (state->imu().estimated()) {
+    StateHelper::Propagate(state, {&state->imu()}, Phi, Qd, t_ns);
+  }
+  if (options_.td_model == TdModel::kRandomWalk && state->td().estimated() && t_ns > t0) {
+    const double q = options_.td_random_walk_sigma * options_.td_random_walk_sigma *
+                     DtSeconds(t_ns, t0);
+    StateHelper::Propagate(state, {&state->td()}, Eigen::MatrixXd::Identity(1, 1),
+                           Eigen::MatrixXd::Constant(1, 1, q), t_ns);
+  }
+  state->imu().set_value(x1);
+  if (!state->imu().estimated()) {
+    // Keep the state's clock consistent even without a covariance.
+    StateHelper::Propagate(state, {}, Eigen::MatrixXd(0, 0), Eigen::MatrixXd(0, 0), t_ns);
+  }
+  return res;
+}
+
+}  // namespace tdvio

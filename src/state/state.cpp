@@ -1,0 +1,52 @@
+#include "tdvio/state/state.h"
+
+#include <cassert>
+
+#include "tdvio/core/error.h"
+
+namespace tdvio {
+
+State::State(const ImuStateValue& imu, const Eigen::Quaterniond& q_C_I,
+             const Eigen::Vector3d& p_C_I, double td_s, int64_t t_ns)
+    : t_ns_(t_ns),
+      imu_(std::make_unique<ImuState>(imu)),
+      extrinsics_(std::make_unique<Extrinsics>(q_C_I, p_C_I)),
+      td_(std::make_unique<TimeOffset>(td_s)) {}
+
+BoardGravity& State::CreateBoardGravity(const Eigen::Matrix3d& R_G_B) {
+  if (board_ && board_->estimated()) {
+    throw FilterError("State::CreateBoardGravity: the board gravity is already estimated");
+  }
+  board_ = std::make_unique<BoardGravity>(R_G_B);
+  return *board_;
+}
+
+PoseVariable* State::clone(int64_t t_cam_ns) {
+  auto it = clones_.find(t_cam_ns);
+  return it == clones_.end() ? nullptr : it->second.get();
+}
+
+const PoseVariable* State::clone(int64_t t_cam_ns) const {
+  auto it = clones_.find(t_cam_ns);
+  return it == clones_.end() ? nullptr : it->second.get();
+}
+
+Eigen::MatrixXd State::Covariance(const std::vector<const Variable*>& vars) const {
+  std::vector<int> idx;
+  for (const Variable* v : vars) {
+    if (!v->estimated()) {
+      throw FilterError("State::Covariance: variable '" + v->name() + "' is not estimated");
+    }
+    for (int i = 0; i < v->size(); ++i) idx.push_back(v->id() + i);
+  }
+  return P_(idx, idx);
+}
+
+Eigen::MatrixXd State::Covariance(const Variable& var) const {
+  if (!var.estimated()) {
+    throw FilterError("State::Covariance: variable '" + var.name() + "' is not estimated");
+  }
+  return P_.block(var.id(), var.id(), var.size(), var.size());
+}
+
+}  // namespace tdvio

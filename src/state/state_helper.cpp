@@ -1,0 +1,217 @@
+#include "tdvio/state/state_helper.h"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+#include <string>
+
+#include <Eigen/Cholesky>
+
+#include "tdvio/core/error.h"
+#include "tdvio/math/so3.h"
+
+namespace tdvio {
+
+namespace {
+
+std::vector<int> Indices(const std::vector<Variable*>& vars, const char* where) {
+  std::vector<int> idx;
+  for (const Variable* v : vars) {
+    if (!v->estimated()) {
+      throw FilterError(std::string(where) + ": variable '" + v->name() + "' is not estimated");
+    }
+    for (int i = 0; i < v->size(); ++i) idx.push_back(v->id() + i);
+  }
+  return idx;
+}
+
+bool IsSymmetricPd(const Eigen::MatrixXd& A) {
+  if (!A.allFinite()) return false;
+  if ((A - A.transpose()).cwiseAbs().maxCoeff() > 1e-9 * (1.0 + A.cwiseAbs().maxCoeff())) {
+    return false;
+  }
+  Eigen::LLT<Eigen::MatrixXd> llt(A);
+  return llt.info() == Eigen::Success;
+}
+
+}  // namespace
+
+void StateHelper::AddToCovariance(State* state, Variable* var, const Eigen::MatrixXd& cov) {
+  if (var->estimated()) {
+    throw FilterError("StateHelper::AddToCovariance: '" + var->name() + "' is already estimated");
+  }
+  if (cov.rows() != var->size() || cov.cols() != var->size() || !IsSymmetricPd(cov)) {
+    throw FilterError("StateHelper::AddToCovariance: prior of '" + var->name() +
+                      "' must be a symmetric positive definite " + std::to_string(var->size()) +
+                      "x" + std::to_string(var->size()) + " matrix");
+  }
+  const int n = state->dim();
+  Eigen::MatrixXd P = Eigen::MatrixXd::Zero(n + var->size(), n + var->size());
+  P.topLeftCorner(n, n) = state->P_;
+  P.bottomRightCorner(var->size(), var->size()) = cov;
+  state->P_ = std::move(P);
+  var->id_ = n;
+  state->order_.push_back(var);
+}
+
+void StateHelper::SetInitialCovariance(State* state, const std::vector<Variable*>& vars,
+                                       const Eigen::MatrixXd& cov) {
+  const std::vector<int> idx = Indices(vars, "StateHelper::SetInitialCovariance");
+  const int m = static_cast<int>(idx.size());
+  if (cov.rows() != m || cov.cols() != m || !IsSymmetricPd(cov)) {
+    throw FilterError("StateHelper::SetInitialCovariance: covariance must be symmetric PD and " +
+                      std::to_string(m) + "x" + std::to_string(m));
+  }
+  state->P_(idx, Eigen::all).setZero();
+  state->P_(Eigen::all, idx).setZero();
+  state->P_(idx, idx) = cov;
+}
+
+void StateHelper::Propagate(State* state, const std::vector<Variable*>& vars,
+                            const Eigen::MatrixXd& Phi, const Eigen::MatrixXd& Q, int64_t t_ns) {
+  const std::vector<int> idx = Indices(vars, "StateHelper::Propagate");
+  const int m = static_cast<int>(idx.size());
+  if (Phi.rows() != m || Phi.cols() != m || Q.rows() != m || Q.cols() != m) {
+    throw FilterError("StateHelper::Propagate: Phi and Q must be " + std::to_string(m) + "x" +
+                      std::to_string(m));
+  }
+  if (!Phi.allFinite() || !Q.allFinite()) {
+    throw FilterError("StateHelper::Propagate: non-finite Phi or Q");
+  }
+  Eigen::MatrixXd& P = state->P_;
+  const Eigen::MatrixXd A = Phi * P(idx, Eigen::all);  // new P[v, all], except P[v, v]
+  Eigen::MatrixXd Pvv = A(Eigen::all, idx) * Phi.transpose() + Q;
+  Pvv = 0.5 * (Pvv + Pvv.transpose());
+  P(idx, Eigen::all) = A;
+  P(Eigen::all, idx) = A.transpose();
+  P(idx, idx) = Pvv;
+  state->t_ns_ = t_ns;
+}
+
+UpdateInfo StateHelper::EkfUpdate(State* state, const std::vector<Variable*>& vars,
+                                  const Eigen::MatrixXd& H, const Eigen::VectorXd& r,
+                                  const Eigen::MatrixXd& R, bool check_full_pd) {
+  const std::vector<int> idx = Indices(vars, "StateHelper::EkfUpdate");
+  const int m = static_cast<int>(idx.size());
+  const int k = static_cast<int>(r.size());
+  if (H.rows() != k || H.cols() != m || R.rows() != k || R.cols() != k) {
+    std::ostringstream os;
+    os << "StateHelper::EkfUpdate: sizes H " << H.rows() << "x" << H.cols() << ", r " << k
+       << ", R " << R.rows() << "x" << R.cols() << " do not match " << m << " error columns";
+    throw FilterError(os.str());
+  }
+  UpdateInfo info;
+  info.rows = k;
+  if (k == 0) return info;
+  if (!H.allFinite() || !r.allFinite() || !R.allFinite()) {
+    throw FilterError("StateHelper::EkfUpdate: non-finite H, r or R");
+  }
+  const Eigen::MatrixXd& P = state->P_;
+  const Eigen::MatrixXd M = P(Eigen::all, idx) * H.transpose();  // P H^T, n x k
+  Eigen::MatrixXd S = H * M(idx, Eigen::all) + R;
+  S = 0.5 * (S + S.transpose());
+  Eigen::LLT<Eigen::MatrixXd> llt(S);
+  if (llt.info() != Eigen::Success) {
+    throw FilterError("StateHelper::EkfUpdate: innovation covariance S (" + std::to_string(k) +
+                      "x" + std::to_string(k) + ") is not positive definite");
+  }
+  const Eigen::MatrixXd K = llt.solve(M.transpose()).transpose();  // n x k
+  const Eigen::VectorXd dx = K * r;
+  info.chi2 = r.dot(llt.solve(r));
+  // Joseph form (I-KH)P(I-KH)^T + K R K^T, expanded with M = P H^T (exact for any K).
+  const Eigen::MatrixXd KMt = K * M.transpose();
+  Eigen::MatrixXd Pn = P - KMt - KMt.transpose() + K * S * K.transpose();
+  Pn = 0.5 * (Pn + Pn.transpose());
+  if (!Pn.allFinite() || !dx.allFinite()) {
+    throw FilterError("StateHelper::EkfUpdate: non-finite correction or covariance");
+  }
+  for (int i = 0; i < Pn.rows(); ++i) {
+    if (!(Pn(i, i) > 0.0)) {
+      throw FilterError("StateHelper::EkfUpdate: covariance diagonal " + std::to_string(i) +
+                        " not positive after update (" + std::to_string(Pn(i, i)) + ")");
+    }
+  }
+  if (check_full_pd) {
+    Eigen::LLT<Eigen::MatrixXd> lltp(Pn);
+    if (lltp.info() != Eigen::Success) {
+      throw FilterError("StateHelper::EkfUpdate: covariance not positive definite after update");
+    }
+  }
+  state->P_ = std::move(Pn);
+  for (Variable* v : state->order_) v->BoxPlus(dx.segment(v->id(), v->size()));
+  return info;
+}
+
+Eigen::Matrix<double, 6, 1> StateHelper::CloneTdJacobian(const ImuStateValue& imu,
+                                                         const Eigen::Vector3d& w_I_rad_s) {
+  // Pose at t + td_hat + dtd: R_G_I Exp(w dtd) = Exp(R_G_I w dtd) R_G_I, p + v dtd.
+  Eigen::Matrix<double, 6, 1> J;
+  J.head<3>() = imu.q_G_I * w_I_rad_s;
+  J.tail<3>() = imu.v_G_I;
+  return J;
+}
+
+PoseVariable* StateHelper::AugmentClone(State* state, int64_t t_cam_ns,
+                                        const Eigen::Vector3d& w_I_rad_s) {
+  if (state->clones_.count(t_cam_ns) != 0) {
+    throw FilterError("StateHelper::AugmentClone: a clone for t_cam_ns=" +
+                      std::to_string(t_cam_ns) + " exists");
+  }
+  const ImuState& imu = *state->imu_;
+  if (!imu.estimated()) throw FilterError("StateHelper::AugmentClone: IMU not estimated");
+  const int n = state->dim();
+  Eigen::MatrixXd J = Eigen::MatrixXd::Zero(6, n);
+  J.block<3, 3>(0, imu.id() + ImuState::kTheta).setIdentity();
+  J.block<3, 3>(3, imu.id() + ImuState::kP).setIdentity();
+  if (state->td_->estimated()) J.col(state->td_->id()) = CloneTdJacobian(imu.value(), w_I_rad_s);
+  const Eigen::MatrixXd JP = J * state->P_;  // 6 x n
+  Eigen::MatrixXd P = Eigen::MatrixXd::Zero(n + 6, n + 6);
+  P.topLeftCorner(n, n) = state->P_;
+  P.block(n, 0, 6, n) = JP;
+  P.block(0, n, n, 6) = JP.transpose();
+  Eigen::Matrix<double, 6, 6> Pcc = JP * J.transpose();
+  P.block<6, 6>(n, n) = 0.5 * (Pcc + Pcc.transpose());
+  state->P_ = std::move(P);
+  auto clone = std::make_unique<PoseVariable>(imu.value().q_G_I, imu.value().p_G_I,
+                                              "clone_" + std::to_string(t_cam_ns));
+  clone->id_ = n;
+  PoseVariable* raw = clone.get();
+  state->order_.push_back(raw);
+  state->clones_.emplace(t_cam_ns, std::move(clone));
+  return raw;
+}
+
+void StateHelper::Marginalize(State* state, Variable* var) {
+  if (var == state->imu_.get()) {
+    throw FilterError("StateHelper::Marginalize: the IMU state cannot be marginalised");
+  }
+  if (!var->estimated()) {
+    throw FilterError("StateHelper::Marginalize: '" + var->name() + "' is not estimated");
+  }
+  const int id = var->id(), sz = var->size(), n = state->dim();
+  std::vector<int> keep;
+  for (int i = 0; i < n; ++i) {
+    if (i < id || i >= id + sz) keep.push_back(i);
+  }
+  state->P_ = Eigen::MatrixXd(state->P_(keep, keep));
+  auto& order = state->order_;
+  order.erase(std::remove(order.begin(), order.end(), var), order.end());
+  for (Variable* v : order) {
+    if (v->id_ > id) v->id_ -= sz;
+  }
+  var->id_ = -1;
+  for (auto it = state->clones_.begin(); it != state->clones_.end(); ++it) {
+    if (it->second.get() == var) {
+      state->clones_.erase(it);
+      break;
+    }
+  }
+}
+
+void StateHelper::CheckCovariance(const State& state, const char* where) {
+  if (!IsSymmetricPd(state.P_)) {
+    throw FilterError(std::string(where) + ": covariance is not symmetric positive definite");
+  }
+}
+
+}  // namespace tdvio
