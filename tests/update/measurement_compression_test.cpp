@@ -1,0 +1,91 @@
+// QR measurement compression keeps H^T H and H^T r, hence the Kalman update.
+#include "tdvio/update/measurement_compression.h"
+
+#include <random>
+
+#include <Eigen/Cholesky>
+#include <gtest/gtest.h>
+
+#include "tdvio/core/error.h"
+
+namespace tdvio {
+namespace {
+
+Eigen::MatrixXd Random(int rows, int cols, std::mt19937* rng) {
+  std::normal_distribution<double> nd(0.0, 1.0);
+  Eigen::MatrixXd M(rows, cols);
+  for (int i = 0; i < rows; ++i)
+    for (int j = 0; j < cols; ++j) M(i, j) = nd(*rng);
+  return M;
+}
+
+TEST(MeasurementCompression, KeepsInformationAndProjectedResidual) {
+  std::mt19937 rng(4);
+  for (auto [rows, cols] : {std::pair<int, int>{40, 12}, {301, 60}, {13, 12}}) {
+    const Eigen::MatrixXd H0 = Random(rows, cols, &rng);
+    const Eigen::VectorXd r0 = Random(rows, 1, &rng);
+    Eigen::MatrixXd H = H0;
+    Eigen::VectorXd r = r0;
+    double dropped = -1.0;
+    CompressMeasurementInPlace(&H, &r, &dropped);
+    ASSERT_EQ(H.rows(), cols);
+    ASSERT_EQ(H.cols(), cols);
+    ASSERT_EQ(r.rows(), cols);
+    EXPECT_LT((H.transpose() * H - H0.transpose() * H0).norm(), 1e-9) << rows << "x" << cols;
+    EXPECT_LT((H.transpose() * r - H0.transpose() * r0).norm(), 1e-9) << rows << "x" << cols;
+    EXPECT_NEAR(r.squaredNorm() + dropped, r0.squaredNorm(), 1e-9);
+    EXPECT_GT(dropped, 0.0);
+    // Upper triangular.
+    EXPECT_EQ(H.triangularView<Eigen::StrictlyLower>().toDenseMatrix().norm(), 0.0);
+  }
+}
+
+TEST(MeasurementCompression, KalmanUpdateUnchanged) {
+  std::mt19937 rng(5);
+  const int rows = 80, n = 15;
+  const double sigma2 = 0.3;
+  const Eigen::MatrixXd A = Random(n, n, &rng);
+  const Eigen::MatrixXd P = A * A.transpose() + Eigen::MatrixXd::Identity(n, n);
+  const Eigen::MatrixXd H0 = Random(rows, n, &rng);
+  const Eigen::VectorXd r0 = Random(rows, 1, &rng);
+  auto update = [&](const Eigen::MatrixXd& H, const Eigen::VectorXd& r, Eigen::MatrixXd* P_new,
+                    Eigen::VectorXd* dx) {
+    const Eigen::MatrixXd S =
+        H * P * H.transpose() + sigma2 * Eigen::MatrixXd::Identity(H.rows(), H.rows());
+    const Eigen::MatrixXd K = P * H.transpose() * S.ldlt().solve(Eigen::MatrixXd::Identity(H.rows(), H.rows()));
+    *dx = K * r;
+    *P_new = P - K * H * P;
+  };
+  Eigen::MatrixXd P_full, P_comp;
+  Eigen::VectorXd dx_full, dx_comp;
+  update(H0, r0, &P_full, &dx_full);
+  Eigen::MatrixXd H = H0;
+  Eigen::VectorXd r = r0;
+  CompressMeasurementInPlace(&H, &r);
+  update(H, r, &P_comp, &dx_comp);
+  EXPECT_LT((P_full - P_comp).norm(), 1e-9 * P.norm());
+  EXPECT_LT((dx_full - dx_comp).norm(), 1e-9 * (1.0 + dx_full.norm()));
+}
+
+TEST(MeasurementCompression, WideOrSquareUnchanged) {
+  std::mt19937 rng(6);
+  const Eigen::MatrixXd H0 = Random(5, 9, &rng);
+  const Eigen::VectorXd r0 = Random(5, 1, &rng);
+  Eigen::MatrixXd H = H0;
+  Eigen::VectorXd r = r0;
+  double dropped = -1.0;
+  CompressMeasurementInPlace(&H, &r, &dropped);
+  EXPECT_EQ(H, H0);
+  EXPECT_EQ(r, r0);
+  EXPECT_EQ(dropped, 0.0);
+}
+
+TEST(MeasurementCompression, MismatchThrows) {
+  Eigen::MatrixXd H(5, 2);
+  Eigen::VectorXd r(4);
+  EXPECT_THROW(CompressMeasurementInPlace(&H, &r), InputError);
+  EXPECT_THROW(CompressMeasurementInPlace(nullptr, &r), InputError);
+}
+
+}  // namespace
+}  // namespace tdvio
