@@ -47,6 +47,8 @@ if(TDVIO_BUILD_APPS)
     add_executable(tdvio_${app_name} ${app_src})
     target_link_libraries(tdvio_${app_name} PRIVATE tdvio::tdvio)
     target_compile_options(tdvio_${app_name} PRIVATE -Wall -Wextra)
+    target_compile_definitions(tdvio_${app_name} PRIVATE
+      TDVIO_TOOLS_DIR="${PROJECT_SOURCE_DIR}/tools")
     install(TARGETS tdvio_${app_name} RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
   endforeach()
 endif()

@@ -1,0 +1,62 @@
+// Deterministic single-thread replay of a dataset through the Estimator (the path the
+// threaded pipeline of Li & Mourikis sec. 4.4 will wrap): IMU samples and camera frames
+// are fed in stamp order; the estimator defers each frame until the IMU covers
+// t_cam + td_hat. Records the estimate after every processed frame.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+#include "tdvio/filter/estimator.h"
+#include "tdvio/io/dataset.h"
+
+namespace tdvio {
+
+/// The estimate after one processed frame.
+struct ReplayRecord {
+  int64_t t_cam_ns = 0;  ///< frame stamp
+  FrameStatus status = FrameStatus::kDropped;
+  EstimateSnapshot estimate;  ///< at IMU time estimate.t_ns = t_cam + td_hat
+};
+
+struct ReplayResult {
+  std::vector<ReplayRecord> records;  ///< processed frames once initialised, in order
+  std::vector<FrameResult> frames;    ///< every frame's result, in order
+  EstimatorCounters counters;
+  bool stopped = false;
+  std::string stop_reason;
+  double wall_s = 0;  ///< estimator time (excludes reading the dataset)
+  double data_s = 0;  ///< span of the replayed data
+  /// Histogram of drop/not-initialised messages (reason -> count), for the summary.
+  std::vector<std::pair<std::string, int64_t>> frame_messages;
+};
+
+struct ReplayOptions {
+  /// Called after every frame result (processed, dropped...) with (frames done, total).
+  std::function<void(int64_t, int64_t)> on_progress;
+  /// Called after every processed frame of an initialised filter (evaluation hooks).
+  std::function<void(const FrameResult&, const Estimator&)> on_processed;
+  /// Frames and IMU samples after this IMU time are not fed (0 = all).
+  int64_t end_t_ns = 0;
+};
+
+/// Feeds `dataset` into `estimator` (already configured: landmarks, init). Stops early
+/// when the estimator stops (the result says why); nothing recorded before is lost.
+ReplayResult RunReplay(const Dataset& dataset, Estimator* estimator,
+                       const ReplayOptions& options = {});
+
+/// Adds shift_s to every camera stamp (features keep their frames): the injection test of
+/// an offset. With t_imu = t_cam + td, the estimated td must move by -shift_s.
+void ShiftCameraStamps(Dataset* dataset, double shift_s);
+
+/// The ground-truth sample at time t_ns (linear in p and v, slerp in q, biases linear);
+/// false when t_ns is outside the ground truth.
+bool InterpolateGroundTruth(const std::vector<GroundTruthSample>& gt, int64_t t_ns,
+                            GroundTruthSample* out);
+
+}  // namespace tdvio
