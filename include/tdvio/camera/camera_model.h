@@ -13,6 +13,7 @@ namespace tdvio {
 
 class CameraModel {
  public:
+  /// Throws InputError when intrinsics.validate() is not "".
   explicit CameraModel(const CameraIntrinsics& intrinsics);
 
   const CameraIntrinsics& intrinsics() const { return intr_; }
@@ -21,9 +22,19 @@ class CameraModel {
   Eigen::Vector2d DistortAndProject(const Eigen::Vector2d& xn,
                                     Eigen::Matrix2d* duv_dxn = nullptr) const;
 
+  /// Distortion only, in normalised coordinates: xn -> xd. Optional d xd / d xn.
+  Eigen::Vector2d Distort(const Eigen::Vector2d& xn, Eigen::Matrix2d* dxd_dxn = nullptr) const;
+
   /// Distorted pixel -> normalised undistorted (iterative inverse). False if it fails to
-  /// converge or the pixel is not finite.
+  /// converge or the pixel is not finite. radtan: Newton/Gauss-Newton on Distort(xn) = xd
+  /// from xn = xd; equidistant: 1-D Newton on theta_d(theta). The result reproduces the
+  /// pixel to < 1e-9 in normalised units (~1e-6 px) or false is returned.
   bool Undistort(const Eigen::Vector2d& uv_px, Eigen::Vector2d* xn) const;
+
+  /// Same as Undistort, from distorted normalised coordinates xd = K^-1 uv.
+  bool UndistortNormalized(const Eigen::Vector2d& xd, Eigen::Vector2d* xn) const;
+
+  static constexpr int kMaxUndistortIterations = 50;
 
   /// Point in C -> distorted pixel. False if the point is not in front of the camera
   /// (z <= min_depth_m). Optional Jacobian d uv / d p_C.

@@ -1,0 +1,252 @@
+// Tests of tdvio::CameraModel: Jacobians vs central differences, Undistort o Distort over
+// the whole image, agreement with OpenCV (cv::projectPoints / cv::fisheye::projectPoints).
+#include "tdvio/camera/camera_model.h"
+
+#include <cmath>
+#include <random>
+#include <vector>
+
+#include <gtest/gtest.h>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/core.hpp>
+
+#include "tdvio/core/error.h"
+
+namespace tdvio {
+namespace {
+
+// EuRoC cam0 (Kalibr, /work/shared/data/euroc_imu_april/camera-intrinsics.yaml).
+CameraIntrinsics EurocRadtan() {
+  CameraIntrinsics c;
+  c.fu_px = 458.654;
+  c.fv_px = 457.296;
+  c.cu_px = 367.215;
+  c.cv_px = 248.375;
+  c.distortion = DistortionModel::kRadtan;
+  c.distortion_coeffs << -0.28340811, 0.07395907, 0.00019359, 1.76187114e-05;
+  c.width_px = 752;
+  c.height_px = 480;
+  return c;
+}
+
+// A wide-angle equidistant camera (coefficients of the size Kalibr reports for fisheyes).
+CameraIntrinsics Equidistant() {
+  CameraIntrinsics c;
+  c.fu_px = 190.97;
+  c.fv_px = 190.97;
+  c.cu_px = 254.93;
+  c.cv_px = 256.90;
+  c.distortion = DistortionModel::kEquidistant;
+  c.distortion_coeffs << 0.0034823894, 0.000715034, -0.0020532361, 0.0002029367;
+  c.width_px = 512;
+  c.height_px = 512;
+  return c;
+}
+
+CameraIntrinsics Pinhole() {
+  CameraIntrinsics c = EurocRadtan();
+  c.distortion = DistortionModel::kNone;
+  c.distortion_coeffs.setZero();
+  return c;
+}
+
+std::vector<CameraIntrinsics> AllModels() { return {Pinhole(), EurocRadtan(), Equidistant()}; }
+
+// Normalised points over the field of view of each camera (inside the image).
+std::vector<Eigen::Vector2d> SampleNormalisedPoints(const CameraModel& cam) {
+  std::vector<Eigen::Vector2d> pts;
+  const auto& c = cam.intrinsics();
+  for (int v = 0; v < c.height_px; v += 37) {
+    for (int u = 0; u < c.width_px; u += 41) {
+      Eigen::Vector2d xn;
+      if (cam.Undistort(Eigen::Vector2d(u, v), &xn)) pts.push_back(xn);
+    }
+  }
+  pts.push_back(Eigen::Vector2d::Zero());
+  pts.push_back(Eigen::Vector2d(1e-12, -1e-12));
+  return pts;
+}
+
+TEST(CameraModel, RejectsInvalidIntrinsics) {
+  CameraIntrinsics c = EurocRadtan();
+  c.fu_px = -1.0;
+  EXPECT_THROW(CameraModel cam(c), InputError);
+  c = EurocRadtan();
+  c.width_px = 0;
+  EXPECT_THROW(CameraModel cam(c), InputError);
+}
+
+TEST(CameraModel, DuvDxnMatchesCentralDifferences) {
+  for (const auto& intr : AllModels()) {
+    const CameraModel cam(intr);
+    const auto pts = SampleNormalisedPoints(cam);
+    ASSERT_GT(pts.size(), 50u) << DistortionModelName(intr.distortion);
+    const double h = 1e-6;
+    for (const auto& xn : pts) {
+      Eigen::Matrix2d J;
+      cam.DistortAndProject(xn, &J);
+      Eigen::Matrix2d num;
+      for (int i = 0; i < 2; ++i) {
+        const Eigen::Vector2d d = h * Eigen::Vector2d::Unit(i);
+        num.col(i) = (cam.DistortAndProject(xn + d) - cam.DistortAndProject(xn - d)) / (2 * h);
+      }
+      // J entries are ~f (hundreds of px per unit): relative 1e-7.
+      EXPECT_LT((J - num).norm(), 1e-7 * intr.fu_px)
+          << DistortionModelName(intr.distortion) << " xn=" << xn.transpose();
+    }
+  }
+}
+
+TEST(CameraModel, DuvDpcMatchesCentralDifferences) {
+  std::mt19937 rng(31);
+  std::uniform_real_distribution<double> depth(0.3, 10.0);
+  for (const auto& intr : AllModels()) {
+    const CameraModel cam(intr);
+    const auto pts = SampleNormalisedPoints(cam);
+    for (size_t k = 0; k < pts.size(); k += 3) {
+      const double z = depth(rng);
+      const Eigen::Vector3d p(pts[k].x() * z, pts[k].y() * z, z);
+      Eigen::Vector2d uv;
+      Eigen::Matrix<double, 2, 3> J;
+      ASSERT_TRUE(cam.Project(p, &uv, &J));
+      Eigen::Matrix<double, 2, 3> num;
+      const double h = 1e-6 * z;
+      for (int i = 0; i < 3; ++i) {
+        const Eigen::Vector3d d = h * Eigen::Vector3d::Unit(i);
+        Eigen::Vector2d up, um;
+        ASSERT_TRUE(cam.Project(p + d, &up));
+        ASSERT_TRUE(cam.Project(p - d, &um));
+        num.col(i) = (up - um) / (2 * h);
+      }
+      EXPECT_LT((J - num).norm(), 1e-6 * intr.fu_px / z)
+          << DistortionModelName(intr.distortion) << " p=" << p.transpose();
+    }
+  }
+}
+
+TEST(CameraModel, UndistortDistortRoundTripOverWholeImage) {
+  for (const auto& intr : AllModels()) {
+    const CameraModel cam(intr);
+    double max_err_px = 0.0;
+    int n = 0;
+    // Every 2nd pixel in both directions, plus the exact corners and edges.
+    for (int v = 0; v <= intr.height_px; v += 2) {
+      for (int u = 0; u <= intr.width_px; u += 2) {
+        const Eigen::Vector2d uv(std::min(u, intr.width_px - 1) + (u == intr.width_px ? 0.49 : 0.0) - (u == 0 ? 0.5 : 0.0),
+                                 std::min(v, intr.height_px - 1) + (v == intr.height_px ? 0.49 : 0.0) - (v == 0 ? 0.5 : 0.0));
+        Eigen::Vector2d xn;
+        const Eigen::Vector2d xd((uv.x() - intr.cu_px) / intr.fu_px, (uv.y() - intr.cv_px) / intr.fv_px);
+        if (intr.distortion == DistortionModel::kEquidistant && xd.norm() > 1.5) {
+          // This fisheye sees beyond 90 deg in its corners (theta_d ~ 1.9 rad): no point
+          // of the normalised plane maps there, so Undistort must refuse.
+          if (xd.norm() > 1.6) {
+            EXPECT_FALSE(cam.Undistort(uv, &xn)) << uv.transpose();
+          }
+          continue;
+        }
+        ASSERT_TRUE(cam.Undistort(uv, &xn))
+            << DistortionModelName(intr.distortion) << " failed at " << uv.transpose();
+        max_err_px = std::max(max_err_px, (cam.DistortAndProject(xn) - uv).norm());
+        ++n;
+      }
+    }
+    EXPECT_LT(max_err_px, 1e-6) << DistortionModelName(intr.distortion) << " over " << n;
+  }
+}
+
+TEST(CameraModel, DistortUndistortRecoversNormalisedPoint) {
+  for (const auto& intr : AllModels()) {
+    const CameraModel cam(intr);
+    for (const auto& xn : SampleNormalisedPoints(cam)) {
+      Eigen::Vector2d back;
+      ASSERT_TRUE(cam.Undistort(cam.DistortAndProject(xn), &back));
+      EXPECT_LT((back - xn).norm(), 1e-9 * (1.0 + xn.norm())) << DistortionModelName(intr.distortion);
+    }
+  }
+}
+
+TEST(CameraModel, UndistortFailsCleanly) {
+  const CameraModel cam(EurocRadtan());
+  Eigen::Vector2d xn;
+  EXPECT_FALSE(cam.Undistort(Eigen::Vector2d(NAN, 10.0), &xn));
+  EXPECT_FALSE(cam.Undistort(Eigen::Vector2d(INFINITY, 10.0), &xn));
+  // Far outside the image, the radtan polynomial has no inverse near the start point: it
+  // must return false or a point that really reproduces the pixel, never garbage.
+  const Eigen::Vector2d far(1e5, -1e5);
+  if (cam.Undistort(far, &xn)) {
+    EXPECT_LT((cam.DistortAndProject(xn) - far).norm(), 1e-3);
+  }
+}
+
+TEST(CameraModel, AgreesWithOpenCvRadtan) {
+  for (const auto& intr : {EurocRadtan(), Pinhole()}) {
+    const CameraModel cam(intr);
+    std::vector<cv::Point3d> obj;
+    std::vector<Eigen::Vector2d> ours;
+    for (const auto& xn : SampleNormalisedPoints(cam)) {
+      const double z = 2.5;
+      const Eigen::Vector3d p(xn.x() * z, xn.y() * z, z);
+      Eigen::Vector2d uv;
+      ASSERT_TRUE(cam.Project(p, &uv));
+      obj.emplace_back(p.x(), p.y(), p.z());
+      ours.push_back(uv);
+    }
+    const cv::Matx33d K(intr.fu_px, 0, intr.cu_px, 0, intr.fv_px, intr.cv_px, 0, 0, 1);
+    const cv::Vec4d D(intr.distortion_coeffs(0), intr.distortion_coeffs(1),
+                      intr.distortion_coeffs(2), intr.distortion_coeffs(3));
+    std::vector<cv::Point2d> img;
+    cv::projectPoints(obj, cv::Vec3d(0, 0, 0), cv::Vec3d(0, 0, 0), K, D, img);
+    ASSERT_EQ(img.size(), ours.size());
+    for (size_t i = 0; i < img.size(); ++i) {
+      EXPECT_NEAR(img[i].x, ours[i].x(), 1e-6);
+      EXPECT_NEAR(img[i].y, ours[i].y(), 1e-6);
+    }
+  }
+}
+
+TEST(CameraModel, AgreesWithOpenCvFisheye) {
+  const CameraIntrinsics intr = Equidistant();
+  const CameraModel cam(intr);
+  std::vector<cv::Point3d> obj;
+  std::vector<Eigen::Vector2d> ours;
+  for (const auto& xn : SampleNormalisedPoints(cam)) {
+    const double z = 1.7;
+    const Eigen::Vector3d p(xn.x() * z, xn.y() * z, z);
+    Eigen::Vector2d uv;
+    ASSERT_TRUE(cam.Project(p, &uv));
+    obj.emplace_back(p.x(), p.y(), p.z());
+    ours.push_back(uv);
+  }
+  const cv::Matx33d K(intr.fu_px, 0, intr.cu_px, 0, intr.fv_px, intr.cv_px, 0, 0, 1);
+  const cv::Vec4d D(intr.distortion_coeffs(0), intr.distortion_coeffs(1),
+                    intr.distortion_coeffs(2), intr.distortion_coeffs(3));
+  std::vector<cv::Point2d> img;
+  cv::fisheye::projectPoints(obj, img, cv::Vec3d(0, 0, 0), cv::Vec3d(0, 0, 0), K, D);
+  ASSERT_EQ(img.size(), ours.size());
+  for (size_t i = 0; i < img.size(); ++i) {
+    EXPECT_NEAR(img[i].x, ours[i].x(), 1e-6);
+    EXPECT_NEAR(img[i].y, ours[i].y(), 1e-6);
+  }
+}
+
+TEST(CameraModel, ProjectRejectsPointsBehindAndInImage) {
+  const CameraModel cam(EurocRadtan());
+  Eigen::Vector2d uv;
+  EXPECT_FALSE(cam.Project(Eigen::Vector3d(0.1, 0.1, -1.0), &uv));
+  EXPECT_FALSE(cam.Project(Eigen::Vector3d(0.1, 0.1, 1e-4), &uv));
+  EXPECT_FALSE(cam.Project(Eigen::Vector3d(0.1, 0.1, 0.5), &uv, nullptr, 1.0));
+  EXPECT_FALSE(cam.Project(Eigen::Vector3d(NAN, 0.1, 2.0), &uv));
+  ASSERT_TRUE(cam.Project(Eigen::Vector3d(0.0, 0.0, 2.0), &uv));
+  EXPECT_NEAR(uv.x(), 367.215, 1e-12);
+  EXPECT_NEAR(uv.y(), 248.375, 1e-12);
+  EXPECT_TRUE(cam.InImage(uv));
+  EXPECT_TRUE(cam.InImage(Eigen::Vector2d(0.0, 0.0)));
+  EXPECT_TRUE(cam.InImage(Eigen::Vector2d(751.0, 479.0)));
+  EXPECT_FALSE(cam.InImage(Eigen::Vector2d(752.0, 10.0)));
+  EXPECT_FALSE(cam.InImage(Eigen::Vector2d(-0.6, 10.0)));
+  EXPECT_FALSE(cam.InImage(Eigen::Vector2d(5.0, 10.0), 10.0));
+  EXPECT_TRUE(cam.InImage(Eigen::Vector2d(20.0, 20.0), 10.0));
+}
+
+}  // namespace
+}  // namespace tdvio
