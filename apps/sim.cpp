@@ -1,0 +1,77 @@
+// tdvio_sim: simulate one run of a named scenario (optionally overridden by a YAML file)
+// and write it in the dataset layout, with its truth and Kalibr files.
+//   tdvio_sim --scenario NAME [--config FILE] --seed S --out DIR [--td-ms X]
+// Prints the effective config (YAML) first; writes it to DIR/sim_config.yaml too.
+#include <chrono>
+#include <cstdint>
+#include <exception>
+#include <iostream>
+#include <string>
+
+#include "tdvio/core/cli_args.h"
+#include "tdvio/core/error.h"
+#include "tdvio/io/csv.h"
+#include "tdvio/sim/scenarios.h"
+#include "tdvio/sim/sim_config_yaml.h"
+#include "tdvio/sim/sim_io.h"
+#include "tdvio/sim/simulator.h"
+
+int main(int argc, char** argv) {
+  std::string names;
+  for (const std::string& n : tdvio::sim::ScenarioNames()) names += (names.empty() ? "" : ", ") + n;
+  tdvio::CliArgs args("tdvio_sim");
+  args.Option("scenario", "scenario name (" + names + "); default: 'scenario' key of --config")
+      .Option("config", "YAML file overriding the scenario's fields")
+      .Option("seed", "random seed (uint64)", "", true)
+      .Option("out", "output dataset folder", "", true)
+      .Option("td-ms", "true time offset td0 [ms] (t_imu = t_cam + td); overrides the config")
+      .Flag("print-only", "print the effective config and exit");
+  const std::string why = args.Parse(argc, argv);
+  if (args.help_requested()) {
+    std::cout << args.Usage();
+    return 0;
+  }
+  if (!why.empty()) {
+    std::cerr << "tdvio_sim: " << why << "\n" << args.Usage();
+    return 2;
+  }
+  try {
+    tdvio::sim::SimulationConfig config;
+    if (args.Has("scenario")) {
+      config = tdvio::sim::ScenarioConfig(args.Get("scenario"));
+      if (args.Has("config")) tdvio::sim::ApplySimulationConfigYaml(args.Get("config"), &config);
+    } else if (args.Has("config")) {
+      config = tdvio::sim::LoadSimulationConfig(args.Get("config"));
+    } else {
+      throw tdvio::InputError("give --scenario NAME or --config FILE (known scenarios: " + names + ")");
+    }
+    if (args.Has("td-ms")) config.time_offset.td0_s = 1e-3 * args.GetDouble("td-ms");
+    const std::string invalid = config.validate();
+    if (!invalid.empty()) throw tdvio::InputError("invalid simulation config: " + invalid);
+    const long long seed_ll = args.GetInt("seed");
+    if (seed_ll < 0) throw tdvio::InputError("--seed: expected a non-negative integer");
+    const std::string yaml = tdvio::sim::SimulationConfigToYaml(config);
+    std::cout << "# effective simulation config\n" << yaml;
+    if (args.FlagSet("print-only")) return 0;
+
+    const auto t_start = std::chrono::steady_clock::now();
+    const tdvio::sim::SimulatedRun run =
+        tdvio::sim::Simulate(config, static_cast<uint64_t>(seed_ll));
+    const double sim_s =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+    const std::string out = args.Get("out");
+    tdvio::sim::WriteSimulatedRun(out, run);
+    tdvio::csv::WriteStringToFile(out + "/sim_config.yaml",
+                                  "# seed: " + std::to_string(seed_ll) + "\n" + yaml);
+    size_t n_obs = 0;
+    for (const auto& f : run.dataset.frames) n_obs += f.features.size();
+    std::cout << "# wrote " << out << ": " << run.dataset.imu.size() << " IMU samples, "
+              << run.dataset.frames.size() << " frames, " << n_obs << " observations, "
+              << run.dataset.landmarks.size() << " landmarks (" << run.truth.landmark_frame
+              << " frame); simulated in " << sim_s << " s\n";
+  } catch (const std::exception& e) {
+    std::cerr << "tdvio_sim: " << e.what() << "\n";
+    return 1;
+  }
+  return 0;
+}

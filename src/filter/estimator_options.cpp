@@ -1,0 +1,234 @@
+#include "tdvio/filter/estimator_options.h"
+
+#include <cmath>
+#include <set>
+#include <sstream>
+
+#include "tdvio/core/error.h"
+#include "tdvio/io/yaml_util.h"
+
+namespace tdvio {
+
+namespace {
+constexpr double kPi = 3.14159265358979323846;
+constexpr double kDeg = kPi / 180.0;
+
+bool FinitePositive(double v) { return std::isfinite(v) && v > 0; }
+
+// Throws naming the first key of `view` not in `allowed`.
+void CheckKeys(const YamlView& view, const std::set<std::string>& allowed) {
+  if (!view.node().IsMap()) return;
+  for (const auto& kv : view.node()) {
+    const std::string key = kv.first.as<std::string>();
+    if (allowed.count(key) == 0) {
+      std::string list;
+      for (const std::string& a : allowed) list += (list.empty() ? "" : ", ") + a;
+      view.Fail(key, "one of the known keys (" + list + ")", "an unknown key");
+    }
+  }
+}
+}  // namespace
+
+std::string FilterModeName(FilterMode m) {
+  switch (m) {
+    case FilterMode::kMap: return "map";
+    case FilterMode::kMsckf: return "msckf";
+    case FilterMode::kSlam: return "slam";
+  }
+  return "map";
+}
+std::string TdModelName(TdModel m) {
+  return m == TdModel::kConstant ? "constant" : "random_walk";
+}
+std::string InitModeName(InitMode m) {
+  return m == InitMode::kStatic ? "static" : "groundtruth";
+}
+bool ParseFilterMode(const std::string& s, FilterMode* m) {
+  if (s == "map") *m = FilterMode::kMap;
+  else if (s == "msckf") *m = FilterMode::kMsckf;
+  else if (s == "slam") *m = FilterMode::kSlam;
+  else return false;
+  return true;
+}
+bool ParseTdModel(const std::string& s, TdModel* m) {
+  if (s == "constant") *m = TdModel::kConstant;
+  else if (s == "random_walk") *m = TdModel::kRandomWalk;
+  else return false;
+  return true;
+}
+bool ParseInitMode(const std::string& s, InitMode* m) {
+  if (s == "static") *m = InitMode::kStatic;
+  else if (s == "groundtruth") *m = InitMode::kGroundTruth;
+  else return false;
+  return true;
+}
+
+std::string InitOptions::validate() const {
+  std::ostringstream why;
+  const std::pair<const char*, double> pos[] = {
+      {"init.static_window_s", static_window_s},
+      {"init.sigma_roll_pitch", sigma_roll_pitch_rad},
+      {"init.sigma_yaw", sigma_yaw_rad},
+      {"init.sigma_position_m", sigma_position_m},
+      {"init.sigma_velocity_mps", sigma_velocity_mps},
+      {"init.sigma_gyro_bias_rad_s", sigma_gyro_bias_rad_s},
+      {"init.sigma_accel_bias_mps2", sigma_accel_bias_mps2},
+      {"init.sigma_board_gravity", sigma_board_gravity_rad}};
+  for (const auto& p : pos) {
+    if (!FinitePositive(p.second)) {
+      why << p.first << " must be finite and positive (got " << p.second << ")";
+      return why.str();
+    }
+  }
+  if (min_static_samples < 1) {
+    why << "init.min_static_samples must be >= 1 (got " << min_static_samples << ")";
+  }
+  return why.str();
+}
+
+std::string EstimatorOptions::validate() const {
+  std::ostringstream why;
+  const std::pair<const char*, double> pos[] = {
+      {"prior.td_sigma_s", prior_td_sigma_s},
+      {"prior.extrinsic_rotation_sigma", prior_extrinsic_rotation_sigma_rad},
+      {"prior.extrinsic_translation_sigma_m", prior_extrinsic_translation_sigma_m},
+      {"update.pixel_sigma_px", pixel_sigma_px},
+      {"update.min_depth_m", min_depth_m},
+      {"propagation.max_imu_gap_s", max_imu_gap_s},
+      {"propagation.gravity_mps2", gravity_mps2}};
+  for (const auto& p : pos) {
+    if (!FinitePositive(p.second)) {
+      why << p.first << " must be finite and positive (got " << p.second << ")";
+      return why.str();
+    }
+  }
+  if (!(std::isfinite(td_random_walk_sigma) && td_random_walk_sigma >= 0)) {
+    why << "td_random_walk_sigma must be finite and >= 0 (got " << td_random_walk_sigma << ")";
+  } else if (td_model == TdModel::kRandomWalk && td_random_walk_sigma <= 0) {
+    why << "td_model random_walk needs td_random_walk_sigma > 0";
+  } else if (!(std::isfinite(timestamp_jitter_sigma_s) && timestamp_jitter_sigma_s >= 0)) {
+    why << "update.timestamp_jitter_sigma_s must be finite and >= 0 (got "
+        << timestamp_jitter_sigma_s << ")";
+  } else if (!(gating_probability > 0 && gating_probability <= 1)) {
+    why << "update.gating_probability must be in (0, 1] (got " << gating_probability << ")";
+  } else if (max_pending_frames < 1) {
+    why << "max_pending_frames must be >= 1 (got " << max_pending_frames << ")";
+  } else {
+    return init.validate();
+  }
+  return why.str();
+}
+
+void EstimatorOptions::Print(std::ostream& os) const {
+  os << "mode: " << FilterModeName(mode) << "\n"
+     << "estimate_td: " << (estimate_td ? "true" : "false") << "\n"
+     << "estimate_extrinsics: " << (estimate_extrinsics ? "true" : "false") << "\n"
+     << "td_model: " << TdModelName(td_model) << "\n"
+     << "td_random_walk_sigma: " << td_random_walk_sigma << "  # s/sqrt(s)\n"
+     << "max_pending_frames: " << max_pending_frames << "\n"
+     << "check_covariance_pd: " << (check_covariance_pd ? "true" : "false") << "\n"
+     << "prior:\n"
+     << "  td_sigma_s: " << prior_td_sigma_s << "\n"
+     << "  extrinsic_rotation_sigma_deg: " << prior_extrinsic_rotation_sigma_rad / kDeg << "\n"
+     << "  extrinsic_translation_sigma_m: " << prior_extrinsic_translation_sigma_m << "\n"
+     << "update:\n"
+     << "  pixel_sigma_px: " << pixel_sigma_px << "\n"
+     << "  timestamp_jitter_sigma_s: " << timestamp_jitter_sigma_s << "\n"
+     << "  gating_probability: " << gating_probability << "\n"
+     << "  min_depth_m: " << min_depth_m << "\n"
+     << "propagation:\n"
+     << "  max_imu_gap_s: " << max_imu_gap_s << "\n"
+     << "  gravity_mps2: " << gravity_mps2 << "\n"
+     << "init:\n"
+     << "  mode: " << InitModeName(init.mode) << "\n"
+     << "  static_window_s: " << init.static_window_s << "\n"
+     << "  min_static_samples: " << init.min_static_samples << "\n"
+     << "  sigma_roll_pitch_deg: " << init.sigma_roll_pitch_rad / kDeg << "\n"
+     << "  sigma_yaw_deg: " << init.sigma_yaw_rad / kDeg << "\n"
+     << "  sigma_position_m: " << init.sigma_position_m << "\n"
+     << "  sigma_velocity_mps: " << init.sigma_velocity_mps << "\n"
+     << "  sigma_gyro_bias_rad_s: " << init.sigma_gyro_bias_rad_s << "\n"
+     << "  sigma_accel_bias_mps2: " << init.sigma_accel_bias_mps2 << "\n"
+     << "  sigma_board_gravity_deg: " << init.sigma_board_gravity_rad / kDeg << "\n";
+}
+
+namespace {
+
+EstimatorOptions FromView(const YamlView& root) {
+  EstimatorOptions o;
+  CheckKeys(root, {"mode", "estimate_td", "estimate_extrinsics", "td_model",
+                   "td_random_walk_sigma", "max_pending_frames", "check_covariance_pd", "prior",
+                   "update", "propagation", "init"});
+  if (root.Has("mode")) {
+    const std::string s = root.GetString("mode");
+    if (!ParseFilterMode(s, &o.mode)) root.Fail("mode", "map, msckf or slam", "'" + s + "'");
+  }
+  o.estimate_td = root.GetBool("estimate_td", o.estimate_td);
+  o.estimate_extrinsics = root.GetBool("estimate_extrinsics", o.estimate_extrinsics);
+  if (root.Has("td_model")) {
+    const std::string s = root.GetString("td_model");
+    if (!ParseTdModel(s, &o.td_model)) root.Fail("td_model", "constant or random_walk", "'" + s + "'");
+  }
+  o.td_random_walk_sigma = root.GetDouble("td_random_walk_sigma", o.td_random_walk_sigma);
+  o.max_pending_frames = static_cast<int>(root.GetInt("max_pending_frames", o.max_pending_frames));
+  o.check_covariance_pd = root.GetBool("check_covariance_pd", o.check_covariance_pd);
+  if (root.Has("prior")) {
+    const YamlView p = root.Map("prior");
+    CheckKeys(p, {"td_sigma_s", "extrinsic_rotation_sigma_deg", "extrinsic_translation_sigma_m"});
+    o.prior_td_sigma_s = p.GetDouble("td_sigma_s", o.prior_td_sigma_s);
+    o.prior_extrinsic_rotation_sigma_rad =
+        kDeg * p.GetDouble("extrinsic_rotation_sigma_deg", o.prior_extrinsic_rotation_sigma_rad / kDeg);
+    o.prior_extrinsic_translation_sigma_m =
+        p.GetDouble("extrinsic_translation_sigma_m", o.prior_extrinsic_translation_sigma_m);
+  }
+  if (root.Has("update")) {
+    const YamlView u = root.Map("update");
+    CheckKeys(u, {"pixel_sigma_px", "timestamp_jitter_sigma_s", "gating_probability", "min_depth_m"});
+    o.pixel_sigma_px = u.GetDouble("pixel_sigma_px", o.pixel_sigma_px);
+    o.timestamp_jitter_sigma_s = u.GetDouble("timestamp_jitter_sigma_s", o.timestamp_jitter_sigma_s);
+    o.gating_probability = u.GetDouble("gating_probability", o.gating_probability);
+    o.min_depth_m = u.GetDouble("min_depth_m", o.min_depth_m);
+  }
+  if (root.Has("propagation")) {
+    const YamlView p = root.Map("propagation");
+    CheckKeys(p, {"max_imu_gap_s", "gravity_mps2"});
+    o.max_imu_gap_s = p.GetDouble("max_imu_gap_s", o.max_imu_gap_s);
+    o.gravity_mps2 = p.GetDouble("gravity_mps2", o.gravity_mps2);
+  }
+  if (root.Has("init")) {
+    const YamlView i = root.Map("init");
+    CheckKeys(i, {"mode", "static_window_s", "min_static_samples", "sigma_roll_pitch_deg",
+                  "sigma_yaw_deg", "sigma_position_m", "sigma_velocity_mps",
+                  "sigma_gyro_bias_rad_s", "sigma_accel_bias_mps2", "sigma_board_gravity_deg"});
+    InitOptions& in = o.init;
+    if (i.Has("mode")) {
+      const std::string s = i.GetString("mode");
+      if (!ParseInitMode(s, &in.mode)) i.Fail("mode", "static or groundtruth", "'" + s + "'");
+    }
+    in.static_window_s = i.GetDouble("static_window_s", in.static_window_s);
+    in.min_static_samples = static_cast<int>(i.GetInt("min_static_samples", in.min_static_samples));
+    in.sigma_roll_pitch_rad = kDeg * i.GetDouble("sigma_roll_pitch_deg", in.sigma_roll_pitch_rad / kDeg);
+    in.sigma_yaw_rad = kDeg * i.GetDouble("sigma_yaw_deg", in.sigma_yaw_rad / kDeg);
+    in.sigma_position_m = i.GetDouble("sigma_position_m", in.sigma_position_m);
+    in.sigma_velocity_mps = i.GetDouble("sigma_velocity_mps", in.sigma_velocity_mps);
+    in.sigma_gyro_bias_rad_s = i.GetDouble("sigma_gyro_bias_rad_s", in.sigma_gyro_bias_rad_s);
+    in.sigma_accel_bias_mps2 = i.GetDouble("sigma_accel_bias_mps2", in.sigma_accel_bias_mps2);
+    in.sigma_board_gravity_rad =
+        kDeg * i.GetDouble("sigma_board_gravity_deg", in.sigma_board_gravity_rad / kDeg);
+  }
+  const std::string why = o.validate();
+  if (!why.empty()) throw InputError(root.file() + ": invalid estimator options: " + why);
+  return o;
+}
+
+}  // namespace
+
+EstimatorOptions LoadEstimatorOptions(const std::string& path) {
+  return FromView(YamlView::LoadFile(path));
+}
+
+EstimatorOptions ParseEstimatorOptions(const std::string& yaml_text, const std::string& source) {
+  return FromView(YamlView::FromString(yaml_text, source));
+}
+
+}  // namespace tdvio

@@ -1,0 +1,242 @@
+#include "tdvio/frontend/apriltag_detector.h"
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <sstream>
+
+#include <Eigen/LU>
+#include <opencv2/imgproc.hpp>
+
+extern "C" {
+#include <apriltag/apriltag.h>
+#include <apriltag/tag36h11.h>
+}
+
+#include "tdvio/core/error.h"
+
+namespace tdvio {
+
+std::string AprilTagDetectorOptions::validate() const {
+  std::ostringstream why;
+  if (black_border_bits < 1 || black_border_bits > 3)
+    why << "black_border_bits must be 1..3, got " << black_border_bits;
+  else if (!(quad_decimate >= 1.0))
+    why << "quad_decimate must be >= 1, got " << quad_decimate;
+  else if (!(quad_sigma >= 0.0 || quad_sigma < 0.0))
+    why << "quad_sigma must be finite";
+  else if (!(decode_sharpening >= 0.0))
+    why << "decode_sharpening must be >= 0, got " << decode_sharpening;
+  else if (nthreads < 1)
+    why << "nthreads must be >= 1, got " << nthreads;
+  else if (max_hamming < 0 || max_hamming > 3)
+    why << "max_hamming must be 0..3, got " << max_hamming;
+  else if (!(min_decision_margin >= 0.0))
+    why << "min_decision_margin must be >= 0, got " << min_decision_margin;
+  else if (!(subpix_window_bits > 0.0))
+    why << "subpix_window_bits must be > 0, got " << subpix_window_bits;
+  else if (!(subpix_max_shift_bits > 0.0))
+    why << "subpix_max_shift_bits must be > 0, got " << subpix_max_shift_bits;
+  return why.str();
+}
+
+namespace {
+
+// libapriltag (3.3) pixel convention: its corner coordinates are OpenCV's + 0.5 (see the
+// header and docs/math/frontend.md; checked by the synthetic test).
+constexpr double kApriltagToOpenCvPx = -0.5;
+
+// Width of the black-bordered square in bits for tag36h11 with the given border.
+int WidthAtBorder(int black_border_bits) { return 6 + 2 * black_border_bits; }
+
+void CheckGray(const cv::Mat& image, const char* what) {
+  if (image.empty() || image.type() != CV_8UC1) {
+    throw InputError(std::string("AprilTagDetector: ") + what +
+                     " must be a non-empty 8-bit single-channel image (CV_8UC1)");
+  }
+}
+
+}  // namespace
+
+struct AprilTagDetector::Impl {
+  AprilTagDetectorOptions options;
+  apriltag_family_t* base = nullptr;   // tag36h11_create()
+  apriltag_family_t family{};          // copy with the border geometry of `options`
+  std::vector<uint32_t> bit_x, bit_y;  // owned bit positions of `family`
+  apriltag_detector_t* td = nullptr;
+
+  explicit Impl(const AprilTagDetectorOptions& opt) : options(opt) {
+    base = tag36h11_create();
+    family = *base;
+    family.impl = nullptr;
+    const int shift = opt.black_border_bits - 1;
+    bit_x.resize(base->nbits);
+    bit_y.resize(base->nbits);
+    for (uint32_t i = 0; i < base->nbits; ++i) {
+      bit_x[i] = base->bit_x[i] + static_cast<uint32_t>(shift);
+      bit_y[i] = base->bit_y[i] + static_cast<uint32_t>(shift);
+    }
+    family.bit_x = bit_x.data();
+    family.bit_y = bit_y.data();
+    family.width_at_border = WidthAtBorder(opt.black_border_bits);
+    family.total_width = family.width_at_border + 2;
+    td = apriltag_detector_create();
+    apriltag_detector_add_family_bits(td, &family, opt.max_hamming);
+    td->quad_decimate = static_cast<float>(opt.quad_decimate);
+    td->quad_sigma = static_cast<float>(opt.quad_sigma);
+    td->refine_edges = opt.refine_edges;
+    td->decode_sharpening = opt.decode_sharpening;
+    td->nthreads = opt.nthreads;
+    td->debug = false;
+  }
+  ~Impl() {
+    if (td) apriltag_detector_destroy(td);  // frees the family's quick-decode table
+    if (base) tag36h11_destroy(base);
+  }
+  Impl(const Impl&) = delete;
+  Impl& operator=(const Impl&) = delete;
+};
+
+AprilTagDetector::AprilTagDetector(const AprilTagDetectorOptions& options) {
+  const std::string why = options.validate();
+  if (!why.empty()) throw InputError("AprilTagDetectorOptions: " + why);
+  impl_ = std::make_unique<Impl>(options);
+}
+
+AprilTagDetector::~AprilTagDetector() = default;
+AprilTagDetector::AprilTagDetector(AprilTagDetector&&) noexcept = default;
+AprilTagDetector& AprilTagDetector::operator=(AprilTagDetector&&) noexcept = default;
+
+const AprilTagDetectorOptions& AprilTagDetector::options() const { return impl_->options; }
+
+void AprilTagDetector::RefineCorners(const cv::Mat& gray, TagDetection* det) const {
+  const AprilTagDetectorOptions& o = impl_->options;
+  det->corner_refined = {false, false, false, false};
+  if (!o.subpix_refine) return;
+  // Bit size in pixels from the shorter side of the quad.
+  double side_px = 1e9;
+  for (int k = 0; k < 4; ++k)
+    side_px = std::min(side_px, (det->corners_px[k] - det->corners_px[(k + 1) % 4]).norm());
+  const double bit_px = side_px / WidthAtBorder(o.black_border_bits);
+  const double border_px = bit_px * o.black_border_bits;
+  const int half = std::clamp(static_cast<int>(std::lround(o.subpix_window_bits * border_px)),
+                              2, 15);
+  std::vector<cv::Point2f> pts(4);
+  for (int k = 0; k < 4; ++k)
+    pts[k] = cv::Point2f(static_cast<float>(det->corners_px[k].x()),
+                         static_cast<float>(det->corners_px[k].y()));
+  const cv::Rect inside(half + 1, half + 1, gray.cols - 2 * half - 2, gray.rows - 2 * half - 2);
+  for (int k = 0; k < 4; ++k) {
+    if (!inside.contains(cv::Point(static_cast<int>(pts[k].x), static_cast<int>(pts[k].y))))
+      return;  // too close to the border for the window: keep all unrefined
+  }
+  std::vector<cv::Point2f> refined = pts;
+  cv::cornerSubPix(gray, refined, cv::Size(half, half), cv::Size(-1, -1),
+                   cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 40, 1e-3));
+  const double max_shift_px = std::max(1.0, o.subpix_max_shift_bits * bit_px);
+  for (int k = 0; k < 4; ++k) {
+    const Eigen::Vector2d r(refined[k].x, refined[k].y);
+    if ((r - det->corners_px[k]).norm() <= max_shift_px && std::isfinite(r.x()) &&
+        std::isfinite(r.y())) {
+      det->corners_px[k] = r;
+      det->corner_refined[k] = true;
+    }
+  }
+}
+
+std::vector<TagDetection> AprilTagDetector::Detect(const cv::Mat& detect_image,
+                                                   const cv::Mat& refine_image) const {
+  CheckGray(detect_image, "detect_image");
+  CheckGray(refine_image, "refine_image");
+  if (detect_image.size() != refine_image.size())
+    throw InputError("AprilTagDetector: detect_image and refine_image differ in size");
+  image_u8_t im{detect_image.cols, detect_image.rows, static_cast<int32_t>(detect_image.step),
+                const_cast<uint8_t*>(detect_image.ptr<uint8_t>())};
+  zarray_t* dets = apriltag_detector_detect(impl_->td, &im);
+  std::vector<TagDetection> out;
+  for (int i = 0; i < zarray_size(dets); ++i) {
+    apriltag_detection_t* d = nullptr;
+    zarray_get(dets, i, &d);
+    if (d->decision_margin < impl_->options.min_decision_margin) continue;
+    TagDetection t;
+    t.tag_id = d->id;
+    t.hamming = d->hamming;
+    t.decision_margin = d->decision_margin;
+    for (int k = 0; k < 4; ++k)
+      t.corners_px[k] = Eigen::Vector2d(d->p[k][0], d->p[k][1]).array() + kApriltagToOpenCvPx;
+    Eigen::Matrix3d H;
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) H(r, c) = MATD_EL(d->H, r, c);
+    Eigen::Matrix3d shift = Eigen::Matrix3d::Identity();
+    shift(0, 2) = shift(1, 2) = kApriltagToOpenCvPx;
+    t.H_img_tag = shift * H;
+    RefineCorners(refine_image, &t);
+    out.push_back(t);
+  }
+  apriltag_detections_destroy(dets);
+  std::stable_sort(out.begin(), out.end(), [](const TagDetection& a, const TagDetection& b) {
+    return a.tag_id < b.tag_id;
+  });
+  return out;
+}
+
+cv::Mat RenderTag36h11(int tag_id, int black_border_bits, const Eigen::Matrix3d& H_img_tag,
+                       const cv::Size& size, int supersample, uint8_t background,
+                       double corner_square_ratio) {
+  if (black_border_bits < 1 || black_border_bits > 3)
+    throw InputError("RenderTag36h11: black_border_bits must be 1..3");
+  if (supersample < 1) throw InputError("RenderTag36h11: supersample must be >= 1");
+  apriltag_family_t* fam = tag36h11_create();
+  if (tag_id < 0 || static_cast<uint32_t>(tag_id) >= fam->ncodes) {
+    const uint32_t n = fam->ncodes;
+    tag36h11_destroy(fam);
+    throw InputError("RenderTag36h11: tag_id " + std::to_string(tag_id) + " not in 0.." +
+                     std::to_string(n - 1));
+  }
+  // Cell grid: W x W cells inside the outer black edge, plus one white quiet-zone cell.
+  const int W = WidthAtBorder(black_border_bits);
+  cv::Mat cells(W + 2, W + 2, CV_8UC1, cv::Scalar(255));  // index = cell + 1
+  cells(cv::Rect(1, 1, W, W)).setTo(0);
+  const uint64_t code = fam->codes[tag_id];
+  for (uint32_t i = 0; i < fam->nbits; ++i) {
+    if (code & (uint64_t{1} << (fam->nbits - i - 1))) {
+      const int cx = static_cast<int>(fam->bit_x[i]) + black_border_bits - 1;
+      const int cy = static_cast<int>(fam->bit_y[i]) + black_border_bits - 1;
+      cells.at<uint8_t>(cy + 1, cx + 1) = 255;
+    }
+  }
+  tag36h11_destroy(fam);
+  const Eigen::Matrix3d H_tag_img = H_img_tag.inverse();
+  cv::Mat out(size, CV_8UC1);
+  const double step = 1.0 / supersample;
+  for (int v = 0; v < size.height; ++v) {
+    for (int u = 0; u < size.width; ++u) {
+      double sum = 0;
+      for (int sy = 0; sy < supersample; ++sy) {
+        for (int sx = 0; sx < supersample; ++sx) {
+          // Pixel (u, v) covers [u-0.5, u+0.5] x [v-0.5, v+0.5] (OpenCV convention).
+          const Eigen::Vector3d p(u - 0.5 + (sx + 0.5) * step, v - 0.5 + (sy + 0.5) * step, 1);
+          const Eigen::Vector3d t = H_tag_img * p;
+          const double tx = t.x() / t.z(), ty = t.y() / t.z();
+          // tag coordinate -> cell coordinate (0..W inside the black edge)
+          const double cx = (tx + 1.0) * 0.5 * W, cy = (ty + 1.0) * 0.5 * W;
+          const int ix = static_cast<int>(std::floor(cx)) + 1;
+          const int iy = static_cast<int>(std::floor(cy)) + 1;
+          const double ax = std::abs(tx), ay = std::abs(ty);
+          if (corner_square_ratio > 0 && ax > 1 && ay > 1 && ax < 1 + 2 * corner_square_ratio &&
+              ay < 1 + 2 * corner_square_ratio)
+            sum += 0;  // AprilGrid square touching the tag corner
+          else if (ix < 0 || iy < 0 || ix >= W + 2 || iy >= W + 2)
+            sum += background;
+          else
+            sum += cells.at<uint8_t>(iy, ix);
+        }
+      }
+      out.at<uint8_t>(v, u) =
+          static_cast<uint8_t>(std::lround(sum / (supersample * supersample)));
+    }
+  }
+  return out;
+}
+
+}  // namespace tdvio

@@ -1,0 +1,198 @@
+#include "tdvio/update/map_updater.h"
+
+#include <cmath>
+#include <limits>
+#include <sstream>
+
+#include <Eigen/Cholesky>
+#include <Eigen/LU>
+
+#include "tdvio/core/error.h"
+#include "tdvio/math/so3.h"
+#include "tdvio/update/chi2.h"
+
+namespace tdvio {
+
+bool PredictMapObservation(const MapPredictionInput& in, const Eigen::Vector3d& p_m,
+                           const CameraModel& camera, double min_depth_m, Eigen::Vector2d* z,
+                           MapPointJacobians* J, Eigen::Vector3d* p_C_out) {
+  using so3::Skew;
+  const Eigen::Matrix3d R_G_I = in.q_G_I.toRotationMatrix();
+  const Eigen::Matrix3d R_C_I = in.q_C_I.toRotationMatrix();
+  const Eigen::Vector3d p_G = in.board ? Eigen::Vector3d(in.R_G_B * p_m) : p_m;
+  const Eigen::Vector3d d_G = p_G - in.p_G_I;
+  const Eigen::Vector3d p_I = R_G_I.transpose() * d_G;
+  const Eigen::Vector3d p_C = R_C_I * p_I + in.p_C_I;  // eq. 23
+  if (p_C_out != nullptr) *p_C_out = p_C;
+  Eigen::Matrix<double, 2, 3> dz_dpc;
+  if (!(p_C.z() > min_depth_m)) return false;
+  if (!camera.Project(p_C, z, J ? &dz_dpc : nullptr, min_depth_m)) return false;
+  if (J == nullptr) return true;
+  const Eigen::Matrix3d R_C_G = R_C_I * R_G_I.transpose();
+  // R_I_G = R_hat_I_G Exp(-dtheta): d p_C / d dtheta = R_C_G [d_G]x  (eq. 26, H_theta).
+  J->dz_dtheta_G = dz_dpc * R_C_G * Skew(d_G);
+  J->dz_dp_G_I = -dz_dpc * R_C_G;
+  // R_C_I = Exp(dphi) R_hat_C_I: d p_C / d dphi = -[R_C_I p_I]x.
+  J->dz_dphi_C = -dz_dpc * Skew(R_C_I * p_I);
+  J->dz_dp_C_I = dz_dpc;
+  // Pose at t + td: dtheta = R_G_I w dtd, dp = v dtd (eq. 26).
+  J->dz_dtd = J->dz_dtheta_G * (R_G_I * in.w_I_rad_s) + J->dz_dp_G_I * in.v_G_I;
+  if (in.board) {
+    // p_G = Exp(db) R_hat_G_B p_B: d p_G / d db = -[p_G]x (columns x, y).
+    J->dz_dboard = (dz_dpc * R_C_G * (-Skew(p_G))).leftCols<2>();
+  } else {
+    J->dz_dboard.setZero();
+  }
+  return true;
+}
+
+std::string MapUpdaterOptions::validate() const {
+  std::ostringstream why;
+  if (!(std::isfinite(pixel_sigma_px) && pixel_sigma_px > 0)) {
+    why << "pixel_sigma_px must be finite and positive (got " << pixel_sigma_px << ")";
+  } else if (!(std::isfinite(timestamp_jitter_sigma_s) && timestamp_jitter_sigma_s >= 0)) {
+    why << "timestamp_jitter_sigma_s must be finite and >= 0 (got " << timestamp_jitter_sigma_s
+        << ")";
+  } else if (!(gating_probability > 0 && gating_probability <= 1)) {
+    why << "gating_probability must be in (0, 1] (got " << gating_probability << ")";
+  } else if (!(std::isfinite(min_depth_m) && min_depth_m > 0)) {
+    why << "min_depth_m must be finite and positive (got " << min_depth_m << ")";
+  }
+  return why.str();
+}
+
+MapUpdater::MapUpdater(const MapUpdaterOptions& options, const CameraIntrinsics& intrinsics)
+    : options_(options), camera_(intrinsics) {
+  const std::string why = options_.validate();
+  if (!why.empty()) throw InputError("MapUpdaterOptions: " + why);
+  gate_threshold_ = options_.gating_probability >= 1.0
+                        ? std::numeric_limits<double>::infinity()
+                        : ChiSquareQuantile(options_.gating_probability, 2);
+}
+
+void MapUpdater::SetLandmarks(const std::vector<tdvio::Landmark>& landmarks,
+                              LandmarkFrame frame) {
+  std::unordered_map<int64_t, Eigen::Vector3d> map;
+  for (const tdvio::Landmark& l : landmarks) {
+    if (!l.p_m.allFinite()) {
+      throw InputError("MapUpdater::SetLandmarks: landmark id " + std::to_string(l.id) +
+                       " has a non-finite position");
+    }
+    if (!map.emplace(l.id, l.p_m).second) {
+      throw InputError("MapUpdater::SetLandmarks: duplicate landmark id " + std::to_string(l.id));
+    }
+  }
+  landmarks_ = std::move(map);
+  frame_ = frame;
+}
+
+const Eigen::Vector3d* MapUpdater::Landmark(int64_t id) const {
+  auto it = landmarks_.find(id);
+  return it == landmarks_.end() ? nullptr : &it->second;
+}
+
+MapLinearization MapUpdater::Linearize(State* state, const CameraFrame& frame,
+                                       const Eigen::Vector3d& w_I_rad_s) const {
+  MapLinearization lin;
+  const bool board = frame_ == LandmarkFrame::kBoard;
+  // Ordered variable list: only what is estimated.
+  int col = 0;
+  const int c_imu = col;
+  lin.vars.push_back(&state->imu());
+  col += ImuState::kSize;
+  int c_ext = -1, c_td = -1, c_board = -1;
+  if (state->extrinsics().estimated()) {
+    c_ext = col;
+    lin.vars.push_back(&state->extrinsics());
+    col += Extrinsics::kSize;
+  }
+  if (state->td().estimated()) {
+    c_td = col;
+    lin.vars.push_back(&state->td());
+    col += 1;
+  }
+  if (board && state->board_gravity() != nullptr && state->board_gravity()->estimated()) {
+    c_board = col;
+    lin.vars.push_back(state->board_gravity());
+    col += 2;
+  }
+  const int m = col;
+
+  MapPredictionInput in;
+  const ImuStateValue& x = state->imu().value();
+  in.q_G_I = x.q_G_I;
+  in.p_G_I = x.p_G_I;
+  in.v_G_I = x.v_G_I;
+  in.w_I_rad_s = w_I_rad_s;
+  in.q_C_I = state->extrinsics().q_C_I();
+  in.p_C_I = state->extrinsics().p_C_I();
+  in.board = board;
+  if (board) {
+    if (state->board_gravity() == nullptr) {
+      throw FilterError("MapUpdater: board landmarks but no board gravity in the state");
+    }
+    in.R_G_B = state->board_gravity()->R_G_B();
+  }
+
+  std::vector<const Variable*> cvars(lin.vars.begin(), lin.vars.end());
+  const Eigen::MatrixXd P = state->Covariance(cvars);
+  const double var_px = options_.pixel_sigma_px * options_.pixel_sigma_px;
+  const double var_t = options_.timestamp_jitter_sigma_s * options_.timestamp_jitter_sigma_s;
+
+  std::vector<Eigen::Matrix<double, 2, Eigen::Dynamic>> rows_H;
+  std::vector<Eigen::Vector2d> rows_r, rows_htd;
+  for (const FeatureObservation& obs : frame.features) {
+    if (!obs.uv_px.allFinite()) {
+      ++lin.counts.non_finite;
+      continue;
+    }
+    const Eigen::Vector3d* p_m = Landmark(obs.feature_id);
+    if (p_m == nullptr) {
+      ++lin.counts.unknown_landmark;
+      continue;
+    }
+    Eigen::Vector2d z_hat;
+    MapPointJacobians J;
+    if (!PredictMapObservation(in, *p_m, camera_, options_.min_depth_m, &z_hat, &J)) {
+      ++lin.counts.behind_camera;
+      continue;
+    }
+    Eigen::Matrix<double, 2, Eigen::Dynamic> Hi = Eigen::MatrixXd::Zero(2, m);
+    Hi.block<2, 3>(0, c_imu + ImuState::kTheta) = J.dz_dtheta_G;
+    Hi.block<2, 3>(0, c_imu + ImuState::kP) = J.dz_dp_G_I;
+    if (c_ext >= 0) {
+      Hi.block<2, 3>(0, c_ext + Extrinsics::kPhi) = J.dz_dphi_C;
+      Hi.block<2, 3>(0, c_ext + Extrinsics::kP) = J.dz_dp_C_I;
+    }
+    if (c_td >= 0) Hi.col(c_td) = J.dz_dtd;
+    if (c_board >= 0) Hi.block<2, 2>(0, c_board) = J.dz_dboard;
+    const Eigen::Vector2d ri = obs.uv_px - z_hat;  // eq. 24
+    Eigen::Matrix2d Si = Hi * P * Hi.transpose();
+    Si.diagonal().array() += var_px;
+    if (var_t > 0) Si += var_t * J.dz_dtd * J.dz_dtd.transpose();
+    const double gamma = ri.dot(Si.ldlt().solve(ri));
+    if (!(gamma <= gate_threshold_)) {
+      ++lin.counts.gated;
+      continue;
+    }
+    rows_H.push_back(Hi);
+    rows_r.push_back(ri);
+    rows_htd.push_back(J.dz_dtd);
+    lin.used_ids.push_back(obs.feature_id);
+    ++lin.counts.used;
+  }
+  const int k = 2 * static_cast<int>(rows_r.size());
+  lin.H.resize(k, m);
+  lin.r.resize(k);
+  Eigen::VectorXd htd(k);
+  for (size_t i = 0; i < rows_r.size(); ++i) {
+    lin.H.block(2 * i, 0, 2, m) = rows_H[i];
+    lin.r.segment<2>(2 * i) = rows_r[i];
+    htd.segment<2>(2 * i) = rows_htd[i];
+  }
+  lin.R = var_px * Eigen::MatrixXd::Identity(k, k);
+  if (var_t > 0) lin.R += var_t * htd * htd.transpose();  // eq. 32, shared jitter
+  return lin;
+}
+
+}  // namespace tdvio

@@ -1,0 +1,319 @@
+#include "tdvio/update/msckf_updater.h"
+
+#include <algorithm>
+#include <map>
+#include <sstream>
+
+#include <Eigen/Cholesky>
+
+#include "tdvio/core/error.h"
+#include "tdvio/math/so3.h"
+#include "tdvio/state/state_helper.h"
+#include "tdvio/update/chi2.h"
+#include "tdvio/update/measurement_compression.h"
+#include "tdvio/update/nullspace.h"
+
+namespace tdvio {
+
+std::string MsckfOptions::validate() const {
+  std::ostringstream os;
+  if (!(pixel_sigma_px > 0.0)) {
+    os << "pixel_sigma_px must be > 0 (got " << pixel_sigma_px << ")";
+  } else if (!(gating_probability > 0.0 && gating_probability < 1.0)) {
+    os << "gating_probability must be in (0, 1) (got " << gating_probability << ")";
+  } else if (min_track_length < 2) {
+    os << "min_track_length must be >= 2 (got " << min_track_length << ")";
+  } else if (!(min_depth_m > 0.0)) {
+    os << "min_depth_m must be > 0 (got " << min_depth_m << ")";
+  } else {
+    const std::string t = triangulation.validate();
+    if (!t.empty()) os << "triangulation." << t;
+  }
+  return os.str();
+}
+
+const char* MsckfTrackStatusName(MsckfTrackStatus status) {
+  switch (status) {
+    case MsckfTrackStatus::kUsed: return "used";
+    case MsckfTrackStatus::kTooShort: return "too_short";
+    case MsckfTrackStatus::kTriangulationFailed: return "triangulation_failed";
+    case MsckfTrackStatus::kProjectionFailed: return "projection_failed";
+    case MsckfTrackStatus::kGated: return "gated";
+  }
+  return "unknown";
+}
+
+void MsckfCounters::Add(const MsckfCounters& o) {
+  tracks += o.tracks;
+  tracks_used += o.tracks_used;
+  too_short += o.too_short;
+  triangulation_failed += o.triangulation_failed;
+  for (int i = 0; i < kNumTriangulationStatus; ++i) triangulation[i] += o.triangulation[i];
+  projection_failed += o.projection_failed;
+  gated += o.gated;
+  observations_used += o.observations_used;
+  observations_without_clone += o.observations_without_clone;
+  observations_undistort_failed += o.observations_undistort_failed;
+  observations_duplicate += o.observations_duplicate;
+  updates += o.updates;
+  rows_before_compression += o.rows_before_compression;
+  rows_after_compression += o.rows_after_compression;
+}
+
+std::string MsckfCounters::Summary() const {
+  std::ostringstream os;
+  os << "tracks=" << tracks << " used=" << tracks_used << " too_short=" << too_short
+     << " triangulation{";
+  bool first = true;
+  for (int i = 1; i < kNumTriangulationStatus; ++i) {
+    if (triangulation[i] == 0) continue;
+    os << (first ? "" : " ") << TriangulationStatusName(static_cast<TriangulationStatus>(i))
+       << "=" << triangulation[i];
+    first = false;
+  }
+  os << "} projection_failed=" << projection_failed << " gated=" << gated
+     << " obs_used=" << observations_used << " obs_without_clone=" << observations_without_clone
+     << " obs_undistort_failed=" << observations_undistort_failed
+     << " obs_duplicate=" << observations_duplicate << " updates=" << updates
+     << " rows=" << rows_before_compression << "->" << rows_after_compression;
+  return os.str();
+}
+
+bool PredictPixel(const CameraModel& camera, const Eigen::Matrix3d& R_G_I,
+                  const Eigen::Vector3d& p_G_I, const Eigen::Matrix3d& R_C_I,
+                  const Eigen::Vector3d& p_C_I, const Eigen::Vector3d& p_G_f,
+                  Eigen::Vector2d* uv_px, Eigen::Matrix<double, 2, 6>* duv_dpose,
+                  Eigen::Matrix<double, 2, 6>* duv_dextrinsics,
+                  Eigen::Matrix<double, 2, 3>* duv_dpf, double min_depth_m) {
+  // Li & Mourikis eq. 23 for an IMU-pose clone; Jacobians: docs/math/msckf.md.
+  const Eigen::Vector3d d_G = p_G_f - p_G_I;
+  const Eigen::Matrix3d R_I_G = R_G_I.transpose();
+  const Eigen::Vector3d p_I = R_I_G * d_G;
+  const Eigen::Vector3d p_C = R_C_I * p_I + p_C_I;
+  const bool want_jac = duv_dpose || duv_dextrinsics || duv_dpf;
+  Eigen::Matrix<double, 2, 3> duv_dpc;
+  if (!camera.Project(p_C, uv_px, want_jac ? &duv_dpc : nullptr, min_depth_m)) return false;
+  if (!want_jac) return true;
+  const Eigen::Matrix<double, 2, 3> duv_dpG = duv_dpc * R_C_I * R_I_G;  // d uv / d p_G_f
+  if (duv_dpose) {
+    duv_dpose->leftCols<3>() = duv_dpG * so3::Skew(d_G);  // d p_C / d dθ_G
+    duv_dpose->rightCols<3>() = -duv_dpG;                 // d p_C / d dp_G_I
+  }
+  if (duv_dextrinsics) {
+    duv_dextrinsics->leftCols<3>() = -duv_dpc * so3::Skew(R_C_I * p_I);  // d p_C / d dφ_C
+    duv_dextrinsics->rightCols<3>() = duv_dpc;                          // d p_C / d dp_C_I
+  }
+  if (duv_dpf) *duv_dpf = duv_dpG;
+  return true;
+}
+
+MsckfUpdater::MsckfUpdater(const MsckfOptions& options, const CameraIntrinsics& intrinsics)
+    : options_(options), camera_(intrinsics) {
+  const std::string why = options_.validate();
+  if (!why.empty()) throw InputError("MsckfUpdater: invalid options: " + why);
+}
+
+double MsckfUpdater::GateThreshold(int dof) {
+  if (dof < 1) return 0.0;
+  if (static_cast<int>(chi2_cache_.size()) <= dof) chi2_cache_.resize(dof + 1, 0.0);
+  if (chi2_cache_[dof] == 0.0) chi2_cache_[dof] = ChiSquareQuantile(options_.gating_probability, dof);
+  return chi2_cache_[dof];
+}
+
+MsckfTrackStatus MsckfUpdater::Linearize(const State& state, const MsckfTrack& track,
+                                         MsckfFeatureSystem* system,
+                                         TriangulationStatus* triangulation_status,
+                                         MsckfCounters* counts) const {
+  if (triangulation_status) *triangulation_status = TriangulationStatus::kOk;
+  // Usable observations, ordered by frame stamp (= clone key).
+  std::map<int64_t, Eigen::Vector2d> obs;  // t_cam_ns -> uv_px
+  std::map<int64_t, Eigen::Vector2d> xn;
+  for (const MsckfObservation& o : track.observations) {
+    if (state.clone(o.t_cam_ns) == nullptr) {
+      if (counts) ++counts->observations_without_clone;
+      continue;
+    }
+    if (obs.count(o.t_cam_ns) != 0) {
+      if (counts) ++counts->observations_duplicate;
+      continue;
+    }
+    Eigen::Vector2d x;
+    if (!o.uv_px.allFinite() || !camera_.Undistort(o.uv_px, &x)) {
+      if (counts) ++counts->observations_undistort_failed;
+      continue;
+    }
+    obs.emplace(o.t_cam_ns, o.uv_px);
+    xn.emplace(o.t_cam_ns, x);
+  }
+  if (static_cast<int>(obs.size()) < options_.min_track_length) return MsckfTrackStatus::kTooShort;
+
+  // Camera poses from the current clones and extrinsics: T_G_C = T_G_I T_I_C.
+  const Extrinsics& ex = state.extrinsics();
+  const Eigen::Matrix3d R_C_I = ex.R_C_I();
+  const Eigen::Vector3d p_C_I = ex.p_C_I();
+  std::vector<Eigen::Isometry3d> T_G_C;
+  std::vector<Eigen::Vector2d> xs;
+  T_G_C.reserve(obs.size());
+  xs.reserve(obs.size());
+  for (const auto& [t, x] : xn) {
+    const PoseVariable* c = state.clone(t);
+    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+    T.linear() = c->R_G_I() * R_C_I.transpose();
+    T.translation() = c->p_G_I() - T.linear() * p_C_I;
+    T_G_C.push_back(T);
+    xs.push_back(x);
+  }
+  const TriangulationResult tri = TriangulatePoint(T_G_C, xs, options_.triangulation);
+  if (!tri.ok()) {
+    if (triangulation_status) *triangulation_status = tri.status;
+    return MsckfTrackStatus::kTriangulationFailed;
+  }
+
+  const int m = static_cast<int>(obs.size());
+  const bool with_ex = ex.estimated();
+  const int cols = 6 * m + (with_ex ? 6 : 0);
+  system->feature_id = track.feature_id;
+  system->clone_keys.clear();
+  system->with_extrinsics = with_ex;
+  system->p_G_f = tri.p_G_f;
+  system->H_x = Eigen::MatrixXd::Zero(2 * m, cols);
+  system->H_f.resize(2 * m, 3);
+  system->r.resize(2 * m);
+  int k = 0;
+  for (const auto& [t, uv] : obs) {
+    const PoseVariable* c = state.clone(t);
+    Eigen::Vector2d uv_hat;
+    if (!PredictPixel(camera_, c->R_G_I(), c->p_G_I(), R_C_I, p_C_I, tri.p_G_f, &uv_hat,
+                      nullptr, nullptr, nullptr, options_.min_depth_m)) {
+      return MsckfTrackStatus::kProjectionFailed;
+    }
+    // Jacobians at the clone's first estimate (FEJ) or at its current value.
+    const Eigen::Matrix3d R_G_I_lin =
+        options_.use_fej ? c->q_G_I_fej().toRotationMatrix() : c->R_G_I();
+    const Eigen::Vector3d p_G_I_lin = options_.use_fej ? c->p_G_I_fej() : c->p_G_I();
+    Eigen::Vector2d uv_lin;
+    Eigen::Matrix<double, 2, 6> J_pose, J_ex;
+    Eigen::Matrix<double, 2, 3> J_f;
+    if (!PredictPixel(camera_, R_G_I_lin, p_G_I_lin, R_C_I, p_C_I, tri.p_G_f, &uv_lin, &J_pose,
+                      &J_ex, &J_f, options_.min_depth_m)) {
+      return MsckfTrackStatus::kProjectionFailed;
+    }
+    system->clone_keys.push_back(t);
+    system->r.segment<2>(2 * k) = uv - uv_hat;
+    system->H_x.block<2, 6>(2 * k, 6 * k) = J_pose;
+    if (with_ex) system->H_x.block<2, 6>(2 * k, 6 * m) = J_ex;
+    system->H_f.block<2, 3>(2 * k, 0) = J_f;
+    ++k;
+  }
+  return MsckfTrackStatus::kUsed;
+}
+
+MsckfUpdateResult MsckfUpdater::Update(State* state, const std::vector<MsckfTrack>& tracks) {
+  MsckfUpdateResult result;
+  MsckfCounters& cnt = result.counts;
+  const double sigma2 = options_.pixel_sigma_px * options_.pixel_sigma_px;
+
+  struct Accepted {
+    std::vector<int64_t> keys;
+    bool with_ex;
+    Eigen::MatrixXd H;
+    Eigen::VectorXd r;
+  };
+  std::vector<Accepted> accepted;
+  MsckfFeatureSystem sys;
+  for (const MsckfTrack& track : tracks) {
+    ++cnt.tracks;
+    TriangulationStatus ts = TriangulationStatus::kOk;
+    const MsckfTrackStatus st = Linearize(*state, track, &sys, &ts, &cnt);
+    if (st == MsckfTrackStatus::kTooShort) {
+      ++cnt.too_short;
+      continue;
+    }
+    if (st == MsckfTrackStatus::kTriangulationFailed) {
+      ++cnt.triangulation_failed;
+      ++cnt.triangulation[static_cast<int>(ts)];
+      continue;
+    }
+    if (st == MsckfTrackStatus::kProjectionFailed) {
+      ++cnt.projection_failed;
+      continue;
+    }
+    // Left null-space projection removes dp_f (Mourikis & Roumeliotis 2007 eq. 23-24).
+    NullspaceProjectInPlace(&sys.H_f, &sys.H_x, &sys.r);
+    if (options_.enable_gating) {
+      std::vector<const Variable*> vars;
+      for (int64_t t : sys.clone_keys) vars.push_back(state->clone(t));
+      if (sys.with_extrinsics) vars.push_back(&state->extrinsics());
+      const Eigen::MatrixXd P = state->Covariance(vars);
+      Eigen::MatrixXd S = sys.H_x * P * sys.H_x.transpose();
+      S.diagonal().array() += sigma2;
+      Eigen::LDLT<Eigen::MatrixXd> ldlt(S);
+      const double gamma = sys.r.dot(ldlt.solve(sys.r));
+      if (!(gamma <= GateThreshold(static_cast<int>(sys.r.size())))) {
+        ++cnt.gated;
+        continue;
+      }
+    }
+    ++cnt.tracks_used;
+    cnt.observations_used += static_cast<int64_t>(sys.clone_keys.size());
+    accepted.push_back({sys.clone_keys, sys.with_extrinsics, sys.H_x, sys.r});
+  }
+  if (accepted.empty()) {
+    total_.Add(cnt);
+    return result;
+  }
+
+  // Stack over the union of the clones used (by stamp) and the extrinsics.
+  std::map<int64_t, int> clone_col;
+  bool with_ex = false;
+  int rows = 0;
+  for (const Accepted& a : accepted) {
+    for (int64_t t : a.keys) clone_col.emplace(t, 0);
+    with_ex = with_ex || a.with_ex;
+    rows += static_cast<int>(a.r.size());
+  }
+  std::vector<Variable*> vars;
+  int cols = 0;
+  for (auto& [t, col] : clone_col) {
+    col = cols;
+    cols += 6;
+    vars.push_back(state->clone(t));
+  }
+  const int ex_col = cols;
+  if (with_ex) {
+    vars.push_back(&state->extrinsics());
+    cols += 6;
+  }
+  Eigen::MatrixXd H = Eigen::MatrixXd::Zero(rows, cols);
+  Eigen::VectorXd r(rows);
+  int row = 0;
+  for (const Accepted& a : accepted) {
+    const int n = static_cast<int>(a.r.size());
+    for (size_t k = 0; k < a.keys.size(); ++k) {
+      H.block(row, clone_col.at(a.keys[k]), n, 6) = a.H.middleCols(6 * k, 6);
+    }
+    if (a.with_ex) H.block(row, ex_col, n, 6) = a.H.middleCols(6 * a.keys.size(), 6);
+    r.segment(row, n) = a.r;
+    row += n;
+  }
+  cnt.rows_before_compression = rows;
+  // QR compression (Mourikis & Roumeliotis 2007 eq. 26-28); R stays σ² I.
+  CompressMeasurementInPlace(&H, &r);
+  cnt.rows_after_compression = r.size();
+  const Eigen::MatrixXd R = sigma2 * Eigen::MatrixXd::Identity(r.size(), r.size());
+  UpdateInfo info;
+  try {
+    info = StateHelper::EkfUpdate(state, vars, H, r, R, options_.check_covariance_pd);
+  } catch (const FilterError&) {
+    total_.Add(cnt);  // the tracks were examined; the state is unchanged
+    throw;
+  }
+  cnt.updates = 1;
+  result.updated = true;
+  result.rows = info.rows;
+  result.chi2 = info.chi2;
+  total_.Add(cnt);
+  return result;
+}
+
+}  // namespace tdvio
