@@ -1,0 +1,106 @@
+// AprilTag detection with libapriltag 3 (tag36h11), corners in OpenCV/Kalibr pixel
+// convention and refined to sub-pixel accuracy on the original image. Notes on the pixel
+// convention, the border width and the AprilGrid: docs/math/frontend.md.
+//
+// Pixel convention: OpenCV and Kalibr put pixel centres at integer coordinates (pixel
+// (0,0) covers [-0.5, 0.5]^2); libapriltag puts them at +0.5 (pixel (0,0) covers
+// [0, 1]^2). Corners returned here are in the OpenCV convention: libapriltag's minus 0.5
+// (tested against a synthetic tag rendered with known corners).
+#pragma once
+
+#include <array>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+#include <opencv2/core.hpp>
+
+namespace tdvio {
+
+struct AprilTagDetectorOptions {
+  /// Width of the black border in code bits: 1 for standard AprilTag 3 tags, 2 for tags
+  /// printed by Kalibr (kalibr_create_target_pdf, blackTagBorder = 2).
+  int black_border_bits = 1;
+  /// libapriltag parameters (see apriltag.h).
+  double quad_decimate = 1.0;
+  double quad_sigma = 0.0;
+  bool refine_edges = true;
+  double decode_sharpening = 0.25;
+  int nthreads = 1;
+  /// Bit errors corrected when decoding (0..3); tag36h11 has minimum distance 11.
+  int max_hamming = 1;
+  /// Detections whose decision margin is below this are dropped.
+  double min_decision_margin = 20.0;
+  /// Refine each corner with cv::cornerSubPix on the original image. The half window is
+  /// subpix_window_bits * (border width in pixels), clamped to [2, 15] px. Off by default:
+  /// on the L-shaped corners of an isolated tag cornerSubPix is biased by 0.1-0.3 px and
+  /// libapriltag's edge fit is better; on AprilGrid corners (X-junctions with the grid
+  /// squares) it is unbiased, and the grid detector turns it on.
+  bool subpix_refine = false;
+  double subpix_window_bits = 0.7;
+  /// A refinement that moves a corner further than this (in code bits) is rejected and
+  /// the libapriltag corner is kept.
+  double subpix_max_shift_bits = 0.6;
+
+  /// "" when valid, else the reason.
+  std::string validate() const;
+};
+
+/// One detected tag. Corners are libapriltag's order: corner k of the tag as printed is
+/// k = 0 bottom-left, 1 bottom-right, 2 top-right, 3 top-left (counter-clockwise seen
+/// on the printed tag, its code upright), the order of Kalibr's AprilGrid corners.
+struct TagDetection {
+  int tag_id = -1;
+  int hamming = 0;
+  double decision_margin = 0;
+  std::array<Eigen::Vector2d, 4> corners_px;  ///< OpenCV convention, refined if enabled
+  std::array<bool, 4> corner_refined = {false, false, false, false};
+  /// Tag coordinates ([-1,1]^2 at the outer black corners, y down on the printed tag) to
+  /// pixels (OpenCV convention), from libapriltag's homography.
+  Eigen::Matrix3d H_img_tag = Eigen::Matrix3d::Identity();
+};
+
+/// Wrapper of one libapriltag detector with the tag36h11 family (owned, freed in the
+/// destructor). Not thread-safe: use one instance per thread.
+class AprilTagDetector {
+ public:
+  /// Throws InputError when options.validate() fails.
+  explicit AprilTagDetector(const AprilTagDetectorOptions& options = {});
+  ~AprilTagDetector();
+  AprilTagDetector(const AprilTagDetector&) = delete;
+  AprilTagDetector& operator=(const AprilTagDetector&) = delete;
+  AprilTagDetector(AprilTagDetector&&) noexcept;
+  AprilTagDetector& operator=(AprilTagDetector&&) noexcept;
+
+  const AprilTagDetectorOptions& options() const;
+
+  /// Detects tags in `detect_image` (8-bit, 1 channel) and refines their corners on
+  /// `refine_image` (same size; pass the same image normally). Detections are sorted by
+  /// tag id; for a repeated id the one with the largest decision margin is kept.
+  /// Throws InputError for an empty or non-CV_8UC1 image or mismatched sizes.
+  std::vector<TagDetection> Detect(const cv::Mat& detect_image,
+                                   const cv::Mat& refine_image) const;
+  std::vector<TagDetection> Detect(const cv::Mat& gray) const { return Detect(gray, gray); }
+
+  /// Corner refinement alone (used after detection on a pre-processed image): refines
+  /// det->corners_px on `gray` as configured.
+  void RefineCorners(const cv::Mat& gray, TagDetection* det) const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+/// Renders tag `tag_id` of tag36h11 with the given black border (1 or 2 bits) into an
+/// image of `size`, mapping tag coordinates ([-1,1]^2 at the outer black corners, y down)
+/// to pixels (OpenCV convention) by H_img_tag, with `supersample`^2 samples per pixel.
+/// White = 255 (also the quiet zone), black = 0, outside the tag: `background`. With
+/// corner_square_ratio > 0, black squares of side corner_square_ratio * tag side touch the
+/// four corners diagonally, as on a Kalibr AprilGrid (drawn over the quiet zone). Used as the
+/// synthetic oracle of the detector's corner convention. Throws InputError for a bad id.
+cv::Mat RenderTag36h11(int tag_id, int black_border_bits, const Eigen::Matrix3d& H_img_tag,
+                       const cv::Size& size, int supersample = 8, uint8_t background = 255,
+                       double corner_square_ratio = 0.0);
+
+}  // namespace tdvio

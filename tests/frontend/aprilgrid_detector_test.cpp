@@ -1,0 +1,174 @@
+// AprilGridDetector: synthetic Kalibr-style tags (2-bit border, squares touching the
+// corners) and the three real EuRoC AprilGrid photos.
+#include "tdvio/frontend/aprilgrid_detector.h"
+
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <map>
+#include <sstream>
+
+#include <Eigen/Geometry>
+#include <gtest/gtest.h>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "tdvio/core/error.h"
+
+namespace tdvio {
+namespace {
+
+namespace fs = std::filesystem;
+const std::string kData = TDVIO_SHARED_DATA_DIR;
+
+AprilGridTarget EurocGrid() {
+  AprilGridTarget g;
+  g.tag_rows = 6;
+  g.tag_cols = 6;
+  g.tag_size_m = 0.088;
+  g.tag_spacing_ratio = 0.3;
+  return g;
+}
+
+// Board position of corner k of tag t (the layout documented in tdvio/io/kalibr.h).
+Eigen::Vector2d BoardCorner(const AprilGridTarget& g, int tag, int k) {
+  const double pitch = g.tag_size_m * (1.0 + g.tag_spacing_ratio);
+  const Eigen::Vector2d o((tag % g.tag_cols) * pitch, (tag / g.tag_cols) * pitch);
+  const double s = g.tag_size_m;
+  const Eigen::Vector2d d[4] = {{0, 0}, {s, 0}, {s, s}, {0, s}};
+  return o + d[k];
+}
+
+TEST(AprilGridDetector, BoardLayoutMatchesLandmarksCsv) {
+  const fs::path csv = fs::path(kData) / "euroc_imu_april" / "landmarks.csv";
+  if (!fs::exists(csv)) GTEST_SKIP() << "shared data absent: " << csv;
+  std::ifstream in(csv);
+  std::string line;
+  int n = 0;
+  while (std::getline(in, line)) {
+    if (line.empty() || line[0] == '#') continue;
+    for (char& c : line) {
+      if (c == ',') c = ' ';
+    }
+    std::istringstream ss(line);
+    int id;
+    double x, y, z;
+    ss >> id >> x >> y >> z;
+    ASSERT_FALSE(ss.fail()) << line;
+    const Eigen::Vector2d p = BoardCorner(EurocGrid(), id / 4, id % 4);
+    EXPECT_NEAR(p.x(), x, 1e-9) << id;
+    EXPECT_NEAR(p.y(), y, 1e-9) << id;
+    EXPECT_EQ(z, 0.0);
+    ++n;
+  }
+  EXPECT_EQ(n, 144);
+}
+
+TEST(AprilGridDetector, RejectsBadGridAndOptions) {
+  AprilGridTarget g = EurocGrid();
+  g.tag_rows = 0;
+  EXPECT_THROW(AprilGridDetector{g}, InputError);
+  g = EurocGrid();
+  g.tag_family = "tag16h5";
+  EXPECT_THROW(AprilGridDetector{g}, InputError);
+  AprilGridDetectorOptions o;
+  EXPECT_EQ(o.validate(), "");
+  o.square_margin_ratio = -1;
+  EXPECT_NE(o.validate(), "");
+  EXPECT_THROW((AprilGridDetector{EurocGrid(), o}), InputError);
+  AprilGridDetector det(EurocGrid());
+  EXPECT_THROW(det.Detect(cv::Mat()), InputError);
+}
+
+// A Kalibr tag with its four grid squares, rendered with known corners: the corners,
+// refined at the X-junctions, are within 0.1 px of the rendered ones. (A lone tag whose
+// squares touch it is often not found by libapriltag, which is the problem the grid detector's
+// square painting solves once a first tag is found; here the tag is detected on the same
+// rendering without squares and refined on the one with squares.)
+TEST(AprilGridDetector, SyntheticGridTagCornersWithinTenthPixel) {
+  AprilTagDetector det(AprilGridDetectorOptions().tag);
+  for (int trial = 0; trial < 4; ++trial) {
+    const double ang = 0.2 + 0.7 * trial;
+    const Eigen::Vector2d centre(160.4 + trial, 120.3 - trial);
+    std::array<Eigen::Vector2d, 4> c;
+    const double tx[4] = {-1, 1, 1, -1}, ty[4] = {1, 1, -1, -1};
+    std::vector<cv::Point2f> src, dst;
+    for (int k = 0; k < 4; ++k) {
+      const Eigen::Vector2d p(tx[k] * 50 + 3 * trial * (k == 2), ty[k] * 50 - 2.0 * (k == 0));
+      c[k] = centre + Eigen::Rotation2D<double>(ang) * p;
+      src.emplace_back(static_cast<float>(tx[k]), static_cast<float>(ty[k]));
+      dst.emplace_back(static_cast<float>(c[k].x()), static_cast<float>(c[k].y()));
+    }
+    const cv::Mat Hcv = cv::getPerspectiveTransform(src, dst);
+    Eigen::Matrix3d H;
+    for (int r = 0; r < 3; ++r)
+      for (int k = 0; k < 3; ++k) H(r, k) = Hcv.at<double>(r, k);
+    const int tag_id = 7 + trial;
+    const cv::Mat with_squares = RenderTag36h11(tag_id, 2, H, {320, 240}, 8, 255, 0.3);
+    const cv::Mat plain = RenderTag36h11(tag_id, 2, H, {320, 240}, 8, 255, 0.0);
+    const auto tags = det.Detect(plain, with_squares);
+    ASSERT_EQ(tags.size(), 1u) << "trial " << trial;
+    EXPECT_EQ(tags[0].tag_id, tag_id);
+    for (int k = 0; k < 4; ++k) {
+      EXPECT_TRUE(tags[0].corner_refined[k]);
+      EXPECT_LT((tags[0].corners_px[k] - c[k]).norm(), 0.1) << "trial " << trial << " k " << k;
+    }
+  }
+}
+
+// EuRoC's cam0 intrinsics (mav0/cam0/sensor.yaml of V1_01 and of the calibration run).
+const cv::Matx33d kEurocK(458.654, 0, 367.215, 0, 457.296, 248.375, 0, 0, 1);
+const std::vector<double> kEurocD = {-0.28340811, 0.07395907, 0.00019359, 1.76187114e-05};
+
+// The three real EuRoC frames: >= 29 of 36 tags each; the corners (id = 4 * tag + k),
+// undistorted, fit one board homography to within 1 px, which fails for a wrong corner
+// order or tag id mapping.
+TEST(AprilGridDetector, EurocPhotosFindAtLeast29TagsWithConsistentCorners) {
+  const fs::path dir = fs::path(kData) / "apriltag_images" / "euroc_aprilgrid";
+  if (!fs::exists(dir)) GTEST_SKIP() << "shared data absent: " << dir;
+  AprilGridDetector det(EurocGrid());
+  int files = 0;
+  for (const auto& entry : fs::directory_iterator(dir)) {
+    if (entry.path().extension() != ".png") continue;
+    ++files;
+    const cv::Mat img = cv::imread(entry.path().string(), cv::IMREAD_GRAYSCALE);
+    ASSERT_FALSE(img.empty());
+    const AprilGridDetection out = det.Detect(img);
+    std::cout << entry.path().filename().string() << ": " << out.tags.size() << " / 36 tags, "
+              << out.passes << " passes\n";
+    EXPECT_GE(out.tags.size(), 29u) << entry.path();
+    int refined = 0;
+    for (const auto& t : out.tags)
+      for (bool r : t.corner_refined) refined += r;
+    EXPECT_GE(refined, static_cast<int>(out.corners.size()) * 9 / 10);
+    // cam1 has other intrinsics; its distortion is similar but not the same, so the
+    // homography check uses cam0's model only on cam0-like images with a looser bound.
+    const bool cam1 = entry.path().filename().string().rfind("cam1", 0) == 0;
+    std::vector<cv::Point2f> px, board;
+    for (const auto& f : out.corners) {
+      px.emplace_back(static_cast<float>(f.uv_px.x()), static_cast<float>(f.uv_px.y()));
+      const Eigen::Vector2d b = BoardCorner(EurocGrid(), static_cast<int>(f.feature_id / 4),
+                                            static_cast<int>(f.feature_id % 4));
+      board.emplace_back(static_cast<float>(b.x()), static_cast<float>(b.y()));
+    }
+    std::vector<cv::Point2f> und;
+    cv::undistortPoints(px, und, kEurocK, kEurocD, cv::noArray(), kEurocK);
+    const cv::Mat H = cv::findHomography(board, und, 0);
+    ASSERT_FALSE(H.empty());
+    std::vector<cv::Point2f> proj;
+    cv::perspectiveTransform(board, proj, H);
+    std::vector<double> err;
+    for (size_t i = 0; i < und.size(); ++i) err.push_back(cv::norm(proj[i] - und[i]));
+    std::sort(err.begin(), err.end());
+    const double median = err[err.size() / 2], worst = err.back();
+    std::cout << "  board homography residual: median " << median << " px, max " << worst
+              << " px\n";
+    EXPECT_LT(median, cam1 ? 1.5 : 0.5);
+    EXPECT_LT(worst, cam1 ? 4.0 : 2.0);
+  }
+  EXPECT_EQ(files, 3);
+}
+
+}  // namespace
+}  // namespace tdvio
