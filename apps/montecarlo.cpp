@@ -1,0 +1,87 @@
+// tdvio_montecarlo: simulates and estimates N trials of a named scenario and prints RMSE
+// and NEES beside the paper's table; writes the same as JSON. Thin: library calls only.
+#include <fstream>
+#include <iostream>
+
+#include "tdvio/core/cli_args.h"
+#include "tdvio/core/error.h"
+#include "tdvio/eval/monte_carlo.h"
+
+namespace {
+
+constexpr double kDegToRad = 3.14159265358979323846 / 180.0;
+
+int Run(int argc, char** argv) {
+  tdvio::CliArgs args("tdvio_montecarlo");
+  args.Option("scenario", "lm-map | lm-room | lm-loop | lm-drift | ks-board1..3 | qs-vio", "", true)
+      .Option("mode", "map | msckf | slam (default: the scenario's)", "")
+      .Option("trials", "number of trials", "50")
+      .Option("seed", "seed of trial 0 (trial i uses a seed derived from it)", "1")
+      .Option("threads", "worker threads (joined)", "1")
+      .Option("out", "JSON output file", "")
+      .Option("config", "estimator options yaml (overrides the protocol defaults)", "")
+      .Option("td-ms", "fixed true td of every trial [ms] (else drawn per trial)", "")
+      .Option("td-sigma-ms", "sigma of the per-trial true td [ms]", "")
+      .Option("ext-rot-deg", "sigma of the initial extrinsic rotation error per axis [deg]", "")
+      .Option("ext-trans-m", "sigma of the initial extrinsic translation error per axis [m]", "")
+      .Option("estimate-td", "1 | 0 (0: td held at its initial value 0)", "1")
+      .Option("estimate-extrinsics", "1 | 0 (0: extrinsics held at their initial guess)", "1")
+      .Option("duration-s", "override the scenario duration [s]", "");
+  const std::string why = args.Parse(argc, argv);
+  if (args.help_requested()) {
+    std::cout << args.Usage();
+    return 0;
+  }
+  if (!why.empty()) {
+    std::cerr << "tdvio_montecarlo: " << why << "\n" << args.Usage();
+    return 2;
+  }
+  tdvio::MonteCarloOptions o = tdvio::MonteCarloDefaults(args.Get("scenario"));
+  if (!args.Get("config").empty()) {
+    const tdvio::InitOptions init = o.estimator.init;
+    o.estimator = tdvio::LoadEstimatorOptions(args.Get("config"));
+    o.estimator.init.mode = init.mode;
+  }
+  if (!args.Get("mode").empty() && !tdvio::ParseFilterMode(args.Get("mode"), &o.estimator.mode)) {
+    throw tdvio::InputError("--mode: expected map, msckf or slam, got '" + args.Get("mode") + "'");
+  }
+  o.trials = static_cast<int>(args.GetInt("trials"));
+  o.seed = static_cast<uint64_t>(args.GetInt("seed"));
+  o.threads = static_cast<int>(args.GetInt("threads"));
+  if (args.Has("td-ms")) {
+    o.fixed_td = true;
+    o.fixed_td_s = args.GetDouble("td-ms") * 1e-3;
+  }
+  if (args.Has("td-sigma-ms")) o.td_sigma_s = args.GetDouble("td-sigma-ms") * 1e-3;
+  if (args.Has("ext-rot-deg")) o.extrinsic_rotation_sigma_rad = args.GetDouble("ext-rot-deg") * kDegToRad;
+  if (args.Has("ext-trans-m")) o.extrinsic_translation_sigma_m = args.GetDouble("ext-trans-m");
+  if (args.Has("duration-s")) o.sim.duration_s = args.GetDouble("duration-s");
+  o.estimator.estimate_td = args.GetInt("estimate-td") != 0;
+  o.estimator.estimate_extrinsics = args.GetInt("estimate-extrinsics") != 0;
+  const std::string v = o.validate();
+  if (!v.empty()) throw tdvio::InputError("Monte Carlo options: " + v);
+
+  const tdvio::MonteCarloSummary s = tdvio::RunMonteCarlo(o);
+  tdvio::PrintMonteCarloTable(s, std::cout);
+  if (!args.Get("out").empty()) {
+    std::ofstream f(args.Get("out"));
+    if (!f) throw tdvio::InputError(args.Get("out") + ": cannot open for writing");
+    tdvio::WriteMonteCarloJson(s, f);
+    std::cout << "wrote " << args.Get("out") << "\n";
+  }
+  return s.trials_ok == o.trials ? 0 : 4;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  try {
+    return Run(argc, argv);
+  } catch (const tdvio::InputError& e) {
+    std::cerr << "tdvio_montecarlo: input error: " << e.what() << "\n";
+    return 2;
+  } catch (const std::exception& e) {
+    std::cerr << "tdvio_montecarlo: error: " << e.what() << "\n";
+    return 1;
+  }
+}

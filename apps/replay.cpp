@@ -1,0 +1,150 @@
+// tdvio_replay: runs the filter over an EuRoC-layout dataset in timestamp order
+// (deterministic, single thread) and writes trajectory, td, calibration and a summary.
+// A thin program: everything it does is a library call.
+#include <cstdlib>
+#include <iostream>
+#include <string>
+
+#include "tdvio/core/cli_args.h"
+#include "tdvio/core/error.h"
+#include "tdvio/filter/estimator.h"
+#include "tdvio/io/dataset.h"
+#include "tdvio/io/kalibr.h"
+#include "tdvio/io/run_output.h"
+#include "tdvio/pipeline/progress.h"
+#include "tdvio/pipeline/replay.h"
+
+namespace {
+
+int Run(int argc, char** argv) {
+  tdvio::CliArgs args("tdvio_replay");
+  args.Option("dataset", "EuRoC-layout dataset folder", "", true)
+      .Option("camchain", "Kalibr camchain-imucam yaml: intrinsics and the initial T_cam_imu, "
+                          "timeshift_cam_imu", "", true)
+      .Option("imu", "Kalibr imu yaml (noise densities)", "", true)
+      .Option("config", "estimator options yaml (priors, gating, td model)", "")
+      .Option("mode", "map | msckf | slam", "map")
+      .Option("landmark-frame", "map landmarks in: board | world", "board")
+      .Option("init", "static | groundtruth", "static")
+      .Option("out", "output folder", "out/replay")
+      .Option("td-shift-ms", "add this shift to every camera timestamp (injection test)", "0")
+      .Option("end-s", "stop after this many seconds of data (0: all)", "0")
+      .Flag("plots", "write PNG plots with tools/plot_run.py (Debian python3-matplotlib)")
+      .Flag("quiet", "no progress output");
+  const std::string why = args.Parse(argc, argv);
+  if (args.help_requested()) {
+    std::cout << args.Usage();
+    return 0;
+  }
+  if (!why.empty()) {
+    std::cerr << "tdvio_replay: " << why << "\n" << args.Usage();
+    return 2;
+  }
+
+  tdvio::EstimatorOptions options;
+  if (!args.Get("config").empty()) options = tdvio::LoadEstimatorOptions(args.Get("config"));
+  if (!tdvio::ParseFilterMode(args.Get("mode"), &options.mode)) {
+    throw tdvio::InputError("--mode: expected map, msckf or slam, got '" + args.Get("mode") + "'");
+  }
+  if (!tdvio::ParseInitMode(args.Get("init"), &options.init.mode)) {
+    throw tdvio::InputError("--init: expected static or groundtruth, got '" + args.Get("init") + "'");
+  }
+  const std::string lf = args.Get("landmark-frame");
+  if (lf != "board" && lf != "world") {
+    throw tdvio::InputError("--landmark-frame: expected board or world, got '" + lf + "'");
+  }
+  const std::string why_opts = options.validate();
+  if (!why_opts.empty()) throw tdvio::InputError("estimator options: " + why_opts);
+
+  bool has_T = false;
+  const tdvio::CameraImuCalibration calib =
+      tdvio::LoadKalibrCamchain(args.Get("camchain"), "cam0", &has_T);
+  if (!has_T) {
+    throw tdvio::InputError(args.Get("camchain") +
+                            ": key 'cam0/T_cam_imu': an initial guess of T_cam_imu is needed");
+  }
+  const tdvio::ImuNoise noise = tdvio::LoadKalibrImu(args.Get("imu"));
+
+  std::cout << "# tdvio_replay effective configuration\n";
+  options.Print(std::cout);
+  std::cout << "# dataset: " << args.Get("dataset") << "\n";
+
+  tdvio::Dataset dataset = tdvio::ReadDataset(args.Get("dataset"));
+  std::cout << "read " << dataset.imu.size() << " IMU samples, " << dataset.frames.size()
+            << " frames, " << dataset.landmarks.size() << " landmarks, "
+            << dataset.groundtruth.size() << " ground-truth samples\n";
+  for (const std::string& m : dataset.report.messages) std::cerr << "warning: " << m << "\n";
+  if (dataset.report.messages_dropped > 0) {
+    std::cerr << "warning: " << dataset.report.messages_dropped << " more skipped lines\n";
+  }
+  const double shift_s = args.GetDouble("td-shift-ms") * 1e-3;
+  if (shift_s != 0.0) {
+    tdvio::ShiftCameraStamps(&dataset, shift_s);
+    std::cout << "injected a shift of " << shift_s * 1e3 << " ms into every camera stamp\n";
+  }
+
+  tdvio::Estimator estimator(options, calib, noise);
+  if (options.mode == tdvio::FilterMode::kMap) {
+    if (dataset.landmarks.empty()) {
+      throw tdvio::InputError(args.Get("dataset") + "/landmarks.csv: map mode needs landmarks");
+    }
+    estimator.SetMapLandmarks(dataset.landmarks, lf == "board" ? tdvio::LandmarkFrame::kBoard
+                                                               : tdvio::LandmarkFrame::kWorld);
+  }
+  if (options.init.mode == tdvio::InitMode::kGroundTruth) {
+    tdvio::GroundTruthSample gt0;
+    if (dataset.frames.empty() ||
+        !tdvio::InterpolateGroundTruth(dataset.groundtruth,
+                                       dataset.frames.front().t_ns + tdvio::SecondsToNs(calib.td_s),
+                                       &gt0)) {
+      throw tdvio::InputError(args.Get("dataset") +
+                              ": --init groundtruth needs ground truth at the first frame");
+    }
+    estimator.SetGroundTruthInit(gt0);
+  }
+
+  tdvio::ReplayOptions ro;
+  if (args.GetDouble("end-s") > 0 && !dataset.imu.empty()) {
+    ro.end_t_ns = dataset.imu.front().t_ns + tdvio::SecondsToNs(args.GetDouble("end-s"));
+  }
+  const double span_s = dataset.imu.empty()
+                            ? 0.0
+                            : tdvio::DtSeconds(dataset.imu.back().t_ns, dataset.imu.front().t_ns);
+  tdvio::ProgressReporter progress(&std::cerr, static_cast<int64_t>(dataset.frames.size()), span_s,
+                                   tdvio::ProgressReporter::IsTerminal(2));
+  if (!args.FlagSet("quiet")) {
+    ro.on_progress = [&](int64_t done, int64_t) { progress.Update(done); };
+  }
+  const tdvio::ReplayResult result = tdvio::RunReplay(dataset, &estimator, ro);
+  if (!args.FlagSet("quiet")) progress.Finish();
+
+  tdvio::RunInfo info{args.Get("dataset"), args.Get("camchain"), args.Get("imu"),
+                      args.Get("config"), args.Get("mode"), lf, args.Get("init"), shift_s};
+  tdvio::WriteRunOutputs(args.Get("out"), info, dataset, calib, result);
+  tdvio::PrintRunSummary(std::cout, dataset, result);
+  std::cout << "outputs: " << args.Get("out") << "\n";
+
+  if (args.FlagSet("plots")) {
+    std::string cmd = "/usr/bin/python3 " + std::string(TDVIO_TOOLS_DIR) + "/plot_run.py '" +
+                      args.Get("out") + "'";
+    if (!dataset.groundtruth.empty()) {
+      cmd += " --groundtruth '" + args.Get("dataset") + "/mav0/state_groundtruth_estimate0/data.csv'";
+    }
+    if (std::system(cmd.c_str()) != 0) std::cerr << "warning: plotting failed: " << cmd << "\n";
+  }
+  return result.stopped ? 3 : 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  try {
+    return Run(argc, argv);
+  } catch (const tdvio::InputError& e) {
+    std::cerr << "tdvio_replay: input error: " << e.what() << "\n";
+    return 2;
+  } catch (const std::exception& e) {
+    std::cerr << "tdvio_replay: error: " << e.what() << "\n";
+    return 1;
+  }
+}

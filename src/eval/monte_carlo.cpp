@@ -1,0 +1,338 @@
+#include "tdvio/eval/monte_carlo.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <iomanip>
+#include <mutex>
+#include <sstream>
+#include <thread>
+
+#include "tdvio/core/error.h"
+#include "tdvio/core/time.h"
+#include "tdvio/filter/estimator.h"
+#include "tdvio/io/json_writer.h"
+#include "tdvio/math/so3.h"
+#include "tdvio/pipeline/replay.h"
+#include "tdvio/sim/random.h"
+#include "tdvio/sim/scenarios.h"
+#include "tdvio/sim/simulator.h"
+
+namespace tdvio {
+
+namespace {
+
+constexpr double kRadToDeg = 180.0 / 3.14159265358979323846;
+constexpr double kDegToRad = 1.0 / kRadToDeg;
+// Our own stream of the simulator's seeded generator for the initial-guess perturbations.
+constexpr auto kPerturbationStream = static_cast<sim::RngStream>(100);
+
+double NeesOf(const Eigen::VectorXd& e, const Eigen::MatrixXd& P) {
+  Eigen::LDLT<Eigen::MatrixXd> ldlt(P);
+  if (ldlt.info() != Eigen::Success || !ldlt.isPositive()) return std::nan("");
+  return e.dot(ldlt.solve(e));
+}
+
+size_t FrameIndex(const std::vector<CameraFrame>& frames, int64_t t_cam_ns) {
+  auto it = std::lower_bound(frames.begin(), frames.end(), t_cam_ns,
+                             [](const CameraFrame& f, int64_t t) { return f.t_ns < t; });
+  return static_cast<size_t>(it - frames.begin());
+}
+
+}  // namespace
+
+std::string MonteCarloOptions::validate() const {
+  if (trials < 1) return "trials must be >= 1";
+  if (threads < 1) return "threads must be >= 1";
+  if (!(td_sigma_s >= 0) || !(extrinsic_rotation_sigma_rad >= 0) ||
+      !(extrinsic_translation_sigma_m >= 0)) {
+    return "perturbation sigmas must be >= 0";
+  }
+  std::string why = sim.validate();
+  if (!why.empty()) return "simulation: " + why;
+  why = estimator.validate();
+  if (!why.empty()) return "estimator: " + why;
+  return "";
+}
+
+MonteCarloOptions MonteCarloDefaults(const std::string& scenario) {
+  MonteCarloOptions o;
+  o.scenario = scenario;
+  o.sim = sim::ScenarioConfig(scenario);  // throws for an unknown name
+  o.estimator.init.mode = InitMode::kGroundTruth;
+  if (scenario == "lm-drift") {
+    // sec. 7.2.4: td follows its own (linear) model; the filter models it as a random walk.
+    o.td_sigma_s = 0.0;
+    o.estimator.td_model = TdModel::kRandomWalk;
+    o.estimator.td_random_walk_sigma = 1e-3;
+    o.estimator.prior_td_sigma_s = 0.050;
+  } else if (scenario == "qs-vio") {
+    o.fixed_td = true;
+    o.fixed_td_s = 0.015;
+    o.estimator.mode = FilterMode::kMsckf;
+    o.extrinsic_rotation_sigma_rad = 1.0 * kDegToRad;
+    o.extrinsic_translation_sigma_m = 0.02;
+    o.estimator.prior_td_sigma_s = 0.050;
+  } else {
+    o.estimator.prior_td_sigma_s = o.td_sigma_s;
+  }
+  return o;
+}
+
+TrialResult RunMonteCarloTrial(const MonteCarloOptions& options, int index) {
+  TrialResult out;
+  out.index = index;
+  const auto start = std::chrono::steady_clock::now();
+  const uint64_t trial_seed = sim::SplitMix64(options.seed * 0x9E3779B97F4A7C15ULL + index);
+  sim::SimRng rng(trial_seed, kPerturbationStream);
+
+  sim::SimulationConfig cfg = options.sim;
+  if (cfg.time_offset.model == sim::TimeOffsetConfig::Model::kConstant) {
+    cfg.time_offset.td0_s =
+        options.fixed_td ? options.fixed_td_s : options.td_mean_s + options.td_sigma_s * rng.Normal();
+  }
+  sim::SimulatedRun run;
+  try {
+    run = sim::Simulate(cfg, trial_seed);
+  } catch (const std::exception& e) {
+    out.failure = std::string("simulation failed: ") + e.what();
+    return out;
+  }
+  const Dataset& ds = run.dataset;
+  if (ds.frames.empty() || ds.groundtruth.empty()) {
+    out.failure = "simulation produced no frames or no ground truth";
+    return out;
+  }
+
+  // The initial guess: truth perturbed; the priors match the perturbation.
+  CameraImuCalibration guess = run.truth.calib;
+  const Eigen::Vector3d dphi = options.extrinsic_rotation_sigma_rad * rng.Normal3();
+  const Eigen::Vector3d dp = options.extrinsic_translation_sigma_m * rng.Normal3();
+  guess.q_C_I = (so3::ExpQuat(dphi) * run.truth.calib.q_C_I).normalized();
+  guess.p_C_I = run.truth.calib.p_C_I + dp;
+  guess.td_s = 0.0;
+
+  EstimatorOptions eo = options.estimator;
+  eo.pixel_sigma_px = std::max(cfg.camera.pixel_noise_px, 1e-3);
+  if (options.extrinsic_rotation_sigma_rad > 0) {
+    eo.prior_extrinsic_rotation_sigma_rad = options.extrinsic_rotation_sigma_rad;
+  }
+  if (options.extrinsic_translation_sigma_m > 0) {
+    eo.prior_extrinsic_translation_sigma_m = options.extrinsic_translation_sigma_m;
+  }
+  if (cfg.camera.timestamp_jitter_s > 0) eo.timestamp_jitter_sigma_s = cfg.camera.timestamp_jitter_s;
+  eo.init.mode = InitMode::kGroundTruth;
+
+  try {
+    Estimator est(eo, guess, run.truth.noise);
+    const bool board = run.truth.landmark_frame == "board";
+    if (eo.mode == FilterMode::kMap) {
+      est.SetMapLandmarks(ds.landmarks, board ? LandmarkFrame::kBoard : LandmarkFrame::kWorld);
+    }
+    GroundTruthSample gt0;
+    if (!InterpolateGroundTruth(ds.groundtruth, ds.frames.front().t_ns + SecondsToNs(guess.td_s),
+                                &gt0)) {
+      gt0 = ds.groundtruth.front();
+    }
+    est.SetGroundTruthInit(gt0, run.truth.T_G_B.linear());
+
+    const int64_t t_mid_ns =
+        ds.frames.front().t_ns + (ds.frames.back().t_ns - ds.frames.front().t_ns) / 2;
+    ReplayOptions ro;
+    ro.on_processed = [&](const FrameResult& fr, const Estimator& e) {
+      const EstimateSnapshot s = e.estimate();
+      const size_t k = FrameIndex(ds.frames, fr.t_cam_ns);
+      if (k >= run.truth.frame_td_s.size()) return;
+      CameraImuCalibration truth_calib = run.truth.calib;
+      truth_calib.td_s = run.truth.frame_td_s[k];
+      GroundTruthSample gt;
+      if (!InterpolateGroundTruth(ds.groundtruth, s.t_ns, &gt)) return;
+      const EstimationError err = e.ErrorAgainst(gt, truth_calib);
+      out.true_td_s = truth_calib.td_s;
+      out.final_td_error_s = -err.td_s;  // err = truth - estimate
+      out.final_td_sigma_s = std::sqrt(std::max(err.P_td, 0.0));
+      if (fr.t_cam_ns < t_mid_ns) return;
+      ++out.samples;
+      out.sq_td_s2 += err.td_s * err.td_s;
+      out.sq_q_rad2 += err.imu.segment<3>(0).squaredNorm();
+      out.sq_p_m2 += err.imu.segment<3>(3).squaredNorm();
+      out.sq_v_mps2 += err.imu.segment<3>(6).squaredNorm();
+      out.sq_qci_rad2 += err.extrinsics.head<3>().squaredNorm();
+      out.sq_pci_m2 += err.extrinsics.tail<3>().squaredNorm();
+      out.nees_imu += NeesOf(err.imu, err.P_imu);
+      if (err.extrinsics_estimated) out.nees_ext += NeesOf(err.extrinsics, err.P_extrinsics);
+      if (err.td_estimated) out.nees_td += err.td_s * err.td_s / err.P_td;
+    };
+    const ReplayResult rr = RunReplay(ds, &est, ro);
+    out.frames_used = static_cast<int>(rr.counters.frames_used);
+    out.observations_rejected = rr.counters.observations.rejected();
+    if (rr.stopped) {
+      out.failure = "estimator stopped: " + rr.stop_reason;
+    } else if (out.samples == 0) {
+      out.failure = "no processed frame in the second half";
+    } else {
+      out.ok = true;
+    }
+  } catch (const std::exception& e) {
+    out.failure = e.what();
+  }
+  out.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return out;
+}
+
+MonteCarloSummary RunMonteCarlo(const MonteCarloOptions& options) {
+  MonteCarloSummary sum;
+  sum.options = options;
+  const auto start = std::chrono::steady_clock::now();
+  sum.trials.resize(options.trials);
+  {
+    std::mutex mu;
+    int next = 0;
+    auto worker = [&]() {
+      for (;;) {
+        int i;
+        {
+          std::lock_guard<std::mutex> lock(mu);
+          if (next >= options.trials) return;
+          i = next++;
+        }
+        sum.trials[i] = RunMonteCarloTrial(options, i);
+      }
+    };
+    std::vector<std::thread> pool;
+    for (int t = 0; t < std::min(options.threads, options.trials); ++t) pool.emplace_back(worker);
+    for (auto& th : pool) th.join();
+  }
+  double n = 0, td = 0, p = 0, q = 0, v = 0, pci = 0, qci = 0, ni = 0, ne = 0, nt = 0, ftd = 0;
+  for (const TrialResult& t : sum.trials) {
+    if (!t.ok) continue;
+    ++sum.trials_ok;
+    n += t.samples;
+    td += t.sq_td_s2; p += t.sq_p_m2; q += t.sq_q_rad2; v += t.sq_v_mps2;
+    pci += t.sq_pci_m2; qci += t.sq_qci_rad2;
+    ni += t.nees_imu; ne += t.nees_ext; nt += t.nees_td;
+    ftd += t.final_td_error_s * t.final_td_error_s;
+  }
+  if (n > 0) {
+    sum.rmse_td_ms = 1e3 * std::sqrt(td / n);
+    sum.rmse_p_I_m = std::sqrt(p / n);
+    sum.rmse_q_I_deg = kRadToDeg * std::sqrt(q / n);
+    sum.rmse_v_I_mps = std::sqrt(v / n);
+    sum.rmse_p_CI_m = std::sqrt(pci / n);
+    sum.rmse_q_CI_deg = kRadToDeg * std::sqrt(qci / n);
+    sum.nees_imu = ni / n;
+    sum.nees_extrinsics = ne / n;
+    sum.nees_td = nt / n;
+    sum.final_td_rmse_ms = 1e3 * std::sqrt(ftd / sum.trials_ok);
+  }
+  sum.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return sum;
+}
+
+namespace {
+
+struct PaperRow {
+  const char* source;
+  double td_ms, p_m, q_deg, v_mps, pci_m, qci_deg, nees_imu, nees_ext, nees_td;
+};
+
+// Li & Mourikis 2014: Table 1 (map-based) and the NEES values of sec. 7.2.1.
+bool PaperReference(const MonteCarloOptions& o, PaperRow* row) {
+  if (o.scenario == "lm-map") {
+    *row = {"Li & Mourikis 2014, Table 1", 1.519, 0.096, 0.10, 0.021, 0.088, 0.036, 15.32, 6.6,
+            0.99};
+    return true;
+  }
+  if (o.scenario == "qs-vio" && o.fixed_td) {
+    const double td_ms = o.fixed_td_s * 1e3;
+    const double nan = std::nan("");
+    double vins = nan;
+    if (std::abs(td_ms - 5) < 0.5) vins = 0.36;
+    if (std::abs(td_ms - 15) < 0.5) vins = 0.61;
+    if (std::abs(td_ms - 30) < 0.5) vins = 0.68;
+    *row = {"VINS-Mono, Qin & Shen 2018 Table I", vins, nan, nan, nan, nan, nan, nan, nan, nan};
+    return true;
+  }
+  return false;
+}
+
+std::string Cell(double v, int prec) {
+  if (!std::isfinite(v)) return "-";
+  std::ostringstream os;
+  os << std::fixed << std::setprecision(prec) << v;
+  return os.str();
+}
+
+}  // namespace
+
+void PrintMonteCarloTable(const MonteCarloSummary& s, std::ostream& os) {
+  PaperRow paper{};
+  const bool has_paper = PaperReference(s.options, &paper);
+  const double nan = std::nan("");
+  struct Line { const char* name; double ours, ref; int prec; };
+  const Line lines[] = {
+      {"RMSE td [ms]", s.rmse_td_ms, has_paper ? paper.td_ms : nan, 3},
+      {"RMSE p_G_I [m]", s.rmse_p_I_m, has_paper ? paper.p_m : nan, 3},
+      {"RMSE q_G_I [deg]", s.rmse_q_I_deg, has_paper ? paper.q_deg : nan, 3},
+      {"RMSE v_G_I [m/s]", s.rmse_v_I_mps, has_paper ? paper.v_mps : nan, 3},
+      {"RMSE p_C_I [m]", s.rmse_p_CI_m, has_paper ? paper.pci_m : nan, 4},
+      {"RMSE q_C_I [deg]", s.rmse_q_CI_deg, has_paper ? paper.qci_deg : nan, 4},
+      {"NEES IMU (15)", s.nees_imu, has_paper ? paper.nees_imu : nan, 2},
+      {"NEES T_C_I (6)", s.nees_extrinsics, has_paper ? paper.nees_ext : nan, 2},
+      {"NEES td (1)", s.nees_td, has_paper ? paper.nees_td : nan, 2},
+      {"final td RMSE [ms]", s.final_td_rmse_ms, nan, 4},
+  };
+  os << "Monte Carlo: scenario " << s.options.scenario << ", mode "
+     << FilterModeName(s.options.estimator.mode) << ", " << s.trials_ok << "/"
+     << s.options.trials << " trials ok, seed " << s.options.seed << ", " << std::fixed
+     << std::setprecision(1) << s.wall_s << " s wall\n";
+  os << "  averages over trials and the second half of each trajectory\n";
+  os << "  " << std::left << std::setw(22) << "quantity" << std::right << std::setw(12) << "tdvio"
+     << std::setw(12) << "paper" << "\n";
+  for (const Line& l : lines) {
+    os << "  " << std::left << std::setw(22) << l.name << std::right << std::setw(12)
+       << Cell(l.ours, l.prec) << std::setw(12) << Cell(l.ref, l.prec) << "\n";
+  }
+  if (has_paper) os << "  paper: " << paper.source << "\n";
+  for (const TrialResult& t : s.trials) {
+    if (!t.ok) os << "  trial " << t.index << " failed: " << t.failure << "\n";
+  }
+}
+
+void WriteMonteCarloJson(const MonteCarloSummary& s, std::ostream& os) {
+  JsonWriter w(&os);
+  w.BeginObject();
+  w.String("scenario", s.options.scenario);
+  w.String("mode", FilterModeName(s.options.estimator.mode));
+  w.Integer("trials", s.options.trials);
+  w.Integer("trials_ok", s.trials_ok);
+  w.Integer("seed", static_cast<long long>(s.options.seed));
+  w.Number("wall_s", s.wall_s);
+  w.BeginObject("rmse");
+  w.Number("td_ms", s.rmse_td_ms).Number("p_I_m", s.rmse_p_I_m).Number("q_I_deg", s.rmse_q_I_deg);
+  w.Number("v_I_mps", s.rmse_v_I_mps).Number("p_CI_m", s.rmse_p_CI_m);
+  w.Number("q_CI_deg", s.rmse_q_CI_deg);
+  w.EndObject();
+  w.BeginObject("nees");
+  w.Number("imu", s.nees_imu).Number("extrinsics", s.nees_extrinsics).Number("td", s.nees_td);
+  w.EndObject();
+  w.Number("final_td_rmse_ms", s.final_td_rmse_ms);
+  std::vector<double> errs_ms, sig_ms, true_ms;
+  for (const TrialResult& t : s.trials) {
+    errs_ms.push_back(t.ok ? 1e3 * t.final_td_error_s : std::nan(""));
+    sig_ms.push_back(t.ok ? 1e3 * t.final_td_sigma_s : std::nan(""));
+    true_ms.push_back(1e3 * t.true_td_s);
+  }
+  w.NumberArray("final_td_error_ms", errs_ms);
+  w.NumberArray("final_td_sigma_ms", sig_ms);
+  w.NumberArray("true_td_ms", true_ms);
+  w.BeginArray("failures");
+  for (const TrialResult& t : s.trials) {
+    if (!t.ok) w.String(std::to_string(t.index) + ": " + t.failure);
+  }
+  w.EndArray();
+  w.EndObject();
+}
+
+}  // namespace tdvio

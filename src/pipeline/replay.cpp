@@ -1,0 +1,105 @@
+#include "tdvio/pipeline/replay.h"
+
+#include <algorithm>
+#include <chrono>
+#include <map>
+
+#include "tdvio/core/time.h"
+
+namespace tdvio {
+
+namespace {
+
+bool IsProcessed(FrameStatus s) {
+  return s == FrameStatus::kUpdated || s == FrameStatus::kNoUpdate ||
+         s == FrameStatus::kInitialized;
+}
+
+}  // namespace
+
+ReplayResult RunReplay(const Dataset& dataset, Estimator* estimator,
+                       const ReplayOptions& options) {
+  ReplayResult result;
+  const auto start = std::chrono::steady_clock::now();
+  std::map<std::string, int64_t> messages;
+  const int64_t total = static_cast<int64_t>(dataset.frames.size());
+
+  auto take = [&](const FrameResult& fr) {
+    result.frames.push_back(fr);
+    if (!fr.message.empty()) ++messages[fr.message];
+    if (IsProcessed(fr.status) && estimator->initialized()) {
+      ReplayRecord rec;
+      rec.t_cam_ns = fr.t_cam_ns;
+      rec.status = fr.status;
+      rec.estimate = estimator->estimate();
+      result.records.push_back(rec);
+      if (options.on_processed) options.on_processed(fr, *estimator);
+    }
+    if (options.on_progress) options.on_progress(static_cast<int64_t>(result.frames.size()), total);
+  };
+  auto drain = [&]() {
+    for (const FrameResult& fr : estimator->TakeDeferredResults()) take(fr);
+  };
+
+  size_t i_imu = 0, i_frame = 0;
+  const auto& imu = dataset.imu;
+  const auto& frames = dataset.frames;
+  while ((i_imu < imu.size() || i_frame < frames.size()) && !estimator->stopped()) {
+    const bool take_imu =
+        i_frame >= frames.size() ||
+        (i_imu < imu.size() && imu[i_imu].t_ns <= frames[i_frame].t_ns);
+    const int64_t t_ns = take_imu ? imu[i_imu].t_ns : frames[i_frame].t_ns;
+    if (options.end_t_ns > 0 && t_ns > options.end_t_ns) break;
+    if (take_imu) {
+      estimator->AddImu(imu[i_imu++]);
+      drain();
+    } else {
+      const FrameResult fr = estimator->AddFrame(frames[i_frame++]);
+      if (fr.status != FrameStatus::kDeferred) take(fr);
+      drain();
+    }
+  }
+  drain();
+
+  result.counters = estimator->counters();
+  result.stopped = estimator->stopped();
+  result.stop_reason = estimator->stop_reason();
+  result.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  if (!imu.empty()) result.data_s = DtSeconds(imu.back().t_ns, imu.front().t_ns);
+  result.frame_messages.assign(messages.begin(), messages.end());
+  std::sort(result.frame_messages.begin(), result.frame_messages.end(),
+            [](const auto& a, const auto& b) { return a.second > b.second; });
+  return result;
+}
+
+void ShiftCameraStamps(Dataset* dataset, double shift_s) {
+  const int64_t shift_ns = SecondsToNs(shift_s);
+  for (CameraFrame& f : dataset->frames) f.t_ns += shift_ns;
+}
+
+bool InterpolateGroundTruth(const std::vector<GroundTruthSample>& gt, int64_t t_ns,
+                            GroundTruthSample* out) {
+  if (gt.empty() || t_ns < gt.front().t_ns || t_ns > gt.back().t_ns) return false;
+  auto it = std::lower_bound(gt.begin(), gt.end(), t_ns,
+                             [](const GroundTruthSample& s, int64_t t) { return s.t_ns < t; });
+  if (it->t_ns == t_ns) {
+    *out = *it;
+    return true;
+  }
+  const GroundTruthSample& b = *it;
+  const GroundTruthSample& a = *(it - 1);
+  const double u = static_cast<double>(t_ns - a.t_ns) / static_cast<double>(b.t_ns - a.t_ns);
+  GroundTruthSample s = a;
+  s.t_ns = t_ns;
+  s.p_G_I = (1 - u) * a.p_G_I + u * b.p_G_I;
+  s.q_G_I = a.q_G_I.slerp(u, b.q_G_I).normalized();
+  s.has_velocity = a.has_velocity && b.has_velocity;
+  s.v_G_I = (1 - u) * a.v_G_I + u * b.v_G_I;
+  s.has_biases = a.has_biases && b.has_biases;
+  s.bg_rad_s = (1 - u) * a.bg_rad_s + u * b.bg_rad_s;
+  s.ba_mps2 = (1 - u) * a.ba_mps2 + u * b.ba_mps2;
+  *out = s;
+  return true;
+}
+
+}  // namespace tdvio
