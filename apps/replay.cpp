@@ -7,6 +7,7 @@
 
 #include "tdvio/core/cli_args.h"
 #include "tdvio/core/error.h"
+#include "tdvio/core/time.h"
 #include "tdvio/filter/estimator.h"
 #include "tdvio/io/dataset.h"
 #include "tdvio/io/kalibr.h"
