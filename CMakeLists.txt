@@ -49,6 +49,8 @@ if(TDVIO_BUILD_APPS)
     target_compile_options(tdvio_${app_name} PRIVATE -Wall -Wextra)
     target_compile_definitions(tdvio_${app_name} PRIVATE
       TDVIO_TOOLS_DIR="${PROJECT_SOURCE_DIR}/tools")
+    set_target_properties(tdvio_${app_name} PROPERTIES
+      INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
     install(TARGETS tdvio_${app_name} RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
   endforeach()
 endif()
