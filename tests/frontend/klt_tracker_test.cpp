@@ -1,0 +1,241 @@
+// KltTracker: option/input checks, a synthetic sub-pixel shift, and the real EuRoC
+// V1_01 micro sequence checked against the ground-truth motion.
+#include "tdvio/frontend/klt_tracker.h"
+
+#include <algorithm>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <map>
+#include <random>
+#include <sstream>
+
+#include <Eigen/Dense>
+#include <Eigen/Geometry>
+#include <gtest/gtest.h>
+#include <opencv2/core/persistence.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "tdvio/core/error.h"
+#include "tdvio/core/time.h"
+
+namespace tdvio {
+namespace {
+
+namespace fs = std::filesystem;
+const fs::path kMicro = fs::path(TDVIO_SHARED_DATA_DIR) / "euroc_v1_01_micro";
+
+CameraIntrinsics EurocCam0() {
+  CameraIntrinsics in;
+  in.fu_px = 458.654;
+  in.fv_px = 457.296;
+  in.cu_px = 367.215;
+  in.cv_px = 248.375;
+  in.distortion = DistortionModel::kRadtan;
+  in.distortion_coeffs << -0.28340811, 0.07395907, 0.00019359, 1.76187114e-05;
+  in.width_px = 752;
+  in.height_px = 480;
+  return in;
+}
+
+cv::Mat Texture(int w, int h, unsigned seed) {
+  cv::Mat noise(h, w, CV_8UC1);
+  cv::RNG rng(seed);
+  rng.fill(noise, cv::RNG::UNIFORM, 0, 255);
+  cv::Mat out;
+  cv::GaussianBlur(noise, out, cv::Size(0, 0), 2.0);
+  cv::normalize(out, out, 0, 255, cv::NORM_MINMAX);
+  return out;
+}
+
+TEST(KltTracker, OptionsAndInputsAreChecked) {
+  KltTrackerOptions o;
+  EXPECT_EQ(o.validate(), "");
+  o.win_size_px = 14;
+  EXPECT_NE(o.validate(), "");
+  EXPECT_THROW((KltTracker{EurocCam0(), o}), InputError);
+  KltTracker t(EurocCam0());
+  EXPECT_THROW(t.Track(cv::Mat(), 0), InputError);
+  EXPECT_THROW(t.Track(cv::Mat(100, 100, CV_8UC1), 0), InputError);
+  const cv::Mat img = Texture(752, 480, 1);
+  EXPECT_FALSE(t.Track(img, 100).empty());
+  EXPECT_THROW(t.Track(img, 100), InputError);  // not strictly increasing
+  EXPECT_NO_THROW(t.Track(img, 101));
+}
+
+// A pure sub-pixel image shift (no RANSAC: a pixel shift is no camera motion under
+// distortion): every feature moves by the shift within 0.1 px and keeps its id.
+TEST(KltTracker, SyntheticShiftIsTrackedToATenthOfAPixel) {
+  KltTrackerOptions o;
+  o.ransac = false;
+  KltTracker t(EurocCam0(), o);
+  const cv::Mat a = Texture(752, 480, 3);
+  const cv::Vec2d shift(2.3, -1.6);
+  cv::Mat b;
+  const cv::Matx23d M(1, 0, shift[0], 0, 1, shift[1]);
+  cv::warpAffine(a, b, M, a.size(), cv::INTER_CUBIC, cv::BORDER_REFLECT);
+  const auto f0 = t.Track(a, 0);
+  const auto f1 = t.Track(b, 50000000);
+  ASSERT_GE(f0.size(), 100u);
+  std::map<int64_t, Eigen::Vector2d> p0;
+  for (const auto& f : f0) p0[f.feature_id] = f.uv_px;
+  int matched = 0, good = 0;
+  for (const auto& f : f1) {
+    auto it = p0.find(f.feature_id);
+    if (it == p0.end()) continue;
+    ++matched;
+    const Eigen::Vector2d d = f.uv_px - it->second - Eigen::Vector2d(shift[0], shift[1]);
+    if (d.norm() < 0.1) ++good;
+  }
+  EXPECT_GE(matched, static_cast<int>(f0.size()) * 9 / 10);
+  EXPECT_GE(good, matched * 95 / 100) << good << " of " << matched;
+  EXPECT_EQ(t.last_stats().tracked, matched);
+}
+
+struct Pose {
+  double t_s;
+  Eigen::Vector3d p;
+  Eigen::Quaterniond q;
+};
+
+// T_G_I at time t_s (linear / slerp); false outside the ground truth.
+bool Interp(const std::vector<Pose>& gt, double t_s, Eigen::Isometry3d* T) {
+  if (gt.empty() || t_s < gt.front().t_s || t_s > gt.back().t_s) return false;
+  auto it = std::lower_bound(gt.begin(), gt.end(), t_s,
+                             [](const Pose& p, double t) { return p.t_s < t; });
+  if (it == gt.begin()) ++it;
+  const Pose& a = *(it - 1);
+  const Pose& b = *it;
+  const double s = (t_s - a.t_s) / (b.t_s - a.t_s);
+  T->setIdentity();
+  T->linear() = a.q.slerp(s, b.q).toRotationMatrix();
+  T->translation() = (1 - s) * a.p + s * b.p;
+  return true;
+}
+
+TEST(KltTracker, EurocMicroTracksSurviveAndAgreeWithGroundTruth) {
+  if (!fs::exists(kMicro / "mav0" / "cam0" / "data.csv"))
+    GTEST_SKIP() << "shared data absent: " << kMicro;
+  // Frames.
+  std::vector<std::pair<int64_t, std::string>> frames;
+  {
+    std::ifstream in(kMicro / "mav0" / "cam0" / "data.csv");
+    std::string line;
+    while (std::getline(in, line)) {
+      if (line.empty() || line[0] == '#') continue;
+      const auto comma = line.find(',');
+      std::string name = line.substr(comma + 1);
+      while (!name.empty() && (name.back() == '\r' || name.back() == ' ')) name.pop_back();
+      frames.emplace_back(std::stoll(line.substr(0, comma)), name);
+    }
+  }
+  ASSERT_EQ(frames.size(), 95u);
+  // Ground truth (TUM: t_s tx ty tz qx qy qz qw, IMU in G) and T_I_C (= T_BS of cam0).
+  std::vector<Pose> gt;
+  {
+    std::ifstream in(kMicro / "groundtruth_tum.txt");
+    std::string line;
+    while (std::getline(in, line)) {
+      if (line.empty() || line[0] == '#') continue;
+      std::istringstream ss(line);
+      Pose p;
+      double qx, qy, qz, qw;
+      ss >> p.t_s >> p.p.x() >> p.p.y() >> p.p.z() >> qx >> qy >> qz >> qw;
+      p.q = Eigen::Quaterniond(qw, qx, qy, qz).normalized();
+      gt.push_back(p);
+    }
+  }
+  cv::FileStorage fsy((kMicro / "mav0" / "cam0" / "sensor.yaml").string(),
+                      cv::FileStorage::READ);
+  ASSERT_TRUE(fsy.isOpened());
+  std::vector<double> tbs;
+  fsy["T_BS"]["data"] >> tbs;
+  ASSERT_EQ(tbs.size(), 16u);
+  Eigen::Isometry3d T_I_C = Eigen::Isometry3d::Identity();
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 4; ++c) T_I_C.matrix()(r, c) = tbs[4 * r + c];
+
+  KltTracker tracker(EurocCam0());
+  std::map<int64_t, std::vector<std::pair<int, Eigen::Vector2d>>> tracks;  // id -> (frame, uv)
+  std::vector<int> per_frame;
+  int lost_ransac = 0, lost_fb = 0;
+  for (size_t i = 0; i < frames.size(); ++i) {
+    const cv::Mat img = cv::imread((kMicro / "mav0" / "cam0" / "data" / frames[i].second).string(),
+                                   cv::IMREAD_GRAYSCALE);
+    ASSERT_FALSE(img.empty()) << frames[i].second;
+    const auto obs = tracker.Track(img, frames[i].first);
+    per_frame.push_back(static_cast<int>(obs.size()));
+    lost_ransac += tracker.last_stats().lost_ransac;
+    lost_fb += tracker.last_stats().lost_fb;
+    for (const auto& f : obs) tracks[f.feature_id].emplace_back(static_cast<int>(i), f.uv_px);
+  }
+  // Track-length statistics.
+  std::vector<int> lengths;
+  for (const auto& [id, t] : tracks) lengths.push_back(static_cast<int>(t.size()));
+  std::sort(lengths.begin(), lengths.end());
+  const int median_len = lengths[lengths.size() / 2];
+  const int full = static_cast<int>(std::count(lengths.begin(), lengths.end(), 95));
+  const int min_feat = *std::min_element(per_frame.begin() + 1, per_frame.end());
+  std::cout << "tracks: " << tracks.size() << ", median length " << median_len
+            << " frames, 90th pct " << lengths[lengths.size() * 9 / 10] << ", over all 95 frames: "
+            << full << ", min features per frame " << min_feat << ", lost to FB " << lost_fb
+            << ", to RANSAC " << lost_ransac << "\n";
+  EXPECT_GE(min_feat, 100);
+  EXPECT_GE(median_len, 20);
+  EXPECT_GE(full, 50);
+
+  // Triangulate each track with >= 10 observations inside the ground truth from the GT
+  // camera poses (linear, normalised coordinates) and reproject into every frame.
+  const CameraModel cam(EurocCam0());
+  std::vector<double> errors;
+  int used_tracks = 0;
+  for (const auto& [id, t] : tracks) {
+    std::vector<Eigen::Isometry3d> T_C_G;
+    std::vector<Eigen::Vector2d> xn, uv;
+    for (const auto& [fi, p] : t) {
+      Eigen::Isometry3d T_G_I;
+      if (!Interp(gt, NsToSeconds(frames[fi].first), &T_G_I)) continue;
+      Eigen::Vector2d x;
+      if (!cam.Undistort(p, &x)) continue;
+      T_C_G.push_back((T_G_I * T_I_C).inverse());
+      xn.push_back(x);
+      uv.push_back(p);
+    }
+    if (xn.size() < 10) continue;
+    Eigen::MatrixXd A(2 * xn.size(), 4);
+    for (size_t k = 0; k < xn.size(); ++k) {
+      const Eigen::Matrix<double, 3, 4> P = T_C_G[k].matrix().topRows<3>();
+      A.row(2 * k) = xn[k].x() * P.row(2) - P.row(0);
+      A.row(2 * k + 1) = xn[k].y() * P.row(2) - P.row(1);
+    }
+    const Eigen::Vector4d X = Eigen::JacobiSVD<Eigen::MatrixXd>(A, Eigen::ComputeFullV)
+                                  .matrixV()
+                                  .col(3);
+    if (std::abs(X.w()) < 1e-12) continue;
+    const Eigen::Vector3d p_G = X.head<3>() / X.w();
+    bool in_front = true;
+    std::vector<double> e;
+    for (size_t k = 0; k < xn.size(); ++k) {
+      Eigen::Vector2d proj;
+      if (!cam.Project(T_C_G[k] * p_G, &proj, nullptr, 0.1)) {
+        in_front = false;
+        break;
+      }
+      e.push_back((proj - uv[k]).norm());
+    }
+    if (!in_front) continue;
+    ++used_tracks;
+    errors.insert(errors.end(), e.begin(), e.end());
+  }
+  ASSERT_GE(used_tracks, 50);
+  std::sort(errors.begin(), errors.end());
+  const double median_err = errors[errors.size() / 2];
+  std::cout << "GT reprojection: " << used_tracks << " tracks, " << errors.size()
+            << " observations, median " << median_err << " px, 90th pct "
+            << errors[errors.size() * 9 / 10] << " px\n";
+  EXPECT_LE(median_err, 1.5);
+}
+
+}  // namespace
+}  // namespace tdvio
