@@ -346,14 +346,39 @@ std::string BaseName(const std::string& path) {
 
 }  // namespace
 
+std::string DatasetReadReport::summary() const {
+  auto part = [](const char* what, int64_t read, int64_t skipped) {
+    return std::string(what) + " " + std::to_string(read) + " read, " +
+           std::to_string(skipped) + " skipped";
+  };
+  std::string s = part("imu", imu_read, imu_skipped) + "; " +
+                  part("frames", frames_read, frames_skipped) + "; " +
+                  part("features", features_read, features_skipped);
+  if (features_unmatched > 0) {
+    s += " (" + std::to_string(features_unmatched) + " of frames not in cam0/data.csv)";
+  }
+  s += "; " + part("landmarks", landmarks_read, landmarks_skipped) + "; " +
+       part("groundtruth", groundtruth_read, groundtruth_skipped);
+  return s;
+}
+
+std::string DatasetReadOptions::validate() const {
+  if (camera.empty()) return "camera folder name must not be empty";
+  if (imu.empty()) return "imu folder name must not be empty";
+  if (camera.find('/') != std::string::npos || imu.find('/') != std::string::npos) {
+    return "camera and imu must be folder names under mav0, without '/'";
+  }
+  if (max_messages < 0) return "max_messages must be >= 0 (got " + std::to_string(max_messages) + ")";
+  return "";
+}
+
 Dataset ReadDataset(const std::string& dir, const DatasetReadOptions& options) {
   if (!csv::IsDirectory(dir)) throw InputError(dir + ": dataset folder does not exist");
-  if (options.camera.empty() || options.imu.empty()) {
-    throw InputError(dir + ": DatasetReadOptions: camera and imu names must not be empty");
-  }
+  const std::string why = options.validate();
+  if (!why.empty()) throw InputError(dir + ": DatasetReadOptions: " + why);
   Dataset out;
   out.root = dir;
-  Skipper skipper(&out.report, std::max(0, options.max_messages));
+  Skipper skipper(&out.report, options.max_messages);
   const std::string mav = MavRoot(dir);
 
   const std::string imu_path = Join(mav, options.imu + "/data.csv");

@@ -480,6 +480,24 @@ TEST(ReadDatasetBadInput, MissingFilesThrowInputErrorNamingThem) {
   ExpectInputError([&] { ReadDataset(tmp.path(), o); }, {"imu1/data.csv"});
 }
 
+TEST(ReadDatasetBadInput, InvalidOptionsAreRefused) {
+  TempDir tmp;
+  tmp.Write("mav0/imu0/data.csv", "1,0,0,0,0,0,9.81\n");
+  tmp.Write("mav0/cam0/data.csv", "1,1.png\n");
+  DatasetReadOptions o;
+  EXPECT_EQ(o.validate(), "");
+  o.max_messages = -1;
+  EXPECT_NE(o.validate(), "");
+  ExpectInputError([&] { ReadDataset(tmp.path(), o); }, {"DatasetReadOptions", "max_messages"});
+  o = DatasetReadOptions();
+  o.camera = "";
+  ExpectInputError([&] { ReadDataset(tmp.path(), o); }, {"DatasetReadOptions", "camera"});
+  const Dataset d = ReadDataset(tmp.path());
+  EXPECT_EQ(d.report.summary(),
+            "imu 1 read, 0 skipped; frames 1 read, 0 skipped; features 0 read, 0 skipped; "
+            "landmarks 0 read, 0 skipped; groundtruth 0 read, 0 skipped");
+}
+
 TEST(WriteDatasetBadInput, UnwritableFolderThrowsInputError) {
   TempDir tmp;
   tmp.Write("file", "x");

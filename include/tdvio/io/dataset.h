@@ -40,6 +40,8 @@ struct DatasetReadReport {
     return imu_skipped + frames_skipped + features_skipped + landmarks_skipped +
            groundtruth_skipped;
   }
+  /// One line: what was read and skipped per file kind.
+  std::string summary() const;
 };
 
 struct DatasetReadOptions {
@@ -48,7 +50,10 @@ struct DatasetReadOptions {
   bool read_features = true;     ///< read cam0/features.csv when present
   bool read_groundtruth = true;  ///< read state_groundtruth_estimate0 when present
   bool read_landmarks = true;    ///< read DIR/landmarks.csv when present
-  int max_messages = 200;
+  int max_messages = 200;         ///< skip messages kept in the report (>= 0)
+
+  /// "" when valid, else the reason.
+  std::string validate() const;
 };
 
 struct Dataset {
@@ -62,8 +67,9 @@ struct Dataset {
   DatasetReadReport report;
 };
 
-/// Reads a dataset folder. Throws InputError when DIR or mav0/imu0/data.csv is missing,
-/// or when neither cam0/data.csv nor cam0/features.csv exists.
+/// Reads a dataset folder. Throws InputError when the options are invalid, when DIR or
+/// mav0/imu0/data.csv is missing, or when neither cam0/data.csv nor cam0/features.csv
+/// exists.
 Dataset ReadDataset(const std::string& dir, const DatasetReadOptions& options = {});
 
 /// Writes (under DIR/mav0) imu0/data.csv, cam0/data.csv, cam0/features.csv (if any features),
