@@ -73,6 +73,9 @@ bool IsDirectory(const std::string& path) {
 }
 
 bool DataLines::Next(std::string_view* line, int64_t* line_number) {
+  if (pos_ == 0 && line_number_ == 0 && text_.substr(0, 3) == "\xEF\xBB\xBF") {
+    pos_ = 3;  // UTF-8 byte-order mark
+  }
   while (pos_ < text_.size()) {
     size_t end = text_.find('\n', pos_);
     if (end == std::string_view::npos) end = text_.size();

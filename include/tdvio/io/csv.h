@@ -23,7 +23,7 @@ bool IsDirectory(const std::string& path);
 
 /// Walks the lines of a text buffer: yields each line without its '\n' (and '\r'),
 /// with its 1-based line number. Lines that are empty (after trimming) or whose first
-/// non-blank character is '#' are passed over.
+/// non-blank character is '#' are passed over; a UTF-8 byte-order mark is ignored.
 class DataLines {
  public:
   explicit DataLines(std::string_view text) : text_(text) {}
