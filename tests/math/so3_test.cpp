@@ -83,13 +83,17 @@ TEST(So3, LogOfExpRoundTrip) {
         const double tol = std::max(1e-15, 1e-9 * theta);
         EXPECT_LT((back - phi).norm(), std::max(tol, 2e-15)) << "theta=" << theta;
         EXPECT_LT((back_q - phi).norm(), std::max(tol, 2e-15)) << "theta=" << theta;
+      } else if (theta < kPi) {
+        // Just below pi the vector is still unique and recovered to full precision
+        // (Eigen's matrix->quaternion takes the largest-diagonal branch there).
+        EXPECT_LT((back - phi).norm(), 1e-13) << "theta=" << theta;
+        EXPECT_LT((back_q - phi).norm(), 1e-13) << "theta=" << theta;
       } else {
-        // At pi, phi and -phi are the same rotation; the angle must be pi (or near).
-        // From a matrix near pi, the axis is only as good as sqrt(eps).
-        EXPECT_NEAR(back.norm(), theta, 1e-7) << "theta=" << theta;
-        EXPECT_LT(std::min((back - phi).norm(), (back + phi).norm()), 1e-6) << "theta=" << theta;
-        EXPECT_LT(RotationDistance(Exp(back), Exp(phi)), 1e-7);
-        EXPECT_LT(std::min((back_q - phi).norm(), (back_q + phi).norm()), 1e-12);
+        // Exactly pi: phi and -phi are the same rotation; either may come back.
+        EXPECT_NEAR(back.norm(), kPi, 1e-13);
+        EXPECT_LT(std::min((back - phi).norm(), (back + phi).norm()), 1e-13);
+        EXPECT_LT(RotationDistance(Exp(back), Exp(phi)), 1e-13);
+        EXPECT_LT(std::min((back_q - phi).norm(), (back_q + phi).norm()), 1e-13);
       }
       EXPECT_LE(back.norm(), kPi + 1e-12);
     }
@@ -110,8 +114,8 @@ TEST(So3, ExpOfLogRoundTripOnRandomRotations) {
   for (const Eigen::Vector3d& u : axes) {
     const Eigen::Matrix3d R = AngleAxisMatrix(kPi, u);
     const Eigen::Vector3d phi = Log(R);
-    EXPECT_NEAR(phi.norm(), kPi, 1e-9);
-    EXPECT_LT((Exp(phi) - R).norm(), 1e-9);
+    EXPECT_NEAR(phi.norm(), kPi, 1e-13);
+    EXPECT_LT((Exp(phi) - R).norm(), 1e-13);
   }
 }
 
