@@ -1,0 +1,199 @@
+#include "tdvio/state/state_helper.h"
+
+#include <random>
+
+#include <Eigen/Cholesky>
+#include <Eigen/LU>
+#include <gtest/gtest.h>
+
+#include "filter/synthetic_motion.h"
+#include "tdvio/core/error.h"
+#include "tdvio/math/so3.h"
+#include "tdvio/propagation/propagator.h"
+
+namespace tdvio {
+namespace {
+
+Eigen::MatrixXd RandomSpd(int n, uint64_t seed, double scale = 1e-2) {
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> d;
+  Eigen::MatrixXd A(n, n);
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j) A(i, j) = d(rng);
+  return scale * (A * A.transpose() / n + 0.1 * Eigen::MatrixXd::Identity(n, n));
+}
+
+std::unique_ptr<State> MakeState(uint64_t seed = 3) {
+  ImuStateValue x;
+  x.q_G_I = so3::ExpQuat(Eigen::Vector3d(0.3, -0.2, 1.0));
+  x.p_G_I = Eigen::Vector3d(1, 2, 3);
+  x.v_G_I = Eigen::Vector3d(0.5, -0.1, 0.2);
+  auto st = std::make_unique<State>(x, so3::ExpQuat(Eigen::Vector3d(1.2, 0.1, -0.3)),
+                                    Eigen::Vector3d(0.05, -0.02, 0.1), 0.03, 1000);
+  StateHelper::AddToCovariance(st.get(), &st->imu(), Eigen::MatrixXd::Identity(15, 15) * 1e-3);
+  StateHelper::AddToCovariance(st.get(), &st->extrinsics(), Eigen::MatrixXd::Identity(6, 6) * 1e-3);
+  StateHelper::AddToCovariance(st.get(), &st->td(), Eigen::MatrixXd::Identity(1, 1) * 1e-4);
+  // Correlate everything.
+  StateHelper::SetInitialCovariance(st.get(), {&st->imu(), &st->extrinsics(), &st->td()},
+                                    RandomSpd(22, seed));
+  return st;
+}
+
+TEST(Variables, BoxPlusBoxMinusRoundTrip) {
+  ImuStateValue a;
+  a.q_G_I = so3::ExpQuat(Eigen::Vector3d(0.1, 2.0, -0.5));
+  Eigen::Matrix<double, 15, 1> dx;
+  for (int i = 0; i < 15; ++i) dx(i) = 0.01 * (i - 7);
+  const ImuStateValue b = a.BoxPlus(dx);
+  EXPECT_LT((ImuStateValue::BoxMinus(b, a) - dx).norm(), 1e-12);
+  // Left perturbation: R_b = Exp(dtheta) R_a.
+  const Eigen::Matrix3d Rb = so3::Exp(dx.head<3>()) * a.q_G_I.toRotationMatrix();
+  EXPECT_LT((b.q_G_I.toRotationMatrix() - Rb).norm(), 1e-12);
+  BoardGravity g(Eigen::Matrix3d::Identity());
+  g.BoxPlus(Eigen::Vector2d(0.1, -0.2));
+  EXPECT_LT((g.R_G_B() - so3::Exp(Eigen::Vector3d(0.1, -0.2, 0))).norm(), 1e-12);
+}
+
+TEST(StateHelper, AddToCovarianceRejectsBadPriorAndDuplicates) {
+  State st(ImuStateValue(), Eigen::Quaterniond::Identity(), Eigen::Vector3d::Zero(), 0.0, 0);
+  EXPECT_THROW(StateHelper::AddToCovariance(&st, &st.td(), -Eigen::MatrixXd::Identity(1, 1)), FilterError);
+  StateHelper::AddToCovariance(&st, &st.td(), Eigen::MatrixXd::Identity(1, 1));
+  EXPECT_THROW(StateHelper::AddToCovariance(&st, &st.td(), Eigen::MatrixXd::Identity(1, 1)), FilterError);
+  EXPECT_EQ(st.td().id(), 0);
+  EXPECT_EQ(st.dim(), 1);
+}
+
+TEST(StateHelper, EkfUpdateIsJosephAndKeepsPsymmetricPd) {
+  auto st = MakeState();
+  const Eigen::MatrixXd P0 = st->covariance();
+  const ImuStateValue x0 = st->imu().value();
+  const double td0 = st->td().td_s();
+  // A measurement over [td, imu] (order differs from covariance order on purpose).
+  std::mt19937_64 rng(5);
+  std::normal_distribution<double> d;
+  const int k = 4;
+  Eigen::MatrixXd H(k, 16);
+  for (int i = 0; i < k; ++i)
+    for (int j = 0; j < 16; ++j) H(i, j) = d(rng);
+  Eigen::VectorXd r(k);
+  for (int i = 0; i < k; ++i) r(i) = 0.01 * d(rng);
+  const Eigen::MatrixXd R = 1e-4 * Eigen::MatrixXd::Identity(k, k);
+  const UpdateInfo info = StateHelper::EkfUpdate(st.get(), {&st->td(), &st->imu()}, H, r, R);
+  EXPECT_EQ(info.rows, k);
+  // Reference: full-state H, textbook Joseph form.
+  Eigen::MatrixXd Hf = Eigen::MatrixXd::Zero(k, 22);
+  Hf.col(st->td().id()) = H.col(0);
+  Hf.block(0, st->imu().id(), k, 15) = H.rightCols(15);
+  const Eigen::MatrixXd S = Hf * P0 * Hf.transpose() + R;
+  const Eigen::MatrixXd K = P0 * Hf.transpose() * S.inverse();
+  const Eigen::MatrixXd IKH = Eigen::MatrixXd::Identity(22, 22) - K * Hf;
+  const Eigen::MatrixXd Pj = IKH * P0 * IKH.transpose() + K * R * K.transpose();
+  EXPECT_LT((st->covariance() - Pj).cwiseAbs().maxCoeff(), 1e-12);
+  EXPECT_LT((st->covariance() - st->covariance().transpose()).cwiseAbs().maxCoeff(), 1e-18);
+  EXPECT_EQ(Eigen::LLT<Eigen::MatrixXd>(st->covariance()).info(), Eigen::Success);
+  // Correction applied with the error convention.
+  const Eigen::VectorXd dx = K * r;
+  EXPECT_NEAR(st->td().td_s() - td0, dx(st->td().id()), 1e-15);
+  const Eigen::Matrix<double, 15, 1> dimu = ImuStateValue::BoxMinus(st->imu().value(), x0);
+  EXPECT_LT((dimu - dx.segment(st->imu().id(), 15)).norm(), 1e-12);
+  EXPECT_NEAR(info.chi2, r.dot(S.inverse() * r), 1e-9);
+}
+
+TEST(StateHelper, ManyTightUpdatesStayPd) {
+  auto st = MakeState(9);
+  std::mt19937_64 rng(11);
+  std::normal_distribution<double> d;
+  for (int it = 0; it < 300; ++it) {
+    Eigen::MatrixXd H(2, 22);
+    for (int i = 0; i < 2; ++i)
+      for (int j = 0; j < 22; ++j) H(i, j) = d(rng) * (j % 5 == 0 ? 1e3 : 1.0);
+    StateHelper::EkfUpdate(st.get(), {&st->imu(), &st->extrinsics(), &st->td()}, H,
+                           Eigen::Vector2d::Zero(), 1e-8 * Eigen::Matrix2d::Identity());
+  }
+  EXPECT_NO_THROW(StateHelper::CheckCovariance(*st, "test"));
+}
+
+TEST(StateHelper, EkfUpdateThrowsOnNonPdInnovation) {
+  auto st = MakeState();
+  const Eigen::MatrixXd P0 = st->covariance();
+  Eigen::MatrixXd H = Eigen::MatrixXd::Zero(1, 1);
+  EXPECT_THROW(StateHelper::EkfUpdate(st.get(), {&st->td()}, H, Eigen::VectorXd::Zero(1),
+                                      -Eigen::MatrixXd::Identity(1, 1)),
+               FilterError);
+  EXPECT_EQ(st->covariance(), P0);  // unchanged
+  EXPECT_THROW(StateHelper::EkfUpdate(st.get(), {&st->td()}, Eigen::MatrixXd::Ones(1, 1),
+                                      Eigen::VectorXd::Constant(1, std::nan("")),
+                                      Eigen::MatrixXd::Identity(1, 1)),
+               FilterError);
+}
+
+TEST(StateHelper, PropagateMatchesFullPhi) {
+  auto st = MakeState();
+  const Eigen::MatrixXd P0 = st->covariance();
+  const Eigen::MatrixXd Phi = Eigen::MatrixXd::Identity(15, 15) + 0.1 * RandomSpd(15, 2, 1.0);
+  const Eigen::MatrixXd Q = RandomSpd(15, 4, 1e-5);
+  StateHelper::Propagate(st.get(), {&st->imu()}, Phi, Q, 2000);
+  Eigen::MatrixXd Pf = Eigen::MatrixXd::Identity(22, 22);
+  Pf.block(st->imu().id(), st->imu().id(), 15, 15) = Phi;
+  Eigen::MatrixXd Qf = Eigen::MatrixXd::Zero(22, 22);
+  Qf.block(st->imu().id(), st->imu().id(), 15, 15) = Q;
+  EXPECT_LT((st->covariance() - (Pf * P0 * Pf.transpose() + Qf)).cwiseAbs().maxCoeff(), 1e-14);
+  EXPECT_EQ(st->t_ns(), 2000);
+}
+
+TEST(StateHelper, AugmentCloneCovarianceAndMarginalize) {
+  auto st = MakeState();
+  const Eigen::MatrixXd P0 = st->covariance();
+  const Eigen::Vector3d w(0.3, -1.0, 0.5);
+  PoseVariable* c = StateHelper::AugmentClone(st.get(), 777, w);
+  ASSERT_EQ(st->dim(), 28);
+  EXPECT_EQ(c->id(), 22);
+  EXPECT_EQ(st->clone(777), c);
+  Eigen::MatrixXd J = Eigen::MatrixXd::Zero(6, 22);
+  J.block<6, 6>(0, st->imu().id()).setIdentity();
+  J.col(st->td().id()) = StateHelper::CloneTdJacobian(st->imu().value(), w);
+  EXPECT_LT((st->covariance().block(22, 22, 6, 6) - J * P0 * J.transpose()).cwiseAbs().maxCoeff(), 1e-15);
+  EXPECT_LT((st->covariance().block(22, 0, 6, 22) - J * P0).cwiseAbs().maxCoeff(), 1e-15);
+  EXPECT_THROW(StateHelper::AugmentClone(st.get(), 777, w), FilterError);
+  // A second clone, then marginalise the first: ids shift, covariance is the sub-block.
+  PoseVariable* c2 = StateHelper::AugmentClone(st.get(), 888, w);
+  const Eigen::MatrixXd P2 = st->covariance();
+  StateHelper::Marginalize(st.get(), c);
+  EXPECT_EQ(st->dim(), 28);
+  EXPECT_EQ(c2->id(), 22);
+  EXPECT_EQ(st->clone(777), nullptr);
+  EXPECT_LT((st->covariance().block(22, 22, 6, 6) - P2.block(28, 28, 6, 6)).cwiseAbs().maxCoeff(), 1e-18);
+  EXPECT_LT((st->covariance().topLeftCorner(22, 22) - P0).cwiseAbs().maxCoeff(), 1e-18);
+  EXPECT_THROW(StateHelper::Marginalize(st.get(), &st->imu()), FilterError);
+}
+
+// The clone's td Jacobian against central differences of the true dependence: the IMU pose
+// propagated to t_cam + td (Li & Mourikis eq. 37; OpenVINS augment_clone).
+TEST(StateHelper, CloneTdJacobianMatchesPropagatedPose) {
+  const testing_motion::Motion m;
+  ImuBuffer b;
+  for (const ImuSample& s : testing_motion::MakeImu(m, 0, SecondsToNs(3.0), 5000000)) b.Add(s);
+  ImuNoise n;
+  n.gyro_noise_density = n.gyro_random_walk = n.accel_noise_density = n.accel_random_walk = 1e-3;
+  n.rate_hz = 200;
+  Propagator prop(PropagatorOptions(), n);
+  const int64_t t_state = SecondsToNs(1.0), t_cam = SecondsToNs(1.4) + 1234;
+  const double td = 0.0213;
+  ImuStateValue x0 = m.State(t_state);
+  x0.bg_rad_s = Eigen::Vector3d(0.01, 0.0, -0.02);
+  ImuStateValue xc;
+  const PropagationResult r = prop.PredictValue(b, x0, t_state, t_cam + SecondsToNs(td), &xc);
+  ASSERT_TRUE(r.ok);
+  const Eigen::Matrix<double, 6, 1> J = StateHelper::CloneTdJacobian(xc, r.w_I_rad_s);
+  const double eps = 1e-4;
+  ImuStateValue xp, xm;
+  ASSERT_TRUE(prop.PredictValue(b, x0, t_state, t_cam + SecondsToNs(td + eps), &xp).ok);
+  ASSERT_TRUE(prop.PredictValue(b, x0, t_state, t_cam + SecondsToNs(td - eps), &xm).ok);
+  Eigen::Matrix<double, 6, 1> num;
+  num.head<3>() = so3::LogQuat(xp.q_G_I * xm.q_G_I.conjugate()) / (2 * eps);
+  num.tail<3>() = (xp.p_G_I - xm.p_G_I) / (2 * eps);
+  EXPECT_LT((J - num).norm(), 1e-5 * (1 + num.norm())) << J.transpose() << "\n" << num.transpose();
+}
+
+}  // namespace
+}  // namespace tdvio
