@@ -1,0 +1,162 @@
+// MSCKF updater (Li & Mourikis 2014 sec. 5.2 on Mourikis & Roumeliotis 2007): features
+// tracked over the clone window are triangulated from the clone poses and the current
+// extrinsics, linearised wrt the clones [dθ_G, dp_G_I] and the extrinsics [dφ_C, dp_C_I]
+// (FEJ for the clone blocks), projected onto the left null space of their feature
+// Jacobian, gated (Mahalanobis, chi-square), stacked, QR-compressed and handed to
+// StateHelper::EkfUpdate. Math and the observability argument: docs/math/msckf.md.
+//
+// td has no column here: each clone was augmented at t_cam + td_hat with
+// d clone / d td = [R_G_I w_I; v_G_I] (eq. 37, StateHelper::AugmentClone), so td is updated
+// through its cross-covariance with the clones. A td column would double count.
+//
+// Residuals are in raw (distorted) pixels, r = uv_measured - Project(p_C), with R = σ_px² I.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+#include "tdvio/camera/camera_model.h"
+#include "tdvio/core/calibration.h"
+#include "tdvio/state/state.h"
+#include "tdvio/update/triangulation.h"
+
+namespace tdvio {
+
+/// One observation of a track: the frame's camera stamp (the clone key) and the raw pixel.
+struct MsckfObservation {
+  int64_t t_cam_ns = 0;
+  Eigen::Vector2d uv_px = Eigen::Vector2d::Zero();
+};
+
+/// A feature track over the clone window (observations in any order; one per frame).
+struct MsckfTrack {
+  int64_t feature_id = 0;
+  std::vector<MsckfObservation> observations;
+};
+
+struct MsckfOptions {
+  double pixel_sigma_px = 1.0;       ///< isotropic pixel noise of each coordinate
+  double gating_probability = 0.95;  ///< chi-square gate per feature (dof 2M-3), in (0, 1)
+  bool enable_gating = true;
+  int min_track_length = 3;          ///< observations with a clone; >= 2
+  bool use_fej = true;               ///< first-estimate Jacobians for the clone blocks
+  double min_depth_m = 0.05;         ///< prediction in front of each camera (linearisation)
+  /// Passed to StateHelper::EkfUpdate (full Cholesky of P after the update). Off by default:
+  /// right after AugmentClone P is exactly singular (the new clone is a linear function of
+  /// the IMU pose and td), and a full Cholesky may then fail on rounding alone; EkfUpdate
+  /// still checks the diagonal.
+  bool check_covariance_pd = false;
+  TriangulationOptions triangulation;
+
+  /// "" when valid, else the reason (names the option).
+  std::string validate() const;
+};
+
+/// What became of one track.
+enum class MsckfTrackStatus {
+  kUsed = 0,
+  kTooShort,             ///< fewer than min_track_length usable observations
+  kTriangulationFailed,  ///< see MsckfCounters::triangulation for the reason
+  kProjectionFailed,     ///< the triangulated point is not in front of some clone's camera
+  kGated,                ///< failed the chi-square gate
+};
+const char* MsckfTrackStatusName(MsckfTrackStatus status);
+
+struct MsckfCounters {
+  int64_t tracks = 0;                      ///< tracks given
+  int64_t tracks_used = 0;
+  int64_t too_short = 0;
+  int64_t triangulation_failed = 0;        ///< sum of triangulation[] below
+  /// Triangulation failures by TriangulationStatus (index = static_cast<int>(status)).
+  std::array<int64_t, kNumTriangulationStatus> triangulation{};
+  int64_t projection_failed = 0;
+  int64_t gated = 0;
+  int64_t observations_used = 0;
+  int64_t observations_without_clone = 0;  ///< stamp has no clone in the state (dropped)
+  int64_t observations_undistort_failed = 0;
+  int64_t observations_duplicate = 0;      ///< second observation in the same frame
+  int64_t updates = 0;                     ///< EkfUpdate calls
+  int64_t rows_before_compression = 0;     ///< after null-space projection
+  int64_t rows_after_compression = 0;
+
+  int64_t tracks_rejected() const {
+    return too_short + triangulation_failed + projection_failed + gated;
+  }
+  void Add(const MsckfCounters& o);
+  /// One line "tracks=.. used=.. too_short=.. triangulation{reason=n ..} ..." for logs.
+  std::string Summary() const;
+};
+
+/// Linearised system of one track before the null-space projection:
+/// r ≈ H_x dx + H_f dp_f + n, rows 2 per observation (in clone_keys order).
+/// Columns of H_x: [dθ_G, dp_G_I] of clone clone_keys[k] at 6k, then (if with_extrinsics)
+/// [dφ_C, dp_C_I] at 6 * clone_keys.size().
+struct MsckfFeatureSystem {
+  int64_t feature_id = 0;
+  std::vector<int64_t> clone_keys;
+  bool with_extrinsics = false;
+  Eigen::Vector3d p_G_f = Eigen::Vector3d::Zero();
+  Eigen::MatrixXd H_x;
+  Eigen::MatrixXd H_f;
+  Eigen::VectorXd r;
+};
+
+/// Result of one Update call.
+struct MsckfUpdateResult {
+  MsckfCounters counts;   ///< of this call only
+  bool updated = false;   ///< EkfUpdate was called
+  int rows = 0;           ///< rows handed to EkfUpdate (after compression)
+  double chi2 = 0.0;      ///< r^T S^-1 r of that update
+};
+
+/// Predicted raw pixel of p_G_f seen from the camera of IMU pose (R_G_I, p_G_I) with
+/// extrinsics (R_C_I, p_C_I): p_C = R_C_I R_G_I^T (p_G_f - p_G_I) + p_C_I (eq. 23).
+/// Optional Jacobians in the error convention of docs/math/msckf.md (eq. 26 for IMU-pose
+/// clones): wrt [dθ_G, dp_G_I] of the pose, [dφ_C, dp_C_I] of the extrinsics, dp_G_f.
+/// False (outputs undefined) if the point is not at least min_depth_m in front.
+bool PredictPixel(const CameraModel& camera, const Eigen::Matrix3d& R_G_I,
+                  const Eigen::Vector3d& p_G_I, const Eigen::Matrix3d& R_C_I,
+                  const Eigen::Vector3d& p_C_I, const Eigen::Vector3d& p_G_f,
+                  Eigen::Vector2d* uv_px, Eigen::Matrix<double, 2, 6>* duv_dpose = nullptr,
+                  Eigen::Matrix<double, 2, 6>* duv_dextrinsics = nullptr,
+                  Eigen::Matrix<double, 2, 3>* duv_dpf = nullptr, double min_depth_m = 1e-3);
+
+class MsckfUpdater {
+ public:
+  /// Throws InputError if options.validate() or the intrinsics are invalid.
+  MsckfUpdater(const MsckfOptions& options, const CameraIntrinsics& intrinsics);
+
+  /// Uses the tracks for one EKF update of `state` (clones must hold the observed frames;
+  /// observations of frames without a clone are dropped and counted). The caller then
+  /// discards these tracks. Throws FilterError (from StateHelper::EkfUpdate; the state is
+  /// then unchanged) if the update would break the covariance.
+  MsckfUpdateResult Update(State* state, const std::vector<MsckfTrack>& tracks);
+
+  /// Triangulates and linearises one track (no projection, no gate); the building block of
+  /// Update, public for tests. Counts observation-level drops in *counts if given.
+  MsckfTrackStatus Linearize(const State& state, const MsckfTrack& track,
+                             MsckfFeatureSystem* system,
+                             TriangulationStatus* triangulation_status = nullptr,
+                             MsckfCounters* counts = nullptr) const;
+
+  /// Chi-square threshold for `dof` at options().gating_probability (cached).
+  double GateThreshold(int dof);
+
+  /// Totals over all Update calls.
+  const MsckfCounters& counters() const { return total_; }
+  const MsckfOptions& options() const { return options_; }
+  const CameraModel& camera() const { return camera_; }
+
+ private:
+  MsckfOptions options_;
+  CameraModel camera_;
+  MsckfCounters total_;
+  std::vector<double> chi2_cache_;  ///< by dof; 0 = not computed yet
+};
+
+}  // namespace tdvio

@@ -1,0 +1,487 @@
+// MSCKF updater: Jacobians by central differences, FEJ observability (global position and
+// yaw in the null space), rejection counters, and Monte Carlo consistency of the update on a
+// seeded clone window (NEES and gate rate).
+#include "tdvio/update/msckf_updater.h"
+
+#include <cmath>
+#include <random>
+#include <vector>
+
+#include <Eigen/Cholesky>
+#include <gtest/gtest.h>
+
+#include "tdvio/core/error.h"
+#include "tdvio/math/so3.h"
+#include "tdvio/state/state_helper.h"
+#include "tdvio/update/nullspace.h"
+
+namespace tdvio {
+namespace {
+
+CameraIntrinsics EurocIntrinsics() {
+  CameraIntrinsics c;
+  c.fu_px = 458.654;
+  c.fv_px = 457.296;
+  c.cu_px = 367.215;
+  c.cv_px = 248.375;
+  c.distortion = DistortionModel::kRadtan;
+  c.distortion_coeffs << -0.28340811, 0.07395907, 0.00019359, 1.76187114e-05;
+  c.width_px = 752;
+  c.height_px = 480;
+  return c;
+}
+
+// EuRoC's cam0 T_I_C (body = IMU), inverted to T_C_I.
+void EurocExtrinsics(Eigen::Quaterniond* q_C_I, Eigen::Vector3d* p_C_I) {
+  Eigen::Matrix3d R_I_C;
+  R_I_C << 0.0148655429818, -0.999880929698, 0.00414029679422, 0.999557249008, 0.0149672133247,
+      0.025715529948, -0.0257744366974, 0.00375618835797, 0.999660727178;
+  const Eigen::Vector3d p_I_C(-0.0216401454975, -0.064676986768, 0.00981073058949);
+  const Eigen::Matrix3d R_C_I = so3::Orthonormalize(R_I_C.transpose());
+  *q_C_I = Eigen::Quaterniond(R_C_I);
+  *p_C_I = -R_C_I * p_I_C;
+}
+
+struct Pose {
+  Eigen::Quaterniond q_G_I;
+  Eigen::Vector3d p_G_I;
+};
+
+// A clone window with its truth, built through the real StateHelper: IMU prior, then for
+// each frame the IMU value is set to the true pose, its covariance grows (Phi = I, Q > 0)
+// and a clone is augmented (with the td column [R w; v]).
+struct Scene {
+  CameraModel camera{EurocIntrinsics()};
+  Eigen::Quaterniond q_C_I;
+  Eigen::Vector3d p_C_I;
+  double td_s = 0.01;
+  std::vector<int64_t> keys;
+  std::vector<Pose> truth;          // true clone poses
+  ImuStateValue imu_truth;
+  std::vector<Eigen::Vector3d> landmarks;
+  std::unique_ptr<State> state;
+};
+
+Scene MakeScene(int n_clones, int n_landmarks, std::mt19937* rng) {
+  std::normal_distribution<double> nd(0.0, 1.0);
+  std::uniform_real_distribution<double> ud(-1.0, 1.0);
+  Scene s;
+  EurocExtrinsics(&s.q_C_I, &s.p_C_I);
+  // Cameras look along +y of G (camera z = G y, camera x = G x, camera y = -G z).
+  Eigen::Matrix3d R_G_C0;
+  R_G_C0.col(0) = Eigen::Vector3d::UnitX();
+  R_G_C0.col(1) = -Eigen::Vector3d::UnitZ();
+  R_G_C0.col(2) = Eigen::Vector3d::UnitY();
+  const Eigen::Matrix3d R_G_I0 = R_G_C0 * s.q_C_I.toRotationMatrix();
+  const Eigen::Vector3d v(1.0, 0.1, 0.05);
+  for (int k = 0; k < n_clones; ++k) {
+    const double t = 0.1 * k;
+    Pose p;
+    p.q_G_I = Eigen::Quaterniond(
+        so3::Exp(Eigen::Vector3d(0.05 * std::sin(3 * t), 0.03 * std::cos(2 * t), 0.1 * t)) * R_G_I0);
+    p.p_G_I = v * t + Eigen::Vector3d(0.0, 0.05 * std::sin(5 * t), 0.03 * std::cos(4 * t));
+    s.truth.push_back(p);
+    s.keys.push_back(1000000000LL + 100000000LL * k);
+  }
+  // Landmarks in front of the middle camera, 3-10 m deep, spread over the image.
+  const Pose& mid = s.truth[n_clones / 2];
+  const Eigen::Matrix3d R_G_Cm = mid.q_G_I.toRotationMatrix() * s.q_C_I.toRotationMatrix().transpose();
+  const Eigen::Vector3d p_G_Cm = mid.p_G_I - R_G_Cm * s.p_C_I;
+  for (int j = 0; j < n_landmarks; ++j) {
+    const double depth = 3.0 + 3.5 * (ud(*rng) + 1.0);
+    const Eigen::Vector3d pc(0.5 * ud(*rng) * depth, 0.35 * ud(*rng) * depth, depth);
+    s.landmarks.push_back(R_G_Cm * pc + p_G_Cm);
+  }
+
+  // The state: estimates equal the truth for now.
+  s.imu_truth.q_G_I = s.truth[0].q_G_I;
+  s.imu_truth.p_G_I = s.truth[0].p_G_I;
+  s.imu_truth.v_G_I = v;
+  s.state = std::make_unique<State>(s.imu_truth, s.q_C_I, s.p_C_I, s.td_s, s.keys[0]);
+  State* st = s.state.get();
+  Eigen::Matrix<double, 15, 1> sig;
+  sig << 0.01, 0.01, 0.03, 0.05, 0.05, 0.05, 0.1, 0.1, 0.1, 1e-3, 1e-3, 1e-3, 0.02, 0.02, 0.02;
+  StateHelper::AddToCovariance(st, &st->imu(), sig.array().square().matrix().asDiagonal());
+  Eigen::Matrix<double, 6, 1> sig_ex;
+  sig_ex << 0.01, 0.01, 0.01, 0.01, 0.01, 0.01;
+  StateHelper::AddToCovariance(st, &st->extrinsics(), sig_ex.array().square().matrix().asDiagonal());
+  StateHelper::AddToCovariance(st, &st->td(), Eigen::MatrixXd::Constant(1, 1, 0.002 * 0.002));
+  Eigen::Matrix<double, 15, 1> q;
+  q << 1e-3, 1e-3, 1e-3, 3e-3, 3e-3, 3e-3, 0.02, 0.02, 0.02, 1e-4, 1e-4, 1e-4, 1e-3, 1e-3, 1e-3;
+  for (int k = 0; k < n_clones; ++k) {
+    const double t = 0.1 * k;
+    ImuStateValue x = s.imu_truth;
+    x.q_G_I = s.truth[k].q_G_I;
+    x.p_G_I = s.truth[k].p_G_I;
+    x.v_G_I = v + Eigen::Vector3d(0.5 * std::sin(3 * t), 0.3 * std::cos(2 * t), 0.0);
+    st->imu().set_value(x);
+    if (k > 0) {
+      StateHelper::Propagate(st, {&st->imu()}, Eigen::MatrixXd::Identity(15, 15),
+                             Eigen::MatrixXd(q.array().square().matrix().asDiagonal()),
+                             s.keys[k]);
+    }
+    // A varying rate and velocity make the td column of each clone different, so td is
+    // not a common (unobservable) shift of the whole window.
+    StateHelper::AugmentClone(
+        st, s.keys[k],
+        Eigen::Vector3d(1.5 * std::sin(4 * t), 1.0 * std::cos(3 * t), 0.8 * std::sin(2 * t + 1)));
+    if (k == n_clones - 1) s.imu_truth = x;
+  }
+  // Right after an augmentation P is singular (the new clone is a function of the IMU pose
+  // and td); one more propagation step makes it PD, as it is in the filter by the next frame.
+  StateHelper::Propagate(st, {&st->imu()}, Eigen::MatrixXd::Identity(15, 15),
+                         Eigen::MatrixXd(q.array().square().matrix().asDiagonal()),
+                         s.keys.back() + 1000000);
+  return s;
+}
+
+// Perturbs the estimate by -e with e ~ N(0, P), so that truth [-] estimate = e, and makes
+// the perturbed values the first estimates.
+Eigen::VectorXd PerturbEstimate(State* st, std::mt19937* rng) {
+  std::normal_distribution<double> nd(0.0, 1.0);
+  Eigen::VectorXd w(st->dim());
+  for (int i = 0; i < w.size(); ++i) w(i) = nd(*rng);
+  Eigen::LLT<Eigen::MatrixXd> llt(st->covariance());
+  const Eigen::VectorXd e = llt.matrixL() * w;
+  for (Variable* v : st->estimated_variables()) {
+    v->BoxPlus(-e.segment(v->id(), v->size()));
+    v->SaveFirstEstimate();
+  }
+  return e;
+}
+
+// truth [-] estimate over the whole state, in the covariance order.
+Eigen::VectorXd ErrorVector(const Scene& s) {
+  const State& st = *s.state;
+  Eigen::VectorXd e = Eigen::VectorXd::Zero(st.dim());
+  const ImuState& imu = st.imu();
+  e.segment<15>(imu.id()) = ImuStateValue::BoxMinus(s.imu_truth, imu.value());
+  const Extrinsics& ex = st.extrinsics();
+  e.segment<3>(ex.id()) = so3::LogQuat(s.q_C_I * ex.q_C_I().conjugate());
+  e.segment<3>(ex.id() + 3) = s.p_C_I - ex.p_C_I();
+  e(st.td().id()) = s.td_s - st.td().td_s();
+  for (size_t k = 0; k < s.keys.size(); ++k) {
+    const PoseVariable* c = st.clone(s.keys[k]);
+    e.segment<3>(c->id()) = so3::LogQuat(s.truth[k].q_G_I * c->q_G_I().conjugate());
+    e.segment<3>(c->id() + 3) = s.truth[k].p_G_I - c->p_G_I();
+  }
+  return e;
+}
+
+std::vector<MsckfTrack> Observe(const Scene& s, double sigma_px, std::mt19937* rng) {
+  std::normal_distribution<double> nd(0.0, 1.0);
+  std::vector<MsckfTrack> tracks;
+  const Eigen::Matrix3d R_C_I = s.q_C_I.toRotationMatrix();
+  for (size_t j = 0; j < s.landmarks.size(); ++j) {
+    MsckfTrack tr;
+    tr.feature_id = static_cast<int64_t>(j);
+    for (size_t k = 0; k < s.keys.size(); ++k) {
+      Eigen::Vector2d uv;
+      if (!PredictPixel(s.camera, s.truth[k].q_G_I.toRotationMatrix(), s.truth[k].p_G_I, R_C_I,
+                        s.p_C_I, s.landmarks[j], &uv)) {
+        continue;
+      }
+      if (!s.camera.InImage(uv)) continue;
+      tr.observations.push_back({s.keys[k], uv + sigma_px * Eigen::Vector2d(nd(*rng), nd(*rng))});
+    }
+    tracks.push_back(tr);
+  }
+  return tracks;
+}
+
+TEST(MsckfUpdater, OptionsValidate) {
+  MsckfOptions o;
+  EXPECT_EQ(o.validate(), "");
+  o.gating_probability = 1.0;
+  EXPECT_NE(o.validate().find("gating_probability"), std::string::npos);
+  o = MsckfOptions();
+  o.pixel_sigma_px = 0.0;
+  EXPECT_NE(o.validate().find("pixel_sigma_px"), std::string::npos);
+  o = MsckfOptions();
+  o.triangulation.min_depth_m = -1.0;
+  EXPECT_NE(o.validate().find("triangulation.min_depth_m"), std::string::npos);
+  o = MsckfOptions();
+  o.min_track_length = 1;
+  EXPECT_THROW(MsckfUpdater(o, EurocIntrinsics()), InputError);
+}
+
+TEST(MsckfUpdater, PredictPixelJacobiansMatchCentralDifferences) {
+  std::mt19937 rng(21);
+  std::normal_distribution<double> nd(0.0, 1.0);
+  const CameraModel cam(EurocIntrinsics());
+  for (int trial = 0; trial < 20; ++trial) {
+    const Eigen::Matrix3d R_G_I = so3::Exp(Eigen::Vector3d(nd(rng), nd(rng), nd(rng)));
+    const Eigen::Vector3d p_G_I(nd(rng), nd(rng), nd(rng));
+    const Eigen::Matrix3d R_C_I = so3::Exp(0.5 * Eigen::Vector3d(nd(rng), nd(rng), nd(rng)));
+    const Eigen::Vector3d p_C_I = 0.1 * Eigen::Vector3d(nd(rng), nd(rng), nd(rng));
+    // A point in front of the camera.
+    const Eigen::Matrix3d R_G_C = R_G_I * R_C_I.transpose();
+    const Eigen::Vector3d p_G_C = p_G_I - R_G_C * p_C_I;
+    const Eigen::Vector3d pc(0.4 * nd(rng), 0.3 * nd(rng), 2.0 + std::abs(4.0 * nd(rng)));
+    const Eigen::Vector3d p_f = R_G_C * pc + p_G_C;
+    Eigen::Vector2d uv;
+    Eigen::Matrix<double, 2, 6> J_pose, J_ex;
+    Eigen::Matrix<double, 2, 3> J_f;
+    ASSERT_TRUE(PredictPixel(cam, R_G_I, p_G_I, R_C_I, p_C_I, p_f, &uv, &J_pose, &J_ex, &J_f));
+    const double h = 1e-6;
+    auto eval = [&](const Eigen::Matrix3d& Rgi, const Eigen::Vector3d& pgi,
+                    const Eigen::Matrix3d& Rci, const Eigen::Vector3d& pci,
+                    const Eigen::Vector3d& pf) {
+      Eigen::Vector2d z;
+      EXPECT_TRUE(PredictPixel(cam, Rgi, pgi, Rci, pci, pf, &z));
+      return z;
+    };
+    for (int i = 0; i < 3; ++i) {
+      const Eigen::Vector3d d = h * Eigen::Vector3d::Unit(i);
+      // Left perturbations (error in G for the pose, in C for the extrinsics).
+      const Eigen::Vector2d n_th = (eval(so3::Exp(d) * R_G_I, p_G_I, R_C_I, p_C_I, p_f) -
+                                    eval(so3::Exp(-d) * R_G_I, p_G_I, R_C_I, p_C_I, p_f)) / (2 * h);
+      const Eigen::Vector2d n_p = (eval(R_G_I, p_G_I + d, R_C_I, p_C_I, p_f) -
+                                   eval(R_G_I, p_G_I - d, R_C_I, p_C_I, p_f)) / (2 * h);
+      const Eigen::Vector2d n_phi = (eval(R_G_I, p_G_I, so3::Exp(d) * R_C_I, p_C_I, p_f) -
+                                     eval(R_G_I, p_G_I, so3::Exp(-d) * R_C_I, p_C_I, p_f)) / (2 * h);
+      const Eigen::Vector2d n_pc = (eval(R_G_I, p_G_I, R_C_I, p_C_I + d, p_f) -
+                                    eval(R_G_I, p_G_I, R_C_I, p_C_I - d, p_f)) / (2 * h);
+      const Eigen::Vector2d n_f = (eval(R_G_I, p_G_I, R_C_I, p_C_I, p_f + d) -
+                                   eval(R_G_I, p_G_I, R_C_I, p_C_I, p_f - d)) / (2 * h);
+      const double tol = 1e-5 * (1.0 + J_pose.norm());
+      EXPECT_LT((J_pose.col(i) - n_th).norm(), tol) << "dθ_G " << i;
+      EXPECT_LT((J_pose.col(3 + i) - n_p).norm(), tol) << "dp_G_I " << i;
+      EXPECT_LT((J_ex.col(i) - n_phi).norm(), tol) << "dφ_C " << i;
+      EXPECT_LT((J_ex.col(3 + i) - n_pc).norm(), tol) << "dp_C_I " << i;
+      EXPECT_LT((J_f.col(i) - n_f).norm(), tol) << "dp_f " << i;
+    }
+  }
+}
+
+TEST(MsckfUpdater, FeatureSystemMatchesCentralDifferencesThroughState) {
+  std::mt19937 rng(22);
+  Scene s = MakeScene(6, 5, &rng);
+  PerturbEstimate(s.state.get(), &rng);
+  const std::vector<MsckfTrack> tracks = Observe(s, 0.5, &rng);
+  MsckfOptions o;
+  o.use_fej = false;
+  const MsckfUpdater up(o, EurocIntrinsics());
+  State& st = *s.state;
+  for (const MsckfTrack& tr : tracks) {
+    MsckfFeatureSystem sys;
+    ASSERT_EQ(up.Linearize(st, tr, &sys), MsckfTrackStatus::kUsed);
+    ASSERT_TRUE(sys.with_extrinsics);
+    const int m = static_cast<int>(sys.clone_keys.size());
+    ASSERT_EQ(sys.H_x.rows(), 2 * m);
+    ASSERT_EQ(sys.H_x.cols(), 6 * m + 6);
+    // r(x) = z - h(x) with p_f held at the triangulated value; H = -dr/dx.
+    auto residual = [&]() {
+      Eigen::VectorXd r(2 * m);
+      for (int k = 0; k < m; ++k) {
+        const PoseVariable* c = st.clone(sys.clone_keys[k]);
+        Eigen::Vector2d uv_hat;
+        EXPECT_TRUE(PredictPixel(up.camera(), c->R_G_I(), c->p_G_I(), st.extrinsics().R_C_I(),
+                                 st.extrinsics().p_C_I(), sys.p_G_f, &uv_hat));
+        Eigen::Vector2d z = Eigen::Vector2d::Zero();
+        for (const auto& ob : tr.observations)
+          if (ob.t_cam_ns == sys.clone_keys[k]) z = ob.uv_px;
+        r.segment<2>(2 * k) = z - uv_hat;
+      }
+      return r;
+    };
+    ASSERT_LT((residual() - sys.r).norm(), 1e-9);
+    const double h = 1e-6;
+    std::vector<Variable*> vars;
+    for (int64_t t : sys.clone_keys) vars.push_back(st.clone(t));
+    vars.push_back(&st.extrinsics());
+    int col = 0;
+    for (Variable* v : vars) {
+      for (int i = 0; i < v->size(); ++i, ++col) {
+        Eigen::VectorXd d = Eigen::VectorXd::Zero(v->size());
+        d(i) = h;
+        v->BoxPlus(d);
+        const Eigen::VectorXd rp = residual();
+        v->BoxPlus(-2 * d);
+        const Eigen::VectorXd rm = residual();
+        v->BoxPlus(d);
+        const Eigen::VectorXd num = -(rp - rm) / (2 * h);
+        EXPECT_LT((sys.H_x.col(col) - num).norm(), 1e-4 * (1.0 + num.norm()))
+            << v->name() << " component " << i;
+      }
+    }
+    // A clone not observed by the track has no column; td has none at all (eq. 37).
+    EXPECT_EQ(col, sys.H_x.cols());
+  }
+}
+
+// Unobservable directions of the visual measurement at the linearisation point (docs/math/
+// msckf.md): 3 global translations and the yaw about G's z, built from the clones' FEJ.
+Eigen::MatrixXd GaugeDirections(const State& st, const MsckfFeatureSystem& sys, bool use_fej) {
+  const int m = static_cast<int>(sys.clone_keys.size());
+  Eigen::MatrixXd N = Eigen::MatrixXd::Zero(6 * m + 6, 4);
+  for (int k = 0; k < m; ++k) {
+    const PoseVariable* c = st.clone(sys.clone_keys[k]);
+    const Eigen::Vector3d p = use_fej ? c->p_G_I_fej() : c->p_G_I();
+    N.block<3, 3>(6 * k + 3, 0).setIdentity();              // translation: dp_i = t
+    N.block<3, 1>(6 * k, 3) = Eigen::Vector3d::UnitZ();      // yaw: dθ_i = e_z
+    N.block<3, 1>(6 * k + 3, 3) = so3::Skew(Eigen::Vector3d::UnitZ()) * p;  // dp_i = e_z x p_i
+  }
+  return N;
+}
+
+TEST(MsckfUpdater, FejKeepsGlobalPositionAndYawUnobservable) {
+  std::mt19937 rng(23);
+  Scene s = MakeScene(8, 6, &rng);
+  PerturbEstimate(s.state.get(), &rng);  // first estimates = these values
+  const std::vector<MsckfTrack> tracks = Observe(s, 0.5, &rng);
+  // Move the clones' current values away from their first estimates, as an update would.
+  std::normal_distribution<double> nd(0.0, 1.0);
+  for (int64_t t : s.keys) {
+    Eigen::Matrix<double, 6, 1> d;
+    for (int i = 0; i < 6; ++i) d(i) = (i < 3 ? 0.01 : 0.05) * nd(rng);
+    s.state->clone(t)->BoxPlus(d);
+  }
+  for (bool fej : {true, false}) {
+    MsckfOptions o;
+    o.use_fej = fej;
+    o.triangulation.max_reprojection_error = 1.0;  // the moved clones no longer fit the data
+    const MsckfUpdater up(o, EurocIntrinsics());
+    double worst_fej = 0.0, worst_cur = 0.0;
+    for (const MsckfTrack& tr : tracks) {
+      MsckfFeatureSystem sys;
+      ASSERT_EQ(up.Linearize(*s.state, tr, &sys), MsckfTrackStatus::kUsed);
+      NullspaceProjectInPlace(&sys.H_f, &sys.H_x, &sys.r);
+      const double scale = sys.H_x.norm();
+      const Eigen::MatrixXd N_fej = GaugeDirections(*s.state, sys, true);
+      const Eigen::MatrixXd N_cur = GaugeDirections(*s.state, sys, false);
+      worst_fej = std::max(worst_fej, (sys.H_x * N_fej).norm() / (scale * N_fej.norm()));
+      worst_cur = std::max(worst_cur, (sys.H_x * N_cur).norm() / (scale * N_cur.norm()));
+    }
+    if (fej) {
+      // The first-estimate null space is exactly that of the update.
+      EXPECT_LT(worst_fej, 1e-10);
+    } else {
+      // Without FEJ the update lies about the (first-estimate) gauge: it can move global
+      // yaw/position, which is what makes a standard EKF-VIO inconsistent.
+      EXPECT_GT(worst_fej, 1e-4);
+      EXPECT_LT(worst_cur, 1e-10);
+    }
+  }
+}
+
+TEST(MsckfUpdater, RejectionCounters) {
+  std::mt19937 rng(24);
+  Scene s = MakeScene(6, 4, &rng);
+  std::vector<MsckfTrack> tracks = Observe(s, 0.5, &rng);
+  ASSERT_EQ(tracks.size(), 4u);
+  // 0: too short (2 observations). 1: NaN pixel + a frame with no clone + a duplicate.
+  // 2: a 40 px outlier (triangulation: large reprojection error). 3: good.
+  tracks[0].observations.resize(2);
+  tracks[1].observations[0].uv_px.x() = std::numeric_limits<double>::quiet_NaN();
+  tracks[1].observations.push_back({42, Eigen::Vector2d(100, 100)});
+  tracks[1].observations.push_back(tracks[1].observations[2]);
+  tracks[2].observations[3].uv_px += Eigen::Vector2d(40, -30);
+  MsckfUpdater up(MsckfOptions(), EurocIntrinsics());
+  const MsckfUpdateResult res = up.Update(s.state.get(), tracks);
+  const MsckfCounters& c = res.counts;
+  EXPECT_EQ(c.tracks, 4);
+  EXPECT_EQ(c.too_short, 1);
+  EXPECT_EQ(c.observations_undistort_failed, 1);
+  EXPECT_EQ(c.observations_without_clone, 1);
+  EXPECT_EQ(c.observations_duplicate, 1);
+  EXPECT_EQ(c.triangulation_failed, 1);
+  EXPECT_EQ(c.triangulation[static_cast<int>(TriangulationStatus::kLargeReprojectionError)], 1);
+  EXPECT_EQ(c.tracks_used, 2);
+  EXPECT_EQ(c.tracks_rejected(), 2);
+  EXPECT_TRUE(res.updated);
+  EXPECT_EQ(up.counters().tracks_used, 2);
+  EXPECT_NE(c.Summary().find("large_reprojection_error=1"), std::string::npos) << c.Summary();
+}
+
+TEST(MsckfUpdater, ChiSquareGateRejectsOutlier) {
+  std::mt19937 rng(25);
+  Scene s = MakeScene(8, 3, &rng);
+  std::vector<MsckfTrack> tracks = Observe(s, 0.5, &rng);
+  tracks[1].observations[4].uv_px += Eigen::Vector2d(8, 6);  // 10 px: passes triangulation
+  MsckfOptions o;
+  o.pixel_sigma_px = 0.5;
+  o.triangulation.max_reprojection_error = 1.0;  // leave outliers to the gate
+  MsckfUpdater up(o, EurocIntrinsics());
+  const MsckfUpdateResult res = up.Update(s.state.get(), tracks);
+  EXPECT_EQ(res.counts.gated, 1) << res.counts.Summary();
+  EXPECT_EQ(res.counts.tracks_used, 2);
+  // The gate threshold is the chi-square quantile (dof 1: 3.841 at 95%).
+  EXPECT_NEAR(up.GateThreshold(1), 3.841458820694124, 1e-6);
+}
+
+// trace Cov(p_G_I(b) - p_G_I(a)) of two clones: the relative position uncertainty.
+double RelativeVariance(const State& st, int64_t a, int64_t b, int block) {
+  const Eigen::MatrixXd P = st.Covariance({st.clone(a), st.clone(b)});
+  Eigen::Matrix<double, 3, 12> D = Eigen::Matrix<double, 3, 12>::Zero();
+  D.block<3, 3>(0, block) = -Eigen::Matrix3d::Identity();
+  D.block<3, 3>(0, 6 + block) = Eigen::Matrix3d::Identity();
+  return (D * P * D.transpose()).trace();
+}
+double RelativePositionVariance(const State& st, int64_t a, int64_t b) {
+  return RelativeVariance(st, a, b, 3);
+}
+
+TEST(MsckfUpdater, UpdateIsConsistentMonteCarlo) {
+  // Estimate = truth [+] (-e), e ~ N(0, P); noisy tracks from the truth. After the update the
+  // NEES of the whole state (IMU 15 + extrinsics 6 + td 1 + clones 6N) must stay ~dim, the
+  // per-feature gate must reject ~5% of the (inlier) tracks, and td's variance must shrink
+  // although no Jacobian has a td column (it is updated through the clones, eq. 37).
+  std::mt19937 rng(26);
+  const int trials = 40, n_clones = 8;
+  double nees_before = 0.0, nees_after = 0.0;
+  int64_t tracks_total = 0, gated = 0;
+  double td_var_ratio = 0.0, clone_trace_ratio = 0.0, rot_ratio = 0.0;
+  int dim = 0;
+  for (int trial = 0; trial < trials; ++trial) {
+    Scene s = MakeScene(n_clones, 30, &rng);
+    State& st = *s.state;
+    PerturbEstimate(&st, &rng);
+    dim = st.dim();
+    const Eigen::VectorXd e0 = ErrorVector(s);
+    nees_before += e0.dot(st.covariance().ldlt().solve(e0));
+    const double td_var0 = st.Covariance(st.td())(0, 0);
+    const double trace0 = RelativePositionVariance(st, s.keys.front(), s.keys.back());
+    const double rot0 = RelativeVariance(st, s.keys.front(), s.keys.back(), 0);
+
+    MsckfOptions o;
+    o.pixel_sigma_px = 1.0;
+    MsckfUpdater up(o, EurocIntrinsics());
+    const MsckfUpdateResult res = up.Update(&st, Observe(s, 1.0, &rng));
+    ASSERT_TRUE(res.updated) << res.counts.Summary();
+    tracks_total += res.counts.tracks;
+    gated += res.counts.gated;
+    // Occasional triangulation rejections (a 1 px noise draw at low parallax) are fine.
+    EXPECT_LE(res.counts.too_short + res.counts.triangulation_failed + res.counts.projection_failed,
+              2) << res.counts.Summary();
+    EXPECT_LE(res.rows, 6 * n_clones + 6);  // compressed to the number of columns
+
+    const Eigen::VectorXd e1 = ErrorVector(s);
+    nees_after += e1.dot(st.covariance().ldlt().solve(e1));
+    td_var_ratio += st.Covariance(st.td())(0, 0) / td_var0;
+    const double trace1 = RelativePositionVariance(st, s.keys.front(), s.keys.back());
+    rot_ratio += RelativeVariance(st, s.keys.front(), s.keys.back(), 0) / rot0;
+    clone_trace_ratio += trace1 / trace0;
+  }
+  nees_before /= trials;
+  nees_after /= trials;
+  td_var_ratio /= trials;
+  clone_trace_ratio /= trials;
+  rot_ratio /= trials;
+  std::printf("nees/dim before %.3f after %.3f, gate rate %.4f, relative position var ratio %.3f, relative rotation var ratio %.3f, td var ratio %.4f\n", nees_before / dim, nees_after / dim, static_cast<double>(gated) / tracks_total, clone_trace_ratio, rot_ratio, td_var_ratio);
+  const double gate_rate = static_cast<double>(gated) / tracks_total;
+  EXPECT_NEAR(nees_before / dim, 1.0, 0.25) << "nees before " << nees_before << " dim " << dim;
+  EXPECT_NEAR(nees_after / dim, 1.0, 0.25) << "nees after " << nees_after << " dim " << dim;
+  EXPECT_GT(gate_rate, 0.01);
+  EXPECT_LT(gate_rate, 0.10);
+  EXPECT_LT(td_var_ratio, 0.5);
+  EXPECT_LT(clone_trace_ratio, 0.95);
+  EXPECT_LT(rot_ratio, 0.5);  // the relative motion is what vision observes
+  RecordProperty("nees_after_per_dim", std::to_string(nees_after / dim));
+  RecordProperty("gate_rate", std::to_string(gate_rate));
+  RecordProperty("relative_position_variance_ratio", std::to_string(clone_trace_ratio));
+  RecordProperty("td_variance_ratio", std::to_string(td_var_ratio));
+}
+
+}  // namespace
+}  // namespace tdvio
