@@ -344,6 +344,50 @@ std::string BaseName(const std::string& path) {
   return slash == std::string::npos ? path : path.substr(slash + 1);
 }
 
+/// Why `d` would not read back as written ("" when it would): stamps strictly
+/// increasing, feature ids unique per frame, landmark ids unique, numbers finite.
+std::string WhyNotWritable(const Dataset& d) {
+  auto at = [](const char* what, size_t i) {
+    return std::string(what) + "[" + std::to_string(i) + "]";
+  };
+  for (size_t i = 0; i < d.imu.size(); ++i) {
+    if (i > 0 && d.imu[i].t_ns <= d.imu[i - 1].t_ns) return at("imu", i) + ": t_ns not increasing";
+    if (!d.imu[i].w_I_rad_s.allFinite() || !d.imu[i].a_I_mps2.allFinite()) {
+      return at("imu", i) + ": non-finite value";
+    }
+  }
+  for (size_t i = 0; i < d.frames.size(); ++i) {
+    const CameraFrame& f = d.frames[i];
+    if (i > 0 && f.t_ns <= d.frames[i - 1].t_ns) return at("frames", i) + ": t_ns not increasing";
+    std::unordered_set<int64_t> ids;
+    for (const FeatureObservation& o : f.features) {
+      if (!ids.insert(o.feature_id).second) {
+        return at("frames", i) + ": feature id " + std::to_string(o.feature_id) + " repeated";
+      }
+      if (!o.uv_px.allFinite()) return at("frames", i) + ": non-finite feature";
+    }
+  }
+  for (size_t i = 0; i < d.groundtruth.size(); ++i) {
+    const GroundTruthSample& g = d.groundtruth[i];
+    if (i > 0 && g.t_ns <= d.groundtruth[i - 1].t_ns) {
+      return at("groundtruth", i) + ": t_ns not increasing";
+    }
+    if (!g.p_G_I.allFinite() || !g.q_G_I.coeffs().allFinite() || !g.v_G_I.allFinite() ||
+        !g.bg_rad_s.allFinite() || !g.ba_mps2.allFinite()) {
+      return at("groundtruth", i) + ": non-finite value";
+    }
+    if (!(std::abs(g.q_G_I.norm() - 1.0) <= 1e-3)) {
+      return at("groundtruth", i) + ": quaternion not unit";
+    }
+  }
+  std::unordered_set<int64_t> ids;
+  for (size_t i = 0; i < d.landmarks.size(); ++i) {
+    if (!ids.insert(d.landmarks[i].id).second) return at("landmarks", i) + ": id repeated";
+    if (!d.landmarks[i].p_m.allFinite()) return at("landmarks", i) + ": non-finite value";
+  }
+  return "";
+}
+
 }  // namespace
 
 std::string DatasetReadReport::summary() const {
@@ -413,6 +457,8 @@ Dataset ReadDataset(const std::string& dir, const DatasetReadOptions& options) {
 }
 
 void WriteDataset(const std::string& dir, const Dataset& dataset) {
+  const std::string why = WhyNotWritable(dataset);
+  if (!why.empty()) throw InputError(dir + ": WriteDataset: " + why + " (would not read back)");
   const std::string mav = Join(dir, "mav0");
   MakeDirs(Join(mav, "imu0"));
   MakeDirs(Join(mav, "cam0"));

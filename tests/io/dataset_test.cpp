@@ -498,6 +498,37 @@ TEST(ReadDatasetBadInput, InvalidOptionsAreRefused) {
             "landmarks 0 read, 0 skipped; groundtruth 0 read, 0 skipped");
 }
 
+TEST(WriteDatasetBadInput, DataThatWouldNotReadBackIsRefused) {
+  TempDir tmp;
+  Dataset good;
+  good.imu.resize(2);
+  good.imu[1].t_ns = 10;
+  good.frames.resize(1);
+  good.frames[0].features.resize(2);
+  good.frames[0].features[1].feature_id = 1;
+  good.landmarks.resize(1);
+  good.groundtruth.resize(1);
+  WriteDataset(tmp.File("good"), good);
+  EXPECT_EQ(ReadDataset(tmp.File("good")).report.total_skipped(), 0);
+
+  Dataset d = good;
+  d.imu[1].t_ns = 0;
+  ExpectInputError([&] { WriteDataset(tmp.File("a"), d); }, {"imu[1]", "not increasing"});
+  EXPECT_FALSE(csv::IsDirectory(tmp.File("a")));  // nothing written
+  d = good;
+  d.imu[0].a_I_mps2.x() = std::numeric_limits<double>::quiet_NaN();
+  ExpectInputError([&] { WriteDataset(tmp.File("b"), d); }, {"imu[0]", "non-finite"});
+  d = good;
+  d.frames[0].features[1].feature_id = 0;
+  ExpectInputError([&] { WriteDataset(tmp.File("c"), d); }, {"frames[0]", "feature id 0 repeated"});
+  d = good;
+  d.landmarks.push_back(d.landmarks[0]);
+  ExpectInputError([&] { WriteDataset(tmp.File("d"), d); }, {"landmarks[1]", "repeated"});
+  d = good;
+  d.groundtruth[0].q_G_I.coeffs() *= 2.0;
+  ExpectInputError([&] { WriteDataset(tmp.File("e"), d); }, {"groundtruth[0]", "quaternion"});
+}
+
 TEST(WriteDatasetBadInput, UnwritableFolderThrowsInputError) {
   TempDir tmp;
   tmp.Write("file", "x");

@@ -77,7 +77,10 @@ Dataset ReadDataset(const std::string& dir, const DatasetReadOptions& options = 
 /// folders. cam0/data.csv names the image of each frame by the file name of image_path, or
 /// "<t_ns>.png" when it is empty (images are not copied). Ground truth gets the columns
 /// every sample has (8: pose; 11: + velocity; 17: + velocity and biases). Numbers are
-/// printed in their shortest exact form. Throws InputError if a file cannot be written.
+/// printed in their shortest exact form. Throws InputError, before writing anything, when
+/// the data would not read back as written (stamps not strictly increasing, repeated
+/// feature id in a frame or landmark id, non-finite number, ground-truth quaternion not
+/// unit within 1e-3), and when a file cannot be written.
 void WriteDataset(const std::string& dir, const Dataset& dataset);
 
 }  // namespace tdvio
