@@ -3,7 +3,10 @@
 #include "tdvio/camera/camera_model.h"
 
 #include <cmath>
+#include <filesystem>
+#include <fstream>
 #include <random>
+#include <string>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -227,6 +230,55 @@ TEST(CameraModel, AgreesWithOpenCvFisheye) {
     EXPECT_NEAR(img[i].x, ours[i].x(), 1e-6);
     EXPECT_NEAR(img[i].y, ours[i].y(), 1e-6);
   }
+}
+
+TEST(CameraModel, AgreesWithOpenCvUndistortPoints) {
+  // cv::undistortPoints with a tight termination criterion is an independent inverse.
+  const CameraIntrinsics intr = EurocRadtan();
+  const CameraModel cam(intr);
+  std::vector<cv::Point2d> px;
+  for (int v = 0; v < intr.height_px; v += 24) {
+    for (int u = 0; u < intr.width_px; u += 24) px.emplace_back(u, v);
+  }
+  px.emplace_back(0.0, 0.0);
+  px.emplace_back(751.0, 479.0);
+  const cv::Matx33d K(intr.fu_px, 0, intr.cu_px, 0, intr.fv_px, intr.cv_px, 0, 0, 1);
+  const cv::Vec4d D(intr.distortion_coeffs(0), intr.distortion_coeffs(1),
+                    intr.distortion_coeffs(2), intr.distortion_coeffs(3));
+  std::vector<cv::Point2d> und;
+  cv::undistortPoints(px, und, K, D, cv::noArray(), cv::noArray(),
+                      cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 1000, 1e-15));
+  for (size_t i = 0; i < px.size(); ++i) {
+    Eigen::Vector2d xn;
+    ASSERT_TRUE(cam.Undistort(Eigen::Vector2d(px[i].x, px[i].y), &xn));
+    // Compare in pixels of the undistorted pinhole image.
+    EXPECT_NEAR(xn.x() * intr.fu_px, und[i].x * intr.fu_px, 1e-6) << px[i];
+    EXPECT_NEAR(xn.y() * intr.fv_px, und[i].y * intr.fv_px, 1e-6) << px[i];
+  }
+}
+
+TEST(CameraModel, UndistortsEveryRealEurocDetection) {
+  // Real AprilGrid corner detections of the EuRoC imu_april run (raw distorted pixels).
+  const std::string path =
+      std::string(TDVIO_SHARED_DATA_DIR) + "/euroc_imu_april/mav0/cam0/features.csv";
+  if (!std::filesystem::exists(path)) GTEST_SKIP() << "shared data absent: " << path;
+  std::ifstream in(path);
+  std::string line;
+  const CameraModel cam(EurocRadtan());
+  size_t n = 0;
+  double max_err_px = 0.0;
+  while (std::getline(in, line)) {
+    if (line.empty() || line[0] == '#') continue;
+    const size_t c2 = line.find(',', line.find(',') + 1);
+    const size_t c3 = line.find(',', c2 + 1);
+    const Eigen::Vector2d uv(std::stod(line.substr(c2 + 1, c3 - c2 - 1)), std::stod(line.substr(c3 + 1)));
+    Eigen::Vector2d xn;
+    ASSERT_TRUE(cam.Undistort(uv, &xn)) << "line " << n + 2 << ": " << uv.transpose();
+    max_err_px = std::max(max_err_px, (cam.DistortAndProject(xn) - uv).norm());
+    ++n;
+  }
+  EXPECT_GT(n, 100000u);
+  EXPECT_LT(max_err_px, 1e-6);
 }
 
 TEST(CameraModel, ProjectRejectsPointsBehindAndInImage) {
