@@ -1,11 +1,14 @@
 #include "tdvio/eval/trajectory_error.h"
 
 #include <cmath>
+#include <filesystem>
 #include <random>
+#include <string>
 
 #include <gtest/gtest.h>
 
 #include "tdvio/core/error.h"
+#include "tdvio/io/tum.h"
 #include "tdvio/math/so3.h"
 
 namespace tdvio {
@@ -130,6 +133,28 @@ TEST(TrajectoryError, RpeOfTransformedSelfIsZeroAndDetectsDrift) {
   EXPECT_LT(d.rot_rmse_rad, 0.02);
   opt.rpe_delta_ns = 20'000'000'000;  // longer than the run
   EXPECT_THROW(ComputeRpe(est, gt, opt), InputError);
+}
+
+TEST(TrajectoryError, RealEurocGroundTruthAgainstItselfTransformed) {
+  const std::string path =
+      std::string(TDVIO_SHARED_DATA_DIR) + "/euroc_v1_01_micro/groundtruth_tum.txt";
+  if (!std::filesystem::exists(path)) GTEST_SKIP() << "shared data absent: " << path;
+  const Trajectory gt = ReadTumTrajectory(path);
+  // A 20 Hz "estimate": every 10th pose, shifted by 1 ms, in a yawed and offset frame.
+  Trajectory est;
+  const Eigen::Matrix3d R = Eigen::AngleAxisd(-0.7, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  for (size_t i = 0; i < gt.size(); i += 10) est.push_back(gt[i]);
+  est = TransformTrajectory(est, 1.0, R, Eigen::Vector3d(4, -2, 1));
+  for (auto& p : est) p.t_ns += 1'000'000;
+  TrajectoryErrorOptions opt;  // pos-yaw, 10 ms
+  const AteResult r = ComputeAte(est, gt, opt);
+  EXPECT_EQ(r.num_matched, est.size());
+  EXPECT_LT(r.trans_rmse_m, 1e-9);
+  EXPECT_LT(r.rot_rmse_rad, 1e-9);
+  EXPECT_LT((r.alignment.R - R.transpose()).norm(), 1e-9);
+  const RpeResult rpe = ComputeRpe(est, gt, opt);
+  EXPECT_GT(rpe.num_pairs, 100u);
+  EXPECT_LT(rpe.trans_rmse_m, 1e-9);
 }
 
 TEST(TrajectoryError, OptionsValidate) {
