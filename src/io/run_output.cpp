@@ -10,6 +10,7 @@
 #include "tdvio/core/time.h"
 #include "tdvio/io/json_writer.h"
 #include "tdvio/io/kalibr.h"
+#include "tdvio/io/tum.h"
 
 namespace tdvio {
 
@@ -42,17 +43,12 @@ CameraImuCalibration FinalCalibration(const CameraImuCalibration& initial,
 }  // namespace
 
 void WriteTrajectoryTum(const std::string& path, const ReplayResult& result) {
-  std::ofstream f = OpenOrThrow(path);
-  f << "# t_s tx ty tz qx qy qz qw  (T_G_I, IMU time)\n";
-  char buf[256];
+  Trajectory trajectory;
+  trajectory.reserve(result.records.size());
   for (const ReplayRecord& r : result.records) {
-    const EstimateSnapshot& s = r.estimate;
-    std::snprintf(buf, sizeof(buf), "%.9f %.9f %.9f %.9f %.9f %.9f %.9f %.9f\n",
-                  NsToSeconds(s.t_ns), s.p_G_I.x(), s.p_G_I.y(), s.p_G_I.z(), s.q_G_I.x(),
-                  s.q_G_I.y(), s.q_G_I.z(), s.q_G_I.w());
-    f << buf;
+    trajectory.push_back(StampedPose{r.estimate.t_ns, r.estimate.p_G_I, r.estimate.q_G_I});
   }
-  CheckWritten(f, path);
+  WriteTumTrajectory(path, trajectory);
 }
 
 void WriteTdCsv(const std::string& path, const ReplayResult& result) {

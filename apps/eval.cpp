@@ -1,0 +1,157 @@
+// tdvio_eval: ATE (SE3 / Sim3 / position-yaw aligned) and RPE of a TUM trajectory against
+// EuRoC (a dataset folder) or TUM ground truth, and td / extrinsic error of a calibration
+// against a truth.yaml (or a reference camchain). Prints a table; writes JSON with --out.
+#include <cmath>
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+#include <memory>
+
+#include "tdvio/core/cli_args.h"
+#include "tdvio/core/error.h"
+#include "tdvio/core/time.h"
+#include "tdvio/eval/calibration_error.h"
+#include "tdvio/eval/trajectory_error.h"
+#include "tdvio/io/csv.h"
+#include "tdvio/io/dataset.h"
+#include "tdvio/io/json_writer.h"
+#include "tdvio/io/kalibr.h"
+#include "tdvio/io/tum.h"
+#include "tdvio/sim/sim_io.h"
+
+namespace {
+
+constexpr double kRadToDeg = 180.0 / 3.14159265358979323846;
+
+tdvio::Trajectory LoadGroundTruth(const std::string& path) {
+  if (tdvio::csv::IsDirectory(path)) {
+    tdvio::DatasetReadOptions o;
+    o.read_features = false;
+    o.read_landmarks = false;
+    const tdvio::Dataset ds = tdvio::ReadDataset(path, o);
+    tdvio::Trajectory t;
+    for (const auto& g : ds.groundtruth) t.push_back({g.t_ns, g.p_G_I, g.q_G_I});
+    if (t.empty()) throw tdvio::InputError(path + ": no ground truth in the dataset");
+    return t;
+  }
+  return tdvio::ReadTumTrajectory(path);
+}
+
+bool ParseAlignment(const std::string& s, tdvio::eval::AlignmentType* a) {
+  using A = tdvio::eval::AlignmentType;
+  if (s == "se3") *a = A::kSe3;
+  else if (s == "sim3") *a = A::kSim3;
+  else if (s == "posyaw") *a = A::kPosYaw;
+  else if (s == "none") *a = A::kNone;
+  else return false;
+  return true;
+}
+
+int Run(int argc, char** argv) {
+  tdvio::CliArgs args("tdvio_eval");
+  args.Option("estimate", "estimated trajectory (TUM)", "")
+      .Option("groundtruth", "EuRoC dataset folder or TUM file", "")
+      .Option("align", "se3 | sim3 | posyaw | none", "se3")
+      .Option("max-dt-ms", "association tolerance [ms]", "10")
+      .Option("rpe-delta-s", "RPE time delta [s]", "1")
+      .Option("calibration", "estimated calibration (Kalibr camchain)", "")
+      .Option("truth", "truth.yaml of a simulated run, or a reference Kalibr camchain", "")
+      .Option("out", "JSON output file", "");
+  const std::string why = args.Parse(argc, argv);
+  if (args.help_requested()) {
+    std::cout << args.Usage();
+    return 0;
+  }
+  if (!why.empty()) {
+    std::cerr << "tdvio_eval: " << why << "\n" << args.Usage();
+    return 2;
+  }
+  std::ofstream json_file;
+  std::unique_ptr<tdvio::JsonWriter> json;
+  if (!args.Get("out").empty()) {
+    json_file.open(args.Get("out"));
+    if (!json_file) throw tdvio::InputError(args.Get("out") + ": cannot open for writing");
+    json = std::make_unique<tdvio::JsonWriter>(&json_file);
+    json->BeginObject();
+  }
+  bool did_something = false;
+  std::cout << std::fixed;
+  if (!args.Get("estimate").empty() && !args.Get("groundtruth").empty()) {
+    did_something = true;
+    tdvio::eval::TrajectoryErrorOptions o;
+    if (!ParseAlignment(args.Get("align"), &o.alignment)) {
+      throw tdvio::InputError("--align: expected se3, sim3, posyaw or none, got '" +
+                              args.Get("align") + "'");
+    }
+    o.max_time_diff_ns = tdvio::SecondsToNs(args.GetDouble("max-dt-ms") * 1e-3);
+    o.rpe_delta_ns = tdvio::SecondsToNs(args.GetDouble("rpe-delta-s"));
+    const std::string v = o.validate();
+    if (!v.empty()) throw tdvio::InputError("evaluation options: " + v);
+    const tdvio::Trajectory est = tdvio::ReadTumTrajectory(args.Get("estimate"));
+    const tdvio::Trajectory gt = LoadGroundTruth(args.Get("groundtruth"));
+    const auto ate = tdvio::eval::ComputeAte(est, gt, o);
+    const auto rpe = tdvio::eval::ComputeRpe(est, gt, o);
+    std::cout << std::setprecision(4) << "ATE (" << args.Get("align") << ", " << ate.num_matched
+              << " poses): " << ate.trans_rmse_m << " m, " << kRadToDeg * ate.rot_rmse_rad
+              << " deg\n";
+    std::cout << "RPE (" << args.Get("rpe-delta-s") << " s, " << rpe.num_pairs
+              << " pairs): " << rpe.trans_rmse_m << " m, " << kRadToDeg * rpe.rot_rmse_rad
+              << " deg\n";
+    if (json) {
+      json->String("alignment", args.Get("align"));
+      json->BeginObject("ate").Integer("matched", static_cast<long long>(ate.num_matched));
+      json->Number("trans_rmse_m", ate.trans_rmse_m)
+          .Number("rot_rmse_deg", kRadToDeg * ate.rot_rmse_rad)
+          .EndObject();
+      json->BeginObject("rpe").Integer("pairs", static_cast<long long>(rpe.num_pairs));
+      json->Number("delta_s", args.GetDouble("rpe-delta-s"))
+          .Number("trans_rmse_m", rpe.trans_rmse_m)
+          .Number("rot_rmse_deg", kRadToDeg * rpe.rot_rmse_rad)
+          .EndObject();
+    }
+  }
+  if (!args.Get("calibration").empty() && !args.Get("truth").empty()) {
+    did_something = true;
+    const tdvio::CameraImuCalibration est = tdvio::LoadKalibrCamchain(args.Get("calibration"));
+    tdvio::CameraImuCalibration truth;
+    const std::string tp = args.Get("truth");
+    const std::string text = tdvio::csv::ReadFileToString(tp);
+    if (text.find("cam0:") != std::string::npos) {
+      truth = tdvio::LoadKalibrCamchain(tp);
+    } else {
+      truth = tdvio::sim::ReadTruthYaml(tp).calib;
+    }
+    const auto e = tdvio::eval::CompareCalibration(est, truth);
+    std::cout << std::setprecision(4) << "td error: " << 1e3 * e.td_error_s << " ms\n"
+              << "T_cam_imu rotation error: " << kRadToDeg * e.rotation_error_rad << " deg\n"
+              << "T_cam_imu translation error: " << 1e3 * e.translation_error_m.norm()
+              << " mm (" << 1e3 * e.translation_error_m.transpose() << ")\n";
+    if (json) {
+      json->Number("td_error_ms", 1e3 * e.td_error_s)
+          .Number("rot_error_deg", kRadToDeg * e.rotation_error_rad)
+          .Number("trans_error_mm", 1e3 * e.translation_error_m.norm());
+    }
+  }
+  if (json) json->EndObject();
+  if (!did_something) {
+    std::cerr << "tdvio_eval: give --estimate and --groundtruth, and/or --calibration and "
+                 "--truth\n"
+              << args.Usage();
+    return 2;
+  }
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  try {
+    return Run(argc, argv);
+  } catch (const tdvio::InputError& e) {
+    std::cerr << "tdvio_eval: input error: " << e.what() << "\n";
+    return 2;
+  } catch (const std::exception& e) {
+    std::cerr << "tdvio_eval: error: " << e.what() << "\n";
+    return 1;
+  }
+}
