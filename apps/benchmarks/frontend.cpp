@@ -1,0 +1,113 @@
+// Front-end benchmarks on real data: KLT tracking over the 95 EuRoC V1_01 micro frames
+// (frames/s = items_per_second), AprilGrid detection per EuRoC board photo. Images are
+// loaded before timing. Data: ../shared/data (skipped with a message when absent).
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include <benchmark/benchmark.h>
+#include <opencv2/core/utility.hpp>
+#include <opencv2/imgcodecs.hpp>
+
+#include "tdvio/frontend/aprilgrid_detector.h"
+#include "tdvio/frontend/klt_tracker.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+
+fs::path DataDir() {
+  // The binary runs from the build tree: the shared data sits next to the source tree.
+  for (const fs::path& p : {fs::path("/work/shared/data"), fs::path("../shared/data"),
+                            fs::path("../../shared/data")})
+    if (fs::exists(p)) return p;
+  return {};
+}
+
+tdvio::CameraIntrinsics EurocCam0() {
+  tdvio::CameraIntrinsics in;
+  in.fu_px = 458.654;
+  in.fv_px = 457.296;
+  in.cu_px = 367.215;
+  in.cv_px = 248.375;
+  in.distortion = tdvio::DistortionModel::kRadtan;
+  in.distortion_coeffs << -0.28340811, 0.07395907, 0.00019359, 1.76187114e-05;
+  in.width_px = 752;
+  in.height_px = 480;
+  return in;
+}
+
+std::vector<cv::Mat> LoadMicroFrames() {
+  std::vector<cv::Mat> frames;
+  const fs::path dir = DataDir() / "euroc_v1_01_micro" / "mav0" / "cam0";
+  std::ifstream in(dir / "data.csv");
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.empty() || line[0] == '#') continue;
+    std::string name = line.substr(line.find(',') + 1);
+    while (!name.empty() && (name.back() == '\r' || name.back() == ' ')) name.pop_back();
+    frames.push_back(cv::imread((dir / "data" / name).string(), cv::IMREAD_GRAYSCALE));
+  }
+  return frames;
+}
+
+void BM_KltTrackEurocMicro(benchmark::State& state) {
+  const std::vector<cv::Mat> frames = LoadMicroFrames();
+  if (frames.empty()) {
+    state.SkipWithError("euroc_v1_01_micro absent");
+    return;
+  }
+  int64_t n = 0;
+  for (auto _ : state) {
+    tdvio::KltTracker tracker(EurocCam0());
+    int64_t t_ns = 0;
+    for (const cv::Mat& f : frames) {
+      auto obs = tracker.Track(f, t_ns += 50000000);
+      benchmark::DoNotOptimize(obs);
+      ++n;
+    }
+  }
+  state.SetItemsProcessed(n);  // frames
+}
+BENCHMARK(BM_KltTrackEurocMicro)->Unit(benchmark::kMillisecond);
+
+void BM_AprilGridDetectEuroc(benchmark::State& state) {
+  const fs::path dir = DataDir() / "apriltag_images" / "euroc_aprilgrid";
+  std::vector<cv::Mat> imgs;
+  if (fs::exists(dir))
+    for (const auto& e : fs::directory_iterator(dir))
+      if (e.path().extension() == ".png")
+        imgs.push_back(cv::imread(e.path().string(), cv::IMREAD_GRAYSCALE));
+  if (imgs.empty()) {
+    state.SkipWithError("apriltag_images/euroc_aprilgrid absent");
+    return;
+  }
+  tdvio::AprilGridTarget grid;
+  grid.tag_rows = grid.tag_cols = 6;
+  grid.tag_size_m = 0.088;
+  grid.tag_spacing_ratio = 0.3;
+  tdvio::AprilGridDetector det(grid);
+  int64_t n = 0, tags = 0;
+  for (auto _ : state) {
+    for (const cv::Mat& im : imgs) {
+      const auto out = det.Detect(im);
+      tags += static_cast<int64_t>(out.tags.size());
+      ++n;
+    }
+  }
+  state.SetItemsProcessed(n);  // images
+  state.counters["tags_per_image"] = static_cast<double>(tags) / static_cast<double>(n);
+}
+BENCHMARK(BM_AprilGridDetectEuroc)->Unit(benchmark::kMillisecond);
+
+}  // namespace
+
+// One core, as the target is stated per core.
+int main(int argc, char** argv) {
+  cv::setNumThreads(1);
+  benchmark::Initialize(&argc, argv);
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}
