@@ -1,0 +1,249 @@
+// End-to-end MSCKF VIO with online td and extrinsics, driven directly on the State API (the
+// clone management the Estimator is meant to do): for each frame stamped t_cam, propagate
+// to t_cam + td_hat, augment a clone there (td column [R w; v], eq. 37), update with the
+// tracks that ended (lost, or as long as the window), marginalise the oldest clone beyond
+// the window. Oracle: the seeded simulator (qs-vio: true td 15 ms) and, when the shared data
+// is present, the OpenVINS corridor run (true td 25 ms).
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <string>
+#include <map>
+#include <memory>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "tdvio/core/error.h"
+#include "tdvio/core/time.h"
+#include "tdvio/io/dataset.h"
+#include "tdvio/math/so3.h"
+#include "tdvio/propagation/imu_buffer.h"
+#include "tdvio/propagation/propagator.h"
+#include "tdvio/sim/scenarios.h"
+#include "tdvio/sim/simulator.h"
+#include "tdvio/state/state.h"
+#include "tdvio/state/state_helper.h"
+#include "tdvio/update/msckf_updater.h"
+
+namespace tdvio {
+namespace {
+
+struct VioConfig {
+  int window = 11;                 ///< clones kept
+  double td0_s = 0.0;              ///< initial td estimate
+  Eigen::Quaterniond q_C_I;        ///< initial extrinsics
+  Eigen::Vector3d p_C_I;
+  bool estimate_td = true;         ///< false: td held at td0_s (not in the covariance)
+  double sigma_td_s = 0.03;
+  double sigma_ex_rot_rad = 1.0 * M_PI / 180.0;
+  double sigma_ex_pos_m = 0.02;
+  MsckfOptions msckf;
+};
+
+struct VioResult {
+  double final_td_s = 0, final_sigma_td_s = 0;
+  double final_position_error_m = 0;
+  double max_position_error_m = 0;
+  double final_ex_rot_error_rad = 0;
+  int frames = 0, updates = 0;
+  double mean_update_ms = 0;
+  MsckfCounters counters;
+};
+
+const GroundTruthSample& TruthAtOrBefore(const std::vector<GroundTruthSample>& gt, int64_t t_ns) {
+  auto it = std::upper_bound(gt.begin(), gt.end(), t_ns,
+                             [](int64_t t, const GroundTruthSample& s) { return t < s.t_ns; });
+  return it == gt.begin() ? *it : *(it - 1);
+}
+
+// Runs the loop over [first frame, last frame with t_cam <= t_end_ns].
+VioResult RunMsckfVio(const Dataset& ds, const CameraIntrinsics& intrinsics,
+                      const ImuNoise& noise, const VioConfig& cfg, int64_t t_end_ns,
+                      const Eigen::Quaterniond& q_C_I_true) {
+  VioResult out;
+  ImuBuffer buffer;
+  for (const ImuSample& s : ds.imu) buffer.Add(s);
+  PropagatorOptions popt;
+  Propagator prop(popt, noise);
+
+  // Initialise from the truth at the first frame's IMU time (estimated td).
+  const CameraFrame& f0 = ds.frames.front();
+  const GroundTruthSample& g0 = TruthAtOrBefore(ds.groundtruth, f0.t_ns + SecondsToNs(cfg.td0_s));
+  ImuStateValue x0;
+  x0.q_G_I = g0.q_G_I.normalized();
+  x0.p_G_I = g0.p_G_I;
+  x0.v_G_I = g0.v_G_I;
+  x0.bg_rad_s = g0.has_biases ? g0.bg_rad_s : Eigen::Vector3d::Zero();
+  x0.ba_mps2 = g0.has_biases ? g0.ba_mps2 : Eigen::Vector3d::Zero();
+  State st(x0, cfg.q_C_I, cfg.p_C_I, cfg.td0_s, g0.t_ns);
+  Eigen::Matrix<double, 15, 1> sig;
+  sig << 1e-3, 1e-3, 1e-3, 1e-3, 1e-3, 1e-3, 0.02, 0.02, 0.02, 2e-3, 2e-3, 2e-3, 0.05, 0.05, 0.05;
+  StateHelper::AddToCovariance(&st, &st.imu(), sig.array().square().matrix().asDiagonal());
+  Eigen::Matrix<double, 6, 1> sig_ex;
+  sig_ex << Eigen::Vector3d::Constant(cfg.sigma_ex_rot_rad), Eigen::Vector3d::Constant(cfg.sigma_ex_pos_m);
+  StateHelper::AddToCovariance(&st, &st.extrinsics(), sig_ex.array().square().matrix().asDiagonal());
+  if (cfg.estimate_td) {
+    StateHelper::AddToCovariance(&st, &st.td(),
+                                 Eigen::MatrixXd::Constant(1, 1, cfg.sigma_td_s * cfg.sigma_td_s));
+  }
+
+  MsckfUpdater updater(cfg.msckf, intrinsics);
+  std::map<int64_t, MsckfTrack> tracks;  // by feature id
+  double update_ms = 0.0;
+  for (const CameraFrame& frame : ds.frames) {
+    if (frame.t_ns > t_end_ns) break;
+    const int64_t t_imu = frame.t_ns + SecondsToNs(st.td().td_s());
+    if (t_imu <= st.t_ns() || !buffer.Covers(t_imu)) continue;
+    const PropagationResult pr = prop.Propagate(buffer, t_imu, &st);
+    EXPECT_TRUE(pr.ok) << pr.message;
+    if (!pr.ok) break;
+    StateHelper::AugmentClone(&st, frame.t_ns, pr.w_I_rad_s);
+    ++out.frames;
+
+    // Tracks: extend with this frame; those not seen now, or as long as the window, end.
+    std::map<int64_t, bool> seen;
+    for (const FeatureObservation& o : frame.features) {
+      MsckfTrack& tr = tracks[o.feature_id];
+      tr.feature_id = o.feature_id;
+      tr.observations.push_back({frame.t_ns, o.uv_px});
+      seen[o.feature_id] = true;
+    }
+    std::vector<MsckfTrack> ended;
+    for (auto it = tracks.begin(); it != tracks.end();) {
+      const bool lost = seen.count(it->first) == 0;
+      if (lost || static_cast<int>(it->second.observations.size()) >= cfg.window) {
+        ended.push_back(std::move(it->second));
+        it = tracks.erase(it);
+      } else {
+        ++it;
+      }
+    }
+    if (!ended.empty()) {
+      const auto t0 = std::chrono::steady_clock::now();
+      const MsckfUpdateResult res = updater.Update(&st, ended);
+      update_ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+      if (res.updated) ++out.updates;
+    }
+    // Marginalise the oldest clones beyond the window and forget their observations.
+    while (static_cast<int>(st.clones().size()) > cfg.window) {
+      const int64_t oldest = st.clones().begin()->first;
+      StateHelper::Marginalize(&st, st.clone(oldest));
+      for (auto& [id, tr] : tracks) {
+        auto& obs = tr.observations;
+        obs.erase(std::remove_if(obs.begin(), obs.end(),
+                                 [&](const MsckfObservation& o) { return o.t_cam_ns == oldest; }),
+                  obs.end());
+      }
+    }
+    const GroundTruthSample& g = TruthAtOrBefore(ds.groundtruth, st.t_ns());
+    const double err = (g.p_G_I - st.imu().value().p_G_I).norm();
+    out.max_position_error_m = std::max(out.max_position_error_m, err);
+    out.final_position_error_m = err;
+  }
+  out.final_td_s = st.td().td_s();
+  out.final_sigma_td_s = cfg.estimate_td ? std::sqrt(st.Covariance(st.td())(0, 0)) : 0.0;
+  out.final_ex_rot_error_rad = so3::LogQuat(q_C_I_true * st.extrinsics().q_C_I().conjugate()).norm();
+  out.mean_update_ms = out.updates > 0 ? update_ms / out.updates : 0.0;
+  out.counters = updater.counters();
+  return out;
+}
+
+TEST(MsckfVio, SimulatedQsVioRecoversTimeOffset) {
+  sim::SimulationConfig sc = sim::ScenarioConfig("qs-vio");
+  const sim::SimulatedRun run = sim::Simulate(sc, 7);
+  const sim::SimTruth& truth = run.truth;
+  VioConfig cfg;
+  cfg.td0_s = 0.0;  // true 15 ms
+  // Extrinsics perturbed by 0.5 deg and 1 cm.
+  cfg.q_C_I = Eigen::Quaterniond(so3::Exp(Eigen::Vector3d(0.005, -0.006, 0.004)) *
+                                 truth.calib.q_C_I.toRotationMatrix());
+  cfg.p_C_I = truth.calib.p_C_I + Eigen::Vector3d(0.01, -0.01, 0.005);
+  cfg.msckf.pixel_sigma_px = truth.pixel_noise_px;
+  const VioResult r = RunMsckfVio(run.dataset, truth.calib.intrinsics, truth.noise, cfg,
+                                  run.dataset.frames.back().t_ns, truth.calib.q_C_I);
+  std::printf("qs-vio: td %.3f ms (true %.3f, sigma %.3f), position error final %.3f max %.3f m, "
+              "extrinsic rotation error %.3f deg, %d frames, %d updates, %.2f ms/update\n  %s\n",
+              r.final_td_s * 1e3, truth.calib.td_s * 1e3, r.final_sigma_td_s * 1e3,
+              r.final_position_error_m, r.max_position_error_m,
+              r.final_ex_rot_error_rad * 180 / M_PI, r.frames, r.updates, r.mean_update_ms,
+              r.counters.Summary().c_str());
+  EXPECT_GT(r.updates, r.frames / 2);
+  EXPECT_NEAR(r.final_td_s, truth.calib.td_s, 0.002);
+  EXPECT_NEAR(r.final_td_s, truth.calib.td_s, 4.0 * r.final_sigma_td_s + 1e-4);
+  EXPECT_LT(r.max_position_error_m, 0.5);
+  EXPECT_LT(r.final_ex_rot_error_rad, 0.005);
+}
+
+TEST(MsckfVio, OpenVinsCorridorRecoversTimeOffset) {
+  const std::string dir = std::string(TDVIO_SHARED_DATA_DIR) + "/openvins_sim_corridor_td25";
+  Dataset ds;
+  try {
+    ds = ReadDataset(dir);
+  } catch (const InputError& e) {
+    GTEST_SKIP() << "shared data not available (" << dir << "): " << e.what();
+  }
+  ASSERT_FALSE(ds.frames.empty());
+  // EuRoC cam0 intrinsics and extrinsics, as in truth.yaml (read by hand for this test).
+  CameraIntrinsics intr;
+  intr.fu_px = 458.654;
+  intr.fv_px = 457.296;
+  intr.cu_px = 367.215;
+  intr.cv_px = 248.375;
+  intr.distortion = DistortionModel::kRadtan;
+  intr.distortion_coeffs << -0.28340811, 0.07395907, 0.00019359, 1.76187114e-05;
+  intr.width_px = 752;
+  intr.height_px = 480;
+  // T_cam_imu of truth.yaml.
+  Eigen::Matrix3d R_C_I_raw;
+  R_C_I_raw << 0.014865542982, 0.999557249008, -0.025774436697, -0.999880929698, 0.014967213325,
+      0.003756188358, 0.004140296794, 0.025715529948, 0.999660727178;
+  const Eigen::Matrix3d R_C_I = so3::Orthonormalize(R_C_I_raw);
+  const Eigen::Vector3d p_C_I(0.065222909536, -0.020706385493, -0.008054602460);
+  ImuNoise noise;
+  noise.gyro_noise_density = 1.6968e-04;
+  noise.gyro_random_walk = 1.9393e-05;
+  noise.accel_noise_density = 2.0000e-3;
+  noise.accel_random_walk = 3.0000e-3;
+  noise.rate_hz = 400;
+  VioConfig cfg;
+  cfg.q_C_I = Eigen::Quaterniond(R_C_I);
+  cfg.p_C_I = p_C_I;
+  cfg.msckf.pixel_sigma_px = 1.0;
+  // 60 s by default; TDVIO_MSCKF_CORRIDOR_S=292 runs the whole sequence (measurement).
+  const char* env = std::getenv("TDVIO_MSCKF_CORRIDOR_S");
+  const double seconds = env ? std::atof(env) : 60.0;
+  const int64_t t_end = ds.frames.front().t_ns + SecondsToNs(seconds);
+  const auto t0 = std::chrono::steady_clock::now();
+  const VioResult r = RunMsckfVio(ds, intr, noise, cfg, t_end, Eigen::Quaterniond(R_C_I));
+  const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  std::printf("corridor %.0f s: td %.3f ms (true 25, sigma %.3f), position error final %.3f max "
+              "%.3f m, %d frames, %d updates, %.2f ms/update, %.1f s wall\n  %s\n",
+              seconds, r.final_td_s * 1e3, r.final_sigma_td_s * 1e3, r.final_position_error_m,
+              r.max_position_error_m, r.frames, r.updates, r.mean_update_ms, wall_s,
+              r.counters.Summary().c_str());
+  EXPECT_NEAR(r.final_td_s, 0.025, 0.002);
+  EXPECT_NEAR(r.final_td_s, 0.025, 4.0 * r.final_sigma_td_s + 1e-4);
+  EXPECT_LT(r.max_position_error_m, 1.0);
+
+  // The same run with td held at 0 (the true offset is 25 ms): much worse.
+  VioConfig fixed = cfg;
+  fixed.estimate_td = false;
+  VioResult rf;
+  std::string stopped;
+  try {
+    rf = RunMsckfVio(ds, intr, noise, fixed, t_end, Eigen::Quaterniond(R_C_I));
+  } catch (const FilterError& e) {
+    stopped = e.what();
+  }
+  std::printf("corridor, td fixed at 0: %s position error final %.3f max %.3f m\n  %s\n",
+              stopped.empty() ? "" : ("stopped (" + stopped + ")").c_str(),
+              rf.final_position_error_m, rf.max_position_error_m, rf.counters.Summary().c_str());
+  // As the dataset README says of OpenVINS: without td estimation this run diverges.
+  EXPECT_TRUE(!stopped.empty() || rf.max_position_error_m > 10.0 * r.max_position_error_m);
+}
+
+}  // namespace
+}  // namespace tdvio
