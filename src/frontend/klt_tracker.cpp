@@ -25,6 +25,7 @@ std::string KltTrackerOptions::validate() const {
   else if (pyramid_levels < 0 || pyramid_levels > 8) s << "pyramid_levels must be 0..8";
   else if (lk_max_iterations < 1) s << "lk_max_iterations must be >= 1";
   else if (!(lk_epsilon > 0)) s << "lk_epsilon must be > 0";
+  else if (max_frames_between_detections < 1) s << "max_frames_between_detections must be >= 1";
   else if (!(fb_max_error_px > 0)) s << "fb_max_error_px must be > 0";
   else if (!(ransac_threshold_px > 0)) s << "ransac_threshold_px must be > 0";
   else if (!(ransac_confidence > 0 && ransac_confidence < 1))
@@ -51,6 +52,8 @@ void KltTracker::Reset() {
   prev_pts_.clear();
   prev_ids_.clear();
   has_prev_ = false;
+  count_after_detect_ = 0;
+  frames_since_detect_ = 0;
   stats_ = {};
 }
 
@@ -184,7 +187,18 @@ std::vector<FeatureObservation> KltTracker::Track(const cv::Mat& gray, int64_t t
     }
   }
   stats_.tracked = static_cast<int>(pts.size());
-  if (static_cast<double>(pts.size()) < o.refill_ratio * o.max_features) Detect(gray, &pts, &ids);
+  // Refill when tracks were lost since the last detection (the grid cap may keep the count
+  // below max_features in weakly textured views; detecting then would find nothing new and
+  // cost most of the frame time).
+  ++frames_since_detect_;
+  const double n = static_cast<double>(pts.size());
+  if (pts.empty() || n < o.refill_ratio * static_cast<double>(count_after_detect_) ||
+      (n < o.refill_ratio * o.max_features &&
+       frames_since_detect_ >= o.max_frames_between_detections)) {
+    Detect(gray, &pts, &ids);
+    count_after_detect_ = static_cast<int>(pts.size());
+    frames_since_detect_ = 0;
+  }
   std::vector<FeatureObservation> out(pts.size());
   for (size_t i = 0; i < pts.size(); ++i) {
     out[i].feature_id = ids[i];

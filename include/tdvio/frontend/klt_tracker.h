@@ -22,8 +22,12 @@ struct KltTrackerOptions {
   double quality_level = 0.01;        ///< Shi-Tomasi, relative to the best corner
   int corner_block_size = 3;
   int border_px = 10;                 ///< no new feature closer to the image border
-  /// Refill when fewer than refill_ratio * max_features are tracked.
+  /// Detect new features when fewer than refill_ratio * (the count right after the last
+  /// detection) are tracked (always on the first frame and after a total loss), or when
+  /// fewer than refill_ratio * max_features are tracked and max_frames_between_detections
+  /// frames have passed since the last detection.
   double refill_ratio = 0.85;
+  int max_frames_between_detections = 10;
   int win_size_px = 15;               ///< LK window (odd)
   int pyramid_levels = 3;             ///< LK maxLevel
   int lk_max_iterations = 20;
@@ -76,6 +80,8 @@ class KltTracker {
   int64_t prev_t_ns_ = 0;
   bool has_prev_ = false;
   int64_t next_id_ = 0;
+  int count_after_detect_ = 0;  ///< features right after the last detection
+  int frames_since_detect_ = 0;
   KltTrackStats stats_;
 };
 
