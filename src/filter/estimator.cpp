@@ -293,7 +293,6 @@ FrameResult Estimator::Impl::Initialize(const CameraFrame& frame, int64_t t_targ
       res.message = "ground-truth init: " + pr.message;
       return res;
     }
-    counters.imu_gaps += pr.gaps;
   }
   for (Variable* v : st->estimated_variables()) v->SaveFirstEstimate();
   state = std::move(st);
@@ -338,7 +337,6 @@ FrameResult Estimator::Impl::Process(const CameraFrame& frame) {
       res.message = "propagation: " + pr.message;
       return res;
     }
-    counters.imu_gaps += pr.gaps;
     if (pr.gaps > 0) res.message = pr.message;
     imu.PruneBefore(state->t_ns());
     const MapLinearization lin = map.Linearize(state.get(), frame, pr.w_I_rad_s);
@@ -391,9 +389,15 @@ bool Estimator::AddImu(const ImuSample& sample) {
     return false;
   }
   ++m.counters.imu_accepted;
+  if (m.imu.size() >= 2) {
+    const auto& s = m.imu.samples();
+    if (DtSeconds(s[s.size() - 1].t_ns, s[s.size() - 2].t_ns) > m.options.max_imu_gap_s) {
+      ++m.counters.imu_gaps;
+    }
+  }
   if (!m.initialized && m.pending.empty()) {
-    // Keep a bounded history for static initialisation.
-    m.imu.PruneBefore(sample.t_ns - SecondsToNs(std::max(2.0, 2 * m.options.init.static_window_s)));
+    // Keep a bounded history for initialisation (static window, ground-truth time).
+    m.imu.PruneBefore(sample.t_ns - SecondsToNs(std::max(10.0, 2 * m.options.init.static_window_s)));
   }
   m.ProcessPending(&m.deferred);
   return true;

@@ -63,7 +63,7 @@ struct EstimatorCounters {
   int64_t imu_accepted = 0;
   int64_t imu_rejected_out_of_order = 0;  ///< t_ns <= previous sample's
   int64_t imu_rejected_non_finite = 0;
-  int64_t imu_gaps = 0;                   ///< propagation intervals with dt > max_imu_gap_s
+  int64_t imu_gaps = 0;                   ///< accepted samples > max_imu_gap_s after the previous
   int64_t frames_received = 0;
   int64_t frames_used = 0;                ///< kUpdated
   int64_t frames_no_update = 0;

@@ -1,0 +1,425 @@
+#include "tdvio/filter/estimator.h"
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <random>
+#include <sstream>
+
+#include <Eigen/LU>
+#include <gtest/gtest.h>
+
+#include "filter/synthetic_motion.h"
+#include "tdvio/camera/camera_model.h"
+#include "tdvio/core/error.h"
+#include "tdvio/math/so3.h"
+#include "tdvio/sim/scenarios.h"
+#include "tdvio/sim/simulator.h"
+#include "tdvio/state/state.h"
+
+namespace tdvio {
+namespace {
+
+constexpr double kDeg = 3.14159265358979323846 / 180.0;
+
+CameraIntrinsics Intrinsics() {
+  CameraIntrinsics c;
+  c.fu_px = 458.654;
+  c.fv_px = 457.296;
+  c.cu_px = 367.215;
+  c.cv_px = 248.375;
+  c.distortion = DistortionModel::kRadtan;
+  c.distortion_coeffs << -0.28340811, 0.07395907, 0.00019359, 1.76187114e-05;
+  c.width_px = 752;
+  c.height_px = 480;
+  return c;
+}
+
+ImuNoise Noise() {
+  ImuNoise n;
+  n.gyro_noise_density = 8.7e-4;
+  n.gyro_random_walk = 2e-5;
+  n.accel_noise_density = 2e-3;
+  n.accel_random_walk = 3e-3;
+  n.rate_hz = 100;
+  return n;
+}
+
+// ---------------------------------------------------------------- options
+TEST(EstimatorOptions, DefaultsAreValidAndValidateNamesTheOption) {
+  EstimatorOptions o;
+  EXPECT_EQ(o.validate(), "");
+  EXPECT_NEAR(o.prior_td_sigma_s, 0.030, 1e-15);
+  EXPECT_NEAR(o.prior_extrinsic_rotation_sigma_rad, 5 * kDeg, 1e-12);
+  EXPECT_NEAR(o.prior_extrinsic_translation_sigma_m, 0.05, 1e-15);
+  o.pixel_sigma_px = -1;
+  EXPECT_NE(o.validate().find("pixel_sigma_px"), std::string::npos);
+  o = EstimatorOptions();
+  o.td_model = TdModel::kRandomWalk;
+  EXPECT_NE(o.validate().find("td_random_walk_sigma"), std::string::npos);
+  o = EstimatorOptions();
+  o.init.sigma_velocity_mps = 0;
+  EXPECT_NE(o.validate().find("init.sigma_velocity_mps"), std::string::npos);
+}
+
+TEST(EstimatorOptions, PrintThenParseRoundTrips) {
+  EstimatorOptions o;
+  o.td_model = TdModel::kRandomWalk;
+  o.td_random_walk_sigma = 1e-4;
+  o.prior_td_sigma_s = 0.05;
+  o.pixel_sigma_px = 1.5;
+  o.init.mode = InitMode::kGroundTruth;
+  o.init.sigma_yaw_rad = 3 * kDeg;
+  o.estimate_extrinsics = false;
+  std::ostringstream os;
+  o.Print(os);
+  const EstimatorOptions p = ParseEstimatorOptions(os.str(), "printed");
+  EXPECT_EQ(p.td_model, TdModel::kRandomWalk);
+  EXPECT_NEAR(p.td_random_walk_sigma, 1e-4, 1e-15);
+  EXPECT_NEAR(p.prior_td_sigma_s, 0.05, 1e-15);
+  EXPECT_NEAR(p.pixel_sigma_px, 1.5, 1e-15);
+  EXPECT_EQ(p.init.mode, InitMode::kGroundTruth);
+  EXPECT_NEAR(p.init.sigma_yaw_rad, 3 * kDeg, 1e-6);
+  EXPECT_FALSE(p.estimate_extrinsics);
+  std::ostringstream os2;
+  p.Print(os2);
+  EXPECT_EQ(os.str(), os2.str());
+}
+
+TEST(EstimatorOptions, LoaderRejectsUnknownKeysBadTypesAndValues) {
+  auto expect_error = [](const std::string& yaml, const std::string& needle) {
+    try {
+      ParseEstimatorOptions(yaml, "cfg.yaml");
+      ADD_FAILURE() << "no error for: " << yaml;
+    } catch (const InputError& e) {
+      const std::string what = e.what();
+      EXPECT_NE(what.find("cfg.yaml"), std::string::npos) << what;
+      EXPECT_NE(what.find(needle), std::string::npos) << what;
+    }
+  };
+  expect_error("pixel_sigma: 1\n", "pixel_sigma");
+  expect_error("update:\n  pixel_sigma_px: abc\n", "update.pixel_sigma_px");
+  expect_error("update:\n  pixl_sigma_px: 1\n", "update.pixl_sigma_px");
+  expect_error("td_model: linear\n", "td_model");
+  expect_error("init:\n  mode: magic\n", "init.mode");
+  expect_error("prior:\n  td_sigma_s: -1\n", "prior.td_sigma_s");
+  const EstimatorOptions o = ParseEstimatorOptions("update:\n  gating_probability: 0.95\n", "x");
+  EXPECT_NEAR(o.gating_probability, 0.95, 1e-15);
+  EXPECT_THROW(LoadEstimatorOptions("/nonexistent/estimator.yaml"), InputError);
+}
+
+TEST(Estimator, ConstructorRejectsBadInput) {
+  CameraImuCalibration c;
+  c.intrinsics = Intrinsics();
+  EXPECT_NO_THROW(Estimator(EstimatorOptions(), c, Noise()));
+  ImuNoise bad = Noise();
+  bad.gyro_noise_density = 0;
+  EXPECT_THROW(Estimator(EstimatorOptions(), c, bad), InputError);
+  EstimatorOptions o;
+  o.mode = FilterMode::kSlam;
+  EXPECT_THROW(Estimator(o, c, Noise()), InputError);
+  c.intrinsics.fu_px = 0;
+  EXPECT_THROW(Estimator(EstimatorOptions(), c, Noise()), InputError);
+}
+
+// ---------------------------------------------------------------- synthetic runs
+struct SyntheticRun {
+  testing_motion::Motion motion;
+  std::vector<ImuSample> imu;
+  std::vector<CameraFrame> frames;
+  std::vector<Landmark> landmarks;
+  CameraImuCalibration truth;
+  Eigen::Vector3d bg = Eigen::Vector3d(1e-3, -1.5e-3, 0.8e-3);
+  Eigen::Vector3d ba = Eigen::Vector3d(0.02, -0.03, 0.05);
+  GroundTruthSample Truth(int64_t t_ns) const {
+    const ImuStateValue x = motion.State(t_ns);
+    GroundTruthSample g;
+    g.t_ns = t_ns;
+    g.q_G_I = x.q_G_I;
+    g.p_G_I = x.p_G_I;
+    g.v_G_I = x.v_G_I;
+    g.has_velocity = true;
+    g.bg_rad_s = bg;
+    g.ba_mps2 = ba;
+    g.has_biases = true;
+    return g;
+  }
+};
+
+// Sinusoidal motion, IMU 100 Hz with noise and constant biases, camera 10 Hz with 6 new
+// landmarks at 5-20 m per image (like Li & Mourikis sec. 7.2.1), 1 px noise.
+SyntheticRun MakeRun(double duration_s, double td_s, uint64_t seed) {
+  SyntheticRun run;
+  const ImuNoise n = Noise();
+  run.imu = testing_motion::MakeImu(run.motion, 0, SecondsToNs(duration_s), 10000000,
+                                    n.gyro_noise_density, n.accel_noise_density, run.bg, run.ba, seed);
+  run.truth.intrinsics = Intrinsics();
+  // Camera looking along the IMU x axis.
+  Eigen::Matrix3d R_I_C;
+  R_I_C << 0, 0, 1, -1, 0, 0, 0, -1, 0;
+  run.truth.q_C_I = Eigen::Quaterniond(R_I_C.transpose());
+  run.truth.p_C_I = Eigen::Vector3d(0.02, -0.05, 0.1);
+  run.truth.td_s = td_s;
+  const CameraModel cam(run.truth.intrinsics);
+  std::mt19937_64 rng(seed + 100);
+  std::uniform_real_distribution<double> u(0, 1);
+  std::normal_distribution<double> px(0, 1.0);
+  int64_t id = 0;
+  for (double c = 0.5; c < duration_s - 0.5; c += 0.1) {
+    const int64_t c_ns = SecondsToNs(c);  // capture time in IMU time
+    const ImuStateValue x = run.motion.State(c_ns);
+    CameraFrame f;
+    f.t_ns = c_ns - SecondsToNs(td_s);  // stamped in camera time
+    for (int k = 0; k < 6; ++k) {
+      const double depth = 5 + 15 * u(rng);
+      const Eigen::Vector2d uv(40 + 672 * u(rng), 40 + 400 * u(rng));
+      Eigen::Vector2d xn;
+      if (!cam.Undistort(uv, &xn)) continue;
+      const Eigen::Vector3d p_C = depth * Eigen::Vector3d(xn.x(), xn.y(), 1.0);
+      const Eigen::Vector3d p_I = run.truth.q_C_I.conjugate() * (p_C - run.truth.p_C_I);
+      run.landmarks.push_back({id, x.q_G_I * p_I + x.p_G_I});
+      f.features.push_back({id, uv + Eigen::Vector2d(px(rng), px(rng))});
+      ++id;
+    }
+    run.frames.push_back(f);
+  }
+  return run;
+}
+
+CameraImuCalibration PerturbedGuess(const CameraImuCalibration& truth) {
+  CameraImuCalibration g = truth;
+  g.q_C_I = so3::ExpQuat(Eigen::Vector3d(0.8, -1.0, 0.6) * kDeg) * truth.q_C_I;
+  g.p_C_I = truth.p_C_I + Eigen::Vector3d(0.03, -0.04, 0.02);
+  g.td_s = 0.0;
+  return g;
+}
+
+struct RunStats {
+  double max_abs_td_err_last = 0;
+  double final_td_err = 0, final_td_sigma = 0;
+  double nees_imu = 0, nees_ext = 0, nees_td = 0;
+  int nees_count = 0;
+  EstimationError final_err;
+};
+
+// Feeds IMU and frames merged by stamp (frames deferred until the IMU covers t + td_hat).
+template <typename TruthFn>
+RunStats Feed(Estimator* est, const std::vector<ImuSample>& imu, const std::vector<CameraFrame>& frames,
+              const CameraImuCalibration& truth_calib, TruthFn truth, double nees_after_s) {
+  RunStats st;
+  size_t i = 0;
+  auto on_result = [&](const FrameResult& r) {
+    if (r.status != FrameStatus::kUpdated) return;
+    const EstimateSnapshot e = est->estimate();
+    const EstimationError err = est->ErrorAgainst(truth(e.t_ns), truth_calib);
+    if (DtSeconds(e.t_ns, frames.front().t_ns) > nees_after_s) {
+      st.nees_imu += err.imu.dot(err.P_imu.inverse() * err.imu);
+      st.nees_ext += err.extrinsics.dot(err.P_extrinsics.inverse() * err.extrinsics);
+      st.nees_td += err.td_s * err.td_s / err.P_td;
+      ++st.nees_count;
+      st.max_abs_td_err_last = std::max(st.max_abs_td_err_last, std::abs(err.td_s));
+    }
+    st.final_err = err;
+    st.final_td_err = err.td_s;
+    st.final_td_sigma = std::sqrt(err.P_td);
+  };
+  for (const CameraFrame& f : frames) {
+    while (i < imu.size() && imu[i].t_ns <= f.t_ns) est->AddImu(imu[i++]);
+    on_result(est->AddFrame(f));
+    for (const FrameResult& r : est->TakeDeferredResults()) on_result(r);
+  }
+  while (i < imu.size()) {
+    est->AddImu(imu[i++]);
+    for (const FrameResult& r : est->TakeDeferredResults()) on_result(r);
+  }
+  if (st.nees_count > 0) {
+    st.nees_imu /= st.nees_count;
+    st.nees_ext /= st.nees_count;
+    st.nees_td /= st.nees_count;
+  }
+  return st;
+}
+
+TEST(Estimator, MapModeConvergesOnSyntheticRunGroundTruthInit) {
+  const SyntheticRun run = MakeRun(70.0, 0.030, 7);
+  EstimatorOptions o;
+  o.init.mode = InitMode::kGroundTruth;
+  Estimator est(o, PerturbedGuess(run.truth), Noise());
+  est.SetMapLandmarks(run.landmarks, LandmarkFrame::kWorld);
+  const GroundTruthSample g0 = run.Truth(run.frames.front().t_ns);  // shortly before t + td
+  est.SetGroundTruthInit(g0);
+  const RunStats s = Feed(&est, run.imu, run.frames, run.truth,
+                          [&](int64_t t) { return run.Truth(t); }, 60.0);
+  ASSERT_FALSE(est.stopped()) << est.stop_reason();
+  EXPECT_GT(est.counters().frames_used, 600);
+  EXPECT_LT(std::abs(s.final_td_err), 2e-3) << "td error " << s.final_td_err;
+  EXPECT_LT(s.max_abs_td_err_last, 2e-3);
+  EXPECT_LT(std::abs(s.final_td_err), 3 * s.final_td_sigma);
+  for (int k = 0; k < 6; ++k) {
+    EXPECT_LT(std::abs(s.final_err.extrinsics(k)), 3 * std::sqrt(s.final_err.P_extrinsics(k, k)) + 1e-9)
+        << "extrinsic component " << k;
+  }
+  for (int k = 0; k < 15; ++k) {
+    EXPECT_LT(std::abs(s.final_err.imu(k)), 3.5 * std::sqrt(s.final_err.P_imu(k, k))) << "imu component " << k;
+  }
+  // Time-averaged NEES of one run over its last 10 s: loose bounds (expected 15, 6, 1).
+  EXPECT_LT(s.nees_imu, 40.0);
+  EXPECT_LT(s.nees_ext, 20.0);
+  EXPECT_LT(s.nees_td, 6.0);
+  const EstimateSnapshot e = est.estimate();
+  EXPECT_NEAR(e.td_s, 0.030, 2e-3);
+  EXPECT_GT(e.sigma_td_s, 0.0);
+  EXPECT_LT(e.sigma_td_s, 2e-3);
+}
+
+TEST(Estimator, MapModeStaticInitWithPnP) {
+  const SyntheticRun run = MakeRun(30.0, -0.020, 8);
+  EstimatorOptions o;
+  o.init.mode = InitMode::kStatic;
+  o.init.sigma_velocity_mps = 1.5;  // the run starts moving at ~1 m/s, init takes v = 0
+  o.init.sigma_roll_pitch_rad = o.init.sigma_yaw_rad = 2 * kDeg;
+  o.init.sigma_position_m = 0.3;
+  Estimator est(o, PerturbedGuess(run.truth), Noise());
+  est.SetMapLandmarks(run.landmarks, LandmarkFrame::kWorld);
+  const RunStats s = Feed(&est, run.imu, run.frames, run.truth,
+                          [&](int64_t t) { return run.Truth(t); }, 20.0);
+  ASSERT_TRUE(est.initialized());
+  ASSERT_FALSE(est.stopped()) << est.stop_reason();
+  EXPECT_LT(std::abs(s.final_td_err), 3e-3) << s.final_td_err;
+  EXPECT_LT(std::abs(s.final_td_err), 3 * s.final_td_sigma);
+  EXPECT_LT(s.final_err.imu.segment<3>(3).norm(), 0.1);
+}
+
+TEST(Estimator, BadInputIsCountedAndNeverNan) {
+  SyntheticRun run = MakeRun(20.0, 0.030, 9);
+  // NaN observations, an IMU gap of 0.3 s, duplicated / out-of-order IMU samples, NaN IMU.
+  run.frames[50].features[0].uv_px.x() = std::nan("");
+  run.frames[60].features[1].uv_px.y() = std::numeric_limits<double>::infinity();
+  std::vector<ImuSample> imu;
+  for (size_t k = 0; k < run.imu.size(); ++k) {
+    const double t = NsToSeconds(run.imu[k].t_ns);
+    if (t > 10.0 && t < 10.3) continue;
+    imu.push_back(run.imu[k]);
+    if (k == 500) imu.push_back(run.imu[k]);       // duplicate
+    if (k == 600) imu.push_back(run.imu[k - 3]);   // out of order
+    if (k == 700) {
+      ImuSample bad = run.imu[k + 1];
+      bad.t_ns = run.imu[k].t_ns + 1000;
+      bad.w_I_rad_s.x() = std::nan("");
+      imu.push_back(bad);
+    }
+  }
+  EstimatorOptions o;
+  o.init.mode = InitMode::kGroundTruth;
+  Estimator est(o, PerturbedGuess(run.truth), Noise());
+  est.SetMapLandmarks(run.landmarks, LandmarkFrame::kWorld);
+  est.SetGroundTruthInit(run.Truth(run.frames.front().t_ns));
+  std::vector<FrameResult> results;
+  size_t i = 0;
+  for (const CameraFrame& f : run.frames) {
+    while (i < imu.size() && imu[i].t_ns <= f.t_ns) est.AddImu(imu[i++]);
+    results.push_back(est.AddFrame(f));
+    for (const FrameResult& r : est.TakeDeferredResults()) results.push_back(r);
+  }
+  // An out-of-order frame.
+  const FrameResult late = est.AddFrame(run.frames[3]);
+  EXPECT_EQ(late.status, FrameStatus::kDropped);
+  EXPECT_NE(late.message.find("not after"), std::string::npos);
+  const EstimatorCounters& c = est.counters();
+  EXPECT_EQ(c.imu_rejected_out_of_order, 2);
+  EXPECT_EQ(c.imu_rejected_non_finite, 1);
+  EXPECT_EQ(c.imu_gaps, 1);
+  EXPECT_EQ(c.observations.non_finite, 2);
+  EXPECT_EQ(c.frames_dropped, 1);
+  EXPECT_FALSE(est.stopped()) << est.stop_reason();
+  bool gap_reported = false;
+  for (const FrameResult& r : results) gap_reported |= r.message.find("gap") != std::string::npos;
+  EXPECT_TRUE(gap_reported);
+  const EstimateSnapshot e = est.estimate();
+  EXPECT_TRUE(e.p_G_I.allFinite() && e.v_G_I.allFinite() && e.q_G_I.coeffs().allFinite());
+  EXPECT_TRUE(est.state().covariance().allFinite());
+  EXPECT_LT((e.p_G_I - run.Truth(e.t_ns).p_G_I).norm(), 0.2);
+}
+
+TEST(Estimator, FramesWaitForImuAndInitNeedsData) {
+  const SyntheticRun run = MakeRun(5.0, 0.030, 10);
+  EstimatorOptions o;
+  o.init.mode = InitMode::kGroundTruth;
+  Estimator est(o, PerturbedGuess(run.truth), Noise());
+  est.SetMapLandmarks(run.landmarks, LandmarkFrame::kWorld);
+  // No ground truth yet, no IMU: the frame waits.
+  FrameResult r = est.AddFrame(run.frames[0]);
+  EXPECT_EQ(r.status, FrameStatus::kDeferred);
+  EXPECT_EQ(est.pending_frames(), 1);
+  size_t i = 0;
+  while (run.imu[i].t_ns < SecondsToNs(1.5)) est.AddImu(run.imu[i++]);
+  std::vector<FrameResult> d = est.TakeDeferredResults();
+  ASSERT_EQ(d.size(), 1u);
+  EXPECT_EQ(d[0].status, FrameStatus::kNotInitialized);
+  EXPECT_NE(d[0].message.find("SetGroundTruthInit"), std::string::npos);
+  est.SetGroundTruthInit(run.Truth(run.frames[1].t_ns));
+  r = est.AddFrame(run.frames[1]);
+  EXPECT_EQ(r.status, FrameStatus::kInitialized);
+  const int64_t td_ns = SecondsToNs(est.estimate().td_s);
+  r = est.AddFrame(run.frames[2]);
+  EXPECT_EQ(r.status, FrameStatus::kUpdated);
+  EXPECT_EQ(r.observations.used, 6);
+  EXPECT_EQ(r.t_imu_ns, run.frames[2].t_ns + td_ns);  // processed at t_cam + td_hat
+  EXPECT_EQ(est.estimate().t_ns, r.t_imu_ns);
+  // A frame beyond the IMU waits, and is processed when the IMU arrives.
+  const CameraFrame& late = run.frames[20];  // 2.5 s
+  EXPECT_EQ(est.AddFrame(late).status, FrameStatus::kDeferred);
+  while (i < run.imu.size()) est.AddImu(run.imu[i++]);
+  d = est.TakeDeferredResults();
+  ASSERT_EQ(d.size(), 1u);
+  EXPECT_EQ(d[0].t_cam_ns, late.t_ns);
+  EXPECT_EQ(d[0].status, FrameStatus::kUpdated);
+}
+
+// ---------------------------------------------------------------- simulator (lm-map)
+GroundTruthSample Interpolate(const std::vector<GroundTruthSample>& gt, int64_t t_ns) {
+  auto it = std::lower_bound(gt.begin(), gt.end(), t_ns,
+                             [](const GroundTruthSample& g, int64_t t) { return g.t_ns < t; });
+  if (it == gt.begin()) return gt.front();
+  if (it == gt.end()) return gt.back();
+  const GroundTruthSample& b = *it;
+  const GroundTruthSample& a = *(it - 1);
+  const double l = static_cast<double>(t_ns - a.t_ns) / static_cast<double>(b.t_ns - a.t_ns);
+  GroundTruthSample g = a;
+  g.t_ns = t_ns;
+  g.p_G_I = (1 - l) * a.p_G_I + l * b.p_G_I;
+  g.v_G_I = (1 - l) * a.v_G_I + l * b.v_G_I;
+  g.q_G_I = a.q_G_I.slerp(l, b.q_G_I);
+  g.bg_rad_s = (1 - l) * a.bg_rad_s + l * b.bg_rad_s;
+  g.ba_mps2 = (1 - l) * a.ba_mps2 + l * b.ba_mps2;
+  return g;
+}
+
+TEST(Estimator, LmMapSimulationConvergesTd) {
+  sim::SimulationConfig cfg = sim::ScenarioConfig("lm-map");
+  const sim::SimulatedRun run = sim::Simulate(cfg, 42);
+  ASSERT_NEAR(run.truth.calib.td_s, 0.030, 1e-12);
+  ASSERT_FALSE(run.dataset.groundtruth.empty());
+  EstimatorOptions o;
+  o.init.mode = InitMode::kGroundTruth;
+  o.pixel_sigma_px = run.truth.pixel_noise_px;
+  CameraImuCalibration guess = PerturbedGuess(run.truth.calib);
+  Estimator est(o, guess, run.truth.noise);
+  est.SetMapLandmarks(run.dataset.landmarks, LandmarkFrame::kWorld);
+  est.SetGroundTruthInit(Interpolate(run.dataset.groundtruth, run.dataset.frames.front().t_ns));
+  const RunStats s = Feed(&est, run.dataset.imu, run.dataset.frames, run.truth.calib,
+                          [&](int64_t t) { return Interpolate(run.dataset.groundtruth, t); }, 60.0);
+  ASSERT_FALSE(est.stopped()) << est.stop_reason();
+  EXPECT_LT(s.max_abs_td_err_last, 2e-3) << "final td err " << s.final_td_err;
+  EXPECT_LT(std::abs(s.final_td_err), 3 * s.final_td_sigma);
+  EXPECT_LT(s.nees_imu, 40.0);
+  EXPECT_LT(s.nees_ext, 20.0);
+  EXPECT_LT(s.nees_td, 6.0);
+  std::cerr << "lm-map: td err " << s.final_td_err * 1e3 << " ms (sigma " << s.final_td_sigma * 1e3
+            << " ms), mean NEES imu " << s.nees_imu << " ext " << s.nees_ext << " td " << s.nees_td
+            << ", frames used " << est.counters().frames_used << ", obs gated "
+            << est.counters().observations.gated << "\n";
+}
+
+}  // namespace
+}  // namespace tdvio
