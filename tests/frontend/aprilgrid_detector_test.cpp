@@ -65,6 +65,26 @@ TEST(AprilGridDetector, BoardLayoutMatchesLandmarksCsv) {
   EXPECT_EQ(n, 144);
 }
 
+// io's loader reads the same grid from the Kalibr yaml, and its CornerLandmarks() is the
+// layout the detector's ids refer to.
+TEST(AprilGridDetector, KalibrYamlGridHasTheDetectorsLayout) {
+  const fs::path yaml = fs::path(kData) / "euroc_imu_april" / "aprilgrid.yaml";
+  if (!fs::exists(yaml)) GTEST_SKIP() << "shared data absent: " << yaml;
+  const AprilGridTarget g = LoadAprilGrid(yaml.string());
+  EXPECT_EQ(g.tag_rows, 6);
+  EXPECT_EQ(g.tag_cols, 6);
+  EXPECT_DOUBLE_EQ(g.tag_size_m, 0.088);
+  EXPECT_DOUBLE_EQ(g.tag_spacing_ratio, 0.3);
+  const auto lm = g.CornerLandmarks();
+  ASSERT_EQ(lm.size(), 144u);
+  for (const Landmark& l : lm) {
+    const Eigen::Vector2d p = BoardCorner(EurocGrid(), static_cast<int>(l.id / 4),
+                                          static_cast<int>(l.id % 4));
+    EXPECT_NEAR((l.p_m.head<2>() - p).norm(), 0.0, 1e-12) << l.id;
+  }
+  EXPECT_NO_THROW(AprilGridDetector{g});
+}
+
 TEST(AprilGridDetector, RejectsBadGridAndOptions) {
   AprilGridTarget g = EurocGrid();
   g.tag_rows = 0;
