@@ -5,6 +5,7 @@
 #include <map>
 #include <sstream>
 
+#include <Eigen/Eigenvalues>
 #include <Eigen/LU>
 #include <opencv2/imgproc.hpp>
 
@@ -54,6 +55,83 @@ void CheckGray(const cv::Mat& image, const char* what) {
     throw InputError(std::string("AprilTagDetector: ") + what +
                      " must be a non-empty 8-bit single-channel image (CV_8UC1)");
   }
+}
+
+// Bilinear intensity at (x, y) in OpenCV convention; false outside the image.
+bool Sample(const cv::Mat& g, double x, double y, double* v) {
+  if (!(x >= 0 && y >= 0 && x < g.cols - 1 && y < g.rows - 1)) return false;
+  const int x0 = static_cast<int>(x), y0 = static_cast<int>(y);
+  const double ax = x - x0, ay = y - y0;
+  const uint8_t* r0 = g.ptr<uint8_t>(y0);
+  const uint8_t* r1 = g.ptr<uint8_t>(y0 + 1);
+  *v = (1 - ay) * ((1 - ax) * r0[x0] + ax * r0[x0 + 1]) + ay * ((1 - ax) * r1[x0] + ax * r1[x0 + 1]);
+  return true;
+}
+
+// Edge refinement: along each side of the quad, points where the intensity crosses the
+// mean of the black border and the white outside (the 50 % level of a symmetric blur),
+// a total-least-squares line through them, corners = intersections of adjacent lines.
+// Returns false (corners unchanged) when a side has too few edge points.
+bool RefineEdges(const cv::Mat& g, double bit_px, std::array<Eigen::Vector2d, 4>* c) {
+  std::array<Eigen::Vector3d, 4> lines;  // a x + b y + d = 0, (a, b) unit, for side k->k+1
+  Eigen::Vector2d centre = Eigen::Vector2d::Zero();
+  for (const auto& p : *c) centre += p / 4;
+  const double reach = std::max(1.0, 0.5 * bit_px);  // black/white sample distance
+  const double search = std::max(1.5, 0.4 * bit_px);
+  for (int k = 0; k < 4; ++k) {
+    const Eigen::Vector2d a = (*c)[k], b = (*c)[(k + 1) % 4];
+    const Eigen::Vector2d dir = (b - a).normalized();
+    Eigen::Vector2d n(-dir.y(), dir.x());
+    if (n.dot(a - centre) < 0) n = -n;  // outward
+    std::vector<Eigen::Vector2d> pts;
+    const int m = std::max(8, static_cast<int>((b - a).norm() / 2));
+    for (int i = 0; i < m; ++i) {
+      const double t = 0.15 + 0.7 * (i + 0.5) / m;
+      const Eigen::Vector2d p = a + t * (b - a);
+      double black, white;
+      if (!Sample(g, p.x() - reach * n.x(), p.y() - reach * n.y(), &black) ||
+          !Sample(g, p.x() + reach * n.x(), p.y() + reach * n.y(), &white))
+        continue;
+      if (white - black < 10) continue;
+      const double mid = 0.5 * (black + white);
+      // Walk from inside to outside; first crossing of mid, linearly interpolated.
+      const double step = 0.1;
+      double prev_v = 0, prev_s = -search;
+      bool have_prev = false, found = false;
+      double s_cross = 0;
+      for (double sd = -search; sd <= search + 1e-9; sd += step) {
+        double v;
+        if (!Sample(g, p.x() + sd * n.x(), p.y() + sd * n.y(), &v)) break;
+        if (have_prev && prev_v < mid && v >= mid) {
+          s_cross = prev_s + step * (mid - prev_v) / (v - prev_v);
+          found = true;
+          break;
+        }
+        prev_v = v;
+        prev_s = sd;
+        have_prev = true;
+      }
+      if (found) pts.push_back(p + s_cross * n);
+    }
+    if (pts.size() < 4) return false;
+    Eigen::Vector2d mean = Eigen::Vector2d::Zero();
+    for (const auto& q : pts) mean += q / static_cast<double>(pts.size());
+    Eigen::Matrix2d cov = Eigen::Matrix2d::Zero();
+    for (const auto& q : pts) cov += (q - mean) * (q - mean).transpose();
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> es(cov);
+    const Eigen::Vector2d normal = es.eigenvectors().col(0);  // smallest eigenvalue
+    lines[k] = Eigen::Vector3d(normal.x(), normal.y(), -normal.dot(mean));
+  }
+  std::array<Eigen::Vector2d, 4> out;
+  for (int k = 0; k < 4; ++k) {
+    // corner k is the intersection of side k-1 (k-1 -> k) and side k (k -> k+1)
+    const Eigen::Vector3d x = lines[(k + 3) % 4].cross(lines[k]);
+    if (std::abs(x.z()) < 1e-12) return false;
+    out[k] = x.head<2>() / x.z();
+    if ((out[k] - (*c)[k]).norm() > std::max(1.5, 0.5 * bit_px)) return false;
+  }
+  *c = out;
+  return true;
 }
 
 }  // namespace
@@ -112,12 +190,14 @@ const AprilTagDetectorOptions& AprilTagDetector::options() const { return impl_-
 void AprilTagDetector::RefineCorners(const cv::Mat& gray, TagDetection* det) const {
   const AprilTagDetectorOptions& o = impl_->options;
   det->corner_refined = {false, false, false, false};
-  if (!o.subpix_refine) return;
+  det->edges_refined = false;
   // Bit size in pixels from the shorter side of the quad.
   double side_px = 1e9;
   for (int k = 0; k < 4; ++k)
     side_px = std::min(side_px, (det->corners_px[k] - det->corners_px[(k + 1) % 4]).norm());
   const double bit_px = side_px / WidthAtBorder(o.black_border_bits);
+  if (o.edge_refine) det->edges_refined = RefineEdges(gray, bit_px, &det->corners_px);
+  if (!o.subpix_refine) return;
   const double border_px = bit_px * o.black_border_bits;
   const int half = std::clamp(static_cast<int>(std::lround(o.subpix_window_bits * border_px)),
                               2, 15);

@@ -90,28 +90,42 @@ TEST(AprilTagDetector, RejectsBadImages) {
 }
 
 // libapriltag's raw corners are OpenCV's + 0.5; after our shift they agree with the
-// rendered corners (isolated tag, L-shaped corners, libapriltag's edge fit) to 0.25 px
-// each and 0.12 px on average. (Corners refined at X-junctions, the AprilGrid case, are
-// checked to 0.1 px each in aprilgrid_detector_test.)
+// rendered corners (isolated tag, L-shaped corners) to 0.25 px each and 0.12 px on average
+// with libapriltag's own edge fit, and to 0.1 px each after our edge refinement.
+// (Corners refined at X-junctions, the AprilGrid case, are checked in
+// aprilgrid_detector_test.)
 TEST(AprilTagDetector, SyntheticCornersMatchRendered) {
-  for (const SyntheticCase& c : SyntheticCases()) {
-    AprilTagDetectorOptions o;
-    o.black_border_bits = c.border_bits;
-    AprilTagDetector det(o);
-    const cv::Mat img = RenderTag36h11(c.tag_id, c.border_bits,
-                                       HomographyFromCorners(c.corners), {320, 240}, 8, 128);
-    const auto tags = det.Detect(img);
-    ASSERT_EQ(tags.size(), 1u) << "border " << c.border_bits << " id " << c.tag_id;
-    EXPECT_EQ(tags[0].tag_id, c.tag_id);
-    EXPECT_EQ(tags[0].hamming, 0);
-    double max_err = 0, mean_err = 0;
-    for (int k = 0; k < 4; ++k) {
-      const double e = (tags[0].corners_px[k] - c.corners[k]).norm();
-      max_err = std::max(max_err, e);
-      mean_err += e / 4;
+  for (bool edge_refine : {false, true}) {
+    double worst = 0;
+    for (const SyntheticCase& c : SyntheticCases()) {
+      AprilTagDetectorOptions o;
+      o.black_border_bits = c.border_bits;
+      o.edge_refine = edge_refine;
+      AprilTagDetector det(o);
+      const cv::Mat img = RenderTag36h11(c.tag_id, c.border_bits,
+                                         HomographyFromCorners(c.corners), {320, 240}, 8, 128);
+      const auto tags = det.Detect(img);
+      ASSERT_EQ(tags.size(), 1u) << "border " << c.border_bits << " id " << c.tag_id;
+      EXPECT_EQ(tags[0].tag_id, c.tag_id);
+      EXPECT_EQ(tags[0].hamming, 0);
+      EXPECT_EQ(tags[0].edges_refined, edge_refine);
+      double max_err = 0, mean_err = 0;
+      for (int k = 0; k < 4; ++k) {
+        const double e = (tags[0].corners_px[k] - c.corners[k]).norm();
+        max_err = std::max(max_err, e);
+        mean_err += e / 4;
+      }
+      worst = std::max(worst, max_err);
+      const std::string what = "edge_refine " + std::to_string(edge_refine) + " border " +
+                               std::to_string(c.border_bits) + " id " + std::to_string(c.tag_id);
+      if (edge_refine) {
+        EXPECT_LT(max_err, 0.1) << what;
+      } else {
+        EXPECT_LT(max_err, 0.25) << what;
+        EXPECT_LT(mean_err, 0.12) << what;
+      }
     }
-    EXPECT_LT(max_err, 0.25) << "border " << c.border_bits << " id " << c.tag_id;
-    EXPECT_LT(mean_err, 0.12) << "border " << c.border_bits << " id " << c.tag_id;
+    std::cout << "edge_refine " << edge_refine << ": worst corner error " << worst << " px\n";
   }
 }
 
@@ -120,6 +134,7 @@ TEST(AprilTagDetector, SyntheticCornersMatchRendered) {
 TEST(AprilTagDetector, HalfPixelShiftHasTheRightSign) {
   AprilTagDetectorOptions o;
   o.subpix_refine = false;
+  o.edge_refine = false;  // libapriltag's corners, only shifted
   AprilTagDetector det(o);
   Eigen::Vector2d mean_err = Eigen::Vector2d::Zero();
   int n = 0;

@@ -32,6 +32,10 @@ struct AprilTagDetectorOptions {
   int max_hamming = 1;
   /// Detections whose decision margin is below this are dropped.
   double min_decision_margin = 20.0;
+  /// Refine the four sides on the original image (50 % crossings between the black
+  /// border and the white outside, a line fit per side) and intersect them; done before
+  /// cornerSubPix. Keeps libapriltag's corners when a side has too few edge points.
+  bool edge_refine = true;
   /// Refine each corner with cv::cornerSubPix on the original image. The half window is
   /// subpix_window_bits * (border width in pixels), clamped to [2, 15] px. Off by default:
   /// on the L-shaped corners of an isolated tag cornerSubPix is biased by 0.1-0.3 px and
@@ -55,7 +59,8 @@ struct TagDetection {
   int hamming = 0;
   double decision_margin = 0;
   std::array<Eigen::Vector2d, 4> corners_px;  ///< OpenCV convention, refined if enabled
-  std::array<bool, 4> corner_refined = {false, false, false, false};
+  std::array<bool, 4> corner_refined = {false, false, false, false};  ///< by cornerSubPix
+  bool edges_refined = false;  ///< by the edge fit (edge_refine)
   /// Tag coordinates ([-1,1]^2 at the outer black corners, y down on the printed tag) to
   /// pixels (OpenCV convention), from libapriltag's homography.
   Eigen::Matrix3d H_img_tag = Eigen::Matrix3d::Identity();
