@@ -339,12 +339,13 @@ FrameResult Estimator::Impl::Process(const CameraFrame& frame) {
     }
     if (pr.gaps > 0) res.message = pr.message;
     imu.PruneBefore(state->t_ns());
-    const MapLinearization lin = map.Linearize(state.get(), frame, pr.w_I_rad_s);
+    MapLinearization lin = map.Linearize(state.get(), frame, pr.w_I_rad_s);
     res.observations = lin.counts;
     if (lin.r.size() == 0) {
       res.status = FrameStatus::kNoUpdate;
       return res;
     }
+    map.Compress(&lin);  // same update, fewer rows (e.g. 280 -> 22 with 140 corners)
     StateHelper::EkfUpdate(state.get(), lin.vars, lin.H, lin.r, lin.R,
                            options.check_covariance_pd);
     res.status = FrameStatus::kUpdated;

@@ -10,6 +10,7 @@
 #include "tdvio/core/error.h"
 #include "tdvio/math/so3.h"
 #include "tdvio/update/chi2.h"
+#include "tdvio/update/measurement_compression.h"
 
 namespace tdvio {
 
@@ -193,6 +194,14 @@ MapLinearization MapUpdater::Linearize(State* state, const CameraFrame& frame,
   lin.R = var_px * Eigen::MatrixXd::Identity(k, k);
   if (var_t > 0) lin.R += var_t * htd * htd.transpose();  // eq. 32, shared jitter
   return lin;
+}
+
+bool MapUpdater::Compress(MapLinearization* lin) const {
+  if (options_.timestamp_jitter_sigma_s > 0 || lin->H.rows() <= lin->H.cols()) return false;
+  CompressMeasurementInPlace(&lin->H, &lin->r);
+  const double var_px = options_.pixel_sigma_px * options_.pixel_sigma_px;
+  lin->R = var_px * Eigen::MatrixXd::Identity(lin->r.size(), lin->r.size());
+  return true;
 }
 
 }  // namespace tdvio

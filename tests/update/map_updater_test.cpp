@@ -224,5 +224,27 @@ TEST(MapUpdater, UpdateReducesResidual) {
   EXPECT_LT(lin.r.norm(), 0.2 * r0);
 }
 
+TEST(MapUpdater, CompressionGivesTheSameUpdate) {
+  Fixture a = MakeFixture(30), b = MakeFixture(30);
+  MapUpdater up(MapUpdaterOptions(), EurocIntrinsics());
+  up.SetLandmarks(a.lms, LandmarkFrame::kWorld);
+  MapLinearization la = up.Linearize(a.st.get(), a.frame, a.in.w_I_rad_s);
+  MapLinearization lb = up.Linearize(b.st.get(), b.frame, b.in.w_I_rad_s);
+  ASSERT_TRUE(up.Compress(&lb));
+  EXPECT_EQ(lb.r.size(), 22);
+  StateHelper::EkfUpdate(a.st.get(), la.vars, la.H, la.r, la.R);
+  StateHelper::EkfUpdate(b.st.get(), lb.vars, lb.H, lb.r, lb.R);
+  EXPECT_LT((a.st->covariance() - b.st->covariance()).cwiseAbs().maxCoeff(), 1e-15);
+  EXPECT_LT(ImuStateValue::BoxMinus(a.st->imu().value(), b.st->imu().value()).norm(), 1e-12);
+  EXPECT_NEAR(a.st->td().td_s(), b.st->td().td_s(), 1e-14);
+  // With timestamp jitter R is not white: no compression.
+  MapUpdaterOptions o;
+  o.timestamp_jitter_sigma_s = 1e-3;
+  MapUpdater upj(o, EurocIntrinsics());
+  upj.SetLandmarks(a.lms, LandmarkFrame::kWorld);
+  MapLinearization lj = upj.Linearize(a.st.get(), a.frame, a.in.w_I_rad_s);
+  EXPECT_FALSE(upj.Compress(&lj));
+}
+
 }  // namespace
 }  // namespace tdvio

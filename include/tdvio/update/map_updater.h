@@ -89,6 +89,12 @@ class MapUpdater {
   MapLinearization Linearize(State* state, const CameraFrame& frame,
                              const Eigen::Vector3d& w_I_rad_s) const;
 
+  /// QR-compresses lin (update/measurement_compression.h) to as many rows as columns when
+  /// R = sigma_px^2 I (no timestamp jitter) and there are more rows than columns; the EKF
+  /// update is unchanged (gate before compressing: Linearize does). Returns true if done;
+  /// used_ids no longer matches the rows then.
+  bool Compress(MapLinearization* lin) const;
+
   const CameraModel& camera() const { return camera_; }
   const MapUpdaterOptions& options() const { return options_; }
 
