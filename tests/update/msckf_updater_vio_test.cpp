@@ -41,6 +41,16 @@ struct VioConfig {
   double sigma_ex_rot_rad = 1.0 * M_PI / 180.0;
   double sigma_ex_pos_m = 0.02;
   MsckfOptions msckf;
+  // IMU prior (1 sigma): the defaults suit a truth initialisation with velocity and biases.
+  double sigma_theta_rad = 1e-3, sigma_p_m = 1e-3, sigma_v_mps = 0.02;
+  double sigma_bg_rad_s = 2e-3, sigma_ba_mps2 = 0.05;
+  /// > 0: static initialisation over the first this-many seconds of the ground truth (the
+  /// platform must rest there): gyro bias = mean rate, roll/pitch from the mean specific
+  /// force (yaw and position from the ground truth), velocity 0, accelerometer bias = the
+  /// rest of the mean specific force (its magnitude error).
+  double static_init_window_s = 0.0;
+  /// Start this long after the first frame (e.g. once the platform moves).
+  double start_offset_s = 0.0;
 };
 
 struct VioResult {
@@ -70,17 +80,46 @@ VioResult RunMsckfVio(const Dataset& ds, const CameraIntrinsics& intrinsics,
   Propagator prop(popt, noise);
 
   // Initialise from the truth at the first frame's IMU time (estimated td).
-  const CameraFrame& f0 = ds.frames.front();
-  const GroundTruthSample& g0 = TruthAtOrBefore(ds.groundtruth, f0.t_ns + SecondsToNs(cfg.td0_s));
+  const int64_t t_start_ns = ds.frames.front().t_ns + SecondsToNs(cfg.start_offset_s);
+  const GroundTruthSample& g0 = TruthAtOrBefore(ds.groundtruth, t_start_ns + SecondsToNs(cfg.td0_s));
   ImuStateValue x0;
   x0.q_G_I = g0.q_G_I.normalized();
   x0.p_G_I = g0.p_G_I;
   x0.v_G_I = g0.v_G_I;
+  if (!g0.has_velocity) {  // central difference of the ground-truth positions over 0.1 s
+    const GroundTruthSample& a = TruthAtOrBefore(ds.groundtruth, g0.t_ns - SecondsToNs(0.05));
+    const GroundTruthSample& b = TruthAtOrBefore(ds.groundtruth, g0.t_ns + SecondsToNs(0.05));
+    if (b.t_ns > a.t_ns) x0.v_G_I = (b.p_G_I - a.p_G_I) / DtSeconds(b.t_ns, a.t_ns);
+  }
   x0.bg_rad_s = g0.has_biases ? g0.bg_rad_s : Eigen::Vector3d::Zero();
   x0.ba_mps2 = g0.has_biases ? g0.ba_mps2 : Eigen::Vector3d::Zero();
+  if (cfg.static_init_window_s > 0.0) {
+    const int64_t t_gt0 = ds.groundtruth.front().t_ns;
+    const int64_t t_gt1 = t_gt0 + SecondsToNs(cfg.static_init_window_s);
+    Eigen::Vector3d w_sum = Eigen::Vector3d::Zero(), a_sum = Eigen::Vector3d::Zero();
+    int n = 0;
+    for (const ImuSample& s : ds.imu) {
+      if (s.t_ns >= t_gt0 && s.t_ns <= t_gt1) {
+        w_sum += s.w_I_rad_s;
+        a_sum += s.a_I_mps2;
+        ++n;
+      }
+    }
+    EXPECT_GT(n, 10);
+    x0.bg_rad_s = w_sum / n;
+    // Tilt the ground-truth orientation so that the mean specific force points up in G.
+    const Eigen::Vector3d f_G = g0.q_G_I.normalized() * (a_sum / n);
+    const Eigen::Quaterniond align = Eigen::Quaterniond::FromTwoVectors(f_G, Eigen::Vector3d::UnitZ());
+    x0.q_G_I = (align * g0.q_G_I.normalized()).normalized();
+    x0.v_G_I.setZero();
+    // The remaining specific-force magnitude error is taken as accelerometer bias.
+    x0.ba_mps2 = a_sum / n - x0.q_G_I.conjugate() * Eigen::Vector3d(0, 0, popt.gravity_mps2);
+  }
   State st(x0, cfg.q_C_I, cfg.p_C_I, cfg.td0_s, g0.t_ns);
   Eigen::Matrix<double, 15, 1> sig;
-  sig << 1e-3, 1e-3, 1e-3, 1e-3, 1e-3, 1e-3, 0.02, 0.02, 0.02, 2e-3, 2e-3, 2e-3, 0.05, 0.05, 0.05;
+  sig << Eigen::Vector3d::Constant(cfg.sigma_theta_rad), Eigen::Vector3d::Constant(cfg.sigma_p_m),
+      Eigen::Vector3d::Constant(cfg.sigma_v_mps), Eigen::Vector3d::Constant(cfg.sigma_bg_rad_s),
+      Eigen::Vector3d::Constant(cfg.sigma_ba_mps2);
   StateHelper::AddToCovariance(&st, &st.imu(), sig.array().square().matrix().asDiagonal());
   Eigen::Matrix<double, 6, 1> sig_ex;
   sig_ex << Eigen::Vector3d::Constant(cfg.sigma_ex_rot_rad), Eigen::Vector3d::Constant(cfg.sigma_ex_pos_m);
@@ -95,6 +134,7 @@ VioResult RunMsckfVio(const Dataset& ds, const CameraIntrinsics& intrinsics,
   double update_ms = 0.0;
   for (const CameraFrame& frame : ds.frames) {
     if (frame.t_ns > t_end_ns) break;
+    if (frame.t_ns < t_start_ns) continue;
     const int64_t t_imu = frame.t_ns + SecondsToNs(st.td().td_s());
     if (t_imu <= st.t_ns() || !buffer.Covers(t_imu)) continue;
     const PropagationResult pr = prop.Propagate(buffer, t_imu, &st);
@@ -243,6 +283,77 @@ TEST(MsckfVio, OpenVinsCorridorRecoversTimeOffset) {
               rf.final_position_error_m, rf.max_position_error_m, rf.counters.Summary().c_str());
   // As the dataset README says of OpenVINS: without td estimation this run diverges.
   EXPECT_TRUE(!stopped.empty() || rf.max_position_error_m > 10.0 * r.max_position_error_m);
+}
+
+// EuRoC V1_01 with real feature tracks (occasional mis-associations), hardware-synchronised:
+// td near 0. Recovery is tested by injection: shifting every camera stamp by +s makes the
+// true td -s (t_imu = t_cam + td), so the estimate must move by -s.
+Dataset ShiftCameraStamps(Dataset ds, int64_t shift_ns) {
+  for (CameraFrame& f : ds.frames) f.t_ns += shift_ns;
+  return ds;
+}
+
+TEST(MsckfVio, EurocV101TracksInjectedShift) {
+  const std::string dir = std::string(TDVIO_SHARED_DATA_DIR) + "/euroc_v1_01_tracks";
+  Dataset ds;
+  try {
+    ds = ReadDataset(dir);
+  } catch (const InputError& e) {
+    GTEST_SKIP() << "shared data not available (" << dir << "): " << e.what();
+  }
+  CameraIntrinsics intr;  // camera-intrinsics.yaml
+  intr.fu_px = 458.654;
+  intr.fv_px = 457.296;
+  intr.cu_px = 367.215;
+  intr.cv_px = 248.375;
+  intr.distortion = DistortionModel::kRadtan;
+  intr.distortion_coeffs << -0.28340811, 0.07395907, 0.00019359, 1.76187114e-05;
+  intr.width_px = 752;
+  intr.height_px = 480;
+  ImuNoise noise;  // imu.yaml
+  noise.gyro_noise_density = 1.6968e-04;
+  noise.gyro_random_walk = 1.9393e-05;
+  noise.accel_noise_density = 2.0e-3;
+  noise.accel_random_walk = 3.0e-3;
+  noise.rate_hz = 200;
+  // Published extrinsics (reference-camchain-imucam.yaml), perturbed by ~1 deg and 2 cm so
+  // the test does not start from the answer.
+  Eigen::Matrix3d R_C_I_raw;
+  R_C_I_raw << 0.014865542982, 0.999557249008, -0.025774436697, -0.999880929699, 0.014967213325,
+      0.003756188358, 0.004140296794, 0.025715529948, 0.999660727178;
+  const Eigen::Matrix3d R_C_I = so3::Orthonormalize(R_C_I_raw);
+  const Eigen::Vector3d p_C_I(0.065222909536, -0.020706385493, -0.008054602460);
+  VioConfig cfg;
+  cfg.q_C_I = Eigen::Quaterniond(so3::Exp(Eigen::Vector3d(0.01, -0.008, 0.012)) * R_C_I);
+  cfg.p_C_I = p_C_I + Eigen::Vector3d(0.015, -0.01, 0.01);
+  cfg.sigma_ex_rot_rad = 2.0 * M_PI / 180.0;
+  cfg.sigma_ex_pos_m = 0.03;
+  cfg.msckf.pixel_sigma_px = 1.0;
+  // Ground truth is pose only; the platform rests at the start.
+  cfg.sigma_v_mps = 0.05;
+  cfg.sigma_bg_rad_s = 0.01;
+  cfg.sigma_ba_mps2 = 0.2;
+  // At rest for the first ~4.5 s of the ground truth, whose world frame is ~2.7 deg off
+  // gravity (measured: mean specific force in it): initialise statically, as a filter would.
+  cfg.static_init_window_s = 3.0;
+  const int64_t t_end = ds.frames.back().t_ns;
+  const VioResult r0 = RunMsckfVio(ds, intr, noise, cfg, t_end, Eigen::Quaterniond(R_C_I));
+  std::printf("euroc v1_01 tracks: td %.3f ms (sigma %.3f), position error final %.3f max %.3f m, "
+              "extrinsic rotation error %.3f deg, %d frames, %d updates, %.2f ms/update\n  %s\n",
+              r0.final_td_s * 1e3, r0.final_sigma_td_s * 1e3, r0.final_position_error_m,
+              r0.max_position_error_m, r0.final_ex_rot_error_rad * 180 / M_PI, r0.frames,
+              r0.updates, r0.mean_update_ms, r0.counters.Summary().c_str());
+  const int64_t shift_ns = SecondsToNs(0.020);
+  const VioResult r1 = RunMsckfVio(ShiftCameraStamps(ds, shift_ns), intr, noise, cfg,
+                                   t_end + shift_ns, Eigen::Quaterniond(R_C_I));
+  std::printf("  camera stamps +20 ms: td %.3f ms (sigma %.3f), moved by %.3f ms (expected -20), "
+              "position error final %.3f max %.3f m\n",
+              r1.final_td_s * 1e3, r1.final_sigma_td_s * 1e3, (r1.final_td_s - r0.final_td_s) * 1e3,
+              r1.final_position_error_m, r1.max_position_error_m);
+  EXPECT_NEAR(r0.final_td_s, 0.0, 0.005);  // hardware-synchronised
+  EXPECT_NEAR(r1.final_td_s - r0.final_td_s, -0.020, 0.003);
+  EXPECT_LT(r0.max_position_error_m, 1.0);
+  EXPECT_LT(r1.max_position_error_m, 1.0);
 }
 
 }  // namespace
