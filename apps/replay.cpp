@@ -3,6 +3,7 @@
 // A thin program: everything it does is a library call.
 #include <cstdlib>
 #include <iostream>
+#include <memory>
 #include <string>
 
 #include "tdvio/core/cli_args.h"
@@ -12,6 +13,7 @@
 #include "tdvio/io/dataset.h"
 #include "tdvio/io/kalibr.h"
 #include "tdvio/io/run_output.h"
+#include "tdvio/pipeline/image_frontend.h"
 #include "tdvio/pipeline/progress.h"
 #include "tdvio/pipeline/replay.h"
 
@@ -28,6 +30,8 @@ int Run(int argc, char** argv) {
       .Option("landmark-frame", "map landmarks in: board | world", "board")
       .Option("init", "static | groundtruth", "static")
       .Option("out", "output folder", "out/replay")
+      .Option("target", "Kalibr aprilgrid yaml: map mode from images (corners detected in the PNGs)", "")
+      .Flag("features", "use cam0/features.csv even when the dataset has PNGs")
       .Option("td-shift-ms", "add this shift to every camera timestamp (injection test)", "0")
       .Option("end-s", "stop after this many seconds of data (0: all)", "0")
       .Flag("plots", "write PNG plots with tools/plot_run.py (Debian python3-matplotlib)")
@@ -86,8 +90,13 @@ int Run(int argc, char** argv) {
 
   tdvio::Estimator estimator(options, calib, noise);
   if (options.mode == tdvio::FilterMode::kMap) {
+    if (!args.Get("target").empty()) {
+      // Board geometry from the Kalibr target file (corner ids as the detector gives them).
+      dataset.landmarks = tdvio::LoadAprilGrid(args.Get("target")).CornerLandmarks();
+    }
     if (dataset.landmarks.empty()) {
-      throw tdvio::InputError(args.Get("dataset") + "/landmarks.csv: map mode needs landmarks");
+      throw tdvio::InputError(args.Get("dataset") +
+                              "/landmarks.csv: map mode needs landmarks (or --target)");
     }
     estimator.SetMapLandmarks(dataset.landmarks, lf == "board" ? tdvio::LandmarkFrame::kBoard
                                                                : tdvio::LandmarkFrame::kWorld);
@@ -104,7 +113,31 @@ int Run(int argc, char** argv) {
     estimator.SetGroundTruthInit(gt0);
   }
 
+  // Images win over features.csv unless --features says otherwise.
+  std::unique_ptr<tdvio::ImageFrontend> frontend;
   tdvio::ReplayOptions ro;
+  if (dataset.has_images && !args.FlagSet("features")) {
+    if (options.mode == tdvio::FilterMode::kMap) {
+      if (args.Get("target").empty()) {
+        throw tdvio::InputError(args.Get("dataset") +
+                                ": map mode from images needs --target aprilgrid.yaml (or "
+                                "--features to use cam0/features.csv)");
+      }
+      frontend = std::make_unique<tdvio::ImageFrontend>(
+          calib.intrinsics, tdvio::LoadAprilGrid(args.Get("target")));
+    } else {
+      frontend = std::make_unique<tdvio::ImageFrontend>(calib.intrinsics,
+                                                        tdvio::KltTrackerOptions{});
+    }
+    std::cout << "front end: " << (options.mode == tdvio::FilterMode::kMap ? "AprilGrid" : "KLT")
+              << " on the dataset's images\n";
+    ro.prepare_frame = [&](tdvio::CameraFrame* f, std::string* why) {
+      return frontend->Process(f, why);
+    };
+  } else if (!dataset.has_features) {
+    throw tdvio::InputError(args.Get("dataset") +
+                            ": neither images (mav0/cam0/data/*.png) nor cam0/features.csv");
+  }
   if (args.GetDouble("end-s") > 0 && !dataset.imu.empty()) {
     ro.end_t_ns = dataset.imu.front().t_ns + tdvio::SecondsToNs(args.GetDouble("end-s"));
   }

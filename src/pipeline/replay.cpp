@@ -54,7 +54,23 @@ ReplayResult RunReplay(const Dataset& dataset, Estimator* estimator,
       estimator->AddImu(imu[i_imu++]);
       drain();
     } else {
-      const FrameResult fr = estimator->AddFrame(frames[i_frame++]);
+      const CameraFrame* to_add = &frames[i_frame++];
+      CameraFrame prepared;
+      if (options.prepare_frame) {
+        prepared = *to_add;
+        std::string why;
+        if (!options.prepare_frame(&prepared, &why)) {
+          FrameResult dropped;
+          dropped.t_cam_ns = prepared.t_ns;
+          dropped.status = FrameStatus::kDropped;
+          dropped.message = "front end: " + why;
+          ++result.frames_dropped_by_frontend;
+          take(dropped);
+          continue;
+        }
+        to_add = &prepared;
+      }
+      const FrameResult fr = estimator->AddFrame(*to_add);
       if (fr.status != FrameStatus::kDeferred) take(fr);
       drain();
     }

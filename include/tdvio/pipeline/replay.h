@@ -28,6 +28,7 @@ struct ReplayResult {
   std::vector<ReplayRecord> records;  ///< processed frames once initialised, in order
   std::vector<FrameResult> frames;    ///< every frame's result, in order
   EstimatorCounters counters;
+  int64_t frames_dropped_by_frontend = 0;  ///< prepare_frame refused them (see messages)
   bool stopped = false;
   std::string stop_reason;
   double wall_s = 0;  ///< estimator time (excludes reading the dataset)
@@ -41,6 +42,9 @@ struct ReplayOptions {
   std::function<void(int64_t, int64_t)> on_progress;
   /// Called after every processed frame of an initialised filter (evaluation hooks).
   std::function<void(const FrameResult&, const Estimator&)> on_processed;
+  /// Called on each frame before the estimator sees it (e.g. the image front end fills
+  /// its features). Returning false drops the frame with the reason in *why.
+  std::function<bool(CameraFrame* frame, std::string* why)> prepare_frame;
   /// Frames and IMU samples after this IMU time are not fed (0 = all).
   int64_t end_t_ns = 0;
 };

@@ -1,0 +1,107 @@
+#include "tdvio/pipeline/image_frontend.h"
+
+#include <filesystem>
+#include <fstream>
+#include <random>
+
+#include <unistd.h>
+
+#include <gtest/gtest.h>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+namespace tdvio {
+namespace {
+
+CameraIntrinsics Intrinsics(int w, int h) {
+  CameraIntrinsics c;
+  c.fu_px = c.fv_px = 400;
+  c.cu_px = w / 2.0;
+  c.cv_px = h / 2.0;
+  c.width_px = w;
+  c.height_px = h;
+  return c;
+}
+
+std::string TempDir() {
+  const auto dir = std::filesystem::temp_directory_path() /
+                   ("tdvio_image_frontend_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  return dir.string();
+}
+
+cv::Mat Texture(int w, int h) {
+  cv::Mat img(h, w, CV_8UC1, cv::Scalar(128));
+  std::mt19937 rng(3);
+  for (int i = 0; i < 200; ++i) {
+    cv::rectangle(img, cv::Rect(rng() % (w - 20), rng() % (h - 20), 6 + rng() % 14, 6 + rng() % 14),
+                  cv::Scalar(rng() % 2 ? 20 : 235), cv::FILLED);
+  }
+  return img;
+}
+
+TEST(ImageFrontend, BadImagesAreCountedSkipsWithTheReason) {
+  const std::string dir = TempDir();
+  ImageFrontend fe(Intrinsics(320, 240), KltTrackerOptions{});
+  std::string why;
+
+  CameraFrame missing;
+  missing.t_ns = 1;
+  EXPECT_FALSE(fe.Process(&missing, &why));
+  EXPECT_NE(why.find("missing"), std::string::npos);
+
+  CameraFrame garbage;
+  garbage.t_ns = 2;
+  garbage.image_path = dir + "/garbage.png";
+  std::ofstream(garbage.image_path) << "not a png";
+  EXPECT_FALSE(fe.Process(&garbage, &why));
+  EXPECT_NE(why.find("unreadable"), std::string::npos);
+
+  CameraFrame wrong;
+  wrong.t_ns = 3;
+  wrong.image_path = dir + "/wrong.png";
+  cv::imwrite(wrong.image_path, Texture(640, 480));
+  EXPECT_FALSE(fe.Process(&wrong, &why));
+  EXPECT_NE(why.find("640x480"), std::string::npos) << why;
+
+  EXPECT_EQ(fe.counters().images_missing, 1);
+  EXPECT_EQ(fe.counters().images_unreadable, 1);
+  EXPECT_EQ(fe.counters().images_wrong_size, 1);
+  EXPECT_EQ(fe.counters().images_processed, 0);
+  std::filesystem::remove_all(dir);
+}
+
+TEST(ImageFrontend, KltTracksFeaturesAcrossShiftedImages) {
+  const std::string dir = TempDir();
+  const cv::Mat base = Texture(340, 240);
+  ImageFrontend fe(Intrinsics(320, 240), KltTrackerOptions{});
+  std::vector<FeatureObservation> prev;
+  for (int k = 0; k < 3; ++k) {
+    CameraFrame f;
+    f.t_ns = 1000 + k;
+    f.image_path = dir + "/f" + std::to_string(k) + ".png";
+    cv::imwrite(f.image_path, base(cv::Rect(2 * k, 0, 320, 240)).clone());
+    std::string why;
+    ASSERT_TRUE(fe.Process(&f, &why)) << why;
+    ASSERT_GT(f.features.size(), 20u);
+    if (k > 0) {
+      // Features seen in both frames moved by -2 px in u (the crop moved by +2 px).
+      int matched = 0;
+      for (const auto& a : f.features) {
+        for (const auto& b : prev) {
+          if (a.feature_id != b.feature_id) continue;
+          EXPECT_NEAR(a.uv_px.x() - b.uv_px.x(), -2.0, 0.1);
+          EXPECT_NEAR(a.uv_px.y() - b.uv_px.y(), 0.0, 0.1);
+          ++matched;
+        }
+      }
+      EXPECT_GT(matched, 20);
+    }
+    prev = f.features;
+  }
+  EXPECT_EQ(fe.counters().images_processed, 3);
+  std::filesystem::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace tdvio
