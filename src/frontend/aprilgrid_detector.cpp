@@ -74,18 +74,24 @@ AprilGridDetector::AprilGridDetector(const AprilGridTarget& grid,
       decimated_detector_(Decimated(options.tag)) {}
 
 void AprilGridDetector::PaintSquares(const TagDetection& tag, cv::Mat* image) const {
-  // Tag coordinates: [-1, 1]^2 at the outer black corners, so the gap (and the square
-  // side) is 2 * spacing_ratio. The square at corner (sx, sy) spans [1, 1 + 2r] along
-  // each axis away from the tag, mirrored by sx, sy.
-  const double side = 2.0 * grid_.tag_spacing_ratio;
-  const double m = options_.square_margin_ratio * side;
-  const double a = 1.0 - m, b = 1.0 + side + m;
-  for (int sx : {-1, 1}) {
-    for (int sy : {-1, 1}) {
-      const double xs[4] = {a, b, b, a}, ys[4] = {a, a, b, b};
+  // Tag coordinates: [-1, 1]^2 at the outer black corners (y down on the printed tag, the
+  // board's y up), so the square side is 2r (r = spacing ratio) and the grid pitch is
+  // 2(1 + r). The squares sit on the lattice of gap crossings (I, J), I = 0..cols,
+  // J = 0..rows, board corner (I, J) being the lower-left of tag (col I, row J). Seen from
+  // tag (c, w), square (I, J) is centred at ((2(I - c) - 1)(1 + r), -(2(J - w) - 1)(1 + r)).
+  // Paint the squares of the tag and of its 8 neighbours (found or not: this frees
+  // neighbours whose other squares have no detected tag, e.g. along the board's edge).
+  const double r = grid_.tag_spacing_ratio;
+  const double half = r * (1.0 + options_.square_margin_ratio);
+  const int c = tag.tag_id % grid_.tag_cols, w = tag.tag_id / grid_.tag_cols;
+  for (int I = std::max(0, c - 1); I <= std::min(grid_.tag_cols, c + 2); ++I) {
+    for (int J = std::max(0, w - 1); J <= std::min(grid_.tag_rows, w + 2); ++J) {
+      const double cx = (2.0 * (I - c) - 1.0) * (1.0 + r);
+      const double cy = -(2.0 * (J - w) - 1.0) * (1.0 + r);
+      const double xs[4] = {-half, half, half, -half}, ys[4] = {-half, -half, half, half};
       std::vector<cv::Point> poly;
       for (int k = 0; k < 4; ++k) {
-        const Eigen::Vector3d p = tag.H_img_tag * Eigen::Vector3d(sx * xs[k], sy * ys[k], 1.0);
+        const Eigen::Vector3d p = tag.H_img_tag * Eigen::Vector3d(cx + xs[k], cy + ys[k], 1.0);
         if (!(p.z() > 0 || p.z() < 0)) return;
         poly.emplace_back(static_cast<int>(std::lround(p.x() / p.z())),
                           static_cast<int>(std::lround(p.y() / p.z())));

@@ -157,7 +157,8 @@ TEST(AprilGridDetector, EurocPhotosFindAtLeast29TagsWithConsistentCorners) {
     const AprilGridDetection out = det.Detect(img);
     std::cout << entry.path().filename().string() << ": " << out.tags.size() << " / 36 tags, "
               << out.passes << " passes\n";
-    EXPECT_GE(out.tags.size(), 29u) << entry.path();
+    EXPECT_GE(out.tags.size(), 29u) << entry.path();  // the requirement
+    EXPECT_GE(out.tags.size(), 34u) << entry.path();  // regression guard (36 found today)
     int refined = 0;
     for (const auto& t : out.tags)
       for (bool r : t.corner_refined) refined += r;

@@ -28,8 +28,9 @@ struct AprilGridDetectorOptions {
   /// Also run a first pass at quad_decimate 2 (finds tags whose corner links to the
   /// squares vanish in the decimated image; cheap).
   bool decimated_pass = true;
-  /// Passes that paint white the grid squares at the corners of the tags found so far and
-  /// detect again (frees the neighbouring tags). Stops early when a pass finds nothing new.
+  /// Passes that paint white the grid squares around the tags found so far (their own and
+  /// their 8 neighbours', placed by the found tag's homography) and detect again (frees
+  /// the neighbouring tags). Stops early when a pass finds nothing new.
   int max_square_passes = 3;
   /// Painted square = the square grown by this fraction of its side on every edge.
   double square_margin_ratio = 0.12;
