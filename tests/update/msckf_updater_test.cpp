@@ -189,6 +189,37 @@ std::vector<MsckfTrack> Observe(const Scene& s, double sigma_px, std::mt19937* r
   return tracks;
 }
 
+TEST(MsckfTrackCollector, EndsLostAndFullTracksAndForgetsMarginalisedFrames) {
+  EXPECT_THROW(MsckfTrackCollector(1), InputError);
+  MsckfTrackCollector c(3);
+  auto obs = [](std::vector<int64_t> ids) {
+    std::vector<FeatureObservation> v;
+    for (int64_t id : ids) v.push_back({id, Eigen::Vector2d(id, 2.0 * id)});
+    return v;
+  };
+  EXPECT_TRUE(c.AddFrame(10, obs({1, 2, 3})).empty());
+  // 3 is lost at frame 20: it ends with its single observation.
+  std::vector<MsckfTrack> e = c.AddFrame(20, obs({1, 2}));
+  ASSERT_EQ(e.size(), 1u);
+  EXPECT_EQ(e[0].feature_id, 3);
+  ASSERT_EQ(e[0].observations.size(), 1u);
+  EXPECT_EQ(e[0].observations[0].t_cam_ns, 10);
+  // 1 and 2 reach the maximum length (3) at frame 30 and end; 4 starts.
+  e = c.AddFrame(30, obs({1, 2, 4}));
+  ASSERT_EQ(e.size(), 2u);
+  EXPECT_EQ(e[0].observations.size(), 3u);
+  EXPECT_EQ(e[1].observations.back().t_cam_ns, 30);
+  EXPECT_EQ(e[1].observations.back().uv_px, Eigen::Vector2d(2.0, 4.0));
+  EXPECT_EQ(c.size(), 1u);
+  // 1 restarts as a new track at its next observation.
+  EXPECT_TRUE(c.AddFrame(40, obs({1, 4})).empty());
+  EXPECT_EQ(c.size(), 2u);
+  // Marginalising frame 30 drops 4's first observation; a track left empty disappears.
+  c.RemoveFrame(30);
+  c.RemoveFrame(40);
+  EXPECT_EQ(c.size(), 0u);
+}
+
 TEST(MsckfUpdater, OptionsValidate) {
   MsckfOptions o;
   EXPECT_EQ(o.validate(), "");

@@ -130,7 +130,7 @@ VioResult RunMsckfVio(const Dataset& ds, const CameraIntrinsics& intrinsics,
   }
 
   MsckfUpdater updater(cfg.msckf, intrinsics);
-  std::map<int64_t, MsckfTrack> tracks;  // by feature id
+  MsckfTrackCollector tracks(cfg.window);
   double update_ms = 0.0;
   for (const CameraFrame& frame : ds.frames) {
     if (frame.t_ns > t_end_ns) break;
@@ -143,24 +143,8 @@ VioResult RunMsckfVio(const Dataset& ds, const CameraIntrinsics& intrinsics,
     StateHelper::AugmentClone(&st, frame.t_ns, pr.w_I_rad_s);
     ++out.frames;
 
-    // Tracks: extend with this frame; those not seen now, or as long as the window, end.
-    std::map<int64_t, bool> seen;
-    for (const FeatureObservation& o : frame.features) {
-      MsckfTrack& tr = tracks[o.feature_id];
-      tr.feature_id = o.feature_id;
-      tr.observations.push_back({frame.t_ns, o.uv_px});
-      seen[o.feature_id] = true;
-    }
-    std::vector<MsckfTrack> ended;
-    for (auto it = tracks.begin(); it != tracks.end();) {
-      const bool lost = seen.count(it->first) == 0;
-      if (lost || static_cast<int>(it->second.observations.size()) >= cfg.window) {
-        ended.push_back(std::move(it->second));
-        it = tracks.erase(it);
-      } else {
-        ++it;
-      }
-    }
+    // Tracks that end with this frame: lost, or as long as the window.
+    std::vector<MsckfTrack> ended = tracks.AddFrame(frame.t_ns, frame.features);
     if (!ended.empty()) {
       const auto t0 = std::chrono::steady_clock::now();
       const MsckfUpdateResult res = updater.Update(&st, ended);
@@ -171,12 +155,7 @@ VioResult RunMsckfVio(const Dataset& ds, const CameraIntrinsics& intrinsics,
     while (static_cast<int>(st.clones().size()) > cfg.window) {
       const int64_t oldest = st.clones().begin()->first;
       StateHelper::Marginalize(&st, st.clone(oldest));
-      for (auto& [id, tr] : tracks) {
-        auto& obs = tr.observations;
-        obs.erase(std::remove_if(obs.begin(), obs.end(),
-                                 [&](const MsckfObservation& o) { return o.t_cam_ns == oldest; }),
-                  obs.end());
-      }
+      tracks.RemoveFrame(oldest);
     }
     const GroundTruthSample& g = TruthAtOrBefore(ds.groundtruth, st.t_ns());
     const double err = (g.p_G_I - st.imu().value().p_G_I).norm();

@@ -14,6 +14,7 @@
 
 #include <array>
 #include <cstdint>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -22,6 +23,7 @@
 
 #include "tdvio/camera/camera_model.h"
 #include "tdvio/core/calibration.h"
+#include "tdvio/core/types.h"
 #include "tdvio/state/state.h"
 #include "tdvio/update/triangulation.h"
 
@@ -157,6 +159,29 @@ class MsckfUpdater {
   CameraModel camera_;
   MsckfCounters total_;
   std::vector<double> chi2_cache_;  ///< by dof; 0 = not computed yet
+};
+
+/// Feature tracks over the clone window, kept for the Estimator (docs/math/msckf.md,
+/// "Integration"): after augmenting the clone of a frame, AddFrame() extends the tracks with
+/// its observations and returns those that end with it — tracks not observed in this frame
+/// (lost) and tracks that reached max_track_length (their feature starts a new track at its
+/// next observation) — for MsckfUpdater::Update. RemoveFrame() forgets the observations of
+/// a marginalised clone.
+class MsckfTrackCollector {
+ public:
+  /// Throws InputError if max_track_length < 2.
+  explicit MsckfTrackCollector(int max_track_length);
+
+  std::vector<MsckfTrack> AddFrame(int64_t t_cam_ns,
+                                   const std::vector<FeatureObservation>& features);
+  void RemoveFrame(int64_t t_cam_ns);
+  /// Live tracks.
+  size_t size() const { return tracks_.size(); }
+  int max_track_length() const { return max_track_length_; }
+
+ private:
+  int max_track_length_;
+  std::map<int64_t, MsckfTrack> tracks_;  ///< by feature id
 };
 
 }  // namespace tdvio
