@@ -1,7 +1,10 @@
 // tdvio_sim: simulate one run of a named scenario (optionally overridden by a YAML file)
 // and write it in the dataset layout, with its truth and Kalibr files.
 //   tdvio_sim --scenario NAME [--config FILE] --seed S --out DIR [--td-ms X]
+//             [--render [--image-noise G] [--image-blur-px S] [--supersample N]]
 // Prints the effective config (YAML) first; writes it to DIR/sim_config.yaml too.
+// --render (or camera.render: true in the config) also writes mav0/cam0/data/<t_ns>.png
+// for every frame, rendered at its true capture time (walls or board layouts only).
 #include <chrono>
 #include <cstdint>
 #include <exception>
@@ -11,6 +14,7 @@
 #include "tdvio/core/cli_args.h"
 #include "tdvio/core/error.h"
 #include "tdvio/io/csv.h"
+#include "tdvio/sim/render_scene.h"
 #include "tdvio/sim/scenarios.h"
 #include "tdvio/sim/sim_config_yaml.h"
 #include "tdvio/sim/sim_io.h"
@@ -25,7 +29,11 @@ int main(int argc, char** argv) {
       .Option("seed", "random seed (uint64)", "", true)
       .Option("out", "output dataset folder", "", true)
       .Option("td-ms", "true time offset td0 [ms] (t_imu = t_cam + td); overrides the config")
-      .Flag("print-only", "print the effective config and exit");
+      .Flag("print-only", "print the effective config and exit")
+      .Flag("render", "also render mav0/cam0/data/<t_ns>.png (sets camera.render)")
+      .Option("image-noise", "rendered images: noise sigma [gray levels]", "2")
+      .Option("image-blur-px", "rendered images: Gaussian blur sigma [px]", "0")
+      .Option("supersample", "rendered images: samples per pixel and axis", "2");
   const std::string why = args.Parse(argc, argv);
   if (args.help_requested()) {
     std::cout << args.Usage();
@@ -46,6 +54,21 @@ int main(int argc, char** argv) {
       throw tdvio::InputError("give --scenario NAME or --config FILE (known scenarios: " + names + ")");
     }
     if (args.Has("td-ms")) config.time_offset.td0_s = 1e-3 * args.GetDouble("td-ms");
+    if (args.FlagSet("render")) config.camera.render = true;
+    tdvio::sim::SceneRenderOptions render_options;
+    render_options.image.noise_sigma_gray = args.GetDouble("image-noise");
+    render_options.image.blur_sigma_px = args.GetDouble("image-blur-px");
+    const long long supersample = args.GetInt("supersample");
+    if (supersample < 1 || supersample > 8) throw tdvio::InputError("--supersample: expected 1..8");
+    render_options.image.supersample = static_cast<int>(supersample);
+    if (config.camera.render) {
+      const std::string bad = render_options.validate();
+      if (!bad.empty()) throw tdvio::InputError("rendering options: " + bad);
+      if (config.landmarks.layout == tdvio::sim::LandmarkConfig::Layout::kNone) {
+        throw tdvio::InputError("camera.render: scenario '" + config.name +
+                                "' has landmarks.layout none; rendering needs walls or board");
+      }
+    }
     const std::string invalid = config.validate();
     if (!invalid.empty()) throw tdvio::InputError("invalid simulation config: " + invalid);
     const long long seed_ll = args.GetInt("seed");
@@ -69,6 +92,15 @@ int main(int argc, char** argv) {
               << run.dataset.frames.size() << " frames, " << n_obs << " observations, "
               << run.dataset.landmarks.size() << " landmarks (" << run.truth.landmark_frame
               << " frame); simulated in " << sim_s << " s\n";
+    if (config.camera.render) {
+      const tdvio::sim::RenderSummary r = tdvio::sim::WriteRenderedImages(
+          out, config, run, static_cast<uint64_t>(seed_ll), render_options);
+      std::cout << "# rendered " << r.frames << " images (" << config.camera.intrinsics.width_px
+                << "x" << config.camera.intrinsics.height_px << ") to " << out
+                << "/mav0/cam0/data in " << r.seconds << " s ("
+                << (r.seconds > 0 ? r.frames / r.seconds : 0.0) << " frames/s), PNG writing "
+                << r.write_seconds << " s\n";
+    }
   } catch (const std::exception& e) {
     std::cerr << "tdvio_sim: " << e.what() << "\n";
     return 1;

@@ -113,7 +113,7 @@ void ReadImu(const YamlView& v, ImuSimConfig* imu) {
 void ReadCamera(const YamlView& v, CameraSimConfig* cam) {
   CheckKeys(v, {"rate_hz", "intrinsics", "distortion_model", "distortion_coeffs", "resolution",
                 "T_cam_imu", "pixel_noise_px", "timestamp_jitter_s", "margin_s", "border_px",
-                "min_depth_m"});
+                "min_depth_m", "render"});
   ReadDouble(v, "rate_hz", &cam->rate_hz);
   CameraIntrinsics& k = cam->intrinsics;
   if (v.Has("intrinsics")) {
@@ -148,6 +148,7 @@ void ReadCamera(const YamlView& v, CameraSimConfig* cam) {
   ReadDouble(v, "margin_s", &cam->margin_s);
   ReadDouble(v, "border_px", &cam->border_px);
   ReadDouble(v, "min_depth_m", &cam->min_depth_m);
+  if (v.Has("render")) cam->render = v.GetBool("render");
 }
 
 void ReadTimeOffset(const YamlView& v, TimeOffsetConfig* td) {
@@ -330,6 +331,7 @@ std::string SimulationConfigToYaml(const SimulationConfig& c) {
   out << YAML::Key << "margin_s" << YAML::Value << Num(cam.margin_s);
   out << YAML::Key << "border_px" << YAML::Value << Num(cam.border_px);
   out << YAML::Key << "min_depth_m" << YAML::Value << Num(cam.min_depth_m);
+  out << YAML::Key << "render" << YAML::Value << cam.render;
   out << YAML::EndMap;
 
   const TimeOffsetConfig& td = c.time_offset;

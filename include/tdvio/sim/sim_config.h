@@ -44,6 +44,9 @@ struct CameraSimConfig {
   double margin_s = 0.5;    ///< first / last capture this long after / before the IMU ends
   double border_px = 0.0;   ///< visible means inside the image by this margin
   double min_depth_m = 0.1; ///< visible means at least this far in front of the camera
+  /// tdvio_sim also renders mav0/cam0/data/<t_ns>.png for every frame (render_scene.h);
+  /// needs landmarks.layout walls or board. The observations stay as they are.
+  bool render = false;
 
   /// EuRoC cam0 (MT9V034, radtan, 752x480).
   static CameraIntrinsics EurocIntrinsics();
