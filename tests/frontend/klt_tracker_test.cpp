@@ -93,6 +93,78 @@ TEST(KltTracker, SyntheticShiftIsTrackedToATenthOfAPixel) {
   EXPECT_EQ(t.last_stats().tracked, matched);
 }
 
+// A moving object: in the second of two real EuRoC frames a block is turned by 10 degrees
+// about its centre. Its features track well (the block is rigid, so the forward-backward
+// check keeps them), but they break the epipolar geometry of the nearly static rest:
+// without RANSAC they stay; RANSAC must drop at least 40 % of them while rejecting almost
+// nothing else. (Only a part: with a nearly static camera the fundamental matrix is
+// nearly degenerate and a family of F fits the background, some of which fit part of the
+// block too. A block merely translated is not caught at all: F = [e]x with e along the
+// translation fits both. Measured: 14 -> 7 block features kept.)
+TEST(KltTracker, RansacRejectsAnIndependentlyMovingBlock) {
+  const fs::path dir = kMicro / "mav0" / "cam0" / "data";
+  if (!fs::exists(dir)) GTEST_SKIP() << "shared data absent: " << dir;
+  std::vector<fs::path> files;
+  for (const auto& e : fs::directory_iterator(dir)) files.push_back(e.path());
+  std::sort(files.begin(), files.end());
+  ASSERT_GE(files.size(), 11u);
+  const cv::Mat a = cv::imread(files[0].string(), cv::IMREAD_GRAYSCALE);
+  cv::Mat b = cv::imread(files[10].string(), cv::IMREAD_GRAYSCALE);
+  const cv::Rect block(200, 100, 300, 250);
+  cv::Mat b2 = b.clone();
+  const cv::Point2f centre(block.width / 2.f, block.height / 2.f);
+  const cv::Mat rot = cv::getRotationMatrix2D(centre, 10.0, 1.0);  // block coordinates
+  {
+    cv::Mat rotated;
+    cv::warpAffine(b(block), rotated, rot, block.size(), cv::INTER_CUBIC, cv::BORDER_REFLECT);
+    rotated.copyTo(b2(block));
+  }
+  // Displacement that the block's rotation gives a point of frame a (block features only).
+  auto block_motion_px = [&](const Eigen::Vector2d& p) {
+    const double x = p.x() - block.x, y = p.y() - block.y;
+    const double xr = rot.at<double>(0, 0) * x + rot.at<double>(0, 1) * y + rot.at<double>(0, 2);
+    const double yr = rot.at<double>(1, 0) * x + rot.at<double>(1, 1) * y + rot.at<double>(1, 2);
+    return std::hypot(xr - x, yr - y);
+  };
+  // Features well inside the block (in frame a), away from its pasted border.
+  const cv::Rect inner(block.x + 16, block.y + 16, block.width - 32, block.height - 32);
+  int kept_without = 0;
+  for (bool ransac : {false, true}) {
+    KltTrackerOptions o;
+    o.ransac = ransac;
+    o.max_features = 400;  // enough features inside the block
+    o.min_distance_px = 10;
+    KltTracker t(EurocCam0(), o);
+    const auto f0 = t.Track(a, 0);
+    const auto f1 = t.Track(b2, 500000000);
+    std::map<int64_t, Eigen::Vector2d> p0;
+    for (const auto& f : f0) p0[f.feature_id] = f.uv_px;
+    // Block features that the rotation moves by more than 3 px (3 x the RANSAC threshold).
+    auto inside = [&](const Eigen::Vector2d& p) {
+      return inner.contains(cv::Point(static_cast<int>(p.x()), static_cast<int>(p.y()))) &&
+             block_motion_px(p) > 3.0;
+    };
+    int in_block_before = 0, in_block_after = 0;
+    for (const auto& f : f0) in_block_before += inside(f.uv_px);
+    for (const auto& f : f1) {
+      auto it = p0.find(f.feature_id);
+      if (it != p0.end() && inside(it->second)) ++in_block_after;
+    }
+    std::cout << "ransac " << ransac << ": block features " << in_block_before
+              << " -> tracked " << in_block_after << ", RANSAC rejected "
+              << t.last_stats().lost_ransac << "\n";
+    ASSERT_GE(in_block_before, 10);
+    if (ransac) {
+      EXPECT_LE(in_block_after, 0.6 * kept_without);
+      EXPECT_LE(t.last_stats().lost_ransac - (kept_without - in_block_after), 3)
+          << "background features rejected";
+    } else {
+      kept_without = in_block_after;
+      EXPECT_GE(in_block_after, in_block_before / 2);
+    }
+  }
+}
+
 struct Pose {
   double t_s;
   Eigen::Vector3d p;
