@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <fstream>
 #include <random>
+#include <set>
 #include <sstream>
 
 #include <gtest/gtest.h>
@@ -295,6 +296,9 @@ TEST(AprilTagDetector, DuckietownMultipleTagImagesHavePlausiblePoses) {
     std::ostringstream ids;
     for (const auto& t : tags) {
       ids << t.tag_id << " ";
+      // The ten images show the same scene of six tags; any other id is a false detection.
+      const std::set<int> scene = {22, 24, 58, 85, 144, 198};
+      EXPECT_TRUE(scene.count(t.tag_id)) << name << ": unexpected tag " << t.tag_id;
       std::vector<cv::Point2f> px;
       for (const auto& c : t.corners_px)
         px.emplace_back(static_cast<float>(c.x()), static_cast<float>(c.y()));
