@@ -247,6 +247,16 @@ TEST(MsckfVio, OpenVinsCorridorRecoversTimeOffset) {
   EXPECT_NEAR(r.final_td_s, 0.025, 4.0 * r.final_sigma_td_s + 1e-4);
   EXPECT_LT(r.max_position_error_m, 1.0);
 
+  // Started 100 ms off (td0 = 125 ms, prior sigma 100 ms): converges as well.
+  VioConfig off = cfg;
+  off.td0_s = 0.125;
+  off.sigma_td_s = 0.1;
+  const VioResult ro = RunMsckfVio(ds, intr, noise, off, t_end, Eigen::Quaterniond(R_C_I));
+  std::printf("corridor, td0 = 125 ms: td %.3f ms (sigma %.3f), position error max %.3f m\n",
+              ro.final_td_s * 1e3, ro.final_sigma_td_s * 1e3, ro.max_position_error_m);
+  EXPECT_NEAR(ro.final_td_s, 0.025, 0.002);
+  EXPECT_LT(ro.max_position_error_m, 1.0);
+
   // The same run with td held at 0 (the true offset is 25 ms): much worse.
   VioConfig fixed = cfg;
   fixed.estimate_td = false;

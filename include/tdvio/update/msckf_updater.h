@@ -53,7 +53,15 @@ struct MsckfOptions {
   /// the IMU pose and td), and a full Cholesky may then fail on rounding alone; EkfUpdate
   /// still checks the diagonal.
   bool check_covariance_pd = false;
-  TriangulationOptions triangulation;
+  /// Triangulation inside the MSCKF. Its reprojection threshold is looser than the
+  /// standalone default (0.03 normalised, ~14 px at f = 460 px): outliers are left to the
+  /// chi-square gate, which knows P (td included). Measured on the OpenVINS corridor run:
+  /// from a 100 ms initial td error it converges with 0.03 and diverges with 0.01.
+  TriangulationOptions triangulation = [] {
+    TriangulationOptions t;
+    t.max_reprojection_error = 0.03;
+    return t;
+  }();
 
   /// "" when valid, else the reason (names the option).
   std::string validate() const;
