@@ -63,6 +63,8 @@ if(TDVIO_BUILD_BENCHMARKS)
       get_filename_component(bench_name ${bench_src} NAME_WE)
       add_executable(tdvio_bench_${bench_name} ${bench_src})
       target_link_libraries(tdvio_bench_${bench_name} PRIVATE tdvio::tdvio benchmark::benchmark)
+      target_compile_definitions(tdvio_bench_${bench_name} PRIVATE
+        TDVIO_SHARED_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data")
     endforeach()
   endif()
 endif()
