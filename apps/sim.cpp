@@ -1,7 +1,8 @@
 // tdvio_sim: simulate one run of a named scenario (optionally overridden by a YAML file)
 // and write it in the dataset layout, with its truth and Kalibr files.
 //   tdvio_sim --scenario NAME [--config FILE] --seed S --out DIR [--td-ms X]
-//             [--render [--image-noise G] [--image-blur-px S] [--supersample N]]
+//             [--render [--image-noise G] [--image-blur-px S] [--supersample N]
+//                       [--exposure-ms E [--exposure-samples M]]]
 // Prints the effective config (YAML) first; writes it to DIR/sim_config.yaml too.
 // --render (or camera.render: true in the config) also writes mav0/cam0/data/<t_ns>.png
 // for every frame, rendered at its true capture time (walls or board layouts only).
@@ -33,7 +34,9 @@ int main(int argc, char** argv) {
       .Flag("render", "also render mav0/cam0/data/<t_ns>.png (sets camera.render)")
       .Option("image-noise", "rendered images: noise sigma [gray levels]", "2")
       .Option("image-blur-px", "rendered images: Gaussian blur sigma [px]", "0")
-      .Option("supersample", "rendered images: samples per pixel and axis", "2");
+      .Option("supersample", "rendered images: samples per pixel and axis", "2")
+      .Option("exposure-ms", "rendered images: motion blur over this exposure [ms]", "0")
+      .Option("exposure-samples", "rendered images: poses averaged over the exposure", "5");
   const std::string why = args.Parse(argc, argv);
   if (args.help_requested()) {
     std::cout << args.Usage();
@@ -61,6 +64,12 @@ int main(int argc, char** argv) {
     const long long supersample = args.GetInt("supersample");
     if (supersample < 1 || supersample > 8) throw tdvio::InputError("--supersample: expected 1..8");
     render_options.image.supersample = static_cast<int>(supersample);
+    render_options.exposure_s = 1e-3 * args.GetDouble("exposure-ms");
+    const long long exposure_samples = args.GetInt("exposure-samples");
+    if (exposure_samples < 1 || exposure_samples > 64) {
+      throw tdvio::InputError("--exposure-samples: expected 1..64");
+    }
+    render_options.exposure_samples = static_cast<int>(exposure_samples);
     if (config.camera.render) {
       const std::string bad = render_options.validate();
       if (!bad.empty()) throw tdvio::InputError("rendering options: " + bad);

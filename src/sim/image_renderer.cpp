@@ -288,18 +288,19 @@ cv::Mat ImageRenderer::RenderPinhole(const Eigen::Isometry3d& T_G_C) const {
   return canvas;
 }
 
-cv::Mat ImageRenderer::Render(const Eigen::Isometry3d& T_G_C, uint64_t noise_seed) const {
+cv::Mat ImageRenderer::RenderFloat(const Eigen::Isometry3d& T_G_C) const {
   const cv::Mat pinhole = RenderPinhole(T_G_C);
   cv::Mat distorted;
   cv::remap(pinhole, distorted, map_x_, map_y_, cv::INTER_LINEAR, cv::BORDER_CONSTANT,
             cv::Scalar(options_.background_gray));
+  if (options_.supersample == 1) return distorted;
   const CameraIntrinsics& k = camera_.intrinsics();
   cv::Mat image;
-  if (options_.supersample > 1) {
-    cv::resize(distorted, image, cv::Size(k.width_px, k.height_px), 0, 0, cv::INTER_AREA);
-  } else {
-    image = distorted;
-  }
+  cv::resize(distorted, image, cv::Size(k.width_px, k.height_px), 0, 0, cv::INTER_AREA);
+  return image;
+}
+
+cv::Mat ImageRenderer::Finish(cv::Mat image, uint64_t noise_seed) const {
   if (options_.blur_sigma_px > 0) {
     cv::GaussianBlur(image, image, cv::Size(0, 0), options_.blur_sigma_px, options_.blur_sigma_px,
                      cv::BORDER_REFLECT);
@@ -316,6 +317,20 @@ cv::Mat ImageRenderer::Render(const Eigen::Isometry3d& T_G_C, uint64_t noise_see
     }
   }
   return out;
+}
+
+cv::Mat ImageRenderer::Render(const Eigen::Isometry3d& T_G_C, uint64_t noise_seed) const {
+  return Finish(RenderFloat(T_G_C), noise_seed);
+}
+
+cv::Mat ImageRenderer::RenderExposure(const std::vector<Eigen::Isometry3d>& T_G_C,
+                                      uint64_t noise_seed) const {
+  if (T_G_C.empty()) throw InputError("ImageRenderer::RenderExposure: no pose given");
+  if (T_G_C.size() == 1) return Render(T_G_C.front(), noise_seed);
+  cv::Mat sum = RenderFloat(T_G_C.front());
+  for (size_t i = 1; i < T_G_C.size(); ++i) sum += RenderFloat(T_G_C[i]);
+  sum /= static_cast<double>(T_G_C.size());
+  return Finish(sum, noise_seed);
 }
 
 }  // namespace sim

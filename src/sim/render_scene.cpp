@@ -39,6 +39,8 @@ std::string SceneRenderOptions::validate() const {
   if (!why.empty()) return "wall_texture: " + why;
   why = board_texture.validate();
   if (!why.empty()) return "board_texture: " + why;
+  if (!(std::isfinite(exposure_s) && exposure_s >= 0)) return "exposure_s must be >= 0";
+  if (exposure_samples < 1 || exposure_samples > 64) return "exposure_samples must be in 1..64";
   return "";
 }
 
@@ -107,8 +109,29 @@ uint64_t FrameNoiseSeed(uint64_t seed, size_t k) {
 }
 
 cv::Mat RenderFrame(const ImageRenderer& renderer, const Trajectory& trajectory,
-                    const SimulationConfig& config, uint64_t seed, size_t k) {
-  return renderer.Render(FrameCameraPose(trajectory, config, k), FrameNoiseSeed(seed, k));
+                    const SimulationConfig& config, uint64_t seed, size_t k,
+                    const SceneRenderOptions& options) {
+  const std::string why = options.validate();
+  if (!why.empty()) throw InputError("SceneRenderOptions: " + why);
+  if (options.exposure_s <= 0 || options.exposure_samples == 1) {
+    return renderer.Render(FrameCameraPose(trajectory, config, k), FrameNoiseSeed(seed, k));
+  }
+  if (options.exposure_s * config.camera.rate_hz > 1.0) {
+    throw InputError("SceneRenderOptions: exposure_s (" + std::to_string(options.exposure_s) +
+                     " s) is longer than the frame period of '" + config.name + "'");
+  }
+  Eigen::Isometry3d T_C_I = Eigen::Isometry3d::Identity();
+  T_C_I.linear() = config.camera.q_C_I.normalized().toRotationMatrix();
+  T_C_I.translation() = config.camera.p_C_I;
+  const Eigen::Isometry3d T_I_C = T_C_I.inverse();
+  const double c_s = FrameCaptureTimeS(config, k);
+  std::vector<Eigen::Isometry3d> poses;
+  for (int i = 0; i < options.exposure_samples; ++i) {
+    const double t_s =
+        c_s + options.exposure_s * ((i + 0.5) / options.exposure_samples - 0.5);
+    poses.push_back(trajectory.Evaluate(t_s).T_G_I() * T_I_C);
+  }
+  return renderer.RenderExposure(poses, FrameNoiseSeed(seed, k));
 }
 
 RenderSummary WriteRenderedImages(const std::string& dir, const SimulationConfig& config,
@@ -116,6 +139,10 @@ RenderSummary WriteRenderedImages(const std::string& dir, const SimulationConfig
                                   const SceneRenderOptions& options) {
   const ImageRenderer renderer = MakeScenarioRenderer(config, seed, options);
   const Trajectory trajectory(config.trajectory);
+  if (options.exposure_s * config.camera.rate_hz > 1.0) {
+    throw InputError("SceneRenderOptions: exposure_s (" + std::to_string(options.exposure_s) +
+                     " s) is longer than the frame period of '" + config.name + "'");
+  }
   const std::filesystem::path image_dir = std::filesystem::path(dir) / "mav0" / "cam0" / "data";
   std::error_code ec;
   std::filesystem::create_directories(image_dir, ec);
@@ -134,7 +161,7 @@ RenderSummary WriteRenderedImages(const std::string& dir, const SimulationConfig
   for (size_t k = 0; k < n; ++k) {
     const CameraFrame& frame = run.dataset.frames[k];
     const auto t0 = std::chrono::steady_clock::now();
-    const cv::Mat image = RenderFrame(renderer, trajectory, config, seed, k);
+    const cv::Mat image = RenderFrame(renderer, trajectory, config, seed, k, options);
     const auto t1 = std::chrono::steady_clock::now();
     const std::string name =
         frame.image_path.empty() ? std::to_string(frame.t_ns) + ".png"

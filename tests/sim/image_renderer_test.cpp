@@ -279,6 +279,72 @@ TEST(ImageRendererTest, TexelConventionThroughDistortion) {
   }
 }
 
+// Motion blur over an exposure centred on the capture time: one sample is the plain image;
+// with 8 samples over 20 ms the image is smoother, and the board corners stay centred on
+// the projections at the capture time (ks-board1 moves the corners by up to ~8 px in 20 ms).
+TEST(ImageRendererTest, ExposureBlurIsCentredOnTheCaptureTime) {
+  const SimulationConfig config = Noiseless(ScenarioConfig("ks-board1"));
+  const SimulatedRun run = Simulate(config, kSeed);
+  SceneRenderOptions o;
+  o.image.noise_sigma_gray = 0.0;
+  const ImageRenderer renderer = MakeScenarioRenderer(config, kSeed, o);
+  const Trajectory trajectory(config.trajectory);
+  const CameraModel camera(config.camera.intrinsics);
+  o.exposure_s = 0.02;
+  o.exposure_samples = 1;
+  const size_t k = 30;
+  const cv::Mat sharp = RenderFrame(renderer, trajectory, config, kSeed, k);
+  EXPECT_EQ(cv::norm(sharp, RenderFrame(renderer, trajectory, config, kSeed, k, o), cv::NORM_INF),
+            0.0);
+  o.exposure_samples = 8;
+  const cv::Mat blurred = RenderFrame(renderer, trajectory, config, kSeed, k, o);
+  auto gradient_energy = [](const cv::Mat& img) {
+    cv::Mat gx;
+    cv::Sobel(img, gx, CV_32F, 1, 0);
+    return cv::norm(gx, cv::NORM_L2SQR);
+  };
+  EXPECT_LT(gradient_energy(blurred), 0.8 * gradient_energy(sharp));
+  // Corners of the blurred image (cornerSubPix from the truth) vs the projections at c_k.
+  std::vector<cv::Point2f> pts;
+  std::vector<Eigen::Vector2d> truth;
+  for (const FeatureObservation& f : run.dataset.frames[k].features) {
+    if (!camera.InImage(f.uv_px, 12.0)) continue;
+    pts.emplace_back(static_cast<float>(f.uv_px.x()), static_cast<float>(f.uv_px.y()));
+    truth.push_back(f.uv_px);
+  }
+  ASSERT_GT(pts.size(), 50u);
+  cv::cornerSubPix(blurred, pts, cv::Size(4, 4), cv::Size(-1, -1),
+                   cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 40, 1e-3));
+  std::vector<double> err;
+  for (size_t i = 0; i < pts.size(); ++i) {
+    err.push_back((Eigen::Vector2d(pts[i].x, pts[i].y) - truth[i]).norm());
+  }
+  // How far the corners move during the exposure.
+  const Eigen::Isometry3d T_C_B0 =
+      FrameCameraPose(trajectory, config, k).inverse() * run.truth.T_G_B;
+  Eigen::Isometry3d T_C_I = Eigen::Isometry3d::Identity();
+  T_C_I.linear() = config.camera.q_C_I.toRotationMatrix();
+  T_C_I.translation() = config.camera.p_C_I;
+  const Eigen::Isometry3d T_C_B1 =
+      (trajectory.Evaluate(FrameCaptureTimeS(config, k) + 0.01).T_G_I() * T_C_I.inverse())
+          .inverse() *
+      run.truth.T_G_B;
+  std::vector<double> motion;
+  for (const Landmark& lm : run.dataset.landmarks) {
+    Eigen::Vector2d a, b;
+    if (camera.Project(T_C_B0 * lm.p_m, &a) && camera.Project(T_C_B1 * lm.p_m, &b)) {
+      motion.push_back(2.0 * (a - b).norm());
+    }
+  }
+  std::printf("exposure 20 ms: corners move %.1f px (median) during it; blurred corners vs "
+              "capture-time projections: median %.3f, p90 %.3f px\n",
+              Percentile(motion, 0.5), Percentile(err, 0.5), Percentile(err, 0.9));
+  EXPECT_GT(Percentile(motion, 0.5), 2.0);  // the blur is real
+  EXPECT_LT(Percentile(err, 0.5), 0.3);
+  o.exposure_s = 0.2;  // longer than the 1/15 s frame period
+  EXPECT_THROW(RenderFrame(renderer, trajectory, config, kSeed, k, o), InputError);
+}
+
 TEST(ImageRendererTest, BadInputIsRefused) {
   ImageRenderOptions o;
   EXPECT_EQ(o.validate(), "");

@@ -68,6 +68,11 @@ class ImageRenderer {
   /// a generator seeded by noise_seed only: same pose and seed, same image.
   cv::Mat Render(const Eigen::Isometry3d& T_G_C, uint64_t noise_seed) const;
 
+  /// Motion blur: the mean of the noiseless images at the given poses (e.g. sampled over
+  /// the exposure), then blur and noise as Render. One pose: the same image as Render.
+  /// Throws InputError for an empty list.
+  cv::Mat RenderExposure(const std::vector<Eigen::Isometry3d>& T_G_C, uint64_t noise_seed) const;
+
   /// The undistorted, supersampled pinhole image of step 1 (float, gray levels) and its
   /// camera matrix (for tests and debugging).
   cv::Mat RenderPinhole(const Eigen::Isometry3d& T_G_C) const;
@@ -83,6 +88,10 @@ class ImageRenderer {
     std::vector<cv::Mat> pyramid;  ///< CV_32F, level 0 = texture
   };
   void DrawPlane(const PlaneData& p, const Eigen::Isometry3d& T_C_G, cv::Mat* canvas) const;
+  /// Steps 1-3 without blur and noise: CV_32F at the output size.
+  cv::Mat RenderFloat(const Eigen::Isometry3d& T_G_C) const;
+  /// Blur, noise, rounding.
+  cv::Mat Finish(cv::Mat image, uint64_t noise_seed) const;
 
   CameraModel camera_;
   ImageRenderOptions options_;

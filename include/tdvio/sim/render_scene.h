@@ -24,6 +24,10 @@ struct SceneRenderOptions {
   ProceduralTextureOptions wall_texture;
   AprilGridTextureOptions board_texture;
   bool floor_and_ceiling = true;  ///< walls layout: also texture the floor and the ceiling
+  /// Motion blur: exposure time centred on the capture time [s] (0 = instantaneous), and
+  /// the number of poses averaged over it (at the midpoints of equal sub-intervals).
+  double exposure_s = 0.0;
+  int exposure_samples = 5;
 
   /// "" when valid, else the reason (names the field).
   std::string validate() const;
@@ -48,9 +52,12 @@ Eigen::Isometry3d FrameCameraPose(const Trajectory& trajectory, const Simulation
 /// Noise seed of frame k's image (independent per frame and of the other streams).
 uint64_t FrameNoiseSeed(uint64_t seed, size_t k);
 
-/// Renders frame k of a run simulated from (config, seed).
+/// Renders frame k of a run simulated from (config, seed); of `options` only the exposure
+/// fields are used (the renderer holds the rest). Throws InputError when the exposure is
+/// invalid or longer than the frame period.
 cv::Mat RenderFrame(const ImageRenderer& renderer, const Trajectory& trajectory,
-                    const SimulationConfig& config, uint64_t seed, size_t k);
+                    const SimulationConfig& config, uint64_t seed, size_t k,
+                    const SceneRenderOptions& options = {});
 
 struct RenderSummary {
   size_t frames = 0;
