@@ -85,7 +85,8 @@ ImageRenderer::ImageRenderer(const CameraIntrinsics& intrinsics, const ImageRend
 
   // Exact undistortion at the output pixel centres, one pixel beyond the image on every side
   // (grid index (i, j) = pixel (i - 1, j - 1)); sub-samples interpolate bilinearly between
-  // them (error measured in the test: < 1e-3 px for EuRoC's radtan).
+  // them (for EuRoC's radtan at most 1.2e-3 pinhole px against exact undistortion at the
+  // sub-samples; measured once over the image, see docs/math/simulator.md).
   const int gw = W + 2, gh = H + 2;
   cv::Mat xn_grid(gh, gw, CV_64FC2);
   for (int j = 0; j < gh; ++j) {
