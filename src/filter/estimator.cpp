@@ -1,10 +1,13 @@
 #include "tdvio/filter/estimator.h"
 
+#include <algorithm>
 #include <cmath>
 #include <deque>
 #include <sstream>
 
 #include <Eigen/Geometry>
+#include <Eigen/QR>
+#include <Eigen/SVD>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core.hpp>
 #include <opencv2/core/eigen.hpp>
@@ -106,6 +109,34 @@ struct Estimator::Impl {
   Eigen::Matrix3d gt_R_G_B = Eigen::Matrix3d::Identity();
   bool have_last_frame = false;
   int64_t last_frame_t_ns = 0;
+  struct InitPose {
+    int64_t t_imu_ns = 0;  // t_cam + td of the initial guess
+    Eigen::Matrix3d R_M_I = Eigen::Matrix3d::Identity();
+    Eigen::Vector3d p_M_I = Eigen::Vector3d::Zero();
+  };
+  std::vector<InitPose> init_poses;  // static init: PnP poses of the window
+  // Velocity at IMU time t_ns: quadratic (>= 5 poses) or linear least-squares fit of the
+  // PnP positions within 0.3 s of t_ns.
+  Eigen::Vector3d InitVelocityAt(int64_t t_ns) const {
+    std::vector<const InitPose*> use;
+    for (const InitPose& p : init_poses) {
+      if (std::abs(t_ns - p.t_imu_ns) <= SecondsToNs(0.3)) use.push_back(&p);
+    }
+    const int n = static_cast<int>(use.size());
+    if (n < 2) return Eigen::Vector3d::Zero();
+    const int cols = n >= 5 ? 3 : 2;
+    Eigen::MatrixXd A(n, cols);
+    Eigen::MatrixXd b(n, 3);
+    for (int i = 0; i < n; ++i) {
+      const double t = DtSeconds(use[i]->t_imu_ns, t_ns);
+      A(i, 0) = 1.0;
+      A(i, 1) = t;
+      if (cols == 3) A(i, 2) = t * t;
+      b.row(i) = use[i]->p_M_I.transpose();
+    }
+    const Eigen::MatrixXd c = A.colPivHouseholderQr().solve(b);
+    return c.row(1).transpose();  // d/dt at t_ns
+  }
   std::deque<CameraFrame> pending;
   std::vector<FrameResult> deferred;
   EstimatorCounters counters;
@@ -167,7 +198,14 @@ bool Estimator::Impl::PnP(const CameraFrame& frame, Eigen::Matrix3d* R_M_C, Eige
   cv::Mat rvec, tvec;
   bool ok = false;
   try {
-    ok = cv::solvePnP(obj, img, K, cv::noArray(), rvec, tvec, false, cv::SOLVEPNP_EPNP);
+    // Planar targets (a board) by IPPE, which has no planar ambiguity issue; else EPnP.
+    Eigen::MatrixXd X(obj.size(), 3);
+    for (size_t i = 0; i < obj.size(); ++i) X.row(i) << obj[i].x, obj[i].y, obj[i].z;
+    const Eigen::MatrixXd Xc = X.rowwise() - X.colwise().mean();
+    const Eigen::Vector3d sv = Eigen::JacobiSVD<Eigen::MatrixXd>(Xc).singularValues();
+    const bool planar = sv(2) < 1e-6 * std::max(1e-12, sv(0));
+    ok = cv::solvePnP(obj, img, K, cv::noArray(), rvec, tvec, false,
+                      planar ? cv::SOLVEPNP_IPPE : cv::SOLVEPNP_EPNP);
     if (ok) ok = cv::solvePnP(obj, img, K, cv::noArray(), rvec, tvec, true, cv::SOLVEPNP_ITERATIVE);
   } catch (const cv::Exception& e) {
     *why = std::string("PnP failed: ") + e.what();
@@ -233,33 +271,75 @@ FrameResult Estimator::Impl::Initialize(const CameraFrame& frame, int64_t t_targ
       return res;
     }
     const Eigen::Matrix3d R_C_I = calib.q_C_I.toRotationMatrix();
-    const Eigen::Matrix3d R_M_I = R_M_C * R_C_I;
-    const Eigen::Vector3d p_M_I = R_M_C * (-R_C_I.transpose() * calib.p_C_I) + p_M_C;
+    InitPose pose;
+    pose.t_imu_ns = t_target;
+    pose.R_M_I = R_M_C * R_C_I;
+    pose.p_M_I = R_M_C * calib.p_C_I + p_M_C;  // p_C_I: origin of I in C
+    init_poses.push_back(pose);
+    // Window of PnP poses (with the initial extrinsics and td) ending at this frame.
+    while (init_poses.size() > 1 &&
+           init_poses.back().t_imu_ns - init_poses.front().t_imu_ns > SecondsToNs(io.static_window_s)) {
+      init_poses.erase(init_poses.begin());
+    }
+    const double span_s = DtSeconds(init_poses.back().t_imu_ns, init_poses.front().t_imu_ns);
+    if (init_poses.size() < 3 || span_s < 0.5 * io.static_window_s) {
+      res.message = "static init: collecting PnP poses (" + std::to_string(init_poses.size()) +
+                    " over " + std::to_string(span_s) + " s)";
+      return res;
+    }
+    if (!imu.Covers(init_poses.front().t_imu_ns)) {
+      res.message = "static init: the IMU does not cover the PnP window";
+      init_poses.erase(init_poses.begin());
+      return res;
+    }
+    const Eigen::Vector3d v_M = InitVelocityAt(t_target);
+    x.v_G_I = v_M;
     if (!board) {
-      x.q_G_I = Eigen::Quaterniond(R_M_I).normalized();
-      x.p_G_I = p_M_I;
+      x.q_G_I = Eigen::Quaterniond(pose.R_M_I).normalized();
+      x.p_G_I = pose.p_M_I;
     } else {
-      // Gravity from the accelerometer averaged over the window before the frame.
-      Eigen::Vector3d a_sum = Eigen::Vector3d::Zero();
+      // Gravity: integrate the specific force rotated into B by the PnP orientation
+      // (interpolated between frames) over the window; with the PnP velocities at both
+      // ends, int R_B_I a_m dt = dv_B - g_B T holds for any motion (docs/math/error_state.md).
+      Eigen::Vector3d a_int = Eigen::Vector3d::Zero();
       int n = 0;
-      const int64_t t0 = t_target - SecondsToNs(io.static_window_s);
-      for (const ImuSample& s : imu.samples()) {
-        if (s.t_ns >= t0 && s.t_ns <= t_target) {
-          a_sum += s.a_I_mps2;
-          ++n;
+      size_t k = 0;
+      bool have_prev = false;
+      Eigen::Vector3d f_prev;
+      int64_t t_prev = 0, t_first = 0;
+      for (const ImuSample& smp : imu.samples()) {
+        if (smp.t_ns < init_poses.front().t_imu_ns || smp.t_ns > init_poses.back().t_imu_ns) continue;
+        while (k + 2 < init_poses.size() && init_poses[k + 1].t_imu_ns < smp.t_ns) ++k;
+        const InitPose& p0 = init_poses[k];
+        const InitPose& p1 = init_poses[k + 1];
+        const double l = std::clamp(static_cast<double>(smp.t_ns - p0.t_imu_ns) /
+                                        static_cast<double>(p1.t_imu_ns - p0.t_imu_ns), 0.0, 1.0);
+        const Eigen::Quaterniond q =
+            Eigen::Quaterniond(p0.R_M_I).slerp(l, Eigen::Quaterniond(p1.R_M_I));
+        const Eigen::Vector3d f = q * smp.a_I_mps2;
+        if (have_prev) {
+          a_int += 0.5 * (f + f_prev) * DtSeconds(smp.t_ns, t_prev);
+        } else {
+          t_first = smp.t_ns;
         }
+        have_prev = true;
+        f_prev = f;
+        t_prev = smp.t_ns;
+        ++n;
       }
+      const Eigen::Vector3d a_sum =
+          n >= 2 ? Eigen::Vector3d(a_int - (InitVelocityAt(t_prev) - InitVelocityAt(t_first)))
+                 : Eigen::Vector3d::Zero();
       if (n < io.min_static_samples || a_sum.norm() < 1e-6) {
         res.message = "static init: " + std::to_string(n) + " IMU samples in the window, need " +
                       std::to_string(io.min_static_samples);
         return res;
       }
-      const Eigen::Vector3d up_I = a_sum.normalized();  // specific force at rest = -g = up
-      const Eigen::Matrix3d R_G_I =
-          Eigen::Quaterniond::FromTwoVectors(up_I, Eigen::Vector3d::UnitZ()).toRotationMatrix();
-      R_G_B = so3::Orthonormalize(R_G_I * R_M_I.transpose());
-      x.q_G_I = Eigen::Quaterniond(R_G_I).normalized();
-      x.p_G_I = R_G_B * p_M_I;
+      const Eigen::Vector3d up_B = a_sum.normalized();  // specific force at rest = -g = up
+      R_G_B = Eigen::Quaterniond::FromTwoVectors(up_B, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+      x.q_G_I = Eigen::Quaterniond(R_G_B * pose.R_M_I).normalized();
+      x.p_G_I = R_G_B * pose.p_M_I;
+      x.v_G_I = R_G_B * v_M;
     }
   }
   // The state, then its covariance: IMU, extrinsics, td, board gravity.
@@ -269,24 +349,75 @@ FrameResult Estimator::Impl::Initialize(const CameraFrame& frame, int64_t t_targ
       Eigen::Vector3d::Constant(io.sigma_position_m), Eigen::Vector3d::Constant(io.sigma_velocity_mps),
       Eigen::Vector3d::Constant(io.sigma_gyro_bias_rad_s),
       Eigen::Vector3d::Constant(io.sigma_accel_bias_mps2);
-  StateHelper::AddToCovariance(st.get(), &st->imu(), sig.array().square().matrix().asDiagonal());
+  std::vector<Variable*> vars = {&st->imu()};
+  std::vector<Eigen::MatrixXd> priors = {Eigen::MatrixXd(sig.array().square().matrix().asDiagonal())};
+  std::vector<Eigen::MatrixXd> jac;  // d imu error / d variable error (static init)
+  const bool pnp = io.mode == InitMode::kStatic;
+  // PnP gives the camera pose: R_G_I = R_G_C R_C_I, p_G_I = R_G_C p_C_I + p_G_C at the
+  // frame's true IMU time t_cam + td. So the IMU error depends on the extrinsic error
+  // (through R_G_C), on the td error (-[R_G_I w; v] dtd) and on the board gravity.
+  const Eigen::Matrix3d R_G_C = x.q_G_I.toRotationMatrix() * calib.q_C_I.conjugate().toRotationMatrix();
+  const Eigen::Vector3d w_I = imu.Covers(t_target) ? imu.Interpolate(t_target).w_I_rad_s
+                                                   : Eigen::Vector3d::Zero();
   if (options.estimate_extrinsics) {
+    vars.push_back(&st->extrinsics());
     Eigen::Matrix<double, 6, 1> se;
     se << Eigen::Vector3d::Constant(options.prior_extrinsic_rotation_sigma_rad),
         Eigen::Vector3d::Constant(options.prior_extrinsic_translation_sigma_m);
-    StateHelper::AddToCovariance(st.get(), &st->extrinsics(), se.array().square().matrix().asDiagonal());
+    priors.push_back(se.array().square().matrix().asDiagonal());
+    Eigen::MatrixXd J = Eigen::MatrixXd::Zero(15, 6);
+    if (pnp) {
+      J.block<3, 3>(ImuState::kTheta, Extrinsics::kPhi) = R_G_C;
+      J.block<3, 3>(ImuState::kP, Extrinsics::kP) = R_G_C;
+    }
+    jac.push_back(J);
   }
   if (options.estimate_td) {
-    StateHelper::AddToCovariance(st.get(), &st->td(),
-                                 Eigen::MatrixXd::Constant(1, 1, options.prior_td_sigma_s *
-                                                                     options.prior_td_sigma_s));
+    vars.push_back(&st->td());
+    priors.push_back(Eigen::MatrixXd::Constant(1, 1, options.prior_td_sigma_s * options.prior_td_sigma_s));
+    Eigen::MatrixXd J = Eigen::MatrixXd::Zero(15, 1);
+    if (pnp) {
+      J.block<3, 1>(ImuState::kTheta, 0) = -(x.q_G_I * w_I);
+      J.block<3, 1>(ImuState::kP, 0) = -x.v_G_I;
+    }
+    jac.push_back(J);
   }
   if (board) {
-    BoardGravity& bgv = st->CreateBoardGravity(R_G_B);
-    StateHelper::AddToCovariance(st.get(), &bgv,
-                                 Eigen::Matrix2d::Identity() * io.sigma_board_gravity_rad *
-                                     io.sigma_board_gravity_rad);
+    vars.push_back(&st->CreateBoardGravity(R_G_B));
+    priors.push_back(Eigen::Matrix2d::Identity() * io.sigma_board_gravity_rad * io.sigma_board_gravity_rad);
+    Eigen::MatrixXd J = Eigen::MatrixXd::Zero(15, 2);
+    if (pnp) {
+      // R_G_I = R_G_B R_B_I, p = R_G_B p_B_I, v = R_G_B v_B: a board-gravity error db
+      // rotates all three (error_state.md).
+      J.block<3, 2>(ImuState::kTheta, 0) = Eigen::Matrix<double, 3, 2>::Identity();
+      J.block<3, 2>(ImuState::kP, 0) = -so3::Skew(x.p_G_I).leftCols<2>();
+      J.block<3, 2>(ImuState::kV, 0) = -so3::Skew(x.v_G_I).leftCols<2>();
+    }
+    jac.push_back(J);
   }
+  // P = A diag(priors) A^T with A = [[I, J...], [0, I]].
+  int dim = 0;
+  for (const Variable* v : vars) dim += v->size();
+  Eigen::MatrixXd Sigma = Eigen::MatrixXd::Zero(dim, dim);
+  Eigen::MatrixXd A = Eigen::MatrixXd::Identity(dim, dim);
+  int off = 0;
+  for (size_t i = 0; i < vars.size(); ++i) {
+    Sigma.block(off, off, vars[i]->size(), vars[i]->size()) = priors[i];
+    if (i > 0) A.block(0, off, 15, vars[i]->size()) = jac[i - 1];
+    StateHelper::AddToCovariance(st.get(), vars[i], priors[i]);
+    off += vars[i]->size();
+  }
+  if (pnp && board && options.estimate_extrinsics) {
+    // Board gravity from the accelerometer rotated by R_B_I = R_B_C R_C_I inherits the
+    // extrinsic rotation error: db = -[R_G_C dphi]_xy (+ its own error); the IMU error
+    // follows through its board Jacobian (so IMU tilt stays tied to the accelerometer).
+    const int ob = dim - 2, oe = 15;
+    A.block<2, 3>(ob, oe + Extrinsics::kPhi) = -R_G_C.topRows<2>();
+    A.block(0, oe, 15, 6) += A.block(0, ob, 15, 2) * A.block(ob, oe, 2, 6);
+  }
+
+  Eigen::MatrixXd P0 = A * Sigma * A.transpose();
+  StateHelper::SetInitialCovariance(st.get(), vars, 0.5 * (P0 + P0.transpose()));
   if (io.mode == InitMode::kGroundTruth && t_state < t_target) {
     const PropagationResult pr = propagator.Propagate(imu, t_target, st.get());
     if (!pr.ok) {

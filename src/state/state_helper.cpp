@@ -25,6 +25,13 @@ std::vector<int> Indices(const std::vector<Variable*>& vars, const char* where) 
   return idx;
 }
 
+// A <- (A + A^T) / 2 through a temporary: `A = 0.5 * (A + A.transpose())` aliases in Eigen
+// (it reads A^T while writing A) and leaves A asymmetric.
+void Symmetrize(Eigen::MatrixXd* A) {
+  const Eigen::MatrixXd At = A->transpose();
+  *A = 0.5 * (*A + At);
+}
+
 bool IsSymmetricPd(const Eigen::MatrixXd& A) {
   if (!A.allFinite()) return false;
   if ((A - A.transpose()).cwiseAbs().maxCoeff() > 1e-9 * (1.0 + A.cwiseAbs().maxCoeff())) {
@@ -81,7 +88,7 @@ void StateHelper::Propagate(State* state, const std::vector<Variable*>& vars,
   Eigen::MatrixXd& P = state->P_;
   const Eigen::MatrixXd A = Phi * P(idx, Eigen::all);  // new P[v, all], except P[v, v]
   Eigen::MatrixXd Pvv = A(Eigen::all, idx) * Phi.transpose() + Q;
-  Pvv = 0.5 * (Pvv + Pvv.transpose());
+  Symmetrize(&Pvv);
   P(idx, Eigen::all) = A;
   P(Eigen::all, idx) = A.transpose();
   P(idx, idx) = Pvv;
@@ -109,7 +116,7 @@ UpdateInfo StateHelper::EkfUpdate(State* state, const std::vector<Variable*>& va
   const Eigen::MatrixXd& P = state->P_;
   const Eigen::MatrixXd M = P(Eigen::all, idx) * H.transpose();  // P H^T, n x k
   Eigen::MatrixXd S = H * M(idx, Eigen::all) + R;
-  S = 0.5 * (S + S.transpose());
+  Symmetrize(&S);
   Eigen::LLT<Eigen::MatrixXd> llt(S);
   if (llt.info() != Eigen::Success) {
     throw FilterError("StateHelper::EkfUpdate: innovation covariance S (" + std::to_string(k) +
@@ -121,7 +128,7 @@ UpdateInfo StateHelper::EkfUpdate(State* state, const std::vector<Variable*>& va
   // Joseph form (I-KH)P(I-KH)^T + K R K^T, expanded with M = P H^T (exact for any K).
   const Eigen::MatrixXd KMt = K * M.transpose();
   Eigen::MatrixXd Pn = P - KMt - KMt.transpose() + K * S * K.transpose();
-  Pn = 0.5 * (Pn + Pn.transpose());
+  Symmetrize(&Pn);
   if (!Pn.allFinite() || !dx.allFinite()) {
     throw FilterError("StateHelper::EkfUpdate: non-finite correction or covariance");
   }
@@ -132,9 +139,14 @@ UpdateInfo StateHelper::EkfUpdate(State* state, const std::vector<Variable*>& va
     }
   }
   if (check_full_pd) {
-    Eigen::LLT<Eigen::MatrixXd> lltp(Pn);
+    // Positive semi-definite up to rounding: Cholesky of P + 1e-9 diag(P) (a tight
+    // direction, the camera pose, next to wide ones, its split into IMU pose and
+    // extrinsics, makes P legitimately ill-conditioned).
+    Eigen::MatrixXd Pj = Pn;
+    Pj.diagonal() *= 1.0 + 1e-9;
+    Eigen::LLT<Eigen::MatrixXd> lltp(Pj);
     if (lltp.info() != Eigen::Success) {
-      throw FilterError("StateHelper::EkfUpdate: covariance not positive definite after update");
+      throw FilterError("StateHelper::EkfUpdate: covariance not positive semi-definite after update");
     }
   }
   state->P_ = std::move(Pn);

@@ -25,15 +25,21 @@ bool ParseInitMode(const std::string& s, InitMode* m);
 /// Initial uncertainty and the static-initialisation window.
 struct InitOptions {
   InitMode mode = InitMode::kStatic;
-  double static_window_s = 0.5;        ///< accelerometer averaged over the first samples
-  int min_static_samples = 10;
-  double sigma_roll_pitch_rad = 0.02;  ///< after init (per axis about G x, y)
-  double sigma_yaw_rad = 0.02;         ///< about G z (only meaningful with a world map)
+  /// kStatic: PnP poses of the frames over this window (with the initial extrinsics and td)
+  /// give the pose, the velocity (fit of the positions) and, in board mode, gravity (the
+  /// accelerometer rotated into B by the PnP orientation and averaged); the filter starts
+  /// at the window's last frame. Exact at rest, good for motion that averages out.
+  double static_window_s = 1.0;
+  int min_static_samples = 10;         ///< IMU samples needed in the window (board mode)
+  // Static init: sigmas of the PnP pose itself; the errors it inherits from the initial
+  // extrinsics, td and board gravity are added with their correlations.
+  double sigma_roll_pitch_rad = 0.02;  ///< per axis about G x, y
+  double sigma_yaw_rad = 0.02;         ///< about G z
   double sigma_position_m = 0.05;
-  double sigma_velocity_mps = 0.5;     ///< static init: v = 0 with this sigma
+  double sigma_velocity_mps = 0.5;
   double sigma_gyro_bias_rad_s = 0.01;
   double sigma_accel_bias_mps2 = 0.1;
-  double sigma_board_gravity_rad = 0.02;  ///< R_G_B error about G x and y (board mode)
+  double sigma_board_gravity_rad = 0.035;  ///< R_G_B error about G x and y (board mode)
 
   std::string validate() const;
 };
