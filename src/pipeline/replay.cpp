@@ -10,6 +10,25 @@ namespace tdvio {
 
 namespace {
 
+// A message's kind: numbers (stamps, counts) replaced by '#', so that the summary's
+// histogram groups "frame IMU time 123 is before 456" with its siblings.
+std::string MessageKind(const std::string& message) {
+  std::string kind;
+  kind.reserve(message.size());
+  bool in_number = false;
+  for (char c : message) {
+    const bool digit = (c >= '0' && c <= '9') || (in_number && (c == '.' || c == 'e' || c == '-'));
+    if (digit) {
+      if (!in_number) kind += '#';
+      in_number = true;
+    } else {
+      in_number = false;
+      kind += c;
+    }
+  }
+  return kind;
+}
+
 bool IsProcessed(FrameStatus s) {
   return s == FrameStatus::kUpdated || s == FrameStatus::kNoUpdate ||
          s == FrameStatus::kInitialized;
@@ -26,7 +45,7 @@ ReplayResult RunReplay(const Dataset& dataset, Estimator* estimator,
 
   auto take = [&](const FrameResult& fr) {
     result.frames.push_back(fr);
-    if (!fr.message.empty()) ++messages[fr.message];
+    if (!fr.message.empty()) ++messages[MessageKind(fr.message)];
     if (IsProcessed(fr.status) && estimator->initialized()) {
       ReplayRecord rec;
       rec.t_cam_ns = fr.t_cam_ns;

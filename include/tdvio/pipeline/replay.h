@@ -33,7 +33,7 @@ struct ReplayResult {
   std::string stop_reason;
   double wall_s = 0;  ///< estimator time (excludes reading the dataset)
   double data_s = 0;  ///< span of the replayed data
-  /// Histogram of drop/not-initialised messages (reason -> count), for the summary.
+  /// Histogram of drop/not-initialised messages by kind (numbers shown as '#') -> count.
   std::vector<std::pair<std::string, int64_t>> frame_messages;
 };
 
