@@ -210,6 +210,30 @@ TEST(BadInput, ImuOutOfOrderAndDuplicateAreRejectedWithCounts) {
   EXPECT_LT(MaxPositionError(r, run.dataset.groundtruth, 0), 0.2);
 }
 
+// An IMU sample with a NaN gyro and one with an inf accelerometer (stamps between two good
+// samples): rejected as non-finite, counted, never integrated.
+TEST(BadInput, NonFiniteImuSamplesAreRejected) {
+  const sim::SimulatedRun run = MakeRun();
+  Dataset ds = run.dataset;
+  ImuSample nan = ds.imu[700], inf = ds.imu[1300];
+  nan.t_ns += 1000;
+  nan.w_I_rad_s.y() = std::numeric_limits<double>::quiet_NaN();
+  inf.t_ns += 1000;
+  inf.a_I_mps2.z() = std::numeric_limits<double>::infinity();
+  ds.imu.insert(ds.imu.begin() + 1301, inf);
+  ds.imu.insert(ds.imu.begin() + 701, nan);
+
+  const Replayed r = Replay(ds, run.truth);
+  ASSERT_FALSE(r.result.stopped) << r.result.stop_reason;
+  ExpectAllFinite(r);
+  const EstimatorCounters& c = r.result.counters;
+  EXPECT_EQ(c.imu_rejected_non_finite, 2);
+  EXPECT_EQ(c.imu_rejected_out_of_order, 0);
+  EXPECT_EQ(c.imu_accepted, static_cast<int64_t>(run.dataset.imu.size()));
+  EXPECT_LT(TdErrorInSigmas(r, run.truth), 3.0);
+  EXPECT_LT(MaxPositionError(r, run.dataset.groundtruth, 0), 0.2);
+}
+
 // A NaN and an inf pixel: each counted as non_finite on its own frame, which is still
 // updated with the other observations.
 TEST(BadInput, NonFiniteObservationsAreCounted) {
