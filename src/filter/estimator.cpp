@@ -369,6 +369,8 @@ FrameResult Estimator::Impl::Initialize(const CameraFrame& frame, int64_t t_targ
     if (pnp) {
       J.block<3, 3>(ImuState::kTheta, Extrinsics::kPhi) = R_G_C;
       J.block<3, 3>(ImuState::kP, Extrinsics::kP) = R_G_C;
+      // v_G_I fitted to R_G_C p_C_I + p_G_C: dv = d/dt(R_G_C) dp_C_I = R_G_C [w_C]x dp_C_I.
+      J.block<3, 3>(ImuState::kV, Extrinsics::kP) = R_G_C * so3::Skew(calib.q_C_I * w_I);
     }
     jac.push_back(J);
   }

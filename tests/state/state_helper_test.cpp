@@ -109,8 +109,13 @@ TEST(StateHelper, ManyTightUpdatesStayPd) {
       for (int j = 0; j < 22; ++j) H(i, j) = d(rng) * (j % 5 == 0 ? 1e3 : 1.0);
     StateHelper::EkfUpdate(st.get(), {&st->imu(), &st->extrinsics(), &st->td()}, H,
                            Eigen::Vector2d::Zero(), 1e-8 * Eigen::Matrix2d::Identity());
+    const Eigen::MatrixXd Phi = Eigen::MatrixXd::Identity(15, 15) + 0.01 * RandomSpd(15, it, 1.0);
+    StateHelper::Propagate(st.get(), {&st->imu()}, Phi, RandomSpd(15, it + 1, 1e-6), it);
   }
   EXPECT_NO_THROW(StateHelper::CheckCovariance(*st, "test"));
+  // Exactly symmetric (an aliased `P = (P + P^T) / 2` in Eigen drifts off symmetry).
+  const Eigen::MatrixXd& P = st->covariance();
+  EXPECT_EQ((P - P.transpose()).cwiseAbs().maxCoeff(), 0.0);
 }
 
 TEST(StateHelper, EkfUpdateThrowsOnNonPdInnovation) {
