@@ -6,6 +6,7 @@
 #include <iomanip>
 #include <iostream>
 #include <memory>
+#include <sstream>
 
 #include "tdvio/core/cli_args.h"
 #include "tdvio/core/error.h"
@@ -16,8 +17,8 @@
 #include "tdvio/io/dataset.h"
 #include "tdvio/io/json_writer.h"
 #include "tdvio/io/kalibr.h"
+#include "tdvio/io/true_calibration.h"
 #include "tdvio/io/tum.h"
-#include "tdvio/sim/sim_io.h"
 
 namespace {
 
@@ -66,12 +67,11 @@ int Run(int argc, char** argv) {
     std::cerr << "tdvio_eval: " << why << "\n" << args.Usage();
     return 2;
   }
-  std::ofstream json_file;
+  // JSON is built in memory and written only when every part succeeded.
+  std::ostringstream json_text;
   std::unique_ptr<tdvio::JsonWriter> json;
   if (!args.Get("out").empty()) {
-    json_file.open(args.Get("out"));
-    if (!json_file) throw tdvio::InputError(args.Get("out") + ": cannot open for writing");
-    json = std::make_unique<tdvio::JsonWriter>(&json_file);
+    json = std::make_unique<tdvio::JsonWriter>(&json_text);
     json->BeginObject();
   }
   bool did_something = false;
@@ -113,14 +113,7 @@ int Run(int argc, char** argv) {
   if (!args.Get("calibration").empty() && !args.Get("truth").empty()) {
     did_something = true;
     const tdvio::CameraImuCalibration est = tdvio::LoadKalibrCamchain(args.Get("calibration"));
-    tdvio::CameraImuCalibration truth;
-    const std::string tp = args.Get("truth");
-    const std::string text = tdvio::csv::ReadFileToString(tp);
-    if (text.find("cam0:") != std::string::npos) {
-      truth = tdvio::LoadKalibrCamchain(tp);
-    } else {
-      truth = tdvio::sim::ReadTruthYaml(tp).calib;
-    }
+    const tdvio::CameraImuCalibration truth = tdvio::LoadTrueCalibration(args.Get("truth"));
     const auto e = tdvio::eval::CompareCalibration(est, truth);
     std::cout << std::setprecision(4) << "td error: " << 1e3 * e.td_error_s << " ms\n"
               << "T_cam_imu rotation error: " << kRadToDeg * e.rotation_error_rad << " deg\n"
@@ -132,12 +125,17 @@ int Run(int argc, char** argv) {
           .Number("trans_error_mm", 1e3 * e.translation_error_m.norm());
     }
   }
-  if (json) json->EndObject();
   if (!did_something) {
     std::cerr << "tdvio_eval: give --estimate and --groundtruth, and/or --calibration and "
                  "--truth\n"
               << args.Usage();
     return 2;
+  }
+  if (json) {
+    json->EndObject();
+    std::ofstream f(args.Get("out"));
+    f << json_text.str();
+    if (!f) throw tdvio::InputError(args.Get("out") + ": cannot write");
   }
   return 0;
 }

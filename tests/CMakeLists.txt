@@ -17,6 +17,12 @@ foreach(test_src ${TDVIO_TEST_SOURCES})
     TDVIO_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     TDVIO_SHARED_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data"
     TDVIO_BINARY_DIR="${PROJECT_BINARY_DIR}")
+  # Some tests run the command-line programs: build those first.
+  foreach(app tdvio_replay tdvio_eval tdvio_sim tdvio_montecarlo)
+    if(TARGET ${app})
+      add_dependencies(${target} ${app})
+    endif()
+  endforeach()
   gtest_discover_tests(${target} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 endforeach()
 
