@@ -65,7 +65,9 @@ MonteCarloOptions MonteCarloDefaults(const std::string& scenario) {
     // sec. 7.2.4: td follows its own (linear) model; the filter models it as a random walk.
     o.td_sigma_s = 0.0;
     o.estimator.td_model = TdModel::kRandomWalk;
-    o.estimator.td_random_walk_sigma = 1e-3;
+    // Swept over {1e-3, 3e-3, 1e-2} s/sqrt(s) on seed 1 (docs/RESULTS.md): 1e-3 lags the
+    // 1 ms/s drift (td NEES 2.8), 1e-2 follows it with more noise; 3e-3 in between.
+    o.estimator.td_random_walk_sigma = 3e-3;
     o.estimator.prior_td_sigma_s = 0.050;
   } else if (scenario == "qs-vio") {
     o.fixed_td = true;
