@@ -427,8 +427,9 @@ Dataset ReadDataset(const std::string& dir, const DatasetReadOptions& options) {
 
   const std::string imu_path = Join(mav, options.imu + "/data.csv");
   if (!csv::IsRegularFile(imu_path)) {
-    throw InputError(imu_path + ": IMU file is missing (expected EuRoC " + options.imu +
-                     "/data.csv under " + dir + ")");
+    throw InputError(imu_path + ": IMU file is missing (expected the EuRoC layout " + dir +
+                     "/mav0/" + options.imu + "/data.csv, or " + options.imu +
+                     "/data.csv when " + dir + " is the mav0 folder itself)");
   }
   const std::string cam_dir = Join(mav, options.camera);
   const std::string frames_path = Join(cam_dir, "data.csv");
