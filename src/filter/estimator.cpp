@@ -1,16 +1,12 @@
 #include "tdvio/filter/estimator.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <deque>
 #include <sstream>
 
 #include <Eigen/Geometry>
-#include <Eigen/QR>
-#include <Eigen/SVD>
-#include <opencv2/calib3d.hpp>
-#include <opencv2/core.hpp>
-#include <opencv2/core/eigen.hpp>
 
 #include "tdvio/core/error.h"
 #include "tdvio/core/time.h"
@@ -19,7 +15,9 @@
 #include "tdvio/propagation/propagator.h"
 #include "tdvio/state/state.h"
 #include "tdvio/state/state_helper.h"
-#include "tdvio/update/map_updater.h"
+#include "tdvio/filter/map_mode.h"
+#include "tdvio/filter/msckf_mode.h"
+#include "tdvio/filter/static_init.h"
 
 namespace tdvio {
 
@@ -42,6 +40,7 @@ void ObservationCounts::Add(const ObservationCounts& o) {
   non_finite += o.non_finite;
   behind_camera += o.behind_camera;
   gated += o.gated;
+  unused_track += o.unused_track;
 }
 
 namespace {
@@ -55,15 +54,6 @@ PropagatorOptions ToPropagatorOptions(const EstimatorOptions& o) {
   return p;
 }
 
-MapUpdaterOptions ToMapOptions(const EstimatorOptions& o) {
-  MapUpdaterOptions m;
-  m.pixel_sigma_px = o.pixel_sigma_px;
-  m.timestamp_jitter_sigma_s = o.timestamp_jitter_sigma_s;
-  m.gating_probability = o.gating_probability;
-  m.min_depth_m = o.min_depth_m;
-  return m;
-}
-
 const EstimatorOptions& Validated(const EstimatorOptions& o, const CameraImuCalibration& c,
                                   const ImuNoise& n) {
   std::string why = o.validate();
@@ -75,32 +65,39 @@ const EstimatorOptions& Validated(const EstimatorOptions& o, const CameraImuCali
   if (!(c.q_C_I.coeffs().allFinite() && c.p_C_I.allFinite() && std::isfinite(c.td_s))) {
     throw InputError("Estimator: initial calibration (q_C_I, p_C_I, td_s) must be finite");
   }
-  if (o.mode != FilterMode::kMap) {
+  if (o.mode != FilterMode::kMap && o.mode != FilterMode::kMsckf) {
     throw InputError("Estimator: mode '" + FilterModeName(o.mode) +
-                     "' is not implemented yet (only 'map')");
+                     "' is not implemented (map or msckf)");
   }
   return o;
 }
 
 }  // namespace
 
+// Shared part: options, IMU buffer, propagation, frame deferral, initialisation and the
+// initial covariance. The per-mode update lives in MapMode / MsckfMode.
 struct Estimator::Impl {
   Impl(const EstimatorOptions& o, const CameraImuCalibration& c, const ImuNoise& n)
       : options(Validated(o, c, n)),
         calib(c),
         noise(n),
         propagator(ToPropagatorOptions(o), n),
-        map(ToMapOptions(o), c.intrinsics),
-        state(std::make_unique<State>(ImuStateValue(), c.q_C_I, c.p_C_I, c.td_s, 0)) {}
+        state(std::make_unique<State>(ImuStateValue(), c.q_C_I, c.p_C_I, c.td_s, 0)) {
+    if (options.mode == FilterMode::kMsckf) {
+      msckf = std::make_unique<MsckfMode>(options, c.intrinsics);
+    } else {
+      map = std::make_unique<MapMode>(options, c.intrinsics);
+    }
+  }
 
   EstimatorOptions options;
   CameraImuCalibration calib;
   ImuNoise noise;
   Propagator propagator;
-  MapUpdater map;
+  std::unique_ptr<MapMode> map;      // mode kMap
+  std::unique_ptr<MsckfMode> msckf;  // mode kMsckf
   std::unique_ptr<State> state;
   ImuBuffer imu;
-  bool has_landmarks = false;
   bool initialized = false;
   bool stopped = false;
   std::string stop_reason;
@@ -109,34 +106,6 @@ struct Estimator::Impl {
   Eigen::Matrix3d gt_R_G_B = Eigen::Matrix3d::Identity();
   bool have_last_frame = false;
   int64_t last_frame_t_ns = 0;
-  struct InitPose {
-    int64_t t_imu_ns = 0;  // t_cam + td of the initial guess
-    Eigen::Matrix3d R_M_I = Eigen::Matrix3d::Identity();
-    Eigen::Vector3d p_M_I = Eigen::Vector3d::Zero();
-  };
-  std::vector<InitPose> init_poses;  // static init: PnP poses of the window
-  // Velocity at IMU time t_ns: quadratic (>= 5 poses) or linear least-squares fit of the
-  // PnP positions within 0.3 s of t_ns.
-  Eigen::Vector3d InitVelocityAt(int64_t t_ns) const {
-    std::vector<const InitPose*> use;
-    for (const InitPose& p : init_poses) {
-      if (std::abs(t_ns - p.t_imu_ns) <= SecondsToNs(0.3)) use.push_back(&p);
-    }
-    const int n = static_cast<int>(use.size());
-    if (n < 2) return Eigen::Vector3d::Zero();
-    const int cols = n >= 5 ? 3 : 2;
-    Eigen::MatrixXd A(n, cols);
-    Eigen::MatrixXd b(n, 3);
-    for (int i = 0; i < n; ++i) {
-      const double t = DtSeconds(use[i]->t_imu_ns, t_ns);
-      A(i, 0) = 1.0;
-      A(i, 1) = t;
-      if (cols == 3) A(i, 2) = t * t;
-      b.row(i) = use[i]->p_M_I.transpose();
-    }
-    const Eigen::MatrixXd c = A.colPivHouseholderQr().solve(b);
-    return c.row(1).transpose();  // d/dt at t_ns
-  }
   std::deque<CameraFrame> pending;
   std::vector<FrameResult> deferred;
   EstimatorCounters counters;
@@ -155,10 +124,13 @@ struct Estimator::Impl {
 
   FrameResult Process(const CameraFrame& frame);
   FrameResult Initialize(const CameraFrame& frame, int64_t t_target);
-  bool PnP(const CameraFrame& frame, Eigen::Matrix3d* R_M_C, Eigen::Vector3d* p_M_C,
-           std::string* why) const;
+  bool Guess(const CameraFrame& frame, int64_t t_target, InitGuess* g, std::string* why);
+  void BuildState(const InitGuess& g, int64_t t_target, std::string* why);
+  // The mode's update with the frame at the propagated state (timed).
+  void UpdateWith(const CameraFrame& frame, const Eigen::Vector3d& w_I, FrameResult* res);
   void Count(const FrameResult& r) {
     counters.observations.Add(r.observations);
+    counters.msckf.Add(r.msckf);
     switch (r.status) {
       case FrameStatus::kUpdated: ++counters.frames_used; break;
       case FrameStatus::kNoUpdate: ++counters.frames_no_update; break;
@@ -179,55 +151,32 @@ struct Estimator::Impl {
   }
 };
 
-bool Estimator::Impl::PnP(const CameraFrame& frame, Eigen::Matrix3d* R_M_C, Eigen::Vector3d* p_M_C,
-                          std::string* why) const {
-  std::vector<cv::Point3d> obj;
-  std::vector<cv::Point2d> img;
-  for (const FeatureObservation& o : frame.features) {
-    const Eigen::Vector3d* p = map.Landmark(o.feature_id);
-    Eigen::Vector2d xn;
-    if (p == nullptr || !o.uv_px.allFinite() || !map.camera().Undistort(o.uv_px, &xn)) continue;
-    obj.emplace_back(p->x(), p->y(), p->z());
-    img.emplace_back(xn.x(), xn.y());
+bool Estimator::Impl::Guess(const CameraFrame& frame, int64_t t_target, InitGuess* g,
+                            std::string* why) {
+  const InitOptions& io = options.init;
+  if (io.mode == InitMode::kGroundTruth) {
+    if (!has_gt_init) {
+      *why = "init mode groundtruth: SetGroundTruthInit() has not been called";
+      return false;
+    }
+    if (!imu.Covers(gt_init.t_ns)) {
+      *why = "ground-truth init time is not covered by the IMU data";
+      return false;
+    }
+    g->x.q_G_I = gt_init.q_G_I.normalized();
+    g->x.p_G_I = gt_init.p_G_I;
+    if (gt_init.has_velocity) g->x.v_G_I = gt_init.v_G_I;
+    if (gt_init.has_biases) {
+      g->x.bg_rad_s = gt_init.bg_rad_s;
+      g->x.ba_mps2 = gt_init.ba_mps2;
+    }
+    g->t_ns = gt_init.t_ns;
+    g->board = map && map->frame() == LandmarkFrame::kBoard;
+    g->R_G_B = gt_R_G_B;
+    return true;
   }
-  if (obj.size() < 4) {
-    *why = "PnP needs >= 4 observations of known landmarks, got " + std::to_string(obj.size());
-    return false;
-  }
-  const cv::Mat K = cv::Mat::eye(3, 3, CV_64F);
-  cv::Mat rvec, tvec;
-  bool ok = false;
-  try {
-    // Planar targets (a board) by IPPE, which has no planar ambiguity issue; else EPnP.
-    Eigen::MatrixXd X(obj.size(), 3);
-    for (size_t i = 0; i < obj.size(); ++i) X.row(i) << obj[i].x, obj[i].y, obj[i].z;
-    const Eigen::MatrixXd Xc = X.rowwise() - X.colwise().mean();
-    const Eigen::Vector3d sv = Eigen::JacobiSVD<Eigen::MatrixXd>(Xc).singularValues();
-    const bool planar = sv(2) < 1e-6 * std::max(1e-12, sv(0));
-    ok = cv::solvePnP(obj, img, K, cv::noArray(), rvec, tvec, false,
-                      planar ? cv::SOLVEPNP_IPPE : cv::SOLVEPNP_EPNP);
-    if (ok) ok = cv::solvePnP(obj, img, K, cv::noArray(), rvec, tvec, true, cv::SOLVEPNP_ITERATIVE);
-  } catch (const cv::Exception& e) {
-    *why = std::string("PnP failed: ") + e.what();
-    return false;
-  }
-  if (!ok) {
-    *why = "PnP failed to converge";
-    return false;
-  }
-  cv::Mat Rcv;
-  cv::Rodrigues(rvec, Rcv);
-  Eigen::Matrix3d R_C_M;
-  Eigen::Vector3d t_C_M;
-  cv::cv2eigen(Rcv, R_C_M);
-  cv::cv2eigen(tvec, t_C_M);
-  if (!R_C_M.allFinite() || !t_C_M.allFinite()) {
-    *why = "PnP returned a non-finite pose";
-    return false;
-  }
-  *R_M_C = R_C_M.transpose();
-  *p_M_C = -R_C_M.transpose() * t_C_M;
-  return true;
+  if (map) return map->StaticInit(frame, t_target, imu, calib, g, why);
+  return ImuStaticInit(imu, t_target, io, options.gravity_mps2, g, why);
 }
 
 FrameResult Estimator::Impl::Initialize(const CameraFrame& frame, int64_t t_target) {
@@ -235,115 +184,22 @@ FrameResult Estimator::Impl::Initialize(const CameraFrame& frame, int64_t t_targ
   res.t_cam_ns = frame.t_ns;
   res.t_imu_ns = t_target;
   res.status = FrameStatus::kNotInitialized;
+  InitGuess g;
+  if (!Guess(frame, t_target, &g, &res.message)) return res;
+  BuildState(g, t_target, &res.message);
+  if (!initialized) return res;
+  res.t_imu_ns = state->t_ns();
+  res.status = FrameStatus::kInitialized;
+  return res;
+}
+
+// The state of the guess, then its covariance: IMU, extrinsics, td, board gravity. A guess
+// from a camera pose inherits the extrinsic, td and board errors (with correlations).
+void Estimator::Impl::BuildState(const InitGuess& g, int64_t t_target, std::string* why) {
   const InitOptions& io = options.init;
-  const bool board = map.frame() == LandmarkFrame::kBoard;
-  ImuStateValue x;
-  int64_t t_state = t_target;
-  Eigen::Matrix3d R_G_B = Eigen::Matrix3d::Identity();
-  if (io.mode == InitMode::kGroundTruth) {
-    if (!has_gt_init) {
-      res.message = "init mode groundtruth: SetGroundTruthInit() has not been called";
-      return res;
-    }
-    if (!imu.Covers(gt_init.t_ns)) {
-      res.message = "ground-truth init time is not covered by the IMU data";
-      return res;
-    }
-    x.q_G_I = gt_init.q_G_I.normalized();
-    x.p_G_I = gt_init.p_G_I;
-    if (gt_init.has_velocity) x.v_G_I = gt_init.v_G_I;
-    if (gt_init.has_biases) {
-      x.bg_rad_s = gt_init.bg_rad_s;
-      x.ba_mps2 = gt_init.ba_mps2;
-    }
-    t_state = gt_init.t_ns;
-    R_G_B = gt_R_G_B;
-  } else {
-    if (!has_landmarks) {
-      res.message = "static init needs map landmarks (SetMapLandmarks)";
-      return res;
-    }
-    Eigen::Matrix3d R_M_C;
-    Eigen::Vector3d p_M_C;
-    std::string why;
-    if (!PnP(frame, &R_M_C, &p_M_C, &why)) {
-      res.message = "static init: " + why;
-      return res;
-    }
-    const Eigen::Matrix3d R_C_I = calib.q_C_I.toRotationMatrix();
-    InitPose pose;
-    pose.t_imu_ns = t_target;
-    pose.R_M_I = R_M_C * R_C_I;
-    pose.p_M_I = R_M_C * calib.p_C_I + p_M_C;  // p_C_I: origin of I in C
-    init_poses.push_back(pose);
-    // Window of PnP poses (with the initial extrinsics and td) ending at this frame.
-    while (init_poses.size() > 1 &&
-           init_poses.back().t_imu_ns - init_poses.front().t_imu_ns > SecondsToNs(io.static_window_s)) {
-      init_poses.erase(init_poses.begin());
-    }
-    const double span_s = DtSeconds(init_poses.back().t_imu_ns, init_poses.front().t_imu_ns);
-    if (init_poses.size() < 3 || span_s < 0.5 * io.static_window_s) {
-      res.message = "static init: collecting PnP poses (" + std::to_string(init_poses.size()) +
-                    " over " + std::to_string(span_s) + " s)";
-      return res;
-    }
-    if (!imu.Covers(init_poses.front().t_imu_ns)) {
-      res.message = "static init: the IMU does not cover the PnP window";
-      init_poses.erase(init_poses.begin());
-      return res;
-    }
-    const Eigen::Vector3d v_M = InitVelocityAt(t_target);
-    x.v_G_I = v_M;
-    if (!board) {
-      x.q_G_I = Eigen::Quaterniond(pose.R_M_I).normalized();
-      x.p_G_I = pose.p_M_I;
-    } else {
-      // Gravity: integrate the specific force rotated into B by the PnP orientation
-      // (interpolated between frames) over the window; with the PnP velocities at both
-      // ends, int R_B_I a_m dt = dv_B - g_B T holds for any motion (docs/math/error_state.md).
-      Eigen::Vector3d a_int = Eigen::Vector3d::Zero();
-      int n = 0;
-      size_t k = 0;
-      bool have_prev = false;
-      Eigen::Vector3d f_prev;
-      int64_t t_prev = 0, t_first = 0;
-      for (const ImuSample& smp : imu.samples()) {
-        if (smp.t_ns < init_poses.front().t_imu_ns || smp.t_ns > init_poses.back().t_imu_ns) continue;
-        while (k + 2 < init_poses.size() && init_poses[k + 1].t_imu_ns < smp.t_ns) ++k;
-        const InitPose& p0 = init_poses[k];
-        const InitPose& p1 = init_poses[k + 1];
-        const double l = std::clamp(static_cast<double>(smp.t_ns - p0.t_imu_ns) /
-                                        static_cast<double>(p1.t_imu_ns - p0.t_imu_ns), 0.0, 1.0);
-        const Eigen::Quaterniond q =
-            Eigen::Quaterniond(p0.R_M_I).slerp(l, Eigen::Quaterniond(p1.R_M_I));
-        const Eigen::Vector3d f = q * smp.a_I_mps2;
-        if (have_prev) {
-          a_int += 0.5 * (f + f_prev) * DtSeconds(smp.t_ns, t_prev);
-        } else {
-          t_first = smp.t_ns;
-        }
-        have_prev = true;
-        f_prev = f;
-        t_prev = smp.t_ns;
-        ++n;
-      }
-      const Eigen::Vector3d a_sum =
-          n >= 2 ? Eigen::Vector3d(a_int - (InitVelocityAt(t_prev) - InitVelocityAt(t_first)))
-                 : Eigen::Vector3d::Zero();
-      if (n < io.min_static_samples || a_sum.norm() < 1e-6) {
-        res.message = "static init: " + std::to_string(n) + " IMU samples in the window, need " +
-                      std::to_string(io.min_static_samples);
-        return res;
-      }
-      const Eigen::Vector3d up_B = a_sum.normalized();  // specific force at rest = -g = up
-      R_G_B = Eigen::Quaterniond::FromTwoVectors(up_B, Eigen::Vector3d::UnitZ()).toRotationMatrix();
-      x.q_G_I = Eigen::Quaterniond(R_G_B * pose.R_M_I).normalized();
-      x.p_G_I = R_G_B * pose.p_M_I;
-      x.v_G_I = R_G_B * v_M;
-    }
-  }
-  // The state, then its covariance: IMU, extrinsics, td, board gravity.
-  auto st = std::make_unique<State>(x, calib.q_C_I, calib.p_C_I, calib.td_s, t_state);
+  const ImuStateValue& x = g.x;
+  const bool board = g.board;
+  auto st = std::make_unique<State>(x, calib.q_C_I, calib.p_C_I, calib.td_s, g.t_ns);
   Eigen::Matrix<double, 15, 1> sig;
   sig << io.sigma_roll_pitch_rad, io.sigma_roll_pitch_rad, io.sigma_yaw_rad,
       Eigen::Vector3d::Constant(io.sigma_position_m), Eigen::Vector3d::Constant(io.sigma_velocity_mps),
@@ -351,8 +207,8 @@ FrameResult Estimator::Impl::Initialize(const CameraFrame& frame, int64_t t_targ
       Eigen::Vector3d::Constant(io.sigma_accel_bias_mps2);
   std::vector<Variable*> vars = {&st->imu()};
   std::vector<Eigen::MatrixXd> priors = {Eigen::MatrixXd(sig.array().square().matrix().asDiagonal())};
-  std::vector<Eigen::MatrixXd> jac;  // d imu error / d variable error (static init)
-  const bool pnp = io.mode == InitMode::kStatic;
+  std::vector<Eigen::MatrixXd> jac;  // d imu error / d variable error (camera-pose init)
+  const bool pnp = g.from_camera_pose;
   // PnP gives the camera pose: R_G_I = R_G_C R_C_I, p_G_I = R_G_C p_C_I + p_G_C at the
   // frame's true IMU time t_cam + td. So the IMU error depends on the extrinsic error
   // (through R_G_C), on the td error (-[R_G_I w; v] dtd) and on the board gravity.
@@ -385,7 +241,7 @@ FrameResult Estimator::Impl::Initialize(const CameraFrame& frame, int64_t t_targ
     jac.push_back(J);
   }
   if (board) {
-    vars.push_back(&st->CreateBoardGravity(R_G_B));
+    vars.push_back(&st->CreateBoardGravity(g.R_G_B));
     priors.push_back(Eigen::Matrix2d::Identity() * io.sigma_board_gravity_rad * io.sigma_board_gravity_rad);
     Eigen::MatrixXd J = Eigen::MatrixXd::Zero(15, 2);
     if (pnp) {
@@ -420,19 +276,28 @@ FrameResult Estimator::Impl::Initialize(const CameraFrame& frame, int64_t t_targ
 
   Eigen::MatrixXd P0 = A * Sigma * A.transpose();
   StateHelper::SetInitialCovariance(st.get(), vars, 0.5 * (P0 + P0.transpose()));
-  if (io.mode == InitMode::kGroundTruth && t_state < t_target) {
+  if (g.t_ns < t_target) {
     const PropagationResult pr = propagator.Propagate(imu, t_target, st.get());
     if (!pr.ok) {
-      res.message = "ground-truth init: " + pr.message;
-      return res;
+      *why = "init: propagation to the frame: " + pr.message;
+      return;
     }
   }
   for (Variable* v : st->estimated_variables()) v->SaveFirstEstimate();
   state = std::move(st);
   initialized = true;
-  res.t_imu_ns = state->t_ns();
-  res.status = FrameStatus::kInitialized;
-  return res;
+}
+
+void Estimator::Impl::UpdateWith(const CameraFrame& frame, const Eigen::Vector3d& w_I,
+                                 FrameResult* res) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const ModeUpdate u = map ? map->Update(state.get(), frame, w_I)
+                           : msckf->ProcessFrame(state.get(), frame, w_I);
+  res->update_wall_ms =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  res->observations = u.observations;
+  res->msckf = u.msckf;
+  if (res->status != FrameStatus::kInitialized) res->status = u.status;
 }
 
 FrameResult Estimator::Impl::Process(const CameraFrame& frame) {
@@ -453,14 +318,24 @@ FrameResult Estimator::Impl::Process(const CameraFrame& frame) {
         return res;
       }
       res = Initialize(frame, t_target);
-      if (initialized) imu.PruneBefore(state->t_ns() - SecondsToNs(1.0));
+      if (!initialized) return res;
+      imu.PruneBefore(state->t_ns() - SecondsToNs(1.0));
+      // The MSCKF starts its window with the initialising frame (the map mode does not
+      // update with it: its pose came from this frame's PnP).
+      if (msckf && state->t_ns() == t_target) {
+        const Eigen::Vector3d w_I =
+            imu.Interpolate(t_target).w_I_rad_s - state->imu().value().bg_rad_s;
+        UpdateWith(frame, w_I, &res);
+      }
       return res;
     }
-    if (t_target < state->t_ns()) {
+    // The MSCKF needs a new clone time; the map mode may update twice at one time.
+    const bool behind = msckf ? t_target <= state->t_ns() : t_target < state->t_ns();
+    if (behind) {
       res.status = FrameStatus::kDropped;
       std::ostringstream os;
-      os << "frame IMU time " << t_target << " ns is before the state time " << state->t_ns()
-         << " ns";
+      os << "frame IMU time " << t_target << " ns is " << (t_target == state->t_ns() ? "at" : "before")
+         << " the state time " << state->t_ns() << " ns";
       res.message = os.str();
       return res;
     }
@@ -472,16 +347,7 @@ FrameResult Estimator::Impl::Process(const CameraFrame& frame) {
     }
     if (pr.gaps > 0) res.message = pr.message;
     imu.PruneBefore(state->t_ns());
-    MapLinearization lin = map.Linearize(state.get(), frame, pr.w_I_rad_s);
-    res.observations = lin.counts;
-    if (lin.r.size() == 0) {
-      res.status = FrameStatus::kNoUpdate;
-      return res;
-    }
-    map.Compress(&lin);  // same update, fewer rows (e.g. 280 -> 22 with 140 corners)
-    StateHelper::EkfUpdate(state.get(), lin.vars, lin.H, lin.r, lin.R,
-                           options.check_covariance_pd);
-    res.status = FrameStatus::kUpdated;
+    UpdateWith(frame, pr.w_I_rad_s, &res);
   } catch (const FilterError& e) {
     Stop(e.what());
     res.status = FrameStatus::kStopped;
@@ -498,8 +364,11 @@ Estimator::Estimator(Estimator&&) noexcept = default;
 Estimator& Estimator::operator=(Estimator&&) noexcept = default;
 
 void Estimator::SetMapLandmarks(const std::vector<Landmark>& landmarks, LandmarkFrame frame) {
-  impl_->map.SetLandmarks(landmarks, frame);
-  impl_->has_landmarks = !landmarks.empty();
+  if (!impl_->map) {
+    throw InputError("Estimator::SetMapLandmarks: only in map mode (mode is " +
+                     FilterModeName(impl_->options.mode) + ")");
+  }
+  impl_->map->SetLandmarks(landmarks, frame);
 }
 
 void Estimator::SetGroundTruthInit(const GroundTruthSample& truth, const Eigen::Matrix3d& R_G_B) {

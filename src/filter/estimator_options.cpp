@@ -82,6 +82,32 @@ std::string InitOptions::validate() const {
   }
   if (min_static_samples < 1) {
     why << "init.min_static_samples must be >= 1 (got " << min_static_samples << ")";
+  } else if (!FinitePositive(max_static_accel_std_mps2)) {
+    why << "init.max_static_accel_std_mps2 must be finite and positive (got "
+        << max_static_accel_std_mps2 << ")";
+  }
+  return why.str();
+}
+
+std::string MsckfModeOptions::validate() const {
+  std::ostringstream why;
+  if (max_clones < 2) {
+    why << "msckf.max_clones must be >= 2 (got " << max_clones << ")";
+  } else if (!(std::isfinite(pixel_sigma_px) && pixel_sigma_px >= 0)) {
+    why << "msckf.pixel_sigma_px must be finite and >= 0 (0: update.pixel_sigma_px; got "
+        << pixel_sigma_px << ")";
+  } else if (!(gating_probability > 0 && gating_probability < 1)) {
+    why << "msckf.gating_probability must be in (0, 1) (got " << gating_probability << ")";
+  } else if (min_track_length < 2 || min_track_length > max_clones) {
+    why << "msckf.min_track_length must be in [2, max_clones] (got " << min_track_length << ")";
+  } else if (!(std::isfinite(min_parallax_deg) && min_parallax_deg >= 0)) {
+    why << "msckf.min_parallax_deg must be finite and >= 0 (got " << min_parallax_deg << ")";
+  } else if (!FinitePositive(max_reprojection_error)) {
+    why << "msckf.max_reprojection_error must be finite and positive (got "
+        << max_reprojection_error << ")";
+  } else if (!FinitePositive(min_depth_m) || !(max_depth_m > min_depth_m)) {
+    why << "msckf.min_depth_m must be > 0 and below msckf.max_depth_m (got " << min_depth_m
+        << ", " << max_depth_m << ")";
   }
   return why.str();
 }
@@ -113,8 +139,11 @@ std::string EstimatorOptions::validate() const {
     why << "update.gating_probability must be in (0, 1] (got " << gating_probability << ")";
   } else if (max_pending_frames < 1) {
     why << "max_pending_frames must be >= 1 (got " << max_pending_frames << ")";
+  } else if (mode == FilterMode::kSlam) {
+    why << "mode slam is not implemented (map or msckf)";
   } else {
-    return init.validate();
+    const std::string i = init.validate();
+    return i.empty() ? msckf.validate() : i;
   }
   return why.str();
 }
@@ -149,7 +178,19 @@ void EstimatorOptions::Print(std::ostream& os) const {
      << "  sigma_velocity_mps: " << init.sigma_velocity_mps << "\n"
      << "  sigma_gyro_bias_rad_s: " << init.sigma_gyro_bias_rad_s << "\n"
      << "  sigma_accel_bias_mps2: " << init.sigma_accel_bias_mps2 << "\n"
-     << "  sigma_board_gravity_deg: " << init.sigma_board_gravity_rad / kDeg << "\n";
+     << "  sigma_board_gravity_deg: " << init.sigma_board_gravity_rad / kDeg << "\n"
+     << "  max_static_accel_std_mps2: " << init.max_static_accel_std_mps2 << "\n"
+     << "msckf:\n"
+     << "  max_clones: " << msckf.max_clones << "\n"
+     << "  pixel_sigma_px: " << msckf.pixel_sigma_px << "  # 0: update.pixel_sigma_px\n"
+     << "  gating_probability: " << msckf.gating_probability << "\n"
+     << "  min_track_length: " << msckf.min_track_length << "\n"
+     << "  use_fej: " << (msckf.use_fej ? "true" : "false") << "\n"
+     << "  check_covariance_pd: " << (msckf.check_covariance_pd ? "true" : "false") << "\n"
+     << "  min_parallax_deg: " << msckf.min_parallax_deg << "\n"
+     << "  max_reprojection_error: " << msckf.max_reprojection_error << "  # normalised\n"
+     << "  min_depth_m: " << msckf.min_depth_m << "\n"
+     << "  max_depth_m: " << msckf.max_depth_m << "\n";
 }
 
 namespace {
@@ -158,7 +199,7 @@ EstimatorOptions FromView(const YamlView& root) {
   EstimatorOptions o;
   CheckKeys(root, {"mode", "estimate_td", "estimate_extrinsics", "td_model",
                    "td_random_walk_sigma", "max_pending_frames", "check_covariance_pd", "prior",
-                   "update", "propagation", "init"});
+                   "update", "propagation", "init", "msckf"});
   if (root.Has("mode")) {
     const std::string s = root.GetString("mode");
     if (!ParseFilterMode(s, &o.mode)) root.Fail("mode", "map, msckf or slam", "'" + s + "'");
@@ -199,7 +240,8 @@ EstimatorOptions FromView(const YamlView& root) {
     const YamlView i = root.Map("init");
     CheckKeys(i, {"mode", "static_window_s", "min_static_samples", "sigma_roll_pitch_deg",
                   "sigma_yaw_deg", "sigma_position_m", "sigma_velocity_mps",
-                  "sigma_gyro_bias_rad_s", "sigma_accel_bias_mps2", "sigma_board_gravity_deg"});
+                  "sigma_gyro_bias_rad_s", "sigma_accel_bias_mps2", "sigma_board_gravity_deg",
+                  "max_static_accel_std_mps2"});
     InitOptions& in = o.init;
     if (i.Has("mode")) {
       const std::string s = i.GetString("mode");
@@ -215,6 +257,25 @@ EstimatorOptions FromView(const YamlView& root) {
     in.sigma_accel_bias_mps2 = i.GetDouble("sigma_accel_bias_mps2", in.sigma_accel_bias_mps2);
     in.sigma_board_gravity_rad =
         kDeg * i.GetDouble("sigma_board_gravity_deg", in.sigma_board_gravity_rad / kDeg);
+    in.max_static_accel_std_mps2 =
+        i.GetDouble("max_static_accel_std_mps2", in.max_static_accel_std_mps2);
+  }
+  if (root.Has("msckf")) {
+    const YamlView m = root.Map("msckf");
+    CheckKeys(m, {"max_clones", "pixel_sigma_px", "gating_probability", "min_track_length",
+                  "use_fej", "check_covariance_pd", "min_parallax_deg", "max_reprojection_error",
+                  "min_depth_m", "max_depth_m"});
+    MsckfModeOptions& k = o.msckf;
+    k.max_clones = static_cast<int>(m.GetInt("max_clones", k.max_clones));
+    k.pixel_sigma_px = m.GetDouble("pixel_sigma_px", k.pixel_sigma_px);
+    k.gating_probability = m.GetDouble("gating_probability", k.gating_probability);
+    k.min_track_length = static_cast<int>(m.GetInt("min_track_length", k.min_track_length));
+    k.use_fej = m.GetBool("use_fej", k.use_fej);
+    k.check_covariance_pd = m.GetBool("check_covariance_pd", k.check_covariance_pd);
+    k.min_parallax_deg = m.GetDouble("min_parallax_deg", k.min_parallax_deg);
+    k.max_reprojection_error = m.GetDouble("max_reprojection_error", k.max_reprojection_error);
+    k.min_depth_m = m.GetDouble("min_depth_m", k.min_depth_m);
+    k.max_depth_m = m.GetDouble("max_depth_m", k.max_depth_m);
   }
   const std::string why = o.validate();
   if (!why.empty()) throw InputError(root.file() + ": invalid estimator options: " + why);

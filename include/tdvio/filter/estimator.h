@@ -23,6 +23,7 @@
 #include "tdvio/core/calibration.h"
 #include "tdvio/core/types.h"
 #include "tdvio/filter/estimator_options.h"
+#include "tdvio/update/msckf_updater.h"
 
 namespace tdvio {
 
@@ -47,7 +48,12 @@ struct ObservationCounts {
   int64_t non_finite = 0;        ///< NaN / inf pixel
   int64_t behind_camera = 0;     ///< landmark not in front of the camera (depth < min)
   int64_t gated = 0;             ///< failed the chi-square (Mahalanobis) gate
-  int64_t rejected() const { return unknown_landmark + non_finite + behind_camera + gated; }
+  /// MSCKF: observation of an ended track that was not used (too short, triangulation
+  /// failed, behind a camera, gated: FrameResult::msckf says which, per track).
+  int64_t unused_track = 0;
+  int64_t rejected() const {
+    return unknown_landmark + non_finite + behind_camera + gated + unused_track;
+  }
   void Add(const ObservationCounts& o);
 };
 
@@ -56,6 +62,10 @@ struct FrameResult {
   int64_t t_imu_ns = 0;        ///< IMU time it was processed at, t_cam + td_hat
   FrameStatus status = FrameStatus::kDropped;
   ObservationCounts observations;
+  MsckfCounters msckf;         ///< MSCKF mode: the tracks that ended with this frame
+  /// Wall time of the mode's work on this frame (map: linearise + update; MSCKF: clone,
+  /// tracks, update, marginalisation), excluding propagation. 0 when not processed.
+  double update_wall_ms = 0.0;
   std::string message;         ///< why, for kDropped / kNotInitialized / kStopped
 };
 
@@ -70,6 +80,7 @@ struct EstimatorCounters {
   int64_t frames_dropped = 0;
   int64_t frames_not_initialized = 0;
   ObservationCounts observations;
+  MsckfCounters msckf;                    ///< MSCKF mode: track totals
 };
 
 /// Current estimate (state at IMU time t_ns) with 1-sigma of each error component.
@@ -115,7 +126,9 @@ struct EstimationError {
 class Estimator {
  public:
   /// Throws InputError if the options, intrinsics or IMU noise are invalid (the message
-  /// says which and why), or if the mode is not implemented yet.
+  /// says which and why), or if the mode is not implemented (slam).
+  /// Modes: kMap (filter/map_mode.h) and kMsckf (filter/msckf_mode.h; init static from the
+  /// IMU at rest, filter/static_init.h, or ground truth).
   Estimator(const EstimatorOptions& options, const CameraImuCalibration& initial_calibration,
             const ImuNoise& imu_noise);
   ~Estimator();

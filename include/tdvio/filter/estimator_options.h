@@ -40,12 +40,38 @@ struct InitOptions {
   double sigma_gyro_bias_rad_s = 0.01;
   double sigma_accel_bias_mps2 = 0.1;
   double sigma_board_gravity_rad = 0.035;  ///< R_G_B error about G x and y (board mode)
+  /// MSCKF static init (no map): the IMU window [t - static_window_s, t] before the frame's
+  /// IMU time t counts as "at rest" when the standard deviation of the specific-force
+  /// norm is below this; else initialisation waits (docs/math/msckf.md, "Integration").
+  double max_static_accel_std_mps2 = 0.3;
 
   std::string validate() const;
 };
 
+/// MSCKF mode (Li & Mourikis 2014 sec. 5.2; docs/math/msckf.md): clone window, track
+/// gating, triangulation. YAML section `msckf:`.
+struct MsckfModeOptions {
+  int max_clones = 11;               ///< clone window N (also the longest track used)
+  double pixel_sigma_px = 0.0;       ///< > 0: own pixel sigma; 0: update.pixel_sigma_px
+  double gating_probability = 0.95;  ///< chi-square gate per track (dof 2M-3), in (0, 1)
+  int min_track_length = 3;          ///< observations with a clone, >= 2
+  bool use_fej = true;               ///< first-estimate Jacobians for the clone blocks
+  /// Full Cholesky of P after each update. Off: right after AugmentClone P is exactly
+  /// singular and a full Cholesky fails on rounding (docs/math/msckf.md); the diagonal
+  /// is still checked. Turn on once StateHelper's check is tolerant.
+  bool check_covariance_pd = false;
+  // Triangulation (update/triangulation.h). The reprojection threshold is in normalised
+  // image units and looser than the standalone default: the gate does outliers.
+  double min_parallax_deg = 0.29;
+  double max_reprojection_error = 0.03;
+  double min_depth_m = 0.05;
+  double max_depth_m = 500.0;
+
+  std::string validate() const;  ///< "" or the reason, naming msckf.<key>
+};
+
 struct EstimatorOptions {
-  FilterMode mode = FilterMode::kMap;  ///< only kMap is implemented so far
+  FilterMode mode = FilterMode::kMap;  ///< kMap or kMsckf (kSlam not implemented)
 
   // What is estimated (a variable not estimated is held at its initial value).
   bool estimate_td = true;
@@ -74,9 +100,11 @@ struct EstimatorOptions {
   /// oldest is dropped (and counted) beyond this.
   int max_pending_frames = 50;
   /// Check the whole covariance by Cholesky after each update (else only its diagonal).
+  /// Map mode only; the MSCKF has its own (msckf.check_covariance_pd).
   bool check_covariance_pd = true;
 
   InitOptions init;
+  MsckfModeOptions msckf;
 
   /// "" when valid, else the reason (names the offending option).
   std::string validate() const;

@@ -1,0 +1,60 @@
+// Map mode of the Estimator (Li & Mourikis 2014 sec. 4.3, 7.1): EKF updates with the
+// observations of known landmarks (update/map_updater.h), and the static initialisation
+// from a window of PnP poses of those landmarks (docs/math/error_state.md).
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "tdvio/core/calibration.h"
+#include "tdvio/core/types.h"
+#include "tdvio/filter/estimator_options.h"
+#include "tdvio/filter/mode_update.h"
+#include "tdvio/filter/static_init.h"
+#include "tdvio/propagation/imu_buffer.h"
+#include "tdvio/state/state.h"
+#include "tdvio/update/map_updater.h"
+
+namespace tdvio {
+
+class MapMode {
+ public:
+  MapMode(const EstimatorOptions& options, const CameraIntrinsics& intrinsics);
+
+  /// Throws InputError on a duplicate id or a non-finite position.
+  void SetLandmarks(const std::vector<Landmark>& landmarks, LandmarkFrame frame);
+  bool has_landmarks() const { return has_landmarks_; }
+  LandmarkFrame frame() const { return map_.frame(); }
+
+  /// Static init from the PnP poses (with the initial extrinsics and td) of the frames
+  /// over options.init.static_window_s ending at this frame (IMU time t_ns): pose of the
+  /// last one, velocity from a fit of the positions, board gravity from the rotated
+  /// accelerometer. False with the reason while collecting or on failure.
+  bool StaticInit(const CameraFrame& frame, int64_t t_ns, const ImuBuffer& imu,
+                  const CameraImuCalibration& calib, InitGuess* guess, std::string* why);
+
+  /// Linearise the frame's observations at the propagated state (w_I: bias-corrected rate
+  /// at its IMU time), compress, EKF update. Throws FilterError (state unchanged).
+  ModeUpdate Update(State* state, const CameraFrame& frame, const Eigen::Vector3d& w_I_rad_s);
+
+ private:
+  struct InitPose {
+    int64_t t_imu_ns = 0;  // t_cam + td of the initial guess
+    Eigen::Matrix3d R_M_I = Eigen::Matrix3d::Identity();
+    Eigen::Vector3d p_M_I = Eigen::Vector3d::Zero();
+  };
+  bool PnP(const CameraFrame& frame, Eigen::Matrix3d* R_M_C, Eigen::Vector3d* p_M_C,
+           std::string* why) const;
+  Eigen::Vector3d InitVelocityAt(int64_t t_ns) const;
+
+  InitOptions init_;
+  bool check_covariance_pd_;
+  MapUpdater map_;
+  bool has_landmarks_ = false;
+  std::vector<InitPose> init_poses_;  // static init: PnP poses of the window
+};
+
+}  // namespace tdvio

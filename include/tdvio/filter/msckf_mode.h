@@ -1,0 +1,43 @@
+// MSCKF mode of the Estimator (Li & Mourikis 2014 sec. 5.2; docs/math/msckf.md,
+// "Integration"): per frame, once the Estimator has propagated the state to the frame's
+// IMU time t_cam + td_hat, augment a clone there (eq. 36-37), extend the feature tracks,
+// update with the tracks that ended (lost, or as long as the window), then marginalise
+// the oldest clones beyond msckf.max_clones.
+#pragma once
+
+#include <cstddef>
+
+#include <Eigen/Core>
+
+#include "tdvio/core/calibration.h"
+#include "tdvio/core/types.h"
+#include "tdvio/filter/estimator_options.h"
+#include "tdvio/filter/mode_update.h"
+#include "tdvio/state/state.h"
+#include "tdvio/update/msckf_updater.h"
+
+namespace tdvio {
+
+/// The updater options of the Estimator's msckf section (pixel sigma 0 -> update.pixel_sigma_px).
+MsckfOptions ToMsckfOptions(const EstimatorOptions& options);
+
+class MsckfMode {
+ public:
+  /// Throws InputError if the msckf options or the intrinsics are invalid.
+  MsckfMode(const EstimatorOptions& options, const CameraIntrinsics& intrinsics);
+
+  /// The state must be at the frame's IMU time (w_I: bias-corrected rate there). Non-finite
+  /// pixels are dropped and counted. Throws FilterError from the update (the Estimator
+  /// stops); the clone is augmented by then.
+  ModeUpdate ProcessFrame(State* state, const CameraFrame& frame, const Eigen::Vector3d& w_I_rad_s);
+
+  const MsckfCounters& counters() const { return updater_.counters(); }
+  size_t live_tracks() const { return tracks_.size(); }
+
+ private:
+  int max_clones_;
+  MsckfUpdater updater_;
+  MsckfTrackCollector tracks_;
+};
+
+}  // namespace tdvio

@@ -1,0 +1,221 @@
+#include "tdvio/filter/map_mode.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include <Eigen/Geometry>
+#include <Eigen/QR>
+#include <Eigen/SVD>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/core.hpp>
+#include <opencv2/core/eigen.hpp>
+
+#include "tdvio/core/time.h"
+#include "tdvio/state/state_helper.h"
+
+namespace tdvio {
+
+namespace {
+MapUpdaterOptions ToMapOptions(const EstimatorOptions& o) {
+  MapUpdaterOptions m;
+  m.pixel_sigma_px = o.pixel_sigma_px;
+  m.timestamp_jitter_sigma_s = o.timestamp_jitter_sigma_s;
+  m.gating_probability = o.gating_probability;
+  m.min_depth_m = o.min_depth_m;
+  return m;
+}
+}  // namespace
+
+MapMode::MapMode(const EstimatorOptions& options, const CameraIntrinsics& intrinsics)
+    : init_(options.init),
+      check_covariance_pd_(options.check_covariance_pd),
+      map_(ToMapOptions(options), intrinsics) {}
+
+void MapMode::SetLandmarks(const std::vector<Landmark>& landmarks, LandmarkFrame frame) {
+  map_.SetLandmarks(landmarks, frame);
+  has_landmarks_ = !landmarks.empty();
+}
+
+// Velocity at IMU time t_ns: quadratic (>= 5 poses) or linear least-squares fit of the
+// PnP positions within 0.3 s of t_ns.
+Eigen::Vector3d MapMode::InitVelocityAt(int64_t t_ns) const {
+  std::vector<const InitPose*> use;
+  for (const InitPose& p : init_poses_) {
+    if (std::abs(t_ns - p.t_imu_ns) <= SecondsToNs(0.3)) use.push_back(&p);
+  }
+  const int n = static_cast<int>(use.size());
+  if (n < 2) return Eigen::Vector3d::Zero();
+  const int cols = n >= 5 ? 3 : 2;
+  Eigen::MatrixXd A(n, cols);
+  Eigen::MatrixXd b(n, 3);
+  for (int i = 0; i < n; ++i) {
+    const double t = DtSeconds(use[i]->t_imu_ns, t_ns);
+    A(i, 0) = 1.0;
+    A(i, 1) = t;
+    if (cols == 3) A(i, 2) = t * t;
+    b.row(i) = use[i]->p_M_I.transpose();
+  }
+  const Eigen::MatrixXd c = A.colPivHouseholderQr().solve(b);
+  return c.row(1).transpose();  // d/dt at t_ns
+}
+
+bool MapMode::PnP(const CameraFrame& frame, Eigen::Matrix3d* R_M_C, Eigen::Vector3d* p_M_C,
+                  std::string* why) const {
+  std::vector<cv::Point3d> obj;
+  std::vector<cv::Point2d> img;
+  for (const FeatureObservation& o : frame.features) {
+    const Eigen::Vector3d* p = map_.Landmark(o.feature_id);
+    Eigen::Vector2d xn;
+    if (p == nullptr || !o.uv_px.allFinite() || !map_.camera().Undistort(o.uv_px, &xn)) continue;
+    obj.emplace_back(p->x(), p->y(), p->z());
+    img.emplace_back(xn.x(), xn.y());
+  }
+  if (obj.size() < 4) {
+    *why = "PnP needs >= 4 observations of known landmarks, got " + std::to_string(obj.size());
+    return false;
+  }
+  const cv::Mat K = cv::Mat::eye(3, 3, CV_64F);
+  cv::Mat rvec, tvec;
+  bool ok = false;
+  try {
+    // Planar targets (a board) by IPPE, which has no planar ambiguity issue; else EPnP.
+    Eigen::MatrixXd X(obj.size(), 3);
+    for (size_t i = 0; i < obj.size(); ++i) X.row(i) << obj[i].x, obj[i].y, obj[i].z;
+    const Eigen::MatrixXd Xc = X.rowwise() - X.colwise().mean();
+    const Eigen::Vector3d sv = Eigen::JacobiSVD<Eigen::MatrixXd>(Xc).singularValues();
+    const bool planar = sv(2) < 1e-6 * std::max(1e-12, sv(0));
+    ok = cv::solvePnP(obj, img, K, cv::noArray(), rvec, tvec, false,
+                      planar ? cv::SOLVEPNP_IPPE : cv::SOLVEPNP_EPNP);
+    if (ok) ok = cv::solvePnP(obj, img, K, cv::noArray(), rvec, tvec, true, cv::SOLVEPNP_ITERATIVE);
+  } catch (const cv::Exception& e) {
+    *why = std::string("PnP failed: ") + e.what();
+    return false;
+  }
+  if (!ok) {
+    *why = "PnP failed to converge";
+    return false;
+  }
+  cv::Mat Rcv;
+  cv::Rodrigues(rvec, Rcv);
+  Eigen::Matrix3d R_C_M;
+  Eigen::Vector3d t_C_M;
+  cv::cv2eigen(Rcv, R_C_M);
+  cv::cv2eigen(tvec, t_C_M);
+  if (!R_C_M.allFinite() || !t_C_M.allFinite()) {
+    *why = "PnP returned a non-finite pose";
+    return false;
+  }
+  *R_M_C = R_C_M.transpose();
+  *p_M_C = -R_C_M.transpose() * t_C_M;
+  return true;
+}
+
+bool MapMode::StaticInit(const CameraFrame& frame, int64_t t_target, const ImuBuffer& imu,
+                         const CameraImuCalibration& calib, InitGuess* guess, std::string* why) {
+  const InitOptions& io = init_;
+  const bool board = map_.frame() == LandmarkFrame::kBoard;
+  if (!has_landmarks_) {
+    *why = "static init needs map landmarks (SetMapLandmarks)";
+    return false;
+  }
+  Eigen::Matrix3d R_M_C;
+  Eigen::Vector3d p_M_C;
+  std::string pnp_why;
+  if (!PnP(frame, &R_M_C, &p_M_C, &pnp_why)) {
+    *why = "static init: " + pnp_why;
+    return false;
+  }
+  const Eigen::Matrix3d R_C_I = calib.q_C_I.toRotationMatrix();
+  InitPose pose;
+  pose.t_imu_ns = t_target;
+  pose.R_M_I = R_M_C * R_C_I;
+  pose.p_M_I = R_M_C * calib.p_C_I + p_M_C;  // p_C_I: origin of I in C
+  init_poses_.push_back(pose);
+  // Window of PnP poses (with the initial extrinsics and td) ending at this frame.
+  while (init_poses_.size() > 1 && init_poses_.back().t_imu_ns - init_poses_.front().t_imu_ns >
+                                       SecondsToNs(io.static_window_s)) {
+    init_poses_.erase(init_poses_.begin());
+  }
+  const double span_s = DtSeconds(init_poses_.back().t_imu_ns, init_poses_.front().t_imu_ns);
+  if (init_poses_.size() < 3 || span_s < 0.5 * io.static_window_s) {
+    *why = "static init: collecting PnP poses (" + std::to_string(init_poses_.size()) + " over " +
+           std::to_string(span_s) + " s)";
+    return false;
+  }
+  if (!imu.Covers(init_poses_.front().t_imu_ns)) {
+    *why = "static init: the IMU does not cover the PnP window";
+    init_poses_.erase(init_poses_.begin());
+    return false;
+  }
+  InitGuess g;
+  g.t_ns = t_target;
+  g.from_camera_pose = true;
+  g.board = board;
+  const Eigen::Vector3d v_M = InitVelocityAt(t_target);
+  g.x.v_G_I = v_M;
+  if (!board) {
+    g.x.q_G_I = Eigen::Quaterniond(pose.R_M_I).normalized();
+    g.x.p_G_I = pose.p_M_I;
+  } else {
+    // Gravity: integrate the specific force rotated into B by the PnP orientation
+    // (interpolated between frames) over the window; with the PnP velocities at both
+    // ends, int R_B_I a_m dt = dv_B - g_B T holds for any motion (docs/math/error_state.md).
+    Eigen::Vector3d a_int = Eigen::Vector3d::Zero();
+    int n = 0;
+    size_t k = 0;
+    bool have_prev = false;
+    Eigen::Vector3d f_prev;
+    int64_t t_prev = 0, t_first = 0;
+    for (const ImuSample& smp : imu.samples()) {
+      if (smp.t_ns < init_poses_.front().t_imu_ns || smp.t_ns > init_poses_.back().t_imu_ns) continue;
+      while (k + 2 < init_poses_.size() && init_poses_[k + 1].t_imu_ns < smp.t_ns) ++k;
+      const InitPose& p0 = init_poses_[k];
+      const InitPose& p1 = init_poses_[k + 1];
+      const double l = std::clamp(static_cast<double>(smp.t_ns - p0.t_imu_ns) /
+                                      static_cast<double>(p1.t_imu_ns - p0.t_imu_ns), 0.0, 1.0);
+      const Eigen::Quaterniond q =
+          Eigen::Quaterniond(p0.R_M_I).slerp(l, Eigen::Quaterniond(p1.R_M_I));
+      const Eigen::Vector3d f = q * smp.a_I_mps2;
+      if (have_prev) {
+        a_int += 0.5 * (f + f_prev) * DtSeconds(smp.t_ns, t_prev);
+      } else {
+        t_first = smp.t_ns;
+      }
+      have_prev = true;
+      f_prev = f;
+      t_prev = smp.t_ns;
+      ++n;
+    }
+    const Eigen::Vector3d a_sum =
+        n >= 2 ? Eigen::Vector3d(a_int - (InitVelocityAt(t_prev) - InitVelocityAt(t_first)))
+               : Eigen::Vector3d::Zero();
+    if (n < io.min_static_samples || a_sum.norm() < 1e-6) {
+      *why = "static init: " + std::to_string(n) + " IMU samples in the window, need " +
+             std::to_string(io.min_static_samples);
+      return false;
+    }
+    const Eigen::Vector3d up_B = a_sum.normalized();  // specific force at rest = -g = up
+    g.R_G_B = Eigen::Quaterniond::FromTwoVectors(up_B, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    g.x.q_G_I = Eigen::Quaterniond(g.R_G_B * pose.R_M_I).normalized();
+    g.x.p_G_I = g.R_G_B * pose.p_M_I;
+    g.x.v_G_I = g.R_G_B * v_M;
+  }
+  *guess = g;
+  return true;
+}
+
+ModeUpdate MapMode::Update(State* state, const CameraFrame& frame, const Eigen::Vector3d& w_I_rad_s) {
+  ModeUpdate out;
+  MapLinearization lin = map_.Linearize(state, frame, w_I_rad_s);
+  out.observations = lin.counts;
+  if (lin.r.size() == 0) {
+    out.status = FrameStatus::kNoUpdate;
+    return out;
+  }
+  map_.Compress(&lin);  // same update, fewer rows (e.g. 280 -> 22 with 140 corners)
+  StateHelper::EkfUpdate(state, lin.vars, lin.H, lin.r, lin.R, check_covariance_pd_);
+  out.status = FrameStatus::kUpdated;
+  return out;
+}
+
+}  // namespace tdvio

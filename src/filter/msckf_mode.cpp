@@ -1,0 +1,69 @@
+#include "tdvio/filter/msckf_mode.h"
+
+#include <vector>
+
+#include "tdvio/state/state_helper.h"
+
+namespace tdvio {
+
+MsckfOptions ToMsckfOptions(const EstimatorOptions& o) {
+  const MsckfModeOptions& k = o.msckf;
+  MsckfOptions m;
+  m.pixel_sigma_px = k.pixel_sigma_px > 0 ? k.pixel_sigma_px : o.pixel_sigma_px;
+  m.gating_probability = k.gating_probability;
+  m.enable_gating = true;
+  m.min_track_length = k.min_track_length;
+  m.use_fej = k.use_fej;
+  m.min_depth_m = k.min_depth_m;
+  m.check_covariance_pd = k.check_covariance_pd;
+  m.triangulation.min_parallax_rad = k.min_parallax_deg * 3.14159265358979323846 / 180.0;
+  m.triangulation.max_reprojection_error = k.max_reprojection_error;
+  m.triangulation.min_depth_m = k.min_depth_m;
+  m.triangulation.max_depth_m = k.max_depth_m;
+  return m;
+}
+
+MsckfMode::MsckfMode(const EstimatorOptions& options, const CameraIntrinsics& intrinsics)
+    : max_clones_(options.msckf.max_clones),
+      updater_(ToMsckfOptions(options), intrinsics),
+      tracks_(options.msckf.max_clones) {}
+
+ModeUpdate MsckfMode::ProcessFrame(State* state, const CameraFrame& frame,
+                                   const Eigen::Vector3d& w_I_rad_s) {
+  ModeUpdate out;
+  std::vector<FeatureObservation> features;
+  features.reserve(frame.features.size());
+  for (const FeatureObservation& f : frame.features) {
+    if (f.uv_px.allFinite()) {
+      features.push_back(f);
+    } else {
+      ++out.observations.non_finite;
+    }
+  }
+  // Clone of the IMU pose at t_cam + td_hat (eq. 36-37: td column [R_G_I w_I; v_G_I]).
+  StateHelper::AugmentClone(state, frame.t_ns, w_I_rad_s);
+  const std::vector<MsckfTrack> ended = tracks_.AddFrame(frame.t_ns, features);
+  out.status = FrameStatus::kNoUpdate;
+  if (!ended.empty()) {
+    const MsckfUpdateResult r = updater_.Update(state, ended);
+    out.msckf = r.counts;
+    int64_t given = 0;
+    for (const MsckfTrack& t : ended) given += static_cast<int64_t>(t.observations.size());
+    const MsckfCounters& c = r.counts;
+    out.observations.used = c.observations_used;
+    out.observations.unused_track = given - c.observations_used - c.observations_without_clone -
+                                    c.observations_undistort_failed - c.observations_duplicate;
+    out.observations.non_finite += c.observations_undistort_failed;
+    if (r.updated) out.status = FrameStatus::kUpdated;
+  }
+  // Marginalise the oldest clones beyond the window and forget their observations (a
+  // track as long as the window was used above, so nothing observed is lost).
+  while (static_cast<int>(state->clones().size()) > max_clones_) {
+    const int64_t oldest = state->clones().begin()->first;
+    StateHelper::Marginalize(state, state->clone(oldest));
+    tracks_.RemoveFrame(oldest);
+  }
+  return out;
+}
+
+}  // namespace tdvio
