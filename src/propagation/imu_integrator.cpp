@@ -29,6 +29,15 @@ Eigen::Quaterniond IntegrateRotation(const Eigen::Vector3d& w0, const Eigen::Vec
   return Eigen::Quaterniond(q(0), q(1), q(2), q(3)).normalized();
 }
 
+void ApplyFirstEstimates(const ImuStateValue& x0_fej, const ImuStateValue& x1, double T_s,
+                         const Eigen::Vector3d& g_G, Matrix15d* Phi) {
+  using so3::Skew;
+  const Eigen::Vector3d dp = x1.p_G_I - x0_fej.p_G_I - x0_fej.v_G_I * T_s - 0.5 * g_G * T_s * T_s;
+  const Eigen::Vector3d dv = x1.v_G_I - x0_fej.v_G_I - g_G * T_s;
+  Phi->block<3, 3>(ImuState::kP, ImuState::kTheta) = -Skew(dp);
+  Phi->block<3, 3>(ImuState::kV, ImuState::kTheta) = -Skew(dv);
+}
+
 void PropagateImuStep(const ImuStateValue& x0, const ImuSample& s0, const ImuSample& s1,
                       const ImuNoise& noise, const Eigen::Vector3d& g_G, ImuStateValue* x1,
                       Matrix15d* Phi, Matrix15d* Qd) {
@@ -79,25 +88,54 @@ void PropagateImuStep(const ImuStateValue& x0, const ImuSample& s0, const ImuSam
   if (Phi != nullptr) *Phi = F;
 
   if (Qd != nullptr) {
-    // Noise [n_g, n_a, n_wg, n_wa] enters as G(tau); trapezoid over the step:
-    // Qd ~= dt/2 (Phi G0 Qc G0^T Phi^T + G1 Qc G1^T).
-    Eigen::Matrix<double, 12, 12> Qc = Eigen::Matrix<double, 12, 12>::Zero();
-    Qc.block<3, 3>(0, 0) = noise.gyro_noise_density * noise.gyro_noise_density * I3;
-    Qc.block<3, 3>(3, 3) = noise.accel_noise_density * noise.accel_noise_density * I3;
-    Qc.block<3, 3>(6, 6) = noise.gyro_random_walk * noise.gyro_random_walk * I3;
-    Qc.block<3, 3>(9, 9) = noise.accel_random_walk * noise.accel_random_walk * I3;
-    auto G = [&](const Eigen::Matrix3d& A) {
-      Eigen::Matrix<double, 15, 12> Gm = Eigen::Matrix<double, 15, 12>::Zero();
-      Gm.block<3, 3>(ImuState::kTheta, 0) = -A;
-      Gm.block<3, 3>(ImuState::kV, 3) = -A;
-      Gm.block<3, 3>(ImuState::kBg, 6) = I3;
-      Gm.block<3, 3>(ImuState::kBa, 9) = I3;
-      return Gm;
+    // Noise [n_g, n_a, n_wg, n_wa] enters as G(tau) (G_theta = -A, G_v = -A, G_b = I);
+    // trapezoid over the step: Qd ~= dt/2 (Phi G0 Qc G0^T Phi^T + G1 Qc G1^T). Qc is
+    // isotropic per block and A A^T = I, so G Qc G^T = D = diag(qg, 0, qa, qwg, qwa) (x I3)
+    // at both ends and Qd = dt/2 (F D F^T + D), evaluated block by block over the nonzero
+    // blocks of F (docs/math/propagation.md, "Discrete noise").
+    const double qg = noise.gyro_noise_density * noise.gyro_noise_density;
+    const double qa = noise.accel_noise_density * noise.accel_noise_density;
+    const double qwg = noise.gyro_random_walk * noise.gyro_random_walk;
+    const double qwa = noise.accel_random_walk * noise.accel_random_walk;
+    const Matrix15d& Fc = F;
+    const Eigen::Matrix3d Tg = Fc.block<3, 3>(ImuState::kTheta, ImuState::kBg);  // -J1
+    const Eigen::Matrix3d Pth = Fc.block<3, 3>(ImuState::kP, ImuState::kTheta);
+    const Eigen::Matrix3d Pg = Fc.block<3, 3>(ImuState::kP, ImuState::kBg);
+    const Eigen::Matrix3d Pa = Fc.block<3, 3>(ImuState::kP, ImuState::kBa);
+    const Eigen::Matrix3d Vth = Fc.block<3, 3>(ImuState::kV, ImuState::kTheta);
+    const Eigen::Matrix3d Vg = Fc.block<3, 3>(ImuState::kV, ImuState::kBg);
+    const Eigen::Matrix3d Va = Fc.block<3, 3>(ImuState::kV, ImuState::kBa);
+    const double c = 0.5 * dt;
+    Matrix15d& Q = *Qd;
+    Q.setZero();
+    auto set = [&Q](int r, int col, const Eigen::Matrix3d& B) {
+      Q.block<3, 3>(r, col) = B;
+      if (r != col) Q.block<3, 3>(col, r) = B.transpose();
     };
-    const Eigen::Matrix<double, 15, 12> G0 = F * G(A0);
-    const Eigen::Matrix<double, 15, 12> G1 = G(A1);
-    Matrix15d Q = 0.5 * dt * (G0 * Qc * G0.transpose() + G1 * Qc * G1.transpose());
-    *Qd = 0.5 * (Q + Q.transpose());
+    constexpr int kT = ImuState::kTheta, kP = ImuState::kP, kV = ImuState::kV;
+    constexpr int kG = ImuState::kBg, kA = ImuState::kBa;
+    // (F D F^T)_XY = sum_c F_Xc D_c F_Yc^T; + D on the diagonal blocks.
+    set(kT, kT, c * ((2.0 * qg) * I3 + qwg * Tg * Tg.transpose()));
+    set(kT, kP, c * (qg * Pth.transpose() + qwg * Tg * Pg.transpose()));
+    set(kT, kV, c * (qg * Vth.transpose() + qwg * Tg * Vg.transpose()));
+    set(kT, kG, (c * qwg) * Tg);
+    set(kP, kP, c * (qg * Pth * Pth.transpose() + (qa * dt * dt) * I3 + qwg * Pg * Pg.transpose() +
+                     qwa * Pa * Pa.transpose()));
+    set(kP, kV, c * (qg * Pth * Vth.transpose() + (qa * dt) * I3 + qwg * Pg * Vg.transpose() +
+                     qwa * Pa * Va.transpose()));
+    set(kP, kG, (c * qwg) * Pg);
+    set(kP, kA, (c * qwa) * Pa);
+    set(kV, kV, c * (qg * Vth * Vth.transpose() + (2.0 * qa) * I3 + qwg * Vg * Vg.transpose() +
+                     qwa * Va * Va.transpose()));
+    set(kV, kG, (c * qwg) * Vg);
+    set(kV, kA, (c * qwa) * Va);
+    set(kG, kG, (2.0 * c * qwg) * I3);
+    set(kA, kA, (2.0 * c * qwa) * I3);
+    // Symmetrise the diagonal blocks exactly (the off-diagonal ones are mirrored above).
+    for (int b = 0; b < 15; b += 3) {
+      const Eigen::Matrix3d B = Q.block<3, 3>(b, b);
+      Q.block<3, 3>(b, b) = 0.5 * (B + B.transpose());
+    }
   }
 }
 

@@ -9,6 +9,32 @@
 
 namespace tdvio {
 
+namespace {
+
+// F X for the per-step transition F of PropagateImuStep, using its block structure
+// (identity diagonal; theta row: bg; p row: theta, v = dt I, bg, ba; v row: theta, bg, ba;
+// docs/math/propagation.md): 9 3x3-by-3x15 products instead of a dense 15x15 product.
+Matrix15d LeftMultiplyStepPhi(const Matrix15d& F, const Matrix15d& X) {
+  constexpr int kT = ImuState::kTheta, kP = ImuState::kP, kV = ImuState::kV;
+  constexpr int kG = ImuState::kBg, kA = ImuState::kBa;
+  Matrix15d Y = X;
+  const auto Xt = X.middleRows<3>(kT);
+  const auto Xv = X.middleRows<3>(kV);
+  const auto Xg = X.middleRows<3>(kG);
+  const auto Xa = X.middleRows<3>(kA);
+  Y.middleRows<3>(kT).noalias() += F.block<3, 3>(kT, kG) * Xg;
+  Y.middleRows<3>(kP) += F(kP, kV) * Xv;
+  Y.middleRows<3>(kP).noalias() += F.block<3, 3>(kP, kT) * Xt;
+  Y.middleRows<3>(kP).noalias() += F.block<3, 3>(kP, kG) * Xg;
+  Y.middleRows<3>(kP).noalias() += F.block<3, 3>(kP, kA) * Xa;
+  Y.middleRows<3>(kV).noalias() += F.block<3, 3>(kV, kT) * Xt;
+  Y.middleRows<3>(kV).noalias() += F.block<3, 3>(kV, kG) * Xg;
+  Y.middleRows<3>(kV).noalias() += F.block<3, 3>(kV, kA) * Xa;
+  return Y;
+}
+
+}  // namespace
+
 std::string PropagatorOptions::validate() const {
   std::ostringstream why;
   if (!(std::isfinite(gravity_mps2) && gravity_mps2 > 0)) {
@@ -69,8 +95,10 @@ PropagationResult Propagator::PredictValue(const ImuBuffer& buffer, const ImuSta
       if (need_cov) {
         Matrix15d F, Q;
         PropagateImuStep(x, s[i], s[i + 1], noise_, g, &xn, &F, &Q);
-        Phi_total = F * Phi_total;
-        Q_total = F * Q_total * F.transpose() + Q;
+        Phi_total = LeftMultiplyStepPhi(F, Phi_total);
+        // F Q F^T = F (F Q)^T for a symmetric Q.
+        const Matrix15d FQ = LeftMultiplyStepPhi(F, Q_total);
+        Q_total = LeftMultiplyStepPhi(F, FQ.transpose()) + Q;
       } else {
         PropagateImuStep(x, s[i], s[i + 1], noise_, g, &xn);
       }
@@ -107,6 +135,9 @@ PropagationResult Propagator::Propagate(const ImuBuffer& buffer, int64_t t_ns,
   PropagationResult res = PredictValue(buffer, state->imu().value(), t0, t_ns, &x1, &Phi, &Qd);
   if (!res.ok) return res;
   if (state->imu().estimated()) {
+    if (options_.use_fej) {
+      ApplyFirstEstimates(state->imu().fej(), x1, DtSeconds(t_ns, t0), gravity_G(), &Phi);
+    }
     StateHelper::Propagate(state, {&state->imu()}, Phi, Qd, t_ns);
   }
   if (options_.td_model == TdModel::kRandomWalk && state->td().estimated() && t_ns > t0) {
@@ -116,6 +147,7 @@ PropagationResult Propagator::Propagate(const ImuBuffer& buffer, int64_t t_ns,
                            Eigen::MatrixXd::Constant(1, 1, q), t_ns);
   }
   state->imu().set_value(x1);
+  if (options_.use_fej) state->imu().SaveFirstEstimate();
   if (!state->imu().estimated()) {
     // Keep the state's clock consistent even without a covariance.
     StateHelper::Propagate(state, {}, Eigen::MatrixXd(0, 0), Eigen::MatrixXd(0, 0), t_ns);

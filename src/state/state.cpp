@@ -1,6 +1,7 @@
 #include "tdvio/state/state.h"
 
 #include <cassert>
+#include <string>
 
 #include "tdvio/core/error.h"
 
@@ -12,6 +13,12 @@ State::State(const ImuStateValue& imu, const Eigen::Quaterniond& q_C_I,
       imu_(std::make_unique<ImuState>(imu)),
       extrinsics_(std::make_unique<Extrinsics>(q_C_I, p_C_I)),
       td_(std::make_unique<TimeOffset>(td_s)) {}
+
+void State::set_covariance_check(const CovarianceCheckOptions& options) {
+  const std::string why = options.validate();
+  if (!why.empty()) throw InputError("CovarianceCheckOptions: " + why);
+  check_options_ = options;
+}
 
 BoardGravity& State::CreateBoardGravity(const Eigen::Matrix3d& R_G_B) {
   if (board_ && board_->estimated()) {

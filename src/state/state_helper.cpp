@@ -132,23 +132,18 @@ UpdateInfo StateHelper::EkfUpdate(State* state, const std::vector<Variable*>& va
   if (!Pn.allFinite() || !dx.allFinite()) {
     throw FilterError("StateHelper::EkfUpdate: non-finite correction or covariance");
   }
-  for (int i = 0; i < Pn.rows(); ++i) {
-    if (!(Pn(i, i) > 0.0)) {
-      throw FilterError("StateHelper::EkfUpdate: covariance diagonal " + std::to_string(i) +
-                        " not positive after update (" + std::to_string(Pn(i, i)) + ")");
-    }
+  // Cheap O(n^2) test at every update; the full tolerant PSD test (covariance_check.h)
+  // every covariance_check().full_check_interval-th update with check_full_pd. A just
+  // augmented covariance is exactly singular (eq. 36), so no strict Cholesky here.
+  const CovarianceCheckOptions& copt = state->check_options_;
+  const bool full = check_full_pd && state->updates_since_full_check_ + 1 >= copt.full_check_interval;
+  const CovarianceCheckResult chk = full ? CheckCovarianceFull(Pn, copt.relative_tolerance)
+                                         : CheckCovarianceCheap(Pn, copt.relative_tolerance);
+  if (!chk.ok) {
+    throw FilterError("StateHelper::EkfUpdate: " + chk.reason + " (after update, " +
+                      std::to_string(k) + " rows; state unchanged)");
   }
-  if (check_full_pd) {
-    // Positive semi-definite up to rounding: Cholesky of P + 1e-9 diag(P) (a tight
-    // direction, the camera pose, next to wide ones, its split into IMU pose and
-    // extrinsics, makes P legitimately ill-conditioned).
-    Eigen::MatrixXd Pj = Pn;
-    Pj.diagonal() *= 1.0 + 1e-9;
-    Eigen::LLT<Eigen::MatrixXd> lltp(Pj);
-    if (lltp.info() != Eigen::Success) {
-      throw FilterError("StateHelper::EkfUpdate: covariance not positive semi-definite after update");
-    }
-  }
+  if (check_full_pd) state->updates_since_full_check_ = full ? 0 : state->updates_since_full_check_ + 1;
   state->P_ = std::move(Pn);
   for (Variable* v : state->order_) v->BoxPlus(dx.segment(v->id(), v->size()));
   return info;
@@ -221,9 +216,12 @@ void StateHelper::Marginalize(State* state, Variable* var) {
 }
 
 void StateHelper::CheckCovariance(const State& state, const char* where) {
-  if (!IsSymmetricPd(state.P_)) {
-    throw FilterError(std::string(where) + ": covariance is not symmetric positive definite");
-  }
+  const CovarianceCheckResult r = TestCovariance(state);
+  if (!r.ok) throw FilterError(std::string(where) + ": " + r.reason);
+}
+
+CovarianceCheckResult StateHelper::TestCovariance(const State& state) {
+  return CheckCovarianceFull(state.P_, state.check_options_.relative_tolerance);
 }
 
 }  // namespace tdvio

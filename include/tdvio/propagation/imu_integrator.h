@@ -22,6 +22,18 @@ void PropagateImuStep(const ImuStateValue& x0, const ImuSample& s0, const ImuSam
                       const ImuNoise& noise, const Eigen::Vector3d& g_G, ImuStateValue* x1,
                       Matrix15d* Phi = nullptr, Matrix15d* Qd = nullptr);
 
+/// First-estimate Jacobians (FEJ; Huang, Mourikis & Roumeliotis, and the observability
+/// argument of Li & Mourikis; OpenVINS `do_fej`) for Phi over an interval of T_s seconds
+/// propagated to x1: overwrites the only blocks of Phi that depend on the linearisation
+/// point through the 4-dof gauge (global position, yaw about g),
+///   Phi_p_theta = -[p1 - p0_fej - v0_fej T - g T^2/2]x,  Phi_v_theta = -[v1 - v0_fej - g T]x,
+/// so that Phi N(x0_fej) = N(x1) exactly for the null space
+/// N(x) = [[0, e_z], [I, [e_z]x p], [0, [e_z]x v], 0, 0] (rows theta, p, v, bg, ba).
+/// With x0_fej = x0 (the start of the propagation) this is the composed Phi up to rounding.
+/// Derivation: docs/math/propagation.md ("First-estimate Jacobians").
+void ApplyFirstEstimates(const ImuStateValue& x0_fej, const ImuStateValue& x1, double T_s,
+                         const Eigen::Vector3d& g_G, Matrix15d* Phi);
+
 /// Delta rotation of eq. 14 over dt for a body rate varying linearly from w0 to w1:
 /// returns q_k_t, rotating I(t_k + dt) to I(t_k). One RK4 step (error O(|w|^5 dt^5)).
 Eigen::Quaterniond IntegrateRotation(const Eigen::Vector3d& w0, const Eigen::Vector3d& w1,

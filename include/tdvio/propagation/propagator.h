@@ -23,6 +23,13 @@ struct PropagatorOptions {
   double max_imu_gap_s = 0.05;      ///< steps longer than this are reported as gaps
   TdModel td_model = TdModel::kConstant;
   double td_random_walk_sigma = 0;  ///< [s/sqrt(s)]
+  /// First-estimate Jacobians in Propagate (ApplyFirstEstimates, imu_integrator.h): Phi's
+  /// theta columns of p and v are evaluated at the IMU's first estimate (its value as last
+  /// propagated, before any update since) instead of the current estimate, and the
+  /// propagated value becomes the new first estimate. Keeps global position and yaw
+  /// unobservable in the linearised MSCKF (pair with MsckfOptions::use_fej). Off for map
+  /// mode, where the known map makes them observable.
+  bool use_fej = false;
   std::string validate() const;
 };
 
@@ -44,6 +51,8 @@ class Propagator {
   /// Propagates state (value and covariance) from state->t_ns() to t_ns. Requires the
   /// buffer to cover [state->t_ns(), t_ns]; t_ns == state->t_ns() is a no-op that still
   /// returns the rate. Never leaves a non-finite state: on failure nothing changes.
+  /// With options().use_fej, Phi uses the IMU first estimate (see PropagatorOptions) and
+  /// the IMU's first estimate is set to the propagated value.
   PropagationResult Propagate(const ImuBuffer& buffer, int64_t t_ns, State* state) const;
 
   /// Value only (no covariance): x at t1_ns from x0 at t0_ns; optionally the composed Phi.

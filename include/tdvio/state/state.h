@@ -12,6 +12,7 @@
 #include <Eigen/Core>
 
 #include "tdvio/state/calibration_variables.h"
+#include "tdvio/state/covariance_check.h"
 #include "tdvio/state/imu_state.h"
 #include "tdvio/state/variable.h"
 
@@ -55,6 +56,13 @@ class State {
   /// Variables in the covariance, by increasing id.
   const std::vector<Variable*>& estimated_variables() const { return order_; }
 
+  /// How StateHelper checks this covariance (tolerance, full-check interval); see
+  /// covariance_check.h. Throws InputError naming the option if `options` is invalid.
+  void set_covariance_check(const CovarianceCheckOptions& options);
+  const CovarianceCheckOptions& covariance_check() const { return check_options_; }
+  /// EkfUpdate calls with check_full_pd since the last full covariance test.
+  int updates_since_full_check() const { return updates_since_full_check_; }
+
  private:
   friend class StateHelper;
   int64_t t_ns_;
@@ -65,6 +73,8 @@ class State {
   std::map<int64_t, std::unique_ptr<PoseVariable>> clones_;
   std::vector<Variable*> order_;
   Eigen::MatrixXd P_;
+  CovarianceCheckOptions check_options_;
+  int updates_since_full_check_ = 0;
 };
 
 }  // namespace tdvio

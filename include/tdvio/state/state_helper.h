@@ -10,6 +10,7 @@
 
 #include <Eigen/Core>
 
+#include "tdvio/state/covariance_check.h"
 #include "tdvio/state/state.h"
 
 namespace tdvio {
@@ -39,7 +40,12 @@ class StateHelper {
   /// EKF update with r = z - h(x_hat) ~= H dx + n, n ~ N(0, R), H over the listed variables
   /// (in that order; all estimated). Joseph form P+ = (I-KH)P(I-KH)^T + K R K^T, evaluated
   /// as P - K M^T - M K^T + K S K^T with M = P H^T (O(n^2 k)). Applies dx = K r to every
-  /// estimated variable. Throws FilterError if S or the new P is not PD (state unchanged).
+  /// estimated variable. Throws FilterError (state unchanged) if S is not PD, or if the new
+  /// P fails the covariance test of covariance_check.h with state->covariance_check():
+  /// the cheap O(n^2) test (finite, diagonal > 0, 2x2 minors) at every update and, when
+  /// check_full_pd, the full tolerant test (lambda_min >= -tol lambda_max; LDLT bound,
+  /// eigenvalues if needed) at every full_check_interval-th such update. A singular P (just
+  /// after AugmentClone) passes.
   static UpdateInfo EkfUpdate(State* state, const std::vector<Variable*>& vars,
                               const Eigen::MatrixXd& H, const Eigen::VectorXd& r,
                               const Eigen::MatrixXd& R, bool check_full_pd = true);
@@ -60,8 +66,13 @@ class StateHelper {
   /// the board gravity, from the state. The IMU state cannot be marginalised.
   static void Marginalize(State* state, Variable* var);
 
-  /// Throws FilterError if P is not symmetric PD (full Cholesky) or has a non-finite entry.
+  /// The full tolerant test on request: throws FilterError("<where>: covariance not positive
+  /// semi-definite: <why>") unless P is finite, symmetric, with a positive diagonal and
+  /// lambda_min >= -tol lambda_max (tol = state.covariance_check().relative_tolerance).
+  /// A singular P (e.g. right after AugmentClone) passes.
   static void CheckCovariance(const State& state, const char* where);
+  /// Same test, returning the result instead of throwing.
+  static CovarianceCheckResult TestCovariance(const State& state);
 };
 
 }  // namespace tdvio
