@@ -126,7 +126,12 @@ void WriteSummaryJson(const std::string& path, const RunInfo& info, const Datase
   w.Integer("non_finite", c.observations.non_finite);
   w.Integer("behind_camera", c.observations.behind_camera);
   w.Integer("gated", c.observations.gated);
+  w.Integer("unused_track", c.observations.unused_track);
   w.EndObject();
+  w.Integer("msckf_tracks", c.msckf.tracks);
+  w.Integer("msckf_tracks_used", c.msckf.tracks_used);
+  w.Integer("msckf_tracks_gated", c.msckf.gated);
+  w.Integer("msckf_tracks_triangulation_failed", c.msckf.triangulation_failed);
   w.Integer("imu_accepted", c.imu_accepted);
   w.Integer("imu_rejected", c.imu_rejected_out_of_order + c.imu_rejected_non_finite);
   w.Integer("imu_gaps", c.imu_gaps);
@@ -144,6 +149,24 @@ void WriteSummaryJson(const std::string& path, const RunInfo& info, const Datase
   CheckWritten(f, path);
 }
 
+// timing.csv: the backend's wall time per processed camera frame (FrameResult::update_wall_ms:
+// the mode's update work, excluding propagation and the front end).
+void WriteTimingCsv(const std::string& path, const ReplayResult& result) {
+  std::ofstream f = OpenOrThrow(path);
+  f << "#t_ns,backend_ms\n";
+  char buf[96];
+  for (const FrameResult& r : result.frames) {
+    if (r.status != FrameStatus::kUpdated && r.status != FrameStatus::kNoUpdate &&
+        r.status != FrameStatus::kInitialized) {
+      continue;
+    }
+    std::snprintf(buf, sizeof(buf), "%lld,%.4f\n", static_cast<long long>(r.t_imu_ns),
+                  r.update_wall_ms);
+    f << buf;
+  }
+  CheckWritten(f, path);
+}
+
 void WriteRunOutputs(const std::string& dir, const RunInfo& info, const Dataset& dataset,
                      const CameraImuCalibration& initial, const ReplayResult& result) {
   std::error_code ec;
@@ -154,6 +177,7 @@ void WriteRunOutputs(const std::string& dir, const RunInfo& info, const Dataset&
   WriteExtrinsicsCsv(dir + "/extrinsics.csv", result);
   WriteCalibrationYaml(dir + "/calibration.yaml", initial, result);
   WriteSummaryJson(dir + "/summary.json", info, dataset, result);
+  WriteTimingCsv(dir + "/timing.csv", result);
 }
 
 void PrintRunSummary(std::ostream& os, const Dataset& dataset, const ReplayResult& result) {
@@ -185,6 +209,10 @@ void PrintRunSummary(std::ostream& os, const Dataset& dataset, const ReplayResul
      << " rejected (" << c.observations.gated << " by the chi-square gate, "
      << c.observations.unknown_landmark << " unknown landmark, " << c.observations.non_finite
      << " non-finite, " << c.observations.behind_camera << " behind the camera)\n";
+  if (c.msckf.tracks > 0) {
+    os << "msckf: " << c.observations.unused_track << " observations in unused tracks; "
+       << c.msckf.Summary() << "\n";
+  }
   os << "imu: " << c.imu_accepted << " used, "
      << c.imu_rejected_out_of_order + c.imu_rejected_non_finite << " rejected, " << c.imu_gaps
      << " gaps\n";

@@ -1,0 +1,207 @@
+// MSCKF mode through the Estimator (not the raw updater): the clone window, tracks and
+// marginalisation of filter/msckf_mode.h driven by Estimator::AddImu/AddFrame via RunReplay.
+// Oracle: the seeded simulator (qs-vio: true td 15 ms, estimate started at 0).
+#include <cmath>
+#include <cstdio>
+#include <random>
+#include <sstream>
+
+#include <gtest/gtest.h>
+
+#include "tdvio/core/error.h"
+#include "tdvio/core/time.h"
+#include "tdvio/filter/estimator.h"
+#include "tdvio/filter/static_init.h"
+#include "tdvio/math/so3.h"
+#include "tdvio/pipeline/replay.h"
+#include "tdvio/sim/scenarios.h"
+#include "tdvio/sim/simulator.h"
+
+namespace tdvio {
+namespace {
+
+struct RunOutcome {
+  double final_td_s = 0, final_sigma_td_s = 0, max_position_error_m = 0;
+  ReplayResult replay;
+};
+
+RunOutcome RunQsVio(const sim::SimulatedRun& run, const Dataset& ds) {
+  const sim::SimTruth& truth = run.truth;
+  CameraImuCalibration guess = truth.calib;
+  guess.td_s = 0.0;  // true 15 ms
+  guess.q_C_I = Eigen::Quaterniond(so3::Exp(Eigen::Vector3d(0.005, -0.006, 0.004)) *
+                                   truth.calib.q_C_I.toRotationMatrix());
+  guess.p_C_I = truth.calib.p_C_I + Eigen::Vector3d(0.01, -0.01, 0.005);
+  EstimatorOptions o;
+  o.mode = FilterMode::kMsckf;
+  o.init.mode = InitMode::kGroundTruth;
+  o.pixel_sigma_px = truth.pixel_noise_px;
+  o.prior_td_sigma_s = 0.03;
+  o.prior_extrinsic_rotation_sigma_rad = 0.01;
+  o.prior_extrinsic_translation_sigma_m = 0.02;
+  Estimator est(o, guess, truth.noise);
+  GroundTruthSample g0;
+  EXPECT_TRUE(InterpolateGroundTruth(ds.groundtruth, ds.frames.front().t_ns, &g0));
+  est.SetGroundTruthInit(g0);
+  RunOutcome out;
+  ReplayOptions ro;
+  ro.on_processed = [&](const FrameResult&, const Estimator& e) {
+    GroundTruthSample g;
+    if (!InterpolateGroundTruth(ds.groundtruth, e.estimate().t_ns, &g)) return;
+    out.max_position_error_m =
+        std::max(out.max_position_error_m, (g.p_G_I - e.estimate().p_G_I).norm());
+  };
+  out.replay = RunReplay(ds, &est, ro);
+  out.final_td_s = est.estimate().td_s;
+  out.final_sigma_td_s = est.estimate().sigma_td_s;
+  EXPECT_LE(est.state().clones().size(), static_cast<size_t>(o.msckf.max_clones));
+  return out;
+}
+
+sim::SimulatedRun ShortQsVio() {
+  sim::SimulationConfig sc = sim::ScenarioConfig("qs-vio");
+  sc.duration_s = 20.0;
+  return sim::Simulate(sc, 11);
+}
+
+TEST(MsckfMode, QsVioTdConvergesThroughTheEstimator) {
+  const sim::SimulatedRun run = ShortQsVio();
+  const RunOutcome r = RunQsVio(run, run.dataset);
+  const EstimatorCounters& c = r.replay.counters;
+  std::printf("qs-vio 20 s: td %.3f ms (true %.3f, sigma %.3f), max position error %.3f m, "
+              "frames used %lld of %zu\n  %s\n",
+              r.final_td_s * 1e3, run.truth.calib.td_s * 1e3, r.final_sigma_td_s * 1e3,
+              r.max_position_error_m, static_cast<long long>(c.frames_used),
+              run.dataset.frames.size(), c.msckf.Summary().c_str());
+  ASSERT_FALSE(r.replay.stopped) << r.replay.stop_reason;
+  EXPECT_NEAR(r.final_td_s, run.truth.calib.td_s, 0.5e-3);
+  EXPECT_LT(r.max_position_error_m, 0.3);
+  EXPECT_GT(c.frames_used, static_cast<int64_t>(run.dataset.frames.size()) / 2);
+  EXPECT_GT(c.msckf.tracks_used, 0);
+  EXPECT_EQ(c.observations.used, c.msckf.observations_used);
+  // Timing is filled for processed frames.
+  double ms = 0;
+  for (const FrameResult& f : r.replay.frames) ms += f.update_wall_ms;
+  EXPECT_GT(ms, 0.0);
+}
+
+TEST(MsckfMode, GrossOutliersAreRejectedAndCounted) {
+  const sim::SimulatedRun run = ShortQsVio();
+  const RunOutcome clean = RunQsVio(run, run.dataset);
+  // 5% of the observations moved by 30-60 px in a random direction (fixed seed).
+  Dataset bad = run.dataset;
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  int64_t outliers = 0;
+  for (CameraFrame& f : bad.frames) {
+    for (FeatureObservation& ob : f.features) {
+      if (u(rng) >= 0.05) continue;
+      const double a = 2 * M_PI * u(rng), m = 30 + 30 * u(rng);
+      ob.uv_px += m * Eigen::Vector2d(std::cos(a), std::sin(a));
+      ++outliers;
+    }
+  }
+  const RunOutcome r = RunQsVio(run, bad);
+  auto rejected = [](const MsckfCounters& c) {
+    return c.gated +
+           c.triangulation[static_cast<int>(TriangulationStatus::kLargeReprojectionError)];
+  };
+  const int64_t extra = rejected(r.replay.counters.msckf) - rejected(clean.replay.counters.msckf);
+  std::printf("outliers %lld: tracks gated/large-reprojection %lld (clean run %lld), td %.3f ms, "
+              "max position error %.3f m\n  %s\n",
+              static_cast<long long>(outliers), static_cast<long long>(rejected(r.replay.counters.msckf)),
+              static_cast<long long>(rejected(clean.replay.counters.msckf)), r.final_td_s * 1e3,
+              r.max_position_error_m, r.replay.counters.msckf.Summary().c_str());
+  ASSERT_FALSE(r.replay.stopped) << r.replay.stop_reason;
+  ASSERT_GT(outliers, 100);
+  // Most outliers end their track in a rejection (some fall in tracks too short to use).
+  EXPECT_GT(extra, outliers / 2);
+  EXPECT_GT(r.replay.counters.observations.unused_track,
+            clean.replay.counters.observations.unused_track);
+  EXPECT_NEAR(r.final_td_s, run.truth.calib.td_s, 0.5e-3);
+  EXPECT_LT(r.max_position_error_m, 0.3);
+}
+
+TEST(MsckfMode, ImuStaticInitAtRest) {
+  // At rest, tilted: f_I = R_G_I^T (0, 0, g) + ba, rate = bg, plus noise.
+  const Eigen::Quaterniond q_true(so3::Exp(Eigen::Vector3d(0.1, -0.2, 0.7)));
+  const Eigen::Vector3d bg(0.01, -0.02, 0.005);
+  ImuBuffer imu;
+  std::mt19937_64 rng(3);
+  std::normal_distribution<double> n(0.0, 1.0);
+  for (int i = 0; i <= 400; ++i) {
+    ImuSample s;
+    s.t_ns = SecondsToNs(0.005 * i);
+    s.w_I_rad_s = bg + 1e-3 * Eigen::Vector3d(n(rng), n(rng), n(rng));
+    s.a_I_mps2 = q_true.conjugate() * Eigen::Vector3d(0, 0, 9.81) +
+                 0.02 * Eigen::Vector3d(n(rng), n(rng), n(rng));
+    imu.Add(s);
+  }
+  InitOptions io;
+  InitGuess g;
+  std::string why;
+  ASSERT_TRUE(ImuStaticInit(imu, SecondsToNs(2.0), io, 9.81, &g, &why)) << why;
+  // Gravity direction in I matches (roll/pitch); yaw is the gauge.
+  const Eigen::Vector3d up_true = q_true.conjugate() * Eigen::Vector3d::UnitZ();
+  const Eigen::Vector3d up_est = g.x.q_G_I.conjugate() * Eigen::Vector3d::UnitZ();
+  EXPECT_LT(std::acos(std::min(1.0, up_true.dot(up_est))), 2e-3);
+  EXPECT_LT((g.x.bg_rad_s - bg).norm(), 5e-4);
+  EXPECT_LT(g.x.ba_mps2.norm(), 0.01);
+  EXPECT_EQ(g.x.v_G_I.norm(), 0.0);
+  EXPECT_EQ(g.t_ns, SecondsToNs(2.0));
+  const Eigen::Vector3d x_G = g.x.q_G_I * Eigen::Vector3d::UnitX();
+  EXPECT_NEAR(std::atan2(x_G.y(), x_G.x()), 0.0, 1e-9);  // yaw 0
+  // Moving (specific force varying) -> refused with the reason; uncovered window too.
+  ImuBuffer moving;
+  for (int i = 0; i <= 400; ++i) {
+    ImuSample s;
+    s.t_ns = SecondsToNs(0.005 * i);
+    s.a_I_mps2 = Eigen::Vector3d(0, 0, 9.81 + 2.0 * std::sin(0.3 * i));
+    moving.Add(s);
+  }
+  EXPECT_FALSE(ImuStaticInit(moving, SecondsToNs(2.0), io, 9.81, &g, &why));
+  EXPECT_NE(why.find("not at rest"), std::string::npos) << why;
+  EXPECT_FALSE(ImuStaticInit(imu, SecondsToNs(0.5), io, 9.81, &g, &why));
+}
+
+TEST(MsckfMode, OptionsSectionParsesValidatesAndPrints) {
+  EstimatorOptions o = ParseEstimatorOptions(
+      "mode: msckf\nmsckf:\n  max_clones: 8\n  gating_probability: 0.9\n"
+      "  max_reprojection_error: 0.02\n  pixel_sigma_px: 0.5\n", "t");
+  EXPECT_EQ(o.mode, FilterMode::kMsckf);
+  EXPECT_EQ(o.msckf.max_clones, 8);
+  EXPECT_NEAR(o.msckf.gating_probability, 0.9, 1e-15);
+  std::ostringstream os;
+  o.Print(os);
+  const EstimatorOptions p = ParseEstimatorOptions(os.str(), "printed");
+  EXPECT_EQ(p.msckf.max_clones, 8);
+  EXPECT_NEAR(p.msckf.max_reprojection_error, 0.02, 1e-15);
+  EXPECT_NEAR(p.msckf.pixel_sigma_px, 0.5, 1e-15);
+  EstimatorOptions bad;
+  bad.msckf.max_clones = 1;
+  EXPECT_NE(bad.validate().find("msckf.max_clones"), std::string::npos);
+  try {
+    ParseEstimatorOptions("msckf:\n  window: 3\n", "y");
+    ADD_FAILURE() << "unknown key accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("msckf.window"), std::string::npos) << e.what();
+  }
+  // SetMapLandmarks is a map-mode call.
+  CameraImuCalibration c;
+  c.intrinsics.fu_px = c.intrinsics.fv_px = 400;
+  c.intrinsics.cu_px = 320;
+  c.intrinsics.cv_px = 240;
+  c.intrinsics.width_px = 640;
+  c.intrinsics.height_px = 480;
+  ImuNoise noise;
+  noise.gyro_noise_density = 1e-4;
+  noise.gyro_random_walk = 1e-5;
+  noise.accel_noise_density = 1e-3;
+  noise.accel_random_walk = 1e-4;
+  noise.rate_hz = 200;
+  Estimator est(o, c, noise);
+  EXPECT_THROW(est.SetMapLandmarks({Landmark{}}, LandmarkFrame::kWorld), InputError);
+}
+
+}  // namespace
+}  // namespace tdvio
