@@ -16,5 +16,9 @@ mkdir -p "$out"
   --config "$here/config/map_board.yaml" \
   --mode map --landmark-frame board --init static \
   --out "$out" "$@"
+# Plots: td with its 3-sigma envelope, and the extrinsics against the published calibration.
+/usr/bin/python3 "$here/tools/plot_run.py" "$out" --reference "$data/reference-camchain-imucam.yaml"
+"$build_dir/tdvio_eval" --calibration "$out/calibration.yaml" \
+  --truth "$data/reference-camchain-imucam.yaml" | sed 's/^/[demo] vs the published calibration: /'
 echo "[demo] reference (published Kalibr result, for comparison): $data/reference-camchain-imucam.yaml"
 echo "[demo] outputs in $out"
