@@ -1,4 +1,5 @@
-// Filter core benchmarks: one IMU propagation step (state, Phi, Qd), and one map update
+// Filter core benchmarks: one IMU propagation step (state, Phi, Qd), one camera interval of
+// Propagator::Propagate (10 steps + covariance), and one map update
 // (linearise + gate + Joseph EKF update) with 6 and with 140 landmarks (lm-map has 6 per
 // image; the EuRoC AprilGrid has ~140 corners per frame), with and without QR compression.
 #include <benchmark/benchmark.h>
@@ -9,6 +10,7 @@
 #include "tdvio/camera/camera_model.h"
 #include "tdvio/math/so3.h"
 #include "tdvio/propagation/imu_integrator.h"
+#include "tdvio/propagation/propagator.h"
 #include "tdvio/state/state_helper.h"
 #include "tdvio/update/map_updater.h"
 
@@ -57,6 +59,42 @@ void BM_PropagateImuStep(benchmark::State& bs) {
   }
 }
 BENCHMARK(BM_PropagateImuStep);
+
+// Propagator::Propagate over one camera interval (50 ms of 200 Hz IMU: 10 steps, composed Phi
+// and Qd, covariance of a 15 + 6 + 1 + 6 x 11 clone state); arg 1 = FEJ on.
+void BM_PropagateFrameInterval(benchmark::State& bs) {
+  const ImuNoise n = Noise();
+  ImuBuffer buffer;
+  for (int i = 0; i <= 400; ++i) {
+    const double t = 0.005 * i;
+    buffer.Add({static_cast<int64_t>(5000000) * i, Eigen::Vector3d(0.1 * std::sin(t), -0.2, 0.3 * std::cos(t)),
+                Eigen::Vector3d(0.1 * std::cos(2 * t), 0.2, 9.8)});
+  }
+  PropagatorOptions po;
+  po.use_fej = bs.range(0) != 0;
+  const Propagator prop(po, n);
+  ImuStateValue x;
+  x.q_G_I = so3::ExpQuat(Eigen::Vector3d(0.1, 0.2, 0.3));
+  x.v_G_I = Eigen::Vector3d(1, 0, 0);
+  State st(x, Eigen::Quaterniond::Identity(), Eigen::Vector3d::Zero(), 0.0, 0);
+  StateHelper::AddToCovariance(&st, &st.imu(), Eigen::MatrixXd::Identity(15, 15) * 1e-3);
+  StateHelper::AddToCovariance(&st, &st.extrinsics(), Eigen::MatrixXd::Identity(6, 6) * 1e-4);
+  StateHelper::AddToCovariance(&st, &st.td(), Eigen::MatrixXd::Identity(1, 1) * 1e-4);
+  for (int k = 0; k < 11; ++k) StateHelper::AugmentClone(&st, k, Eigen::Vector3d(0.1, 0.2, 0.3));
+  int64_t t = 0;
+  for (auto _ : bs) {
+    if (t + 50000000 > buffer.newest_t_ns()) {
+      bs.PauseTiming();
+      st.imu().set_value(x);
+      StateHelper::Propagate(&st, {}, Eigen::MatrixXd(0, 0), Eigen::MatrixXd(0, 0), 0);
+      t = 0;
+      bs.ResumeTiming();
+    }
+    t += 50000000;
+    benchmark::DoNotOptimize(prop.Propagate(buffer, t, &st));
+  }
+}
+BENCHMARK(BM_PropagateFrameInterval)->Arg(0)->Arg(1);
 
 void BM_MapUpdate(benchmark::State& bs) {
   const int n_landmarks = static_cast<int>(bs.range(0));
