@@ -51,6 +51,9 @@ PropagatorOptions ToPropagatorOptions(const EstimatorOptions& o) {
   p.max_imu_gap_s = o.max_imu_gap_s;
   p.td_model = o.td_model;
   p.td_random_walk_sigma = o.td_random_walk_sigma;
+  // First-estimate Jacobians in propagation keep yaw and global position unobservable in
+  // the linearised VIO system (docs/math/propagation.md); with a known map they are observable.
+  p.use_fej = o.mode == FilterMode::kMsckf && o.msckf.use_fej;
   return p;
 }
 

@@ -55,11 +55,11 @@ struct MsckfModeOptions {
   double pixel_sigma_px = 0.0;       ///< > 0: own pixel sigma; 0: update.pixel_sigma_px
   double gating_probability = 0.95;  ///< chi-square gate per track (dof 2M-3), in (0, 1)
   int min_track_length = 3;          ///< observations with a clone, >= 2
-  bool use_fej = true;               ///< first-estimate Jacobians for the clone blocks
-  /// Full Cholesky of P after each update. Off: right after AugmentClone P is exactly
-  /// singular and a full Cholesky fails on rounding (docs/math/msckf.md); the diagonal
-  /// is still checked. Turn on once StateHelper's check is tolerant.
-  bool check_covariance_pd = false;
+  /// First-estimate Jacobians for the clone blocks and for propagation (Phi).
+  bool use_fej = true;
+  /// Full positive-semi-definiteness check of P after each update (StateHelper's tolerant
+  /// check accepts the exact singularity a fresh clone brings, docs/math/error_state.md).
+  bool check_covariance_pd = true;
   // Triangulation (update/triangulation.h). The reprojection threshold is in normalised
   // image units and looser than the standalone default: the gate does outliers.
   double min_parallax_deg = 0.29;
