@@ -166,7 +166,8 @@ int Run(int argc, char** argv) {
     }
     if (std::system(cmd.c_str()) != 0) std::cerr << "warning: plotting failed: " << cmd << "\n";
   }
-  return result.stopped ? 3 : 0;
+  // 3: no trustworthy result (stopped, or lost track: see the summary's diagnosis).
+  return tdvio::DiagnoseRun(result).empty() ? 0 : 3;
 }
 
 }  // namespace

@@ -98,7 +98,11 @@ void WriteSummaryJson(const std::string& path, const RunInfo& info, const Datase
   const bool have = !result.records.empty();
   const EstimateSnapshot s = have ? result.records.back().estimate : EstimateSnapshot{};
   w.BeginObject();
-  w.String("status", result.stopped ? "stopped" : (have ? "ok" : "no_estimate"));
+  const std::string diagnosis = DiagnoseRun(result);
+  w.String("status", result.stopped ? "stopped"
+                     : !have        ? "no_estimate"
+                     : diagnosis.empty() ? "ok" : "lost_track");
+  if (!diagnosis.empty()) w.String("diagnosis", diagnosis);
   if (result.stopped) w.String("stop_reason", result.stop_reason);
   w.Number("td_s", have ? s.td_s : std::nan(""));
   w.Number("td_sigma_s", have ? s.sigma_td_s : std::nan(""));
@@ -219,6 +223,8 @@ void PrintRunSummary(std::ostream& os, const Dataset& dataset, const ReplayResul
   if (dataset.report.total_skipped() > 0) {
     os << "input: " << dataset.report.total_skipped() << " malformed lines skipped (see above)\n";
   }
+  const std::string diagnosis = DiagnoseRun(result);
+  if (!diagnosis.empty() && !result.stopped) os << "WARNING: " << diagnosis << "\n";
   os << std::setprecision(2) << "wall " << result.wall_s << " s for " << result.data_s
      << " s of data: " << (result.wall_s > 0 ? result.data_s / result.wall_s : 0.0)
      << "x real time\n";

@@ -107,6 +107,25 @@ ReplayResult RunReplay(const Dataset& dataset, Estimator* estimator,
   return result;
 }
 
+std::string DiagnoseRun(const ReplayResult& result) {
+  if (result.stopped) {
+    return "the filter stopped (" + result.stop_reason +
+           "); the estimate is the one before the stop";
+  }
+  const EstimatorCounters& c = result.counters;
+  const int64_t after_init = c.frames_used + c.frames_no_update;
+  if (after_init == 0) return "the filter never initialised";
+  const double lost = static_cast<double>(c.frames_no_update) / static_cast<double>(after_init);
+  if (after_init >= 20 && lost > 0.5) {
+    return "the filter lost track: " + std::to_string(static_cast<int>(100 * lost)) +
+           "% of the frames after initialisation had no usable update (every observation "
+           "gated or rejected). The initial td or T_cam_imu is probably too far off for the "
+           "filter to converge: start from a better guess (e.g. a TD-ICP bootstrap of td and "
+           "the rotation) or widen the priors in --config";
+  }
+  return "";
+}
+
 void ShiftCameraStamps(Dataset* dataset, double shift_s) {
   const int64_t shift_ns = SecondsToNs(shift_s);
   for (CameraFrame& f : dataset->frames) f.t_ns += shift_ns;

@@ -40,3 +40,32 @@ TEST(ShiftCameraStamps, MovesEveryFrameByTheShift) {
 
 }  // namespace
 }  // namespace tdvio
+
+namespace tdvio {
+namespace {
+
+TEST(DiagnoseRun, NamesStoppedAndLostTrackRuns) {
+  ReplayResult healthy;
+  healthy.counters.frames_used = 95;
+  healthy.counters.frames_no_update = 5;
+  EXPECT_EQ(DiagnoseRun(healthy), "");
+
+  ReplayResult lost = healthy;
+  lost.counters.frames_used = 10;
+  lost.counters.frames_no_update = 90;
+  const std::string why = DiagnoseRun(lost);
+  EXPECT_NE(why.find("lost track"), std::string::npos) << why;
+  EXPECT_NE(why.find("90%"), std::string::npos) << why;
+  EXPECT_NE(why.find("TD-ICP"), std::string::npos) << why;
+
+  ReplayResult stopped = healthy;
+  stopped.stopped = true;
+  stopped.stop_reason = "covariance not positive semi-definite";
+  EXPECT_NE(DiagnoseRun(stopped).find("covariance"), std::string::npos);
+
+  ReplayResult never;
+  EXPECT_NE(DiagnoseRun(never).find("never initialised"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace tdvio

@@ -54,6 +54,11 @@ struct ReplayOptions {
 ReplayResult RunReplay(const Dataset& dataset, Estimator* estimator,
                        const ReplayOptions& options = {});
 
+/// "" for a healthy run, else what went wrong and what to try: a filter that stopped, or
+/// one that lost track (most frames after initialisation without any usable update, the
+/// mark of a time offset or extrinsics too far from the initial guess).
+std::string DiagnoseRun(const ReplayResult& result);
+
 /// Adds shift_s to every camera stamp (features keep their frames): the injection test of
 /// an offset. With t_imu = t_cam + td, the estimated td must move by -shift_s.
 void ShiftCameraStamps(Dataset* dataset, double shift_s);
