@@ -100,7 +100,15 @@ ReplayResult RunReplay(const Dataset& dataset, Estimator* estimator,
   result.stopped = estimator->stopped();
   result.stop_reason = estimator->stop_reason();
   result.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  if (!imu.empty()) result.data_s = DtSeconds(imu.back().t_ns, imu.front().t_ns);
+  // The span both streams cover (a dataset may carry IMU data far beyond its images).
+  if (!imu.empty()) {
+    int64_t t0 = imu.front().t_ns, t1 = imu.back().t_ns;
+    if (!frames.empty()) {
+      t0 = std::max(t0, frames.front().t_ns);
+      t1 = std::min(t1, frames.back().t_ns);
+    }
+    result.data_s = t1 > t0 ? DtSeconds(t1, t0) : 0.0;
+  }
   result.frame_messages.assign(messages.begin(), messages.end());
   std::sort(result.frame_messages.begin(), result.frame_messages.end(),
             [](const auto& a, const auto& b) { return a.second > b.second; });
@@ -118,10 +126,11 @@ std::string DiagnoseRun(const ReplayResult& result) {
   const double lost = static_cast<double>(c.frames_no_update) / static_cast<double>(after_init);
   if (after_init >= 20 && lost > 0.5) {
     return "the filter lost track: " + std::to_string(static_cast<int>(100 * lost)) +
-           "% of the frames after initialisation had no usable update (every observation "
-           "gated or rejected). The initial td or T_cam_imu is probably too far off for the "
-           "filter to converge: start from a better guess (e.g. a TD-ICP bootstrap of td and "
-           "the rotation) or widen the priors in --config";
+           "% of the frames after initialisation had no usable update (observations gated, "
+           "or tracks that could not be triangulated). If the sensor was moving, the initial "
+           "td or T_cam_imu is probably too far off for the filter to converge: start from a "
+           "better guess (e.g. a TD-ICP bootstrap of td and the rotation) or widen the priors "
+           "in --config; if it barely moved, VIO has too little parallax to work with";
   }
   return "";
 }

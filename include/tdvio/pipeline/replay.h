@@ -32,7 +32,7 @@ struct ReplayResult {
   bool stopped = false;
   std::string stop_reason;
   double wall_s = 0;  ///< estimator time (excludes reading the dataset)
-  double data_s = 0;  ///< span of the replayed data
+  double data_s = 0;  ///< span covered by both the IMU and the frames
   /// Histogram of drop/not-initialised messages by kind (numbers shown as '#') -> count.
   std::vector<std::pair<std::string, int64_t>> frame_messages;
 };
