@@ -11,25 +11,13 @@
 #include "tdvio/math/so3.h"
 #include "tdvio/propagation/imu_integrator.h"
 #include "tdvio/propagation/propagator.h"
+#include "tdvio/sim/sim_config.h"
 #include "tdvio/state/state_helper.h"
 #include "tdvio/update/map_updater.h"
 
 namespace {
 
 using namespace tdvio;
-
-CameraIntrinsics Intrinsics() {
-  CameraIntrinsics c;
-  c.fu_px = 458.654;
-  c.fv_px = 457.296;
-  c.cu_px = 367.215;
-  c.cv_px = 248.375;
-  c.distortion = DistortionModel::kRadtan;
-  c.distortion_coeffs << -0.28340811, 0.07395907, 0.00019359, 1.76187114e-05;
-  c.width_px = 752;
-  c.height_px = 480;
-  return c;
-}
 
 ImuNoise Noise() {
   ImuNoise n;
@@ -98,7 +86,7 @@ BENCHMARK(BM_PropagateFrameInterval)->Arg(0)->Arg(1);
 
 void BM_MapUpdate(benchmark::State& bs) {
   const int n_landmarks = static_cast<int>(bs.range(0));
-  const CameraIntrinsics intr = Intrinsics();
+  const CameraIntrinsics intr = sim::CameraSimConfig::EurocIntrinsics();
   const CameraModel cam(intr);
   ImuStateValue x;
   x.q_G_I = so3::ExpQuat(Eigen::Vector3d(0.2, -0.4, 0.9));

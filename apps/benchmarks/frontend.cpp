@@ -12,6 +12,7 @@
 
 #include "tdvio/frontend/aprilgrid_detector.h"
 #include "tdvio/frontend/klt_tracker.h"
+#include "tdvio/sim/sim_config.h"
 
 namespace {
 
@@ -23,19 +24,6 @@ fs::path DataDir() {
                             fs::path("../../shared/data")})
     if (fs::exists(p)) return p;
   return {};
-}
-
-tdvio::CameraIntrinsics EurocCam0() {
-  tdvio::CameraIntrinsics in;
-  in.fu_px = 458.654;
-  in.fv_px = 457.296;
-  in.cu_px = 367.215;
-  in.cv_px = 248.375;
-  in.distortion = tdvio::DistortionModel::kRadtan;
-  in.distortion_coeffs << -0.28340811, 0.07395907, 0.00019359, 1.76187114e-05;
-  in.width_px = 752;
-  in.height_px = 480;
-  return in;
 }
 
 std::vector<cv::Mat> LoadMicroFrames() {
@@ -60,7 +48,7 @@ void BM_KltTrackEurocMicro(benchmark::State& state) {
   }
   int64_t n = 0;
   for (auto _ : state) {
-    tdvio::KltTracker tracker(EurocCam0());
+    tdvio::KltTracker tracker(tdvio::sim::CameraSimConfig::EurocIntrinsics());
     int64_t t_ns = 0;
     for (const cv::Mat& f : frames) {
       auto obs = tracker.Track(f, t_ns += 50000000);

@@ -25,6 +25,7 @@
 #include "tdvio/camera/camera_model.h"
 #include "tdvio/core/time.h"
 #include "tdvio/math/so3.h"
+#include "tdvio/sim/sim_config.h"
 #include "tdvio/sim/trajectory.h"
 #include "tdvio/state/state.h"
 #include "tdvio/state/state_helper.h"
@@ -40,19 +41,6 @@ constexpr int kFeatures = 100;
 constexpr int64_t kFramePeriodNs = 50000000;  // 20 Hz
 constexpr int64_t kFirstFrameNs = 1000000000;
 
-CameraIntrinsics EurocIntrinsics() {
-  CameraIntrinsics c;
-  c.fu_px = 458.654;
-  c.fv_px = 457.296;
-  c.cu_px = 367.215;
-  c.cv_px = 248.375;
-  c.distortion = DistortionModel::kRadtan;
-  c.distortion_coeffs << -0.28340811, 0.07395907, 0.00019359, 1.76187114e-05;
-  c.width_px = 752;
-  c.height_px = 480;
-  return c;
-}
-
 sim::TrajectoryConfig SmoothMotion() {
   sim::TrajectoryConfig t;
   t.position_m[0].rate = 1.0;
@@ -67,7 +55,7 @@ sim::TrajectoryConfig SmoothMotion() {
 }
 
 struct Scene {
-  CameraModel camera{EurocIntrinsics()};
+  CameraModel camera{sim::CameraSimConfig::EurocIntrinsics()};
   Eigen::Quaterniond q_C_I;
   Eigen::Vector3d p_C_I;
   double td_s = 0.01;
@@ -154,7 +142,7 @@ std::unique_ptr<State> MakeState(const Scene& s) {
 
 void BM_MsckfUpdate_11clones_100features(benchmark::State& bs) {
   const Scene scene = MakeScene();
-  MsckfUpdater updater(MsckfOptions(), EurocIntrinsics());
+  MsckfUpdater updater(MsckfOptions(), sim::CameraSimConfig::EurocIntrinsics());
   MsckfUpdateResult last;
   for (auto _ : bs) {
     bs.PauseTiming();
@@ -177,7 +165,7 @@ BENCHMARK(BM_MsckfUpdate_11clones_100features)->Unit(benchmark::kMicrosecond);
 void BM_MsckfLinearizeTrack(benchmark::State& bs) {
   const Scene scene = MakeScene();
   const std::unique_ptr<State> st = MakeState(scene);
-  const MsckfUpdater updater(MsckfOptions(), EurocIntrinsics());
+  const MsckfUpdater updater(MsckfOptions(), sim::CameraSimConfig::EurocIntrinsics());
   const MsckfTrack& track = scene.tracks.front();
   MsckfFeatureSystem sys;
   if (updater.Linearize(*st, track, &sys) != MsckfTrackStatus::kUsed) {

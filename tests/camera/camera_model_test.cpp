@@ -14,23 +14,10 @@
 #include <opencv2/core.hpp>
 
 #include "tdvio/core/error.h"
+#include "tdvio/sim/sim_config.h"
 
 namespace tdvio {
 namespace {
-
-// EuRoC cam0 (Kalibr, /work/shared/data/euroc_imu_april/camera-intrinsics.yaml).
-CameraIntrinsics EurocRadtan() {
-  CameraIntrinsics c;
-  c.fu_px = 458.654;
-  c.fv_px = 457.296;
-  c.cu_px = 367.215;
-  c.cv_px = 248.375;
-  c.distortion = DistortionModel::kRadtan;
-  c.distortion_coeffs << -0.28340811, 0.07395907, 0.00019359, 1.76187114e-05;
-  c.width_px = 752;
-  c.height_px = 480;
-  return c;
-}
 
 // A wide-angle equidistant camera (coefficients of the size Kalibr reports for fisheyes).
 CameraIntrinsics Equidistant() {
@@ -47,13 +34,15 @@ CameraIntrinsics Equidistant() {
 }
 
 CameraIntrinsics Pinhole() {
-  CameraIntrinsics c = EurocRadtan();
+  CameraIntrinsics c = sim::CameraSimConfig::EurocIntrinsics();
   c.distortion = DistortionModel::kNone;
   c.distortion_coeffs.setZero();
   return c;
 }
 
-std::vector<CameraIntrinsics> AllModels() { return {Pinhole(), EurocRadtan(), Equidistant()}; }
+std::vector<CameraIntrinsics> AllModels() {
+  return {Pinhole(), sim::CameraSimConfig::EurocIntrinsics(), Equidistant()};
+}
 
 // Normalised points over the field of view of each camera (inside the image).
 std::vector<Eigen::Vector2d> SampleNormalisedPoints(const CameraModel& cam) {
@@ -71,10 +60,10 @@ std::vector<Eigen::Vector2d> SampleNormalisedPoints(const CameraModel& cam) {
 }
 
 TEST(CameraModel, RejectsInvalidIntrinsics) {
-  CameraIntrinsics c = EurocRadtan();
+  CameraIntrinsics c = sim::CameraSimConfig::EurocIntrinsics();
   c.fu_px = -1.0;
   EXPECT_THROW(CameraModel cam(c), InputError);
-  c = EurocRadtan();
+  c = sim::CameraSimConfig::EurocIntrinsics();
   c.width_px = 0;
   EXPECT_THROW(CameraModel cam(c), InputError);
 }
@@ -169,7 +158,7 @@ TEST(CameraModel, DistortUndistortRecoversNormalisedPoint) {
 }
 
 TEST(CameraModel, UndistortFailsCleanly) {
-  const CameraModel cam(EurocRadtan());
+  const CameraModel cam(sim::CameraSimConfig::EurocIntrinsics());
   Eigen::Vector2d xn;
   EXPECT_FALSE(cam.Undistort(Eigen::Vector2d(NAN, 10.0), &xn));
   EXPECT_FALSE(cam.Undistort(Eigen::Vector2d(INFINITY, 10.0), &xn));
@@ -182,7 +171,7 @@ TEST(CameraModel, UndistortFailsCleanly) {
 }
 
 TEST(CameraModel, AgreesWithOpenCvRadtan) {
-  for (const auto& intr : {EurocRadtan(), Pinhole()}) {
+  for (const auto& intr : {sim::CameraSimConfig::EurocIntrinsics(), Pinhole()}) {
     const CameraModel cam(intr);
     std::vector<cv::Point3d> obj;
     std::vector<Eigen::Vector2d> ours;
@@ -234,7 +223,7 @@ TEST(CameraModel, AgreesWithOpenCvFisheye) {
 
 TEST(CameraModel, AgreesWithOpenCvUndistortPoints) {
   // cv::undistortPoints with a tight termination criterion is an independent inverse.
-  const CameraIntrinsics intr = EurocRadtan();
+  const CameraIntrinsics intr = sim::CameraSimConfig::EurocIntrinsics();
   const CameraModel cam(intr);
   std::vector<cv::Point2d> px;
   for (int v = 0; v < intr.height_px; v += 24) {
@@ -264,7 +253,7 @@ TEST(CameraModel, UndistortsEveryRealEurocDetection) {
   if (!std::filesystem::exists(path)) GTEST_SKIP() << "shared data absent: " << path;
   std::ifstream in(path);
   std::string line;
-  const CameraModel cam(EurocRadtan());
+  const CameraModel cam(sim::CameraSimConfig::EurocIntrinsics());
   size_t n = 0;
   double max_err_px = 0.0;
   while (std::getline(in, line)) {
@@ -282,7 +271,7 @@ TEST(CameraModel, UndistortsEveryRealEurocDetection) {
 }
 
 TEST(CameraModel, ProjectRejectsPointsBehindAndInImage) {
-  const CameraModel cam(EurocRadtan());
+  const CameraModel cam(sim::CameraSimConfig::EurocIntrinsics());
   Eigen::Vector2d uv;
   EXPECT_FALSE(cam.Project(Eigen::Vector3d(0.1, 0.1, -1.0), &uv));
   EXPECT_FALSE(cam.Project(Eigen::Vector3d(0.1, 0.1, 1e-4), &uv));

@@ -7,8 +7,6 @@
 // Bad input (missing file, malformed line, unknown --align, unknown option) ends with exit
 // code 2 and a message naming the file and line or the option. The comparison of the same
 // program against evo on real trajectories is in docs/EVAL.md.
-#include <sys/wait.h>
-
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
@@ -23,11 +21,16 @@
 #include <gtest/gtest.h>
 
 #include "io/temp_dir.h"
+#include "test_support/run_command.h"
 
 namespace tdvio {
 namespace {
 
 namespace fs = std::filesystem;
+using testing::CliRun;
+using testing::ReadText;
+using testing::RunCommand;
+std::string Q(const std::string& s) { return testing::ShellQuote(s); }
 
 const std::string kEval = std::string(TDVIO_BINARY_DIR) + "/tdvio_eval";
 constexpr double kPi = 3.14159265358979323846;
@@ -81,20 +84,6 @@ std::string TumText(const std::vector<Pose>& traj) {
   return s.str();
 }
 
-std::string ReadText(const std::string& path) {
-  std::ifstream f(path, std::ios::binary);
-  std::ostringstream s;
-  s << f.rdbuf();
-  return s.str();
-}
-
-std::string Q(const std::string& s) { return "'" + s + "'"; }
-
-struct CliRun {
-  int exit_code = -1;
-  std::string out, err;
-};
-
 /// Number after "key": inside the JSON object "object" (first occurrence after it); NaN
 /// when absent.
 double JsonNumberIn(const std::string& json, const std::string& object, const std::string& key) {
@@ -120,14 +109,7 @@ class EvalCli : public ::testing::Test {
 
   /// Runs tdvio_eval with `args` (already quoted); stdout, stderr via files.
   CliRun Run(const std::string& args) const {
-    const std::string out = tmp_.File("stdout.txt"), err = tmp_.File("stderr.txt");
-    const std::string cmd = Q(kEval) + " " + args + " > " + Q(out) + " 2> " + Q(err);
-    const int status = std::system(cmd.c_str());
-    CliRun r;
-    r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    r.out = ReadText(out);
-    r.err = ReadText(err);
-    return r;
+    return RunCommand(Q(kEval) + " " + args, tmp_.path());
   }
 
   /// Evaluates `est` against the ground truth with `align`; returns the JSON text.

@@ -16,6 +16,7 @@
 #include "tdvio/io/kalibr.h"
 #include "tdvio/math/so3.h"
 #include "tdvio/sim/scenarios.h"
+#include "tdvio/sim/sim_config.h"
 #include "tdvio/sim/simulator.h"
 #include "tdvio/state/state.h"
 
@@ -24,28 +25,8 @@ namespace {
 
 constexpr double kDeg = 3.14159265358979323846 / 180.0;
 
-CameraIntrinsics Intrinsics() {
-  CameraIntrinsics c;
-  c.fu_px = 458.654;
-  c.fv_px = 457.296;
-  c.cu_px = 367.215;
-  c.cv_px = 248.375;
-  c.distortion = DistortionModel::kRadtan;
-  c.distortion_coeffs << -0.28340811, 0.07395907, 0.00019359, 1.76187114e-05;
-  c.width_px = 752;
-  c.height_px = 480;
-  return c;
-}
-
-ImuNoise Noise() {
-  ImuNoise n;
-  n.gyro_noise_density = 8.7e-4;
-  n.gyro_random_walk = 2e-5;
-  n.accel_noise_density = 2e-3;
-  n.accel_random_walk = 3e-3;
-  n.rate_hz = 100;
-  return n;
-}
+// The simulator's Xsens-class IMU noise (Li & Mourikis sec. 7.2.1), 100 Hz.
+ImuNoise Noise() { return sim::ImuSimConfig::XsensNoise(); }
 
 // ---------------------------------------------------------------- options
 TEST(EstimatorOptions, DefaultsAreValidAndValidateNamesTheOption) {
@@ -112,7 +93,7 @@ TEST(EstimatorOptions, LoaderRejectsUnknownKeysBadTypesAndValues) {
 
 TEST(Estimator, ConstructorRejectsBadInput) {
   CameraImuCalibration c;
-  c.intrinsics = Intrinsics();
+  c.intrinsics = sim::CameraSimConfig::EurocIntrinsics();
   EXPECT_NO_THROW(Estimator(EstimatorOptions(), c, Noise()));
   ImuNoise bad = Noise();
   bad.gyro_noise_density = 0;
@@ -155,7 +136,7 @@ SyntheticRun MakeRun(double duration_s, double td_s, uint64_t seed) {
   const ImuNoise n = Noise();
   run.imu = testing_motion::MakeImu(run.motion, 0, SecondsToNs(duration_s), 10000000,
                                     n.gyro_noise_density, n.accel_noise_density, run.bg, run.ba, seed);
-  run.truth.intrinsics = Intrinsics();
+  run.truth.intrinsics = sim::CameraSimConfig::EurocIntrinsics();
   // Camera looking along the IMU x axis.
   Eigen::Matrix3d R_I_C;
   R_I_C << 0, 0, 1, -1, 0, 0, 0, -1, 0;

@@ -19,25 +19,13 @@
 
 #include "tdvio/core/error.h"
 #include "tdvio/core/time.h"
+#include "tdvio/sim/sim_config.h"
 
 namespace tdvio {
 namespace {
 
 namespace fs = std::filesystem;
 const fs::path kMicro = fs::path(TDVIO_SHARED_DATA_DIR) / "euroc_v1_01_micro";
-
-CameraIntrinsics EurocCam0() {
-  CameraIntrinsics in;
-  in.fu_px = 458.654;
-  in.fv_px = 457.296;
-  in.cu_px = 367.215;
-  in.cv_px = 248.375;
-  in.distortion = DistortionModel::kRadtan;
-  in.distortion_coeffs << -0.28340811, 0.07395907, 0.00019359, 1.76187114e-05;
-  in.width_px = 752;
-  in.height_px = 480;
-  return in;
-}
 
 cv::Mat Texture(int w, int h, unsigned seed) {
   cv::Mat noise(h, w, CV_8UC1);
@@ -54,8 +42,8 @@ TEST(KltTracker, OptionsAndInputsAreChecked) {
   EXPECT_EQ(o.validate(), "");
   o.win_size_px = 14;
   EXPECT_NE(o.validate(), "");
-  EXPECT_THROW((KltTracker{EurocCam0(), o}), InputError);
-  KltTracker t(EurocCam0());
+  EXPECT_THROW((KltTracker{sim::CameraSimConfig::EurocIntrinsics(), o}), InputError);
+  KltTracker t(sim::CameraSimConfig::EurocIntrinsics());
   EXPECT_THROW(t.Track(cv::Mat(), 0), InputError);
   EXPECT_THROW(t.Track(cv::Mat(100, 100, CV_8UC1), 0), InputError);
   const cv::Mat img = Texture(752, 480, 1);
@@ -69,7 +57,7 @@ TEST(KltTracker, OptionsAndInputsAreChecked) {
 TEST(KltTracker, SyntheticShiftIsTrackedToATenthOfAPixel) {
   KltTrackerOptions o;
   o.ransac = false;
-  KltTracker t(EurocCam0(), o);
+  KltTracker t(sim::CameraSimConfig::EurocIntrinsics(), o);
   const cv::Mat a = Texture(752, 480, 3);
   const cv::Vec2d shift(2.3, -1.6);
   cv::Mat b;
@@ -134,7 +122,7 @@ TEST(KltTracker, RansacRejectsAnIndependentlyMovingBlock) {
     o.ransac = ransac;
     o.max_features = 400;  // enough features inside the block
     o.min_distance_px = 10;
-    KltTracker t(EurocCam0(), o);
+    KltTracker t(sim::CameraSimConfig::EurocIntrinsics(), o);
     const auto f0 = t.Track(a, 0);
     const auto f1 = t.Track(b2, 500000000);
     std::map<int64_t, Eigen::Vector2d> p0;
@@ -228,7 +216,7 @@ TEST(KltTracker, EurocMicroTracksSurviveAndAgreeWithGroundTruth) {
   for (int r = 0; r < 3; ++r)
     for (int c = 0; c < 4; ++c) T_I_C.matrix()(r, c) = tbs[4 * r + c];
 
-  KltTracker tracker(EurocCam0());
+  KltTracker tracker(sim::CameraSimConfig::EurocIntrinsics());
   std::map<int64_t, std::vector<std::pair<int, Eigen::Vector2d>>> tracks;  // id -> (frame, uv)
   std::vector<int> per_frame;
   int lost_ransac = 0, lost_fb = 0;
@@ -259,7 +247,7 @@ TEST(KltTracker, EurocMicroTracksSurviveAndAgreeWithGroundTruth) {
 
   // Triangulate each track with >= 10 observations inside the ground truth from the GT
   // camera poses (linear, normalised coordinates) and reproject into every frame.
-  const CameraModel cam(EurocCam0());
+  const CameraModel cam(sim::CameraSimConfig::EurocIntrinsics());
   std::vector<double> errors;
   int used_tracks = 0;
   for (const auto& [id, t] : tracks) {

@@ -5,25 +5,13 @@
 #include <gtest/gtest.h>
 
 #include "tdvio/core/error.h"
+#include "tdvio/sim/sim_config.h"
 
 namespace tdvio {
 namespace {
 
-CameraIntrinsics Radtan() {
-  CameraIntrinsics in;
-  in.fu_px = 458.654;
-  in.fv_px = 457.296;
-  in.cu_px = 367.215;
-  in.cv_px = 248.375;
-  in.distortion = DistortionModel::kRadtan;
-  in.distortion_coeffs << -0.28340811, 0.07395907, 0.00019359, 1.76187114e-05;
-  in.width_px = 752;
-  in.height_px = 480;
-  return in;
-}
-
 CameraIntrinsics Equidistant() {
-  CameraIntrinsics in = Radtan();
+  CameraIntrinsics in = sim::CameraSimConfig::EurocIntrinsics();
   in.distortion = DistortionModel::kEquidistant;
   in.distortion_coeffs << -0.01, 0.02, -0.005, 0.001;
   return in;
@@ -47,11 +35,13 @@ void CheckMapsAgreeWithModel(const CameraIntrinsics& in) {
   EXPECT_LT(worst, 1e-3) << DistortionModelName(in.distortion);
 }
 
-TEST(Undistort, RadtanMapsAgreeWithCameraModel) { CheckMapsAgreeWithModel(Radtan()); }
+TEST(Undistort, RadtanMapsAgreeWithCameraModel) {
+  CheckMapsAgreeWithModel(sim::CameraSimConfig::EurocIntrinsics());
+}
 TEST(Undistort, EquidistantMapsAgreeWithCameraModel) { CheckMapsAgreeWithModel(Equidistant()); }
 
 TEST(Undistort, PixelsRoundTripThroughCameraModel) {
-  for (const CameraIntrinsics& in : {Radtan(), Equidistant()}) {
+  for (const CameraIntrinsics& in : {sim::CameraSimConfig::EurocIntrinsics(), Equidistant()}) {
     const CameraModel cam(in);
     std::vector<Eigen::Vector2d> uv;
     for (int v = 10; v < 480; v += 47)
@@ -65,7 +55,7 @@ TEST(Undistort, PixelsRoundTripThroughCameraModel) {
     }
   }
   std::vector<bool> ok;
-  const auto bad = UndistortPixels(CameraModel(Radtan()),
+  const auto bad = UndistortPixels(CameraModel(sim::CameraSimConfig::EurocIntrinsics()),
                                    {Eigen::Vector2d(std::nan(""), 0.0)}, &ok);
   EXPECT_FALSE(ok[0]);
   EXPECT_TRUE(std::isnan(bad[0].x()));
@@ -73,7 +63,7 @@ TEST(Undistort, PixelsRoundTripThroughCameraModel) {
 
 // A raw image of a straight line (drawn through the distortion) becomes straight.
 TEST(Undistort, ImageOfAStraightLineIsStraightAfterUndistortion) {
-  const CameraIntrinsics in = Radtan();
+  const CameraIntrinsics in = sim::CameraSimConfig::EurocIntrinsics();
   const CameraModel cam(in);
   cv::Mat raw(480, 752, CV_8UC1, cv::Scalar(0));
   for (double s = -0.6; s <= 0.6; s += 0.0005) {

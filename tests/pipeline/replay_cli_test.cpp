@@ -3,8 +3,6 @@
 // imu.yaml): a good run writes the documented outputs (io/run_output.h); bad inputs end with
 // exit code 2 and a message naming the file and the key; a malformed features.csv line is
 // skipped, counted in summary.json, and the run completes.
-#include <sys/wait.h>
-
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
@@ -20,39 +18,23 @@
 #include "tdvio/sim/scenarios.h"
 #include "tdvio/sim/sim_io.h"
 #include "tdvio/sim/simulator.h"
+#include "test_support/run_command.h"
 
 namespace tdvio {
 namespace {
 
 namespace fs = std::filesystem;
+using testing::CliRun;
+using testing::ReadText;
+using testing::RunCommand;
+std::string Q(const std::string& s) { return testing::ShellQuote(s); }
 
 const std::string kReplay = std::string(TDVIO_BINARY_DIR) + "/tdvio_replay";
 
-std::string ReadText(const std::string& path) {
-  std::ifstream f(path, std::ios::binary);
-  std::ostringstream s;
-  s << f.rdbuf();
-  return s.str();
-}
-
-struct CliRun {
-  int exit_code = -1;
-  std::string out, err;
-};
-
 /// Runs tdvio_replay with `args` (already quoted), stdout and stderr to files in `dir`.
 CliRun RunReplay(const std::string& dir, const std::string& args) {
-  const std::string out = dir + "/stdout.txt", err = dir + "/stderr.txt";
-  const std::string cmd = "'" + kReplay + "' " + args + " > '" + out + "' 2> '" + err + "'";
-  const int status = std::system(cmd.c_str());
-  CliRun r;
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  r.out = ReadText(out);
-  r.err = ReadText(err);
-  return r;
+  return RunCommand(Q(kReplay) + " " + args, dir);
 }
-
-std::string Q(const std::string& s) { return "'" + s + "'"; }
 
 /// The value of a JSON number key by string search ("key": value); NaN when absent.
 double JsonNumber(const std::string& json, const std::string& key) {

@@ -12,6 +12,7 @@
 #include <Eigen/QR>
 #include <gtest/gtest.h>
 
+#include "state/state_fixture.h"
 #include "tdvio/core/error.h"
 #include "tdvio/math/so3.h"
 #include "tdvio/state/state_helper.h"
@@ -19,29 +20,8 @@
 namespace tdvio {
 namespace {
 
-Eigen::MatrixXd RandomSpd(int n, uint64_t seed, double scale = 1e-2) {
-  std::mt19937_64 rng(seed);
-  std::normal_distribution<double> d;
-  Eigen::MatrixXd A(n, n);
-  for (int i = 0; i < n; ++i)
-    for (int j = 0; j < n; ++j) A(i, j) = d(rng);
-  return scale * (A * A.transpose() / n + 0.1 * Eigen::MatrixXd::Identity(n, n));
-}
-
-std::unique_ptr<State> MakeState(uint64_t seed = 3) {
-  ImuStateValue x;
-  x.q_G_I = so3::ExpQuat(Eigen::Vector3d(0.3, -0.2, 1.0));
-  x.p_G_I = Eigen::Vector3d(1, 2, 3);
-  x.v_G_I = Eigen::Vector3d(0.5, -0.1, 0.2);
-  auto st = std::make_unique<State>(x, so3::ExpQuat(Eigen::Vector3d(1.2, 0.1, -0.3)),
-                                    Eigen::Vector3d(0.05, -0.02, 0.1), 0.03, 1000);
-  StateHelper::AddToCovariance(st.get(), &st->imu(), Eigen::MatrixXd::Identity(15, 15) * 1e-3);
-  StateHelper::AddToCovariance(st.get(), &st->extrinsics(), Eigen::MatrixXd::Identity(6, 6) * 1e-3);
-  StateHelper::AddToCovariance(st.get(), &st->td(), Eigen::MatrixXd::Identity(1, 1) * 1e-4);
-  StateHelper::SetInitialCovariance(st.get(), {&st->imu(), &st->extrinsics(), &st->td()},
-                                    RandomSpd(22, seed));
-  return st;
-}
+using testing::MakeState;
+using testing::RandomSpd;
 
 double RelativeMinEigenvalue(const Eigen::MatrixXd& P) {
   const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(P, Eigen::EigenvaluesOnly);

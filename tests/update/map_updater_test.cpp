@@ -8,23 +8,11 @@
 #include "tdvio/core/error.h"
 #include "tdvio/math/so3.h"
 #include "tdvio/propagation/propagator.h"
+#include "tdvio/sim/sim_config.h"
 #include "tdvio/state/state_helper.h"
 
 namespace tdvio {
 namespace {
-
-CameraIntrinsics EurocIntrinsics() {
-  CameraIntrinsics c;
-  c.fu_px = 458.654;
-  c.fv_px = 457.296;
-  c.cu_px = 367.215;
-  c.cv_px = 248.375;
-  c.distortion = DistortionModel::kRadtan;
-  c.distortion_coeffs << -0.28340811, 0.07395907, 0.00019359, 1.76187114e-05;
-  c.width_px = 752;
-  c.height_px = 480;
-  return c;
-}
 
 MapPredictionInput Input(bool board) {
   MapPredictionInput in;
@@ -47,7 +35,7 @@ Eigen::Vector3d LandmarkFromCamera(const MapPredictionInput& in, const Eigen::Ve
 }
 
 void CheckJacobians(bool board) {
-  const CameraModel cam(EurocIntrinsics());
+  const CameraModel cam(sim::CameraSimConfig::EurocIntrinsics());
   const MapPredictionInput in = Input(board);
   const Eigen::Vector3d p_m = LandmarkFromCamera(in, Eigen::Vector3d(0.7, -0.4, 3.0));
   Eigen::Vector2d z;
@@ -100,7 +88,7 @@ TEST(MapUpdater, TdJacobianMatchesPropagatedMeasurement) {
   n.gyro_noise_density = n.gyro_random_walk = n.accel_noise_density = n.accel_random_walk = 1e-3;
   n.rate_hz = 200;
   Propagator prop(PropagatorOptions(), n);
-  const CameraModel cam(EurocIntrinsics());
+  const CameraModel cam(sim::CameraSimConfig::EurocIntrinsics());
   const int64_t t_state = SecondsToNs(1.0), t_cam = SecondsToNs(1.5) + 4321;
   const double td = 0.0317;
   ImuStateValue x0 = m.State(t_state);
@@ -140,7 +128,7 @@ struct Fixture {
   MapPredictionInput in = Input(false);
   std::vector<Landmark> lms;
   CameraFrame frame;
-  CameraModel cam{EurocIntrinsics()};
+  CameraModel cam{sim::CameraSimConfig::EurocIntrinsics()};
 };
 
 Fixture MakeFixture(int n_landmarks, bool with_td = true) {
@@ -166,7 +154,7 @@ Fixture MakeFixture(int n_landmarks, bool with_td = true) {
 TEST(MapUpdater, LinearizeCountsRejectionsAndGates) {
   Fixture f = MakeFixture(6);
   MapUpdaterOptions o;
-  MapUpdater up(o, EurocIntrinsics());
+  MapUpdater up(o, sim::CameraSimConfig::EurocIntrinsics());
   // A landmark behind the camera.
   f.lms.push_back({7, LandmarkFromCamera(f.in, Eigen::Vector3d(0.1, 0.1, -2.0))});
   up.SetLandmarks(f.lms, LandmarkFrame::kWorld);
@@ -195,7 +183,7 @@ TEST(MapUpdater, TimestampJitterAddsSharedTdTerm) {
   Fixture f = MakeFixture(3);
   MapUpdaterOptions o;
   o.timestamp_jitter_sigma_s = 0.002;
-  MapUpdater up(o, EurocIntrinsics());
+  MapUpdater up(o, sim::CameraSimConfig::EurocIntrinsics());
   up.SetLandmarks(f.lms, LandmarkFrame::kWorld);
   const MapLinearization lin = up.Linearize(f.st.get(), f.frame, f.in.w_I_rad_s);
   ASSERT_EQ(lin.r.size(), 6);
@@ -208,7 +196,7 @@ TEST(MapUpdater, TimestampJitterAddsSharedTdTerm) {
 // Without td in the state (a td correction only shows after re-propagation to t + td).
 TEST(MapUpdater, UpdateReducesResidual) {
   Fixture f = MakeFixture(20, false);
-  MapUpdater up(MapUpdaterOptions(), EurocIntrinsics());
+  MapUpdater up(MapUpdaterOptions(), sim::CameraSimConfig::EurocIntrinsics());
   up.SetLandmarks(f.lms, LandmarkFrame::kWorld);
   // Perturb the state, then update with perfect observations.
   for (auto& o : f.frame.features) o.uv_px -= Eigen::Vector2d(0.3, -0.2);
@@ -226,7 +214,7 @@ TEST(MapUpdater, UpdateReducesResidual) {
 
 TEST(MapUpdater, CompressionGivesTheSameUpdate) {
   Fixture a = MakeFixture(30), b = MakeFixture(30);
-  MapUpdater up(MapUpdaterOptions(), EurocIntrinsics());
+  MapUpdater up(MapUpdaterOptions(), sim::CameraSimConfig::EurocIntrinsics());
   up.SetLandmarks(a.lms, LandmarkFrame::kWorld);
   MapLinearization la = up.Linearize(a.st.get(), a.frame, a.in.w_I_rad_s);
   MapLinearization lb = up.Linearize(b.st.get(), b.frame, b.in.w_I_rad_s);
@@ -240,7 +228,7 @@ TEST(MapUpdater, CompressionGivesTheSameUpdate) {
   // With timestamp jitter R is not white: no compression.
   MapUpdaterOptions o;
   o.timestamp_jitter_sigma_s = 1e-3;
-  MapUpdater upj(o, EurocIntrinsics());
+  MapUpdater upj(o, sim::CameraSimConfig::EurocIntrinsics());
   upj.SetLandmarks(a.lms, LandmarkFrame::kWorld);
   MapLinearization lj = upj.Linearize(a.st.get(), a.frame, a.in.w_I_rad_s);
   EXPECT_FALSE(upj.Compress(&lj));

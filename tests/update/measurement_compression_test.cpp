@@ -7,23 +7,18 @@
 #include <gtest/gtest.h>
 
 #include "tdvio/core/error.h"
+#include "update/random_matrix.h"
 
 namespace tdvio {
 namespace {
 
-Eigen::MatrixXd Random(int rows, int cols, std::mt19937* rng) {
-  std::normal_distribution<double> nd(0.0, 1.0);
-  Eigen::MatrixXd M(rows, cols);
-  for (int i = 0; i < rows; ++i)
-    for (int j = 0; j < cols; ++j) M(i, j) = nd(*rng);
-  return M;
-}
+using testing::RandomMatrix;
 
 TEST(MeasurementCompression, KeepsInformationAndProjectedResidual) {
   std::mt19937 rng(4);
   for (auto [rows, cols] : {std::pair<int, int>{40, 12}, {301, 60}, {13, 12}}) {
-    const Eigen::MatrixXd H0 = Random(rows, cols, &rng);
-    const Eigen::VectorXd r0 = Random(rows, 1, &rng);
+    const Eigen::MatrixXd H0 = RandomMatrix(rows, cols, &rng);
+    const Eigen::VectorXd r0 = RandomMatrix(rows, 1, &rng);
     Eigen::MatrixXd H = H0;
     Eigen::VectorXd r = r0;
     double dropped = -1.0;
@@ -44,10 +39,10 @@ TEST(MeasurementCompression, KalmanUpdateUnchanged) {
   std::mt19937 rng(5);
   const int rows = 80, n = 15;
   const double sigma2 = 0.3;
-  const Eigen::MatrixXd A = Random(n, n, &rng);
+  const Eigen::MatrixXd A = RandomMatrix(n, n, &rng);
   const Eigen::MatrixXd P = A * A.transpose() + Eigen::MatrixXd::Identity(n, n);
-  const Eigen::MatrixXd H0 = Random(rows, n, &rng);
-  const Eigen::VectorXd r0 = Random(rows, 1, &rng);
+  const Eigen::MatrixXd H0 = RandomMatrix(rows, n, &rng);
+  const Eigen::VectorXd r0 = RandomMatrix(rows, 1, &rng);
   auto update = [&](const Eigen::MatrixXd& H, const Eigen::VectorXd& r, Eigen::MatrixXd* P_new,
                     Eigen::VectorXd* dx) {
     const Eigen::MatrixXd S =
@@ -69,8 +64,8 @@ TEST(MeasurementCompression, KalmanUpdateUnchanged) {
 
 TEST(MeasurementCompression, WideOrSquareUnchanged) {
   std::mt19937 rng(6);
-  const Eigen::MatrixXd H0 = Random(5, 9, &rng);
-  const Eigen::VectorXd r0 = Random(5, 1, &rng);
+  const Eigen::MatrixXd H0 = RandomMatrix(5, 9, &rng);
+  const Eigen::VectorXd r0 = RandomMatrix(5, 1, &rng);
   Eigen::MatrixXd H = H0;
   Eigen::VectorXd r = r0;
   double dropped = -1.0;

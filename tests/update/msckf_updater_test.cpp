@@ -12,24 +12,12 @@
 
 #include "tdvio/core/error.h"
 #include "tdvio/math/so3.h"
+#include "tdvio/sim/sim_config.h"
 #include "tdvio/state/state_helper.h"
 #include "tdvio/update/nullspace.h"
 
 namespace tdvio {
 namespace {
-
-CameraIntrinsics EurocIntrinsics() {
-  CameraIntrinsics c;
-  c.fu_px = 458.654;
-  c.fv_px = 457.296;
-  c.cu_px = 367.215;
-  c.cv_px = 248.375;
-  c.distortion = DistortionModel::kRadtan;
-  c.distortion_coeffs << -0.28340811, 0.07395907, 0.00019359, 1.76187114e-05;
-  c.width_px = 752;
-  c.height_px = 480;
-  return c;
-}
 
 // EuRoC's cam0 T_I_C (body = IMU), inverted to T_C_I.
 void EurocExtrinsics(Eigen::Quaterniond* q_C_I, Eigen::Vector3d* p_C_I) {
@@ -51,7 +39,7 @@ struct Pose {
 // each frame the IMU value is set to the true pose, its covariance grows (Phi = I, Q > 0)
 // and a clone is augmented (with the td column [R w; v]).
 struct Scene {
-  CameraModel camera{EurocIntrinsics()};
+  CameraModel camera{sim::CameraSimConfig::EurocIntrinsics()};
   Eigen::Quaterniond q_C_I;
   Eigen::Vector3d p_C_I;
   double td_s = 0.01;
@@ -233,13 +221,13 @@ TEST(MsckfUpdater, OptionsValidate) {
   EXPECT_NE(o.validate().find("triangulation.min_depth_m"), std::string::npos);
   o = MsckfOptions();
   o.min_track_length = 1;
-  EXPECT_THROW(MsckfUpdater(o, EurocIntrinsics()), InputError);
+  EXPECT_THROW(MsckfUpdater(o, sim::CameraSimConfig::EurocIntrinsics()), InputError);
 }
 
 TEST(MsckfUpdater, PredictPixelJacobiansMatchCentralDifferences) {
   std::mt19937 rng(21);
   std::normal_distribution<double> nd(0.0, 1.0);
-  const CameraModel cam(EurocIntrinsics());
+  const CameraModel cam(sim::CameraSimConfig::EurocIntrinsics());
   for (int trial = 0; trial < 20; ++trial) {
     const Eigen::Matrix3d R_G_I = so3::Exp(Eigen::Vector3d(nd(rng), nd(rng), nd(rng)));
     const Eigen::Vector3d p_G_I(nd(rng), nd(rng), nd(rng));
@@ -292,7 +280,7 @@ TEST(MsckfUpdater, FeatureSystemMatchesCentralDifferencesThroughState) {
   const std::vector<MsckfTrack> tracks = Observe(s, 0.5, &rng);
   MsckfOptions o;
   o.use_fej = false;
-  const MsckfUpdater up(o, EurocIntrinsics());
+  const MsckfUpdater up(o, sim::CameraSimConfig::EurocIntrinsics());
   State& st = *s.state;
   for (const MsckfTrack& tr : tracks) {
     MsckfFeatureSystem sys;
@@ -372,7 +360,7 @@ TEST(MsckfUpdater, FejKeepsGlobalPositionAndYawUnobservable) {
     MsckfOptions o;
     o.use_fej = fej;
     o.triangulation.max_reprojection_error = 1.0;  // the moved clones no longer fit the data
-    const MsckfUpdater up(o, EurocIntrinsics());
+    const MsckfUpdater up(o, sim::CameraSimConfig::EurocIntrinsics());
     double worst_fej = 0.0, worst_cur = 0.0;
     for (const MsckfTrack& tr : tracks) {
       MsckfFeatureSystem sys;
@@ -408,7 +396,7 @@ TEST(MsckfUpdater, RejectionCounters) {
   tracks[1].observations.push_back({42, Eigen::Vector2d(100, 100)});
   tracks[1].observations.push_back(tracks[1].observations[2]);
   tracks[2].observations[3].uv_px += Eigen::Vector2d(40, -30);
-  MsckfUpdater up(MsckfOptions(), EurocIntrinsics());
+  MsckfUpdater up(MsckfOptions(), sim::CameraSimConfig::EurocIntrinsics());
   const MsckfUpdateResult res = up.Update(s.state.get(), tracks);
   const MsckfCounters& c = res.counts;
   EXPECT_EQ(c.tracks, 4);
@@ -433,7 +421,7 @@ TEST(MsckfUpdater, ChiSquareGateRejectsOutlier) {
   MsckfOptions o;
   o.pixel_sigma_px = 0.5;
   o.triangulation.max_reprojection_error = 1.0;  // leave outliers to the gate
-  MsckfUpdater up(o, EurocIntrinsics());
+  MsckfUpdater up(o, sim::CameraSimConfig::EurocIntrinsics());
   const MsckfUpdateResult res = up.Update(s.state.get(), tracks);
   EXPECT_EQ(res.counts.gated, 1) << res.counts.Summary();
   EXPECT_EQ(res.counts.tracks_used, 2);
@@ -477,7 +465,7 @@ TEST(MsckfUpdater, UpdateIsConsistentMonteCarlo) {
 
     MsckfOptions o;
     o.pixel_sigma_px = 1.0;
-    MsckfUpdater up(o, EurocIntrinsics());
+    MsckfUpdater up(o, sim::CameraSimConfig::EurocIntrinsics());
     const MsckfUpdateResult res = up.Update(&st, Observe(s, 1.0, &rng));
     ASSERT_TRUE(res.updated) << res.counts.Summary();
     tracks_total += res.counts.tracks;

@@ -23,6 +23,7 @@
 #include "tdvio/propagation/imu_buffer.h"
 #include "tdvio/propagation/propagator.h"
 #include "tdvio/sim/scenarios.h"
+#include "tdvio/sim/sim_config.h"
 #include "tdvio/sim/simulator.h"
 #include "tdvio/state/state.h"
 #include "tdvio/state/state_helper.h"
@@ -206,15 +207,7 @@ TEST(MsckfVio, OpenVinsCorridorRecoversTimeOffset) {
   }
   ASSERT_FALSE(ds.frames.empty());
   // EuRoC cam0 intrinsics and extrinsics, as in truth.yaml (read by hand for this test).
-  CameraIntrinsics intr;
-  intr.fu_px = 458.654;
-  intr.fv_px = 457.296;
-  intr.cu_px = 367.215;
-  intr.cv_px = 248.375;
-  intr.distortion = DistortionModel::kRadtan;
-  intr.distortion_coeffs << -0.28340811, 0.07395907, 0.00019359, 1.76187114e-05;
-  intr.width_px = 752;
-  intr.height_px = 480;
+  const CameraIntrinsics intr = sim::CameraSimConfig::EurocIntrinsics();
   // T_cam_imu of truth.yaml.
   Eigen::Matrix3d R_C_I_raw;
   R_C_I_raw << 0.014865542982, 0.999557249008, -0.025774436697, -0.999880929698, 0.014967213325,
@@ -290,15 +283,8 @@ TEST(MsckfVio, EurocV101TracksInjectedShift) {
   } catch (const InputError& e) {
     GTEST_SKIP() << "shared data not available (" << dir << "): " << e.what();
   }
-  CameraIntrinsics intr;  // camera-intrinsics.yaml
-  intr.fu_px = 458.654;
-  intr.fv_px = 457.296;
-  intr.cu_px = 367.215;
-  intr.cv_px = 248.375;
-  intr.distortion = DistortionModel::kRadtan;
-  intr.distortion_coeffs << -0.28340811, 0.07395907, 0.00019359, 1.76187114e-05;
-  intr.width_px = 752;
-  intr.height_px = 480;
+  // camera-intrinsics.yaml
+  const CameraIntrinsics intr = sim::CameraSimConfig::EurocIntrinsics();
   ImuNoise noise;  // imu.yaml
   noise.gyro_noise_density = 1.6968e-04;
   noise.gyro_random_walk = 1.9393e-05;

@@ -7,17 +7,12 @@
 #include <gtest/gtest.h>
 
 #include "tdvio/core/error.h"
+#include "update/random_matrix.h"
 
 namespace tdvio {
 namespace {
 
-Eigen::MatrixXd Random(int rows, int cols, std::mt19937* rng) {
-  std::normal_distribution<double> nd(0.0, 1.0);
-  Eigen::MatrixXd M(rows, cols);
-  for (int i = 0; i < rows; ++i)
-    for (int j = 0; j < cols; ++j) M(i, j) = nd(*rng);
-  return M;
-}
+using testing::RandomMatrix;
 
 // Orthonormal basis of the left null space of A (rows x 3), from the full SVD.
 Eigen::MatrixXd SvdLeftNullspace(const Eigen::MatrixXd& A, int rank) {
@@ -29,7 +24,7 @@ TEST(Nullspace, ProjectedRowsAnnihilateHfAndAreOrthonormal) {
   std::mt19937 rng(1);
   for (int m : {2, 3, 7, 15}) {
     const int rows = 2 * m;
-    Eigen::MatrixXd H_f = Random(rows, 3, &rng);
+    Eigen::MatrixXd H_f = RandomMatrix(rows, 3, &rng);
     const Eigen::MatrixXd H_f0 = H_f;
     // Projecting the identity gives the operator Q2^T itself.
     Eigen::MatrixXd Q2t = Eigen::MatrixXd::Identity(rows, rows);
@@ -47,9 +42,9 @@ TEST(Nullspace, InformationMatchesExplicitSvdNullspace) {
   for (int m : {2, 5, 11}) {
     const int rows = 2 * m;
     const int cols = 21;
-    Eigen::MatrixXd H_f = Random(rows, 3, &rng);
-    Eigen::MatrixXd H_x = Random(rows, cols, &rng);
-    Eigen::VectorXd r = Random(rows, 1, &rng);
+    Eigen::MatrixXd H_f = RandomMatrix(rows, 3, &rng);
+    Eigen::MatrixXd H_x = RandomMatrix(rows, cols, &rng);
+    Eigen::VectorXd r = RandomMatrix(rows, 1, &rng);
     const Eigen::MatrixXd N = SvdLeftNullspace(H_f, 3);
     ASSERT_LT((N.transpose() * H_f).norm(), 1e-12);  // the oracle itself
     const Eigen::MatrixXd NHx = N.transpose() * H_x;
@@ -76,7 +71,7 @@ TEST(Nullspace, InformationMatchesExplicitSvdNullspace) {
 TEST(Nullspace, RankDeficientHfStillAnnihilated) {
   std::mt19937 rng(3);
   const int rows = 10;
-  Eigen::MatrixXd H_f = Random(rows, 3, &rng);
+  Eigen::MatrixXd H_f = RandomMatrix(rows, 3, &rng);
   H_f.col(2) = 0.5 * H_f.col(0) - 2.0 * H_f.col(1);  // rank 2
   const Eigen::MatrixXd H_f0 = H_f;
   Eigen::MatrixXd Q2t = Eigen::MatrixXd::Identity(rows, rows);

@@ -1,0 +1,45 @@
+// Runs a shell command for the end-to-end tests of the command-line programs, capturing its
+// exit code, stdout and stderr (through files in a scratch folder).
+#pragma once
+
+#include <sys/wait.h>
+
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+namespace tdvio {
+namespace testing {
+
+/// The whole content of a file ("" when it cannot be read).
+inline std::string ReadText(const std::string& path) {
+  std::ifstream f(path, std::ios::binary);
+  std::ostringstream s;
+  s << f.rdbuf();
+  return s.str();
+}
+
+/// `s` in single quotes for the shell (s must not contain a single quote).
+inline std::string ShellQuote(const std::string& s) { return "'" + s + "'"; }
+
+struct CliRun {
+  int exit_code = -1;  ///< -1 when the command did not exit normally
+  std::string out, err;
+};
+
+/// Runs `command` (already quoted) through the shell with stdout and stderr redirected to
+/// `scratch_dir`/stdout.txt and stderr.txt, and returns the exit code and both texts.
+inline CliRun RunCommand(const std::string& command, const std::string& scratch_dir) {
+  const std::string out = scratch_dir + "/stdout.txt", err = scratch_dir + "/stderr.txt";
+  const std::string cmd = command + " > " + ShellQuote(out) + " 2> " + ShellQuote(err);
+  const int status = std::system(cmd.c_str());
+  CliRun r;
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  r.out = ReadText(out);
+  r.err = ReadText(err);
+  return r;
+}
+
+}  // namespace testing
+}  // namespace tdvio
