@@ -55,6 +55,19 @@ ModeUpdate MsckfMode::ProcessFrame(State* state, const CameraFrame& frame,
                                     c.observations_undistort_failed - c.observations_duplicate;
     out.observations.non_finite += c.observations_undistort_failed;
     if (r.updated) out.status = FrameStatus::kUpdated;
+    // FEJ warm-up. Until the window has been full once (a clone marginalised; from then on
+    // the update always sees max_clones + 1 clones) the state is still near its priors (td,
+    // velocity, extrinsics) and the first updates move the clones by decimetres and degrees.
+    // First estimates frozen there are poor linearisation points: H_f at the old clone poses
+    // no longer removes the depth error of the low-parallax triangulated features, the error
+    // leaks into the projected residual and tilts the attitude beyond its sigma; the filter
+    // then gates every track and dead-reckons (qs-vio Monte Carlo before this: 3 of 20 trials
+    // tens of metres off). So during the first window the clones' first estimates follow the
+    // updates; afterwards they stay frozen.
+    if (r.updated && updater_.options().use_fej &&
+        static_cast<int>(state->clones().size()) <= max_clones_) {
+      for (const auto& kv : state->clones()) kv.second->SaveFirstEstimate();
+    }
   }
   // Marginalise the oldest clones beyond the window and forget their observations (a
   // track as long as the window was used above, so nothing observed is lost).
