@@ -16,8 +16,7 @@ constexpr double kRotationTolerance = 1e-5;
 /// A double in a form that reads back exactly and that YAML 1.1 readers (PyYAML, used by
 /// Kalibr) also see as a float: always with a '.', e.g. "1.0e-05", "2.0".
 std::string YamlDouble(double v) {
-  std::string s;
-  csv::AppendDouble(v, &s);
+  std::string s = YamlNumber(v);
   const size_t e = s.find('e');
   if (s.find('.') == std::string::npos) {
     if (e == std::string::npos) {

@@ -25,6 +25,18 @@ std::string Element(const std::string& path, size_t i) {
 
 }  // namespace
 
+std::string YamlNumber(double value) {
+  std::string s;
+  csv::AppendDouble(value, &s);
+  return s;
+}
+
+void EmitFlowSequence(YAML::Emitter& out, const double* values, int n) {
+  out << YAML::Flow << YAML::BeginSeq;
+  for (int i = 0; i < n; ++i) out << YamlNumber(values[i]);
+  out << YAML::EndSeq;
+}
+
 std::string DescribeYamlNode(const YAML::Node& node) {
   if (!node.IsDefined()) return "nothing (the key is missing)";
   switch (node.Type()) {

@@ -208,40 +208,28 @@ void Apply(const YamlView& root, SimulationConfig* config) {
 
 // ---- emitter -------------------------------------------------------------------------
 
-std::string Num(double x) {
-  std::string s;
-  csv::AppendDouble(x, &s);
-  return s;
-}
-
-void EmitSeq(YAML::Emitter& out, const double* x, int n) {
-  out << YAML::Flow << YAML::BeginSeq;
-  for (int i = 0; i < n; ++i) out << Num(x[i]);
-  out << YAML::EndSeq;
-}
-
 void EmitVector3(YAML::Emitter& out, const char* key, const Eigen::Vector3d& v) {
   out << YAML::Key << key << YAML::Value;
-  EmitSeq(out, v.data(), 3);
+  EmitFlowSequence(out, v.data(), 3);
 }
 
 void EmitMatrix(YAML::Emitter& out, const char* key, const Eigen::MatrixXd& m) {
   out << YAML::Key << key << YAML::Value << YAML::BeginSeq;
   for (int r = 0; r < m.rows(); ++r) {
     const Eigen::RowVectorXd row = m.row(r);
-    EmitSeq(out, row.data(), static_cast<int>(row.size()));
+    EmitFlowSequence(out, row.data(), static_cast<int>(row.size()));
   }
   out << YAML::EndSeq;
 }
 
 void EmitAxis(YAML::Emitter& out, const char* key, const MotionAxis& a) {
   out << YAML::Key << key << YAML::Value << YAML::BeginMap;
-  out << YAML::Key << "offset" << YAML::Value << Num(a.offset);
-  out << YAML::Key << "rate" << YAML::Value << Num(a.rate);
+  out << YAML::Key << "offset" << YAML::Value << YamlNumber(a.offset);
+  out << YAML::Key << "rate" << YAML::Value << YamlNumber(a.rate);
   out << YAML::Key << "terms" << YAML::Value << YAML::BeginSeq;
   for (const SinusoidTerm& t : a.terms) {
     const double d[3] = {t.amplitude, t.frequency_hz, t.phase_rad};
-    EmitSeq(out, d, 3);
+    EmitFlowSequence(out, d, 3);
   }
   out << YAML::EndSeq << YAML::EndMap;
 }
@@ -276,7 +264,7 @@ std::string SimulationConfigToYaml(const SimulationConfig& c) {
   YAML::Emitter out;
   out << YAML::BeginMap;
   out << YAML::Key << "scenario" << YAML::Value << c.name;
-  out << YAML::Key << "duration_s" << YAML::Value << Num(c.duration_s);
+  out << YAML::Key << "duration_s" << YAML::Value << YamlNumber(c.duration_s);
   out << YAML::Key << "t0_ns" << YAML::Value << c.t0_ns;
 
   out << YAML::Key << "trajectory" << YAML::Value << YAML::BeginMap;
@@ -294,53 +282,53 @@ std::string SimulationConfigToYaml(const SimulationConfig& c) {
 
   const ImuSimConfig& imu = c.imu;
   out << YAML::Key << "imu" << YAML::Value << YAML::BeginMap;
-  out << YAML::Key << "rate_hz" << YAML::Value << Num(imu.rate_hz);
-  out << YAML::Key << "internal_rate_hz" << YAML::Value << Num(imu.internal_rate_hz);
+  out << YAML::Key << "rate_hz" << YAML::Value << YamlNumber(imu.rate_hz);
+  out << YAML::Key << "internal_rate_hz" << YAML::Value << YamlNumber(imu.internal_rate_hz);
   out << YAML::Key << "output" << YAML::Value << (imu.average ? "average" : "decimate");
-  out << YAML::Key << "gyroscope_noise_density" << YAML::Value << Num(imu.noise.gyro_noise_density);
-  out << YAML::Key << "gyroscope_random_walk" << YAML::Value << Num(imu.noise.gyro_random_walk);
+  out << YAML::Key << "gyroscope_noise_density" << YAML::Value << YamlNumber(imu.noise.gyro_noise_density);
+  out << YAML::Key << "gyroscope_random_walk" << YAML::Value << YamlNumber(imu.noise.gyro_random_walk);
   out << YAML::Key << "accelerometer_noise_density" << YAML::Value
-      << Num(imu.noise.accel_noise_density);
+      << YamlNumber(imu.noise.accel_noise_density);
   out << YAML::Key << "accelerometer_random_walk" << YAML::Value
-      << Num(imu.noise.accel_random_walk);
+      << YamlNumber(imu.noise.accel_random_walk);
   EmitVector3(out, "bg0_rad_s", imu.bg0_rad_s);
   EmitVector3(out, "ba0_mps2", imu.ba0_mps2);
-  out << YAML::Key << "bg0_sigma_rad_s" << YAML::Value << Num(imu.bg0_sigma_rad_s);
-  out << YAML::Key << "ba0_sigma_mps2" << YAML::Value << Num(imu.ba0_sigma_mps2);
-  out << YAML::Key << "gravity_mps2" << YAML::Value << Num(imu.gravity_mps2);
+  out << YAML::Key << "bg0_sigma_rad_s" << YAML::Value << YamlNumber(imu.bg0_sigma_rad_s);
+  out << YAML::Key << "ba0_sigma_mps2" << YAML::Value << YamlNumber(imu.ba0_sigma_mps2);
+  out << YAML::Key << "gravity_mps2" << YAML::Value << YamlNumber(imu.gravity_mps2);
   out << YAML::EndMap;
 
   const CameraSimConfig& cam = c.camera;
   const CameraIntrinsics& k = cam.intrinsics;
   out << YAML::Key << "camera" << YAML::Value << YAML::BeginMap;
-  out << YAML::Key << "rate_hz" << YAML::Value << Num(cam.rate_hz);
+  out << YAML::Key << "rate_hz" << YAML::Value << YamlNumber(cam.rate_hz);
   const double intr[4] = {k.fu_px, k.fv_px, k.cu_px, k.cv_px};
   out << YAML::Key << "intrinsics" << YAML::Value;
-  EmitSeq(out, intr, 4);
+  EmitFlowSequence(out, intr, 4);
   out << YAML::Key << "distortion_model" << YAML::Value << DistortionModelName(k.distortion);
   out << YAML::Key << "distortion_coeffs" << YAML::Value;
-  EmitSeq(out, k.distortion_coeffs.data(), 4);
+  EmitFlowSequence(out, k.distortion_coeffs.data(), 4);
   out << YAML::Key << "resolution" << YAML::Value << YAML::Flow << YAML::BeginSeq << k.width_px
       << k.height_px << YAML::EndSeq;
   Eigen::Matrix4d T = Eigen::Matrix4d::Identity();
   T.topLeftCorner<3, 3>() = cam.q_C_I.normalized().toRotationMatrix();
   T.topRightCorner<3, 1>() = cam.p_C_I;
   EmitMatrix(out, "T_cam_imu", T);
-  out << YAML::Key << "pixel_noise_px" << YAML::Value << Num(cam.pixel_noise_px);
-  out << YAML::Key << "timestamp_jitter_s" << YAML::Value << Num(cam.timestamp_jitter_s);
-  out << YAML::Key << "margin_s" << YAML::Value << Num(cam.margin_s);
-  out << YAML::Key << "border_px" << YAML::Value << Num(cam.border_px);
-  out << YAML::Key << "min_depth_m" << YAML::Value << Num(cam.min_depth_m);
+  out << YAML::Key << "pixel_noise_px" << YAML::Value << YamlNumber(cam.pixel_noise_px);
+  out << YAML::Key << "timestamp_jitter_s" << YAML::Value << YamlNumber(cam.timestamp_jitter_s);
+  out << YAML::Key << "margin_s" << YAML::Value << YamlNumber(cam.margin_s);
+  out << YAML::Key << "border_px" << YAML::Value << YamlNumber(cam.border_px);
+  out << YAML::Key << "min_depth_m" << YAML::Value << YamlNumber(cam.min_depth_m);
   out << YAML::Key << "render" << YAML::Value << cam.render;
   out << YAML::EndMap;
 
   const TimeOffsetConfig& td = c.time_offset;
   out << YAML::Key << "time_offset" << YAML::Value << YAML::BeginMap;
   out << YAML::Key << "model" << YAML::Value << TimeOffsetModelName(td.model);
-  out << YAML::Key << "td0_s" << YAML::Value << Num(td.td0_s);
-  out << YAML::Key << "rate_s_per_s" << YAML::Value << Num(td.rate_s_per_s);
+  out << YAML::Key << "td0_s" << YAML::Value << YamlNumber(td.td0_s);
+  out << YAML::Key << "rate_s_per_s" << YAML::Value << YamlNumber(td.rate_s_per_s);
   out << YAML::Key << "random_walk_s_per_sqrt_s" << YAML::Value
-      << Num(td.random_walk_s_per_sqrt_s);
+      << YamlNumber(td.random_walk_s_per_sqrt_s);
   out << YAML::EndMap;
 
   const LandmarkConfig& lm = c.landmarks;
@@ -351,13 +339,13 @@ std::string SimulationConfigToYaml(const SimulationConfig& c) {
   out << YAML::Key << "wall_landmarks" << YAML::Value << lm.wall_landmarks;
   out << YAML::Key << "tag_rows" << YAML::Value << lm.tag_rows;
   out << YAML::Key << "tag_cols" << YAML::Value << lm.tag_cols;
-  out << YAML::Key << "tag_size_m" << YAML::Value << Num(lm.tag_size_m);
-  out << YAML::Key << "tag_spacing" << YAML::Value << Num(lm.tag_spacing);
+  out << YAML::Key << "tag_size_m" << YAML::Value << YamlNumber(lm.tag_size_m);
+  out << YAML::Key << "tag_spacing" << YAML::Value << YamlNumber(lm.tag_spacing);
   EmitVector3(out, "board_center_G_m", lm.board_center_G_m);
   EmitVector3(out, "board_tilt_ypr_deg", lm.board_tilt_ypr_deg);
   out << YAML::Key << "features_per_frame" << YAML::Value << lm.features_per_frame;
-  out << YAML::Key << "spawn_min_depth_m" << YAML::Value << Num(lm.spawn_min_depth_m);
-  out << YAML::Key << "spawn_max_depth_m" << YAML::Value << Num(lm.spawn_max_depth_m);
+  out << YAML::Key << "spawn_min_depth_m" << YAML::Value << YamlNumber(lm.spawn_min_depth_m);
+  out << YAML::Key << "spawn_max_depth_m" << YAML::Value << YamlNumber(lm.spawn_max_depth_m);
   out << YAML::Key << "max_track_length" << YAML::Value << lm.max_track_length;
   out << YAML::EndMap;
 

@@ -14,23 +14,11 @@ namespace sim {
 
 namespace {
 
-std::string Num(double x) {
-  std::string s;
-  csv::AppendDouble(x, &s);
-  return s;
-}
-
-void EmitSeq(YAML::Emitter& out, const double* x, int n) {
-  out << YAML::Flow << YAML::BeginSeq;
-  for (int i = 0; i < n; ++i) out << Num(x[i]);
-  out << YAML::EndSeq;
-}
-
 void EmitMatrix4(YAML::Emitter& out, const char* key, const Eigen::Matrix4d& m) {
   out << YAML::Key << key << YAML::Value << YAML::BeginSeq;
   for (int r = 0; r < 4; ++r) {
     const double row[4] = {m(r, 0), m(r, 1), m(r, 2), m(r, 3)};
-    EmitSeq(out, row, 4);
+    EmitFlowSequence(out, row, 4);
   }
   out << YAML::EndSeq;
 }
@@ -40,10 +28,10 @@ void EmitIntrinsics(YAML::Emitter& out, const CameraIntrinsics& k) {
   const double intr[4] = {k.fu_px, k.fv_px, k.cu_px, k.cv_px};
   out << YAML::Key << "camera_model" << YAML::Value << "pinhole";
   out << YAML::Key << "intrinsics" << YAML::Value;
-  EmitSeq(out, intr, 4);
+  EmitFlowSequence(out, intr, 4);
   out << YAML::Key << "distortion_model" << YAML::Value << DistortionModelName(k.distortion);
   out << YAML::Key << "distortion_coeffs" << YAML::Value;
-  EmitSeq(out, k.distortion_coeffs.data(), 4);
+  EmitFlowSequence(out, k.distortion_coeffs.data(), 4);
   out << YAML::Key << "resolution" << YAML::Value << YAML::Flow << YAML::BeginSeq << k.width_px
       << k.height_px << YAML::EndSeq;
 }
@@ -66,38 +54,38 @@ std::string TruthToYaml(const SimTruth& t) {
   out << YAML::Comment("True values of this simulated run (for evaluation only; never an input).");
   out << YAML::BeginMap;
   out << YAML::Key << "scenario" << YAML::Value << t.scenario;
-  out << YAML::Key << "timeshift_cam_imu" << YAML::Value << Num(t.calib.td_s)
+  out << YAML::Key << "timeshift_cam_imu" << YAML::Value << YamlNumber(t.calib.td_s)
       << YAML::Comment("[s], t_imu = t_cam + td, of the first frame");
   EmitMatrix4(out, "T_cam_imu", Matrix(t.calib.q_C_I, t.calib.p_C_I));
   out << YAML::Key << "cam0" << YAML::Value << YAML::BeginMap;
   EmitIntrinsics(out, t.calib.intrinsics);
   out << YAML::EndMap;
   out << YAML::Key << "imu" << YAML::Value << YAML::BeginMap;
-  out << YAML::Key << "update_rate" << YAML::Value << Num(t.noise.rate_hz);
-  out << YAML::Key << "accelerometer_noise_density" << YAML::Value << Num(t.noise.accel_noise_density);
-  out << YAML::Key << "accelerometer_random_walk" << YAML::Value << Num(t.noise.accel_random_walk);
-  out << YAML::Key << "gyroscope_noise_density" << YAML::Value << Num(t.noise.gyro_noise_density);
-  out << YAML::Key << "gyroscope_random_walk" << YAML::Value << Num(t.noise.gyro_random_walk);
-  out << YAML::Key << "gravity_mps2" << YAML::Value << Num(t.gravity_mps2);
+  out << YAML::Key << "update_rate" << YAML::Value << YamlNumber(t.noise.rate_hz);
+  out << YAML::Key << "accelerometer_noise_density" << YAML::Value << YamlNumber(t.noise.accel_noise_density);
+  out << YAML::Key << "accelerometer_random_walk" << YAML::Value << YamlNumber(t.noise.accel_random_walk);
+  out << YAML::Key << "gyroscope_noise_density" << YAML::Value << YamlNumber(t.noise.gyro_noise_density);
+  out << YAML::Key << "gyroscope_random_walk" << YAML::Value << YamlNumber(t.noise.gyro_random_walk);
+  out << YAML::Key << "gravity_mps2" << YAML::Value << YamlNumber(t.gravity_mps2);
   out << YAML::EndMap;
   out << YAML::Key << "bg0_rad_s" << YAML::Value;
-  EmitSeq(out, t.bg0_rad_s.data(), 3);
+  EmitFlowSequence(out, t.bg0_rad_s.data(), 3);
   out << YAML::Key << "ba0_mps2" << YAML::Value;
-  EmitSeq(out, t.ba0_mps2.data(), 3);
-  out << YAML::Key << "pixel_noise_px" << YAML::Value << Num(t.pixel_noise_px);
+  EmitFlowSequence(out, t.ba0_mps2.data(), 3);
+  out << YAML::Key << "pixel_noise_px" << YAML::Value << YamlNumber(t.pixel_noise_px);
   out << YAML::Key << "landmark_frame" << YAML::Value << t.landmark_frame;
   const Eigen::Quaterniond q_G_B(t.T_G_B.linear());
   EmitMatrix4(out, "T_G_B", Matrix(q_G_B, t.T_G_B.translation()));
   out << YAML::Key << "t0_ns" << YAML::Value << t.t0_ns;
   out << YAML::Key << "td_model" << YAML::Value << YAML::BeginMap;
   out << YAML::Key << "model" << YAML::Value << TimeOffsetModelName(t.td_model.model);
-  out << YAML::Key << "td0_s" << YAML::Value << Num(t.td_model.td0_s);
-  out << YAML::Key << "rate_s_per_s" << YAML::Value << Num(t.td_model.rate_s_per_s);
+  out << YAML::Key << "td0_s" << YAML::Value << YamlNumber(t.td_model.td0_s);
+  out << YAML::Key << "rate_s_per_s" << YAML::Value << YamlNumber(t.td_model.rate_s_per_s);
   out << YAML::Key << "random_walk_s_per_sqrt_s" << YAML::Value
-      << Num(t.td_model.random_walk_s_per_sqrt_s);
+      << YamlNumber(t.td_model.random_walk_s_per_sqrt_s);
   out << YAML::EndMap;
   out << YAML::Key << "frame_td_s" << YAML::Value;
-  EmitSeq(out, t.frame_td_s.data(), static_cast<int>(t.frame_td_s.size()));
+  EmitFlowSequence(out, t.frame_td_s.data(), static_cast<int>(t.frame_td_s.size()));
   out << YAML::EndMap;
   return std::string(out.c_str()) + "\n";
 }
@@ -125,7 +113,7 @@ void WriteSimulatedRun(const std::string& dir, const SimulatedRun& run) {
     out << YAML::BeginMap << YAML::Key << "cam0" << YAML::Value << YAML::BeginMap;
     EmitIntrinsics(out, t.calib.intrinsics);
     EmitMatrix4(out, "T_cam_imu", Matrix(t.calib.q_C_I, t.calib.p_C_I));
-    out << YAML::Key << "timeshift_cam_imu" << YAML::Value << Num(t.calib.td_s);
+    out << YAML::Key << "timeshift_cam_imu" << YAML::Value << YamlNumber(t.calib.td_s);
     out << YAML::Key << "rostopic" << YAML::Value << "/cam0/image_raw";
     out << YAML::EndMap << YAML::EndMap;
     WriteText(dir + "/camchain-imucam.yaml", std::string(out.c_str()) + "\n");
@@ -135,12 +123,12 @@ void WriteSimulatedRun(const std::string& dir, const SimulatedRun& run) {
     out << YAML::Comment("Kalibr imu.yaml of the simulated IMU.");
     out << YAML::BeginMap;
     out << YAML::Key << "rostopic" << YAML::Value << "/imu0";
-    out << YAML::Key << "update_rate" << YAML::Value << Num(t.noise.rate_hz);
+    out << YAML::Key << "update_rate" << YAML::Value << YamlNumber(t.noise.rate_hz);
     out << YAML::Key << "accelerometer_noise_density" << YAML::Value
-        << Num(t.noise.accel_noise_density);
-    out << YAML::Key << "accelerometer_random_walk" << YAML::Value << Num(t.noise.accel_random_walk);
-    out << YAML::Key << "gyroscope_noise_density" << YAML::Value << Num(t.noise.gyro_noise_density);
-    out << YAML::Key << "gyroscope_random_walk" << YAML::Value << Num(t.noise.gyro_random_walk);
+        << YamlNumber(t.noise.accel_noise_density);
+    out << YAML::Key << "accelerometer_random_walk" << YAML::Value << YamlNumber(t.noise.accel_random_walk);
+    out << YAML::Key << "gyroscope_noise_density" << YAML::Value << YamlNumber(t.noise.gyro_noise_density);
+    out << YAML::Key << "gyroscope_random_walk" << YAML::Value << YamlNumber(t.noise.gyro_random_walk);
     out << YAML::EndMap;
     WriteText(dir + "/imu.yaml", std::string(out.c_str()) + "\n");
   }

@@ -80,4 +80,10 @@ class YamlView {
 /// A short description of what a node holds, for "got ..." ("a sequence of 3", "'abc'").
 std::string DescribeYamlNode(const YAML::Node& node);
 
+/// A double in its shortest form that reads back exactly (std::to_chars), for emitters.
+std::string YamlNumber(double value);
+
+/// Emits `n` doubles as a flow sequence ([a, b, c]) of YamlNumber()s.
+void EmitFlowSequence(YAML::Emitter& out, const double* values, int n);
+
 }  // namespace tdvio
