@@ -29,6 +29,7 @@ namespace {
 namespace fs = std::filesystem;
 using testing::CliRun;
 using testing::ReadText;
+using testing::JsonNumber;
 using testing::RunCommand;
 std::string Q(const std::string& s) { return testing::ShellQuote(s); }
 
@@ -84,18 +85,6 @@ std::string TumText(const std::vector<Pose>& traj) {
   return s.str();
 }
 
-/// Number after "key": inside the JSON object "object" (first occurrence after it); NaN
-/// when absent.
-double JsonNumberIn(const std::string& json, const std::string& object, const std::string& key) {
-  const size_t o = json.find("\"" + object + "\"");
-  if (o == std::string::npos) return std::nan("");
-  const size_t k = json.find("\"" + key + "\"", o);
-  if (k == std::string::npos) return std::nan("");
-  const size_t colon = json.find(':', k);
-  if (colon == std::string::npos) return std::nan("");
-  return std::strtod(json.c_str() + colon + 1, nullptr);
-}
-
 class EvalCli : public ::testing::Test {
  protected:
   void SetUp() override {
@@ -136,12 +125,12 @@ const Eigen::Vector3d kT(0.8, -0.6, 0.84);
 
 TEST_F(EvalCli, Se3AlignmentRemovesAKnownSe3Offset) {
   const std::string json = Evaluate(Transform(gt_, 1.0, kR, kT), "se3");
-  EXPECT_EQ(JsonNumberIn(json, "ate", "matched"), 200.0) << json;
-  EXPECT_LT(JsonNumberIn(json, "ate", "trans_rmse_m"), 1e-6) << json;
-  EXPECT_LT(JsonNumberIn(json, "ate", "rot_rmse_deg"), 1e-5) << json;
-  EXPECT_LT(JsonNumberIn(json, "rpe", "trans_rmse_m"), 1e-6) << json;
-  EXPECT_LT(JsonNumberIn(json, "rpe", "rot_rmse_deg"), 1e-5) << json;
-  EXPECT_EQ(JsonNumberIn(json, "rpe", "pairs"), 180.0) << json;  // i + 20 frames (1 s)
+  EXPECT_EQ(JsonNumber(json, "matched", "ate"), 200.0) << json;
+  EXPECT_LT(JsonNumber(json, "trans_rmse_m", "ate"), 1e-6) << json;
+  EXPECT_LT(JsonNumber(json, "rot_rmse_deg", "ate"), 1e-5) << json;
+  EXPECT_LT(JsonNumber(json, "trans_rmse_m", "rpe"), 1e-6) << json;
+  EXPECT_LT(JsonNumber(json, "rot_rmse_deg", "rpe"), 1e-5) << json;
+  EXPECT_EQ(JsonNumber(json, "pairs", "rpe"), 180.0) << json;  // i + 20 frames (1 s)
 }
 
 TEST_F(EvalCli, NoAlignmentReportsTheKnownOffset) {
@@ -153,37 +142,37 @@ TEST_F(EvalCli, NoAlignmentReportsTheKnownOffset) {
   const double trans_rmse = std::sqrt(sq / gt_.size());
   ASSERT_GT(trans_rmse, 0.5);  // the offset is large, not a near-zero coincidence
   const std::string json = Evaluate(est, "none");
-  EXPECT_NEAR(JsonNumberIn(json, "ate", "trans_rmse_m"), trans_rmse, 1e-7 * trans_rmse) << json;
-  EXPECT_NEAR(JsonNumberIn(json, "ate", "rot_rmse_deg"), 35.0, 1e-6) << json;
+  EXPECT_NEAR(JsonNumber(json, "trans_rmse_m", "ate"), trans_rmse, 1e-7 * trans_rmse) << json;
+  EXPECT_NEAR(JsonNumber(json, "rot_rmse_deg", "ate"), 35.0, 1e-6) << json;
   // RPE is invariant to the global transform.
-  EXPECT_LT(JsonNumberIn(json, "rpe", "trans_rmse_m"), 1e-6) << json;
-  EXPECT_LT(JsonNumberIn(json, "rpe", "rot_rmse_deg"), 1e-5) << json;
+  EXPECT_LT(JsonNumber(json, "trans_rmse_m", "rpe"), 1e-6) << json;
+  EXPECT_LT(JsonNumber(json, "rot_rmse_deg", "rpe"), 1e-5) << json;
 }
 
 TEST_F(EvalCli, NoAlignmentOfAPureTranslationIsItsLength) {
   const Eigen::Vector3d t(0.3, -0.4, 1.2);  // |t| = 1.3 m
   const std::string json = Evaluate(Transform(gt_, 1.0, Eigen::Matrix3d::Identity(), t), "none");
-  EXPECT_NEAR(JsonNumberIn(json, "ate", "trans_rmse_m"), 1.3, 1e-8) << json;
-  EXPECT_LT(JsonNumberIn(json, "ate", "rot_rmse_deg"), 1e-6) << json;
+  EXPECT_NEAR(JsonNumber(json, "trans_rmse_m", "ate"), 1.3, 1e-8) << json;
+  EXPECT_LT(JsonNumber(json, "rot_rmse_deg", "ate"), 1e-6) << json;
 }
 
 TEST_F(EvalCli, Sim3RemovesScaleThatSe3Cannot) {
   const std::vector<Pose> est = Transform(gt_, 1.7, kR, kT);
   const std::string sim3 = Evaluate(est, "sim3");
-  EXPECT_LT(JsonNumberIn(sim3, "ate", "trans_rmse_m"), 1e-6) << sim3;
-  EXPECT_LT(JsonNumberIn(sim3, "rpe", "trans_rmse_m"), 1e-6) << sim3;  // scale applied to RPE
+  EXPECT_LT(JsonNumber(sim3, "trans_rmse_m", "ate"), 1e-6) << sim3;
+  EXPECT_LT(JsonNumber(sim3, "trans_rmse_m", "rpe"), 1e-6) << sim3;  // scale applied to RPE
   const std::string se3 = Evaluate(est, "se3");
-  EXPECT_GT(JsonNumberIn(se3, "ate", "trans_rmse_m"), 0.1) << se3;
+  EXPECT_GT(JsonNumber(se3, "trans_rmse_m", "ate"), 0.1) << se3;
 }
 
 TEST_F(EvalCli, PosYawRemovesYawButNotRollPitch) {
   const Eigen::Matrix3d yaw = Eigen::AngleAxisd(1.0, Eigen::Vector3d::UnitZ()).toRotationMatrix();
   const std::string ok = Evaluate(Transform(gt_, 1.0, yaw, kT), "posyaw");
-  EXPECT_LT(JsonNumberIn(ok, "ate", "trans_rmse_m"), 1e-6) << ok;
-  EXPECT_LT(JsonNumberIn(ok, "ate", "rot_rmse_deg"), 1e-5) << ok;
+  EXPECT_LT(JsonNumber(ok, "trans_rmse_m", "ate"), 1e-6) << ok;
+  EXPECT_LT(JsonNumber(ok, "rot_rmse_deg", "ate"), 1e-5) << ok;
   // The tilted rotation has roll/pitch that a 4-DOF alignment must leave in the error.
   const std::string tilted = Evaluate(Transform(gt_, 1.0, kR, kT), "posyaw");
-  EXPECT_GT(JsonNumberIn(tilted, "ate", "rot_rmse_deg"), 5.0) << tilted;
+  EXPECT_GT(JsonNumber(tilted, "rot_rmse_deg", "ate"), 5.0) << tilted;
 }
 
 TEST_F(EvalCli, MissingEstimateFileExitsWith2NamingIt) {

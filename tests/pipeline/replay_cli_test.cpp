@@ -26,6 +26,7 @@ namespace {
 namespace fs = std::filesystem;
 using testing::CliRun;
 using testing::ReadText;
+using testing::JsonNumber;
 using testing::RunCommand;
 std::string Q(const std::string& s) { return testing::ShellQuote(s); }
 
@@ -34,15 +35,6 @@ const std::string kReplay = std::string(TDVIO_BINARY_DIR) + "/tdvio_replay";
 /// Runs tdvio_replay with `args` (already quoted), stdout and stderr to files in `dir`.
 CliRun RunReplay(const std::string& dir, const std::string& args) {
   return RunCommand(Q(kReplay) + " " + args, dir);
-}
-
-/// The value of a JSON number key by string search ("key": value); NaN when absent.
-double JsonNumber(const std::string& json, const std::string& key) {
-  const size_t k = json.find("\"" + key + "\"");
-  if (k == std::string::npos) return std::nan("");
-  const size_t colon = json.find(':', k);
-  if (colon == std::string::npos) return std::nan("");
-  return std::strtod(json.c_str() + colon + 1, nullptr);
 }
 
 /// A scratch folder holding an 8 s lm-map simulation (td = 30 ms, world landmarks).

@@ -4,6 +4,7 @@
 
 #include <sys/wait.h>
 
+#include <cmath>
 #include <cstdlib>
 #include <fstream>
 #include <sstream>
@@ -39,6 +40,22 @@ inline CliRun RunCommand(const std::string& command, const std::string& scratch_
   r.out = ReadText(out);
   r.err = ReadText(err);
   return r;
+}
+
+/// The number after "key": by string search, starting after the first "object" key when one
+/// is given (first occurrence); NaN when absent. Enough for the flat JSON the apps write.
+inline double JsonNumber(const std::string& json, const std::string& key,
+                         const std::string& object = "") {
+  size_t from = 0;
+  if (!object.empty()) {
+    from = json.find("\"" + object + "\"");
+    if (from == std::string::npos) return std::nan("");
+  }
+  const size_t k = json.find("\"" + key + "\"", from);
+  if (k == std::string::npos) return std::nan("");
+  const size_t colon = json.find(':', k);
+  if (colon == std::string::npos) return std::nan("");
+  return std::strtod(json.c_str() + colon + 1, nullptr);
 }
 
 }  // namespace testing
