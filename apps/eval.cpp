@@ -38,16 +38,6 @@ tdvio::Trajectory LoadGroundTruth(const std::string& path) {
   return tdvio::ReadTumTrajectory(path);
 }
 
-bool ParseAlignment(const std::string& s, tdvio::eval::AlignmentType* a) {
-  using A = tdvio::eval::AlignmentType;
-  if (s == "se3") *a = A::kSe3;
-  else if (s == "sim3") *a = A::kSim3;
-  else if (s == "posyaw") *a = A::kPosYaw;
-  else if (s == "none") *a = A::kNone;
-  else return false;
-  return true;
-}
-
 int Run(int argc, char** argv) {
   tdvio::CliArgs args("tdvio_eval");
   args.Option("estimate", "estimated trajectory (TUM)", "")
@@ -79,7 +69,7 @@ int Run(int argc, char** argv) {
   if (!args.Get("estimate").empty() && !args.Get("groundtruth").empty()) {
     did_something = true;
     tdvio::eval::TrajectoryErrorOptions o;
-    if (!ParseAlignment(args.Get("align"), &o.alignment)) {
+    if (!tdvio::eval::ParseAlignmentType(args.Get("align"), &o.alignment)) {
       throw tdvio::InputError("--align: expected se3, sim3, posyaw or none, got '" +
                               args.Get("align") + "'");
     }
