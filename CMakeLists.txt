@@ -83,6 +83,10 @@ install(TARGETS tdvio EXPORT tdvioTargets
   RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR}
   INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(DIRECTORY include/tdvio DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+# Plotting and evaluation scripts: tdvio_replay --plots finds them at
+# <bin>/../share/tdvio/tools once installed (the source tree's tools/ in a build tree).
+install(DIRECTORY tools/ DESTINATION ${CMAKE_INSTALL_DATADIR}/tdvio/tools
+  FILES_MATCHING PATTERN "*.py")
 install(EXPORT tdvioTargets NAMESPACE tdvio:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/tdvio)
 configure_package_config_file(cmake/tdvioConfig.cmake.in
   ${CMAKE_CURRENT_BINARY_DIR}/tdvioConfig.cmake

@@ -2,6 +2,7 @@
 // (deterministic, single thread) and writes trajectory, td, calibration and a summary.
 // A thin program: everything it does is a library call.
 #include <cstdlib>
+#include <filesystem>
 #include <iostream>
 #include <memory>
 #include <string>
@@ -18,6 +19,26 @@
 #include "tdvio/pipeline/replay.h"
 
 namespace {
+
+// Single-quoted for /bin/sh (a quote inside becomes '\'').
+std::string ShellQuote(const std::string& s) {
+  std::string q = "'";
+  for (char c : s) q += (c == '\'') ? std::string("'\\''") : std::string(1, c);
+  return q + "'";
+}
+
+// tools/plot_run.py: installed at <prefix>/share/tdvio/tools next to <prefix>/bin, else the
+// source tree's tools/ (running from a build tree).
+std::string FindPlotScript() {
+  std::error_code ec;
+  const std::filesystem::path exe = std::filesystem::read_symlink("/proc/self/exe", ec);
+  if (!ec) {
+    const std::filesystem::path installed =
+        exe.parent_path().parent_path() / "share" / "tdvio" / "tools" / "plot_run.py";
+    if (std::filesystem::exists(installed, ec)) return installed.string();
+  }
+  return std::string(TDVIO_TOOLS_DIR) + "/plot_run.py";
+}
 
 int Run(int argc, char** argv) {
   tdvio::CliArgs args("tdvio_replay");
@@ -159,10 +180,11 @@ int Run(int argc, char** argv) {
   std::cout << "outputs: " << args.Get("out") << "\n";
 
   if (args.FlagSet("plots")) {
-    std::string cmd = "/usr/bin/python3 " + std::string(TDVIO_TOOLS_DIR) + "/plot_run.py '" +
-                      args.Get("out") + "'";
+    const std::string script = FindPlotScript();
+    std::string cmd = "/usr/bin/python3 " + ShellQuote(script) + " " + ShellQuote(args.Get("out"));
     if (!dataset.groundtruth.empty()) {
-      cmd += " --groundtruth '" + args.Get("dataset") + "/mav0/state_groundtruth_estimate0/data.csv'";
+      cmd += " --groundtruth " +
+             ShellQuote(args.Get("dataset") + "/mav0/state_groundtruth_estimate0/data.csv");
     }
     if (std::system(cmd.c_str()) != 0) std::cerr << "warning: plotting failed: " << cmd << "\n";
   }

@@ -61,6 +61,7 @@ ReplayResult RunReplay(const Dataset& dataset, Estimator* estimator,
   };
 
   size_t i_imu = 0, i_frame = 0;
+  int64_t last_t_ns = 0;  // the last sample or frame handed to the estimator
   const auto& imu = dataset.imu;
   const auto& frames = dataset.frames;
   while ((i_imu < imu.size() || i_frame < frames.size()) && !estimator->stopped()) {
@@ -69,6 +70,7 @@ ReplayResult RunReplay(const Dataset& dataset, Estimator* estimator,
         (i_imu < imu.size() && imu[i_imu].t_ns <= frames[i_frame].t_ns);
     const int64_t t_ns = take_imu ? imu[i_imu].t_ns : frames[i_frame].t_ns;
     if (options.end_t_ns > 0 && t_ns > options.end_t_ns) break;
+    last_t_ns = t_ns;
     if (take_imu) {
       estimator->AddImu(imu[i_imu++]);
       drain();
@@ -100,9 +102,10 @@ ReplayResult RunReplay(const Dataset& dataset, Estimator* estimator,
   result.stopped = estimator->stopped();
   result.stop_reason = estimator->stop_reason();
   result.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  // The span both streams cover (a dataset may carry IMU data far beyond its images).
+  // The span both streams cover (a dataset may carry IMU data far beyond its images), up to
+  // where the replay ended (--end-s, or the filter stopped).
   if (!imu.empty()) {
-    int64_t t0 = imu.front().t_ns, t1 = imu.back().t_ns;
+    int64_t t0 = imu.front().t_ns, t1 = std::min(imu.back().t_ns, last_t_ns);
     if (!frames.empty()) {
       t0 = std::max(t0, frames.front().t_ns);
       t1 = std::min(t1, frames.back().t_ns);

@@ -6,6 +6,15 @@ execute_process(COMMAND ${CMAKE_COMMAND} --install ${BINARY_DIR} --prefix ${WORK
 if(NOT rc EQUAL 0)
   message(FATAL_ERROR "cmake --install failed (${rc})")
 endif()
+# The installed apps run (RPATH) and tdvio_replay --plots finds its script in the prefix.
+if(NOT EXISTS ${WORK_DIR}/prefix/share/tdvio/tools/plot_run.py)
+  message(FATAL_ERROR "share/tdvio/tools/plot_run.py was not installed")
+endif()
+execute_process(COMMAND ${WORK_DIR}/prefix/bin/tdvio_replay --help RESULT_VARIABLE rc
+  OUTPUT_VARIABLE help_out ERROR_VARIABLE help_err)
+if(NOT rc EQUAL 0 OR NOT "${help_out}${help_err}" MATCHES "--plots")
+  message(FATAL_ERROR "the installed tdvio_replay --help failed (${rc}): ${help_err}")
+endif()
 execute_process(COMMAND ${CMAKE_COMMAND} -S ${SOURCE_DIR}/tests/install/consumer -B ${WORK_DIR}/build
   -DCMAKE_PREFIX_PATH=${WORK_DIR}/prefix -DCMAKE_BUILD_TYPE=Release RESULT_VARIABLE rc)
 if(NOT rc EQUAL 0)

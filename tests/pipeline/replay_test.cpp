@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include "tdvio/core/time.h"
+#include "tdvio/filter/estimator.h"
 
 namespace tdvio {
 namespace {
@@ -65,6 +66,37 @@ TEST(DiagnoseRun, NamesStoppedAndLostTrackRuns) {
 
   ReplayResult never;
   EXPECT_NE(DiagnoseRun(never).find("never initialised"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace tdvio
+
+namespace tdvio {
+namespace {
+
+// The real-time factor's data span is what was replayed: --end-s cuts it.
+TEST(RunReplay, DataSpanEndsWhereTheReplayEnded) {
+  Dataset ds;
+  for (int i = 0; i <= 1000; ++i) {  // 10 s at 100 Hz, at rest
+    ImuSample s;
+    s.t_ns = 1000000000LL + 10000000LL * i;
+    s.a_I_mps2 = Eigen::Vector3d(0, 0, 9.81);
+    ds.imu.push_back(s);
+  }
+  for (int i = 0; i <= 100; ++i) {  // 10 Hz frames without features
+    CameraFrame f;
+    f.t_ns = 1000000000LL + 100000000LL * i;
+    ds.frames.push_back(f);
+  }
+  CameraImuCalibration calib;
+  calib.intrinsics = {450, 450, 376, 240, DistortionModel::kNone, Eigen::Vector4d::Zero(), 752, 480};
+  const ImuNoise noise{1.7e-4, 1.9e-5, 2.0e-3, 3.0e-3, 100.0};
+  Estimator whole(EstimatorOptions{}, calib, noise);
+  EXPECT_NEAR(RunReplay(ds, &whole).data_s, 10.0, 1e-9);
+  Estimator part(EstimatorOptions{}, calib, noise);
+  ReplayOptions ro;
+  ro.end_t_ns = ds.imu.front().t_ns + SecondsToNs(4.0);
+  EXPECT_NEAR(RunReplay(ds, &part, ro).data_s, 4.0, 1e-9);
 }
 
 }  // namespace
