@@ -15,6 +15,8 @@
 #include "tdvio/core/cli_args.h"
 #include "tdvio/core/error.h"
 #include "tdvio/io/csv.h"
+#include "tdvio/io/kalibr.h"
+#include "tdvio/sim/landmark_layout.h"
 #include "tdvio/sim/render_scene.h"
 #include "tdvio/sim/scenarios.h"
 #include "tdvio/sim/sim_config_yaml.h"
@@ -93,6 +95,11 @@ int main(int argc, char** argv) {
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
     const std::string out = args.Get("out");
     tdvio::sim::WriteSimulatedRun(out, run);
+    if (config.landmarks.layout == tdvio::sim::LandmarkConfig::Layout::kBoard) {
+      // The board as a Kalibr target: tdvio_replay --target <out>/aprilgrid.yaml.
+      tdvio::WriteKalibrAprilGrid(out + "/aprilgrid.yaml",
+                                  tdvio::sim::BoardTarget(config.landmarks));
+    }
     tdvio::csv::WriteStringToFile(out + "/sim_config.yaml",
                                   "# seed: " + std::to_string(seed_ll) + "\n" + yaml);
     size_t n_obs = 0;

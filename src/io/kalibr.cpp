@@ -226,4 +226,18 @@ AprilGridTarget LoadAprilGrid(const std::string& path) {
   return g;
 }
 
+void WriteKalibrAprilGrid(const std::string& path, const AprilGridTarget& target) {
+  const std::string why = target.validate();
+  if (!why.empty()) throw InputError(path + ": cannot write the aprilgrid target: " + why);
+  std::string s;
+  s += "# Kalibr AprilGrid target written by tdvio: tagSize [m], tagSpacing = gap / tagSize.\n";
+  s += "target_type: 'aprilgrid'\n";
+  s += "tagCols: " + std::to_string(target.tag_cols) + "\n";
+  s += "tagRows: " + std::to_string(target.tag_rows) + "\n";
+  s += "tagSize: " + YamlDouble(target.tag_size_m) + "\n";
+  s += "tagSpacing: " + YamlDouble(target.tag_spacing_ratio) + "\n";
+  s += "tagFamily: " + target.tag_family + "\n";
+  csv::WriteStringToFile(path, s);
+}
+
 }  // namespace tdvio

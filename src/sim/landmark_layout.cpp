@@ -10,6 +10,7 @@ namespace sim {
 
 namespace {
 constexpr double kDegToRad = 3.14159265358979323846 / 180.0;
+}  // namespace
 
 AprilGridTarget BoardTarget(const LandmarkConfig& c) {
   AprilGridTarget target;
@@ -19,7 +20,6 @@ AprilGridTarget BoardTarget(const LandmarkConfig& c) {
   target.tag_spacing_ratio = c.tag_spacing;
   return target;
 }
-}  // namespace
 
 Eigen::Isometry3d BoardPose(const LandmarkConfig& c) {
   Eigen::Matrix3d R_upright;

@@ -132,6 +132,25 @@ TEST(KalibrImu, NestedUnderImu0) {
   EXPECT_EQ(n.gyro_random_walk, 0.4);
 }
 
+TEST(AprilGrid, WriteReadRoundTrip) {
+  TempDir tmp;
+  AprilGridTarget g;
+  g.tag_rows = 4;
+  g.tag_cols = 7;
+  g.tag_size_m = 0.0234567891234;
+  g.tag_spacing_ratio = 0.25;
+  const std::string path = tmp.File("grid.yaml");
+  WriteKalibrAprilGrid(path, g);
+  const AprilGridTarget r = LoadAprilGrid(path);
+  EXPECT_EQ(r.tag_rows, 4);
+  EXPECT_EQ(r.tag_cols, 7);
+  EXPECT_EQ(r.tag_size_m, g.tag_size_m);
+  EXPECT_EQ(r.tag_spacing_ratio, 0.25);
+  EXPECT_EQ(r.tag_family, "tag36h11");
+  g.tag_rows = 0;
+  EXPECT_THROW(WriteKalibrAprilGrid(tmp.File("bad.yaml"), g), InputError);
+}
+
 TEST(AprilGrid, CornersMatchLandmarksCsvOfEurocImuApril) {
   const std::string grid_path = Shared("euroc_imu_april/aprilgrid.yaml");
   TDVIO_REQUIRE_FILE(grid_path);

@@ -87,4 +87,8 @@ struct AprilGridTarget {
 /// tagSize [m], tagSpacing [ratio]; optional tagFamily, default tag36h11). Validated.
 AprilGridTarget LoadAprilGrid(const std::string& path);
 
+/// Writes `target` as a Kalibr aprilgrid target yaml (read back by LoadAprilGrid). Throws
+/// InputError when target.validate() fails or the file cannot be written.
+void WriteKalibrAprilGrid(const std::string& path, const AprilGridTarget& target);
+
 }  // namespace tdvio

@@ -9,6 +9,7 @@
 #include <Eigen/Geometry>
 
 #include "tdvio/core/types.h"
+#include "tdvio/io/kalibr.h"
 #include "tdvio/sim/random.h"
 #include "tdvio/sim/sim_config.h"
 
@@ -25,6 +26,10 @@ struct FixedLandmarks {
 /// so the camera looking along +x_G sees x right and y up), rotated about its centre by
 /// Rz(yaw) Ry(pitch) Rx(roll) of board_tilt_ypr_deg.
 Eigen::Isometry3d BoardPose(const LandmarkConfig& config);
+
+/// The board of a 'board' layout as a Kalibr AprilGrid (tag_rows, tag_cols, tag_size_m,
+/// tag_spacing): its CornerLandmarks() are the board layout's landmarks.
+AprilGridTarget BoardTarget(const LandmarkConfig& config);
 
 /// Walls: wall_landmarks points uniform over the four walls' area (not floor or ceiling),
 /// ids 0..N-1, drawn from `rng`. Board: all corners. None: empty.
