@@ -39,6 +39,7 @@ void ObservationCounts::Add(const ObservationCounts& o) {
   unknown_landmark += o.unknown_landmark;
   non_finite += o.non_finite;
   behind_camera += o.behind_camera;
+  pnp_outlier += o.pnp_outlier;
   gated += o.gated;
   unused_track += o.unused_track;
 }

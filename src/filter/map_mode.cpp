@@ -12,6 +12,7 @@
 
 #include "tdvio/core/time.h"
 #include "tdvio/state/state_helper.h"
+#include "tdvio/update/pnp_consistency.h"
 
 namespace tdvio {
 
@@ -29,7 +30,9 @@ MapUpdaterOptions ToMapOptions(const EstimatorOptions& o) {
 MapMode::MapMode(const EstimatorOptions& options, const CameraIntrinsics& intrinsics)
     : init_(options.init),
       check_covariance_pd_(options.check_covariance_pd),
-      map_(ToMapOptions(options), intrinsics) {}
+      map_(ToMapOptions(options), intrinsics) {
+  pnp_options_.pixel_sigma_px = options.pixel_sigma_px;
+}
 
 void MapMode::SetLandmarks(const std::vector<Landmark>& landmarks, LandmarkFrame frame) {
   map_.SetLandmarks(landmarks, frame);
@@ -204,10 +207,44 @@ bool MapMode::StaticInit(const CameraFrame& frame, int64_t t_target, const ImuBu
   return true;
 }
 
+CameraFrame MapMode::WithoutPnpOutliers(const CameraFrame& frame, int64_t* outliers) const {
+  *outliers = 0;
+  std::vector<Eigen::Vector3d> p_M;
+  std::vector<Eigen::Vector2d> xn;
+  std::vector<size_t> index;  // into frame.features
+  for (size_t i = 0; i < frame.features.size(); ++i) {
+    const FeatureObservation& o = frame.features[i];
+    const Eigen::Vector3d* p = map_.Landmark(o.feature_id);
+    Eigen::Vector2d x;
+    if (p == nullptr || !o.uv_px.allFinite() || !map_.camera().Undistort(o.uv_px, &x)) continue;
+    p_M.push_back(*p);
+    xn.push_back(x);
+    index.push_back(i);
+  }
+  const CameraIntrinsics& k = map_.camera().intrinsics();
+  const PnpConsistencyResult check =
+      CheckPnpConsistency(p_M, xn, 0.5 * (k.fu_px + k.fv_px), pnp_options_);
+  if (!check.checked || check.outliers == 0) return frame;
+  std::vector<bool> drop(frame.features.size(), false);
+  for (size_t j = 0; j < index.size(); ++j) drop[index[j]] = !check.inlier[j];
+  CameraFrame kept = frame;
+  kept.features.clear();
+  for (size_t i = 0; i < frame.features.size(); ++i) {
+    if (!drop[i]) kept.features.push_back(frame.features[i]);
+  }
+  *outliers = check.outliers;
+  return kept;
+}
+
 ModeUpdate MapMode::Update(State* state, const CameraFrame& frame, const Eigen::Vector3d& w_I_rad_s) {
   ModeUpdate out;
-  MapLinearization lin = map_.Linearize(state, frame, w_I_rad_s);
+  // Gross outliers out first, by the frame's own geometry (the gate below cannot see them
+  // while the prior is wide; update/pnp_consistency.h).
+  int64_t pnp_outliers = 0;
+  const CameraFrame kept = WithoutPnpOutliers(frame, &pnp_outliers);
+  MapLinearization lin = map_.Linearize(state, kept, w_I_rad_s);
   out.observations = lin.counts;
+  out.observations.pnp_outlier = pnp_outliers;
   if (lin.r.size() == 0) {
     out.status = FrameStatus::kNoUpdate;
     return out;

@@ -129,6 +129,7 @@ void WriteSummaryJson(const std::string& path, const RunInfo& info, const Datase
   w.Integer("unknown_landmark", c.observations.unknown_landmark);
   w.Integer("non_finite", c.observations.non_finite);
   w.Integer("behind_camera", c.observations.behind_camera);
+  w.Integer("pnp_outlier", c.observations.pnp_outlier);
   w.Integer("gated", c.observations.gated);
   w.Integer("unused_track", c.observations.unused_track);
   w.EndObject();
@@ -211,6 +212,7 @@ void PrintRunSummary(std::ostream& os, const Dataset& dataset, const ReplayResul
   }
   os << "observations: " << c.observations.used << " used, " << c.observations.rejected()
      << " rejected (" << c.observations.gated << " by the chi-square gate, "
+     << c.observations.pnp_outlier << " inconsistent with the frame's RANSAC-PnP pose, "
      << c.observations.unknown_landmark << " unknown landmark, " << c.observations.non_finite
      << " non-finite, " << c.observations.behind_camera << " behind the camera)\n";
   if (c.msckf.tracks > 0) {

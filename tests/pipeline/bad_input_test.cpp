@@ -319,18 +319,21 @@ Outliers AddOutliers(Dataset* ds, size_t first_frame, double fraction) {
   return out;
 }
 
-void ExpectOutliersGated(const sim::SimulatedRun& run, const Dataset& ds, const Outliers& o) {
+void ExpectOutliersRejected(const sim::SimulatedRun& run, const Dataset& ds, const Outliers& o) {
   const Replayed r = Replay(ds, run.truth);
   ASSERT_FALSE(r.result.stopped) << r.result.stop_reason;
   ExpectAllFinite(r);
   const ObservationCounts& c = r.result.counters.observations;
-  // All outliers gated, plus ~1% of the inliers (the gate's false alarms at 0.99).
-  EXPECT_GE(c.gated, static_cast<int64_t>(0.95 * static_cast<double>(o.moved)));
-  EXPECT_LE(c.gated, o.moved + o.total / 33);
+  // All outliers rejected (by the frame's RANSAC-PnP check, or the gate), plus ~1% of the
+  // inliers (the gate's false alarms at 0.99).
+  const int64_t rejected = c.gated + c.pnp_outlier;
+  EXPECT_GE(rejected, static_cast<int64_t>(0.95 * static_cast<double>(o.moved)));
+  EXPECT_LE(rejected, o.moved + o.total / 33);
   EXPECT_LT(TdErrorInSigmas(r, run.truth), 3.0);
   EXPECT_LT(MaxPositionError(r, run.dataset.groundtruth, 0), 0.2);
   std::cerr << "outliers: " << o.moved << " of " << o.total << " moved by 50 px (first in frame "
-            << o.frames_hit.front() << "), gated " << c.gated << ", used " << c.used
+            << o.frames_hit.front() << "), PnP outliers " << c.pnp_outlier << ", gated "
+            << c.gated << ", used " << c.used
             << ", frames without update " << r.result.counters.frames_no_update << ", td err "
             << (r.estimator->estimate().td_s - run.truth.calib.td_s) * 1e3 << " ms ("
             << TdErrorInSigmas(r, run.truth) << " sigma), max |dp| "
@@ -345,23 +348,21 @@ TEST(BadInput, GrossOutliersAfterConvergenceAreGated) {
   Dataset ds = run.dataset;
   const Outliers o = AddOutliers(&ds, 20, 0.05);
   ASSERT_GT(o.moved, 40);
-  ExpectOutliersGated(run, ds, o);
+  ExpectOutliersRejected(run, ds, o);
 }
 
-// The same from the first update on. FAILS (estimator bug, reported to the lead): with the
-// default priors (extrinsic rotation 5 deg, td 30 ms) the predicted pixel sigma of the first
-// update is ~40 px, so the per-observation 2-dof gate (3.03 sigma) lets a 50 px outlier in
-// frame 1 through; that update moves the position by ~0.7 m while its sigma says 5 cm, every
-// later observation is then gated (1119 of 1140 gated, 21 used) and the filter dead-reckons
-// with no stop status: 317 m position error after 20 s, td 6.5 sigma off. The filter has no
-// way out of this lock-out (no stop / reset when all observations are gated frame after
-// frame), and nothing but the gated count reports it.
-TEST(BadInput, DISABLED_GrossOutliersFromTheFirstUpdateAreGated) {
+// The same from the first update on. With the default priors (extrinsic rotation 5 deg, td
+// 30 ms) the predicted pixel sigma of the first update is ~40 px, so the per-observation
+// 2-dof gate (3.03 sigma) alone lets a 50 px outlier in frame 1 through; before the RANSAC-PnP
+// check (update/pnp_consistency.h) that update moved the position by ~0.7 m while its sigma
+// said 5 cm, every later observation was gated (1119 of 1140) and the filter dead-reckoned:
+// 317 m position error after 20 s, td 6.5 sigma off. The frame's own geometry rejects them.
+TEST(BadInput, GrossOutliersFromTheFirstUpdateAreRejected) {
   const sim::SimulatedRun run = MakeRun();
   Dataset ds = run.dataset;
   const Outliers o = AddOutliers(&ds, 1, 0.05);
   ASSERT_EQ(o.frames_hit.front(), 1u);  // the case that breaks the filter
-  ExpectOutliersGated(run, ds, o);
+  ExpectOutliersRejected(run, ds, o);
 }
 
 // The accelerometer in g instead of m/s^2 for the whole run (every a_I divided by 9.81):

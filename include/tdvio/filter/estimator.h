@@ -48,11 +48,14 @@ struct ObservationCounts {
   int64_t non_finite = 0;        ///< NaN / inf pixel
   int64_t behind_camera = 0;     ///< landmark not in front of the camera (depth < min)
   int64_t gated = 0;             ///< failed the chi-square (Mahalanobis) gate
+  /// Map mode: inconsistent with the pose RANSAC-PnP fits to the frame's other
+  /// observations (update/pnp_consistency.h), removed before the update.
+  int64_t pnp_outlier = 0;
   /// MSCKF: observation of an ended track that was not used (too short, triangulation
   /// failed, behind a camera, gated: FrameResult::msckf says which, per track).
   int64_t unused_track = 0;
   int64_t rejected() const {
-    return unknown_landmark + non_finite + behind_camera + gated + unused_track;
+    return unknown_landmark + non_finite + behind_camera + gated + pnp_outlier + unused_track;
   }
   void Add(const ObservationCounts& o);
 };

@@ -17,6 +17,7 @@
 #include "tdvio/propagation/imu_buffer.h"
 #include "tdvio/state/state.h"
 #include "tdvio/update/map_updater.h"
+#include "tdvio/update/pnp_consistency.h"
 
 namespace tdvio {
 
@@ -36,7 +37,8 @@ class MapMode {
   bool StaticInit(const CameraFrame& frame, int64_t t_ns, const ImuBuffer& imu,
                   const CameraImuCalibration& calib, InitGuess* guess, std::string* why);
 
-  /// Linearise the frame's observations at the propagated state (w_I: bias-corrected rate
+  /// Drop the observations inconsistent with the frame's RANSAC-PnP pose (counted as
+  /// pnp_outlier), linearise the rest at the propagated state (w_I: bias-corrected rate
   /// at its IMU time), compress, EKF update. Throws FilterError (state unchanged).
   ModeUpdate Update(State* state, const CameraFrame& frame, const Eigen::Vector3d& w_I_rad_s);
 
@@ -49,10 +51,13 @@ class MapMode {
   bool PnP(const CameraFrame& frame, Eigen::Matrix3d* R_M_C, Eigen::Vector3d* p_M_C,
            std::string* why) const;
   Eigen::Vector3d InitVelocityAt(int64_t t_ns) const;
+  /// The frame without the observations that RANSAC-PnP finds inconsistent with the others.
+  CameraFrame WithoutPnpOutliers(const CameraFrame& frame, int64_t* outliers) const;
 
   InitOptions init_;
   bool check_covariance_pd_;
   MapUpdater map_;
+  PnpConsistencyOptions pnp_options_;
   bool has_landmarks_ = false;
   std::vector<InitPose> init_poses_;  // static init: PnP poses of the window
 };

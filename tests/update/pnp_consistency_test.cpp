@@ -1,0 +1,132 @@
+// CheckPnpConsistency (update/pnp_consistency.h): gross outliers among the observations of a
+// planar board and of a general 3D map are found from the frame's own geometry, good points
+// are kept at about the false-alarm rate the quantile says (also with only 6 observations,
+// where a pose fitted to 5 is weak), and it abstains when it cannot decide.
+#include "tdvio/update/pnp_consistency.h"
+
+#include <random>
+
+#include <Eigen/Geometry>
+#include <gtest/gtest.h>
+
+#include "tdvio/core/error.h"
+
+namespace tdvio {
+namespace {
+
+constexpr double kFocalPx = 450.0;
+
+struct Frame {
+  std::vector<Eigen::Vector3d> p_M;
+  std::vector<Eigen::Vector2d> xn;
+  std::vector<bool> outlier;
+};
+
+// A camera 1.5-3 m in front of the points, looking at them, with pixel noise sigma_px and
+// a fraction of outliers moved by 20-60 px.
+Frame MakeFrame(std::mt19937* rng, bool planar, int n, double sigma_px, double outlier_fraction) {
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  std::normal_distribution<double> g(0.0, 1.0);
+  const Eigen::Matrix3d R_C_M =
+      Eigen::AngleAxisd(0.4 * u(*rng), Eigen::Vector3d(u(*rng), u(*rng), u(*rng)).normalized())
+          .toRotationMatrix();
+  const Eigen::Vector3d t_C_M(0.2 * u(*rng), 0.2 * u(*rng), 2.25 + 0.75 * u(*rng));
+  Frame f;
+  for (int i = 0; i < n; ++i) {
+    const Eigen::Vector3d p(0.5 * u(*rng), 0.4 * u(*rng), planar ? 0.0 : 0.5 * u(*rng));
+    const Eigen::Vector3d c = R_C_M * p + t_C_M;
+    Eigen::Vector2d x = c.head<2>() / c.z() + sigma_px / kFocalPx * Eigen::Vector2d(g(*rng), g(*rng));
+    const bool bad = (i + 0.5) / n < outlier_fraction;  // the first ones
+    if (bad) {
+      const double a = 3.14159265358979 * u(*rng), d = (40.0 + 20.0 * u(*rng)) / kFocalPx;
+      x += d * Eigen::Vector2d(std::cos(a), std::sin(a));
+    }
+    f.p_M.push_back(p);
+    f.xn.push_back(x);
+    f.outlier.push_back(bad);
+  }
+  return f;
+}
+
+struct Tally {
+  int outliers = 0, outliers_found = 0, good = 0, good_rejected = 0, unchecked = 0;
+};
+
+Tally RunTrials(bool planar, int n, double outlier_fraction, int trials) {
+  std::mt19937 rng(planar ? 11 : 12);
+  PnpConsistencyOptions o;
+  o.pixel_sigma_px = 1.0;
+  Tally t;
+  for (int k = 0; k < trials; ++k) {
+    const Frame f = MakeFrame(&rng, planar, n, 1.0, outlier_fraction);
+    const PnpConsistencyResult r = CheckPnpConsistency(f.p_M, f.xn, kFocalPx, o);
+    EXPECT_EQ(r.inlier.size(), f.p_M.size());
+    if (!r.checked) ++t.unchecked;
+    int counted = 0;
+    for (size_t i = 0; i < f.p_M.size(); ++i) {
+      counted += r.inlier[i] ? 0 : 1;
+      if (f.outlier[i]) {
+        ++t.outliers;
+        t.outliers_found += r.inlier[i] ? 0 : 1;
+      } else {
+        ++t.good;
+        t.good_rejected += r.inlier[i] ? 0 : 1;
+      }
+    }
+    EXPECT_EQ(counted, r.outliers);
+  }
+  return t;
+}
+
+TEST(PnpConsistency, FindsGrossOutliersOnABoard) {
+  const Tally t = RunTrials(true, 36, 0.1, 200);
+  EXPECT_EQ(t.unchecked, 0);
+  EXPECT_EQ(t.outliers_found, t.outliers);
+  EXPECT_LE(t.good_rejected, 0.005 * t.good) << t.good_rejected << " of " << t.good;
+}
+
+TEST(PnpConsistency, FindsGrossOutliersInA3dMap) {
+  const Tally t = RunTrials(false, 20, 0.15, 200);
+  EXPECT_EQ(t.unchecked, 0);
+  EXPECT_EQ(t.outliers_found, t.outliers);
+  EXPECT_LE(t.good_rejected, 0.005 * t.good) << t.good_rejected << " of " << t.good;
+}
+
+// Six observations: one redundant point over the minimal 4 + pose; the prediction
+// covariance keeps the good ones (a fixed 3.7-sigma radius rejected ~4% of the good
+// observations of the 6-11 per frame of lm-map).
+TEST(PnpConsistency, FewObservationsKeepTheGoodOnes) {
+  const Tally clean = RunTrials(false, 6, 0.0, 400);
+  EXPECT_LE(clean.good_rejected, 0.01 * clean.good) << clean.good_rejected << " of " << clean.good;
+  const Tally one_bad = RunTrials(false, 6, 1.0 / 6.0, 400);
+  EXPECT_GE(one_bad.outliers_found, 0.9 * one_bad.outliers)
+      << one_bad.outliers_found << " of " << one_bad.outliers;
+}
+
+TEST(PnpConsistency, AbstainsWhenItCannotDecide) {
+  std::mt19937 rng(3);
+  PnpConsistencyOptions o;
+  // Too few observations.
+  Frame f = MakeFrame(&rng, true, 5, 1.0, 0.2);
+  PnpConsistencyResult r = CheckPnpConsistency(f.p_M, f.xn, kFocalPx, o);
+  EXPECT_FALSE(r.checked);
+  EXPECT_EQ(r.outliers, 0);
+  for (bool in : r.inlier) EXPECT_TRUE(in);
+  // Most observations wrong: no pose explains half of them.
+  f = MakeFrame(&rng, false, 20, 1.0, 0.7);
+  r = CheckPnpConsistency(f.p_M, f.xn, kFocalPx, o);
+  EXPECT_FALSE(r.checked);
+  EXPECT_EQ(r.outliers, 0);
+  // Mismatched inputs and bad options.
+  f.xn.pop_back();
+  EXPECT_THROW(CheckPnpConsistency(f.p_M, f.xn, kFocalPx, o), InputError);
+  o.pixel_sigma_px = 0.0;
+  EXPECT_NE(o.validate(), "");
+  o = PnpConsistencyOptions{};
+  EXPECT_EQ(o.validate(), "");
+  o.probability = 1.0;
+  EXPECT_NE(o.validate(), "");
+}
+
+}  // namespace
+}  // namespace tdvio
