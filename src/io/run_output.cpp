@@ -103,6 +103,10 @@ void WriteSummaryJson(const std::string& path, const RunInfo& info, const Datase
                      : !have        ? "no_estimate"
                      : diagnosis.empty() ? "ok" : "lost_track");
   if (!diagnosis.empty()) w.String("diagnosis", diagnosis);
+  const std::vector<std::string> warnings = RunWarnings(result);
+  w.BeginArray("warnings");
+  for (const std::string& m : warnings) w.String(m);
+  w.EndArray();
   if (result.stopped) w.String("stop_reason", result.stop_reason);
   w.Number("td_s", have ? s.td_s : std::nan(""));
   w.Number("td_sigma_s", have ? s.sigma_td_s : std::nan(""));
@@ -227,6 +231,7 @@ void PrintRunSummary(std::ostream& os, const Dataset& dataset, const ReplayResul
   }
   const std::string diagnosis = DiagnoseRun(result);
   if (!diagnosis.empty() && !result.stopped) os << "WARNING: " << diagnosis << "\n";
+  for (const std::string& m : RunWarnings(result)) os << "warning: " << m << "\n";
   os << std::setprecision(2) << "wall " << result.wall_s << " s for " << result.data_s
      << " s of data: " << (result.wall_s > 0 ? result.data_s / result.wall_s : 0.0)
      << "x real time\n";

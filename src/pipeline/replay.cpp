@@ -2,7 +2,9 @@
 
 #include <algorithm>
 #include <chrono>
+#include <iomanip>
 #include <map>
+#include <sstream>
 
 #include "tdvio/core/time.h"
 
@@ -99,6 +101,8 @@ ReplayResult RunReplay(const Dataset& dataset, Estimator* estimator,
   drain();
 
   result.counters = estimator->counters();
+  result.gating_probability = estimator->options().gating_probability;
+  result.msckf_gating_probability = estimator->options().msckf.gating_probability;
   result.stopped = estimator->stopped();
   result.stop_reason = estimator->stop_reason();
   result.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -136,6 +140,46 @@ std::string DiagnoseRun(const ReplayResult& result) {
            "in --config; if it barely moved, VIO has too little parallax to work with";
   }
   return "";
+}
+
+std::vector<std::string> RunWarnings(const ReplayResult& result) {
+  std::vector<std::string> out;
+  const EstimatorCounters& c = result.counters;
+  auto percent = [](double x) {
+    std::ostringstream s;
+    s << std::setprecision(x < 0.1 ? 2 : 3) << 100.0 * x << "%";
+    return s.str();
+  };
+  // Gated fraction against the (1 - p) a consistent filter shows, with room for chance:
+  // warn above 3x the expectation and above 2% absolute, on enough measurements.
+  auto check_gate = [&](int64_t gated, int64_t tested, double p, const std::string& what) {
+    if (tested < 200 || !(p > 0.0 && p < 1.0)) return;
+    const double f = static_cast<double>(gated) / static_cast<double>(tested);
+    const double expected = 1.0 - p;
+    if (f > 3.0 * expected && f > 0.02) {
+      out.push_back(percent(f) + " of the " + what + " failed the chi-square gate, " +
+                    percent(expected) + " expected at gating probability " +
+                    std::to_string(p).substr(0, 5) +
+                    ": the noise model is probably too optimistic for this data (IMU noise "
+                    "densities measured at rest, or a pixel sigma below the detector's real "
+                    "error) or the filter is inconsistent; try larger noise densities in --imu "
+                    "or a larger pixel_sigma_px in --config, and compare");
+    }
+  };
+  const int64_t map_tested = c.observations.used + c.observations.gated;
+  if (c.msckf.tracks == 0) check_gate(c.observations.gated, map_tested, result.gating_probability, "observations");
+  const int64_t tracks_tested = c.msckf.tracks_used + c.msckf.gated;
+  check_gate(c.msckf.gated, tracks_tested, result.msckf_gating_probability, "feature tracks");
+  const int64_t after_init = c.frames_used + c.frames_no_update;
+  if (after_init >= 20 && DiagnoseRun(result).empty()) {
+    const double f = static_cast<double>(c.frames_no_update) / static_cast<double>(after_init);
+    if (f > 0.05) {
+      out.push_back(percent(f) + " of the frames after initialisation had no usable update " +
+                    "(every observation gated, or no track ended): the estimate dead-reckoned "
+                    "through them");
+    }
+  }
+  return out;
 }
 
 void ShiftCameraStamps(Dataset* dataset, double shift_s) {

@@ -101,3 +101,43 @@ TEST(RunReplay, DataSpanEndsWhereTheReplayEnded) {
 
 }  // namespace
 }  // namespace tdvio
+
+namespace tdvio {
+namespace {
+
+TEST(RunWarnings, FlagsAGateRateFarAboveItsProbability) {
+  ReplayResult r;
+  r.gating_probability = 0.99;
+  r.msckf_gating_probability = 0.95;
+  r.counters.frames_used = 100;
+  r.counters.observations.used = 9800;
+  r.counters.observations.gated = 200;  // 2%: within 3x of the expected 1%
+  EXPECT_TRUE(RunWarnings(r).empty());
+  r.counters.observations.gated = 2500;  // 20%
+  std::vector<std::string> w = RunWarnings(r);
+  ASSERT_EQ(w.size(), 1u);
+  EXPECT_NE(w[0].find("chi-square gate"), std::string::npos) << w[0];
+  EXPECT_NE(w[0].find("noise"), std::string::npos) << w[0];
+  // MSCKF: tracks, against the track gate's probability (5% expected at 0.95).
+  ReplayResult m;
+  m.gating_probability = 0.99;
+  m.msckf_gating_probability = 0.95;
+  m.counters.frames_used = 100;
+  m.counters.msckf.tracks = 1000;
+  m.counters.msckf.tracks_used = 900;
+  m.counters.msckf.gated = 100;  // 10%
+  EXPECT_TRUE(RunWarnings(m).empty());
+  m.counters.msckf.gated = 300;  // 25%
+  w = RunWarnings(m);
+  ASSERT_EQ(w.size(), 1u);
+  EXPECT_NE(w[0].find("feature tracks"), std::string::npos) << w[0];
+  // Frames without an update (fewer than the lost-track diagnosis's half).
+  m.counters.msckf.gated = 0;
+  m.counters.frames_no_update = 20;
+  w = RunWarnings(m);
+  ASSERT_EQ(w.size(), 1u);
+  EXPECT_NE(w[0].find("no usable update"), std::string::npos) << w[0];
+}
+
+}  // namespace
+}  // namespace tdvio

@@ -33,6 +33,10 @@ struct ReplayResult {
   std::string stop_reason;
   double wall_s = 0;  ///< estimator time (excludes reading the dataset)
   double data_s = 0;  ///< span covered by both the IMU and the frames
+  /// The gates' probabilities the run used (map observations; MSCKF tracks), for
+  /// RunWarnings: a consistent filter gates about (1 - p) of good measurements.
+  double gating_probability = 0;
+  double msckf_gating_probability = 0;
   /// Histogram of drop/not-initialised messages by kind (numbers shown as '#') -> count.
   std::vector<std::pair<std::string, int64_t>> frame_messages;
 };
@@ -58,6 +62,13 @@ ReplayResult RunReplay(const Dataset& dataset, Estimator* estimator,
 /// one that lost track (most frames after initialisation without any usable update, the
 /// mark of a time offset or extrinsics too far from the initial guess).
 std::string DiagnoseRun(const ReplayResult& result);
+
+/// Signs of an inconsistent filter in a run that did finish: far more measurements failing
+/// the chi-square gate than its probability implies (an optimistic noise model: IMU noise
+/// densities of a sensor at rest, a pixel sigma below the detector's real error), or many
+/// frames without an update. Each warning says what was seen and what to try; empty when
+/// none applies.
+std::vector<std::string> RunWarnings(const ReplayResult& result);
 
 /// Adds shift_s to every camera stamp (features keep their frames): the injection test of
 /// an offset. With t_imu = t_cam + td, the estimated td must move by -shift_s.
