@@ -85,6 +85,19 @@ std::string InitOptions::validate() const {
   } else if (!FinitePositive(max_static_accel_std_mps2)) {
     why << "init.max_static_accel_std_mps2 must be finite and positive (got "
         << max_static_accel_std_mps2 << ")";
+  } else if (!FinitePositive(motion_window_s)) {
+    why << "init.motion_window_s must be finite and positive (got " << motion_window_s << ")";
+  } else if (!(std::isfinite(motion_margin_s) && motion_margin_s >= 0)) {
+    why << "init.motion_margin_s must be finite and >= 0 (got " << motion_margin_s << ")";
+  } else if (!FinitePositive(motion_gyro_threshold_rad_s)) {
+    why << "init.motion_gyro_threshold_rad_s must be finite and positive (got "
+        << motion_gyro_threshold_rad_s << ")";
+  } else if (!FinitePositive(motion_accel_threshold_mps2)) {
+    why << "init.motion_accel_threshold_mps2 must be finite and positive (got "
+        << motion_accel_threshold_mps2 << ")";
+  } else if (wait_for_motion && motion_window_s >= static_window_s) {
+    why << "init.motion_window_s (" << motion_window_s
+        << ") must be shorter than init.static_window_s (" << static_window_s << ")";
   }
   return why.str();
 }
@@ -180,6 +193,11 @@ void EstimatorOptions::Print(std::ostream& os) const {
      << "  sigma_accel_bias_mps2: " << init.sigma_accel_bias_mps2 << "\n"
      << "  sigma_board_gravity_deg: " << init.sigma_board_gravity_rad / kDeg << "\n"
      << "  max_static_accel_std_mps2: " << init.max_static_accel_std_mps2 << "\n"
+     << "  wait_for_motion: " << (init.wait_for_motion ? "true" : "false") << "\n"
+     << "  motion_window_s: " << init.motion_window_s << "\n"
+     << "  motion_margin_s: " << init.motion_margin_s << "\n"
+     << "  motion_gyro_threshold_rad_s: " << init.motion_gyro_threshold_rad_s << "\n"
+     << "  motion_accel_threshold_mps2: " << init.motion_accel_threshold_mps2 << "\n"
      << "msckf:\n"
      << "  max_clones: " << msckf.max_clones << "\n"
      << "  pixel_sigma_px: " << msckf.pixel_sigma_px << "  # 0: update.pixel_sigma_px\n"
@@ -241,7 +259,9 @@ EstimatorOptions FromView(const YamlView& root) {
     CheckKeys(i, {"mode", "static_window_s", "min_static_samples", "sigma_roll_pitch_deg",
                   "sigma_yaw_deg", "sigma_position_m", "sigma_velocity_mps",
                   "sigma_gyro_bias_rad_s", "sigma_accel_bias_mps2", "sigma_board_gravity_deg",
-                  "max_static_accel_std_mps2"});
+                  "max_static_accel_std_mps2", "wait_for_motion", "motion_window_s",
+                  "motion_margin_s", "motion_gyro_threshold_rad_s",
+                  "motion_accel_threshold_mps2"});
     InitOptions& in = o.init;
     if (i.Has("mode")) {
       const std::string s = i.GetString("mode");
@@ -259,6 +279,13 @@ EstimatorOptions FromView(const YamlView& root) {
         kDeg * i.GetDouble("sigma_board_gravity_deg", in.sigma_board_gravity_rad / kDeg);
     in.max_static_accel_std_mps2 =
         i.GetDouble("max_static_accel_std_mps2", in.max_static_accel_std_mps2);
+    in.wait_for_motion = i.GetBool("wait_for_motion", in.wait_for_motion);
+    in.motion_window_s = i.GetDouble("motion_window_s", in.motion_window_s);
+    in.motion_margin_s = i.GetDouble("motion_margin_s", in.motion_margin_s);
+    in.motion_gyro_threshold_rad_s =
+        i.GetDouble("motion_gyro_threshold_rad_s", in.motion_gyro_threshold_rad_s);
+    in.motion_accel_threshold_mps2 =
+        i.GetDouble("motion_accel_threshold_mps2", in.motion_accel_threshold_mps2);
   }
   if (root.Has("msckf")) {
     const YamlView m = root.Map("msckf");

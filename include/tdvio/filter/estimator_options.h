@@ -44,6 +44,20 @@ struct InitOptions {
   /// IMU time t counts as "at rest" when the standard deviation of the specific-force
   /// norm is below this; else initialisation waits (docs/math/msckf.md, "Integration").
   double max_static_accel_std_mps2 = 0.3;
+  /// MSCKF static init: wait for the start of motion (docs/math/static_init.md). The filter
+  /// starts at the first frame whose last motion_window_s of IMU data departs from the
+  /// rest before it (mean rate by more than motion_gyro_threshold_rad_s, or mean specific
+  /// force by more than motion_accel_threshold_mps2), from the state at rest estimated over
+  /// the static_window_s that end motion_margin_s before that short window, propagated to
+  /// the frame with the IMU. The rest window must pass the specific-force test above and
+  /// have all its motion_window_s sub-window means within the thresholds. While at rest
+  /// nothing is observable to VIO (no parallax) and the uncertainty of an early start
+  /// grows unchecked, so the first dynamic frames are linearised far off (issue #5).
+  bool wait_for_motion = false;
+  double motion_window_s = 0.1;
+  double motion_margin_s = 0.1;
+  double motion_gyro_threshold_rad_s = 0.03;
+  double motion_accel_threshold_mps2 = 0.3;
 
   std::string validate() const;
 };

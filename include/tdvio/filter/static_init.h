@@ -9,6 +9,7 @@
 #include <Eigen/Core>
 
 #include "tdvio/filter/estimator_options.h"
+#include "tdvio/filter/imu_static_init.h"
 #include "tdvio/propagation/imu_buffer.h"
 #include "tdvio/state/imu_state.h"
 
@@ -25,13 +26,20 @@ struct InitGuess {
   Eigen::Matrix3d R_G_B = Eigen::Matrix3d::Identity();
 };
 
-/// IMU-only static initialisation over [t_ns - io.static_window_s, t_ns] (the platform at
-/// rest): roll/pitch from the mean specific force (it points up in G at rest), yaw 0,
-/// position 0, v = 0, gyro bias = mean rate, accelerometer bias = the mean specific force
-/// minus gravity rotated into I (its magnitude error; the direction is taken as exact).
-/// False with the reason in *why when the window is not covered, has fewer than
-/// io.min_static_samples samples, or the specific-force norm varies more than
-/// io.max_static_accel_std_mps2 (moving).
+/// IMU-only static initialisation (docs/math/static_init.md): roll/pitch from the mean
+/// specific force of a rest window (it points up in G at rest), yaw 0, position 0, v = 0,
+/// gyro bias = mean rate, accelerometer bias = the mean specific force minus gravity rotated
+/// into I (its magnitude error; the direction is taken as exact).
+/// - io.wait_for_motion false: the rest window is [t_ns - io.static_window_s, t_ns] and the
+///   guess is at t_ns.
+/// - io.wait_for_motion true: the guess is only given once the last io.motion_window_s
+///   before t_ns departs from the rest (filter/imu_static_init.h); the rest window then ends
+///   io.motion_margin_s before that short window, and the guess is at its end (the caller
+///   propagates it to t_ns).
+/// False with the reason in *why when the windows are not covered, the rest window has
+/// fewer than io.min_static_samples samples, its specific-force norm varies more than
+/// io.max_static_accel_std_mps2 or (waiting for motion) a sub-window mean departs from it
+/// (moving), or when still waiting for motion.
 bool ImuStaticInit(const ImuBuffer& imu, int64_t t_ns, const InitOptions& io, double gravity_mps2,
                    InitGuess* guess, std::string* why);
 
