@@ -1,6 +1,6 @@
 // Front-end benchmarks on real data: KLT tracking over the 95 EuRoC V1_01 micro frames
-// (frames/s = items_per_second), AprilGrid detection per EuRoC board photo. Images are
-// loaded before timing. Data: ../shared/data (skipped with a message when absent).
+// (frames/s = items_per_second), AprilGrid detection per EuRoC board photo and per rendered
+// ks-board3 frame. Images are loaded / rendered before timing. Data: ../shared/data (skipped with a message when absent).
 #include <filesystem>
 #include <fstream>
 #include <string>
@@ -12,7 +12,10 @@
 
 #include "tdvio/frontend/aprilgrid_detector.h"
 #include "tdvio/frontend/klt_tracker.h"
+#include "tdvio/sim/render_scene.h"
+#include "tdvio/sim/scenarios.h"
 #include "tdvio/sim/sim_config.h"
+#include "tdvio/sim/simulator.h"
 
 namespace {
 
@@ -88,6 +91,38 @@ void BM_AprilGridDetectEuroc(benchmark::State& state) {
   state.counters["tags_per_image"] = static_cast<double>(tags) / static_cast<double>(n);
 }
 BENCHMARK(BM_AprilGridDetectEuroc)->Unit(benchmark::kMillisecond);
+
+// AprilGrid detection on rendered ks-board3 frames (seed 3; every 2nd of the 118 frames,
+// rendered before timing): the board seen from many angles, partly outside the image.
+void BM_AprilGridDetectRenderedBoard(benchmark::State& state) {
+  const tdvio::sim::SimulationConfig config = tdvio::sim::ScenarioConfig("ks-board3");
+  constexpr uint64_t kSeed = 3;
+  const tdvio::sim::SimulatedRun run = tdvio::sim::Simulate(config, kSeed);
+  const tdvio::sim::ImageRenderer renderer = tdvio::sim::MakeScenarioRenderer(config, kSeed);
+  const tdvio::sim::Trajectory trajectory(config.trajectory);
+  std::vector<cv::Mat> imgs;
+  for (size_t k = 0; k < run.dataset.frames.size(); k += 2)
+    imgs.push_back(tdvio::sim::RenderFrame(renderer, trajectory, config, kSeed, k));
+  tdvio::AprilGridTarget grid;
+  grid.tag_rows = config.landmarks.tag_rows;
+  grid.tag_cols = config.landmarks.tag_cols;
+  grid.tag_size_m = config.landmarks.tag_size_m;
+  grid.tag_spacing_ratio = config.landmarks.tag_spacing;
+  tdvio::AprilGridDetector det(grid);
+  int64_t n = 0, corners = 0, passes = 0;
+  for (auto _ : state) {
+    for (const cv::Mat& im : imgs) {
+      const auto out = det.Detect(im);
+      corners += static_cast<int64_t>(out.corners.size());
+      passes += out.passes;
+      ++n;
+    }
+  }
+  state.SetItemsProcessed(n);  // images
+  state.counters["corners_per_image"] = static_cast<double>(corners) / static_cast<double>(n);
+  state.counters["passes_per_image"] = static_cast<double>(passes) / static_cast<double>(n);
+}
+BENCHMARK(BM_AprilGridDetectRenderedBoard)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

@@ -198,42 +198,53 @@ void AprilTagDetector::RefineCorners(const cv::Mat& gray, TagDetection* det) con
   const double bit_px = side_px / WidthAtBorder(o.black_border_bits);
   if (o.edge_refine) det->edges_refined = RefineEdges(gray, bit_px, &det->corners_px);
   if (!o.subpix_refine) return;
+  // Per corner: a corner too close to the image border for the window stays unrefined.
+  const double max_shift_px = std::max(1.0, o.subpix_max_shift_bits * bit_px);
+  for (int k = 0; k < 4; ++k)
+    det->corner_refined[k] = RefinePoint(gray, bit_px, max_shift_px, &det->corners_px[k]);
+}
+
+bool AprilTagDetector::RefinePoint(const cv::Mat& gray, double bit_px, double max_shift_px,
+                                   Eigen::Vector2d* uv) const {
+  const AprilTagDetectorOptions& o = impl_->options;
   const double border_px = bit_px * o.black_border_bits;
   const int half = std::clamp(static_cast<int>(std::lround(o.subpix_window_bits * border_px)),
                               2, 15);
-  std::vector<cv::Point2f> pts(4);
-  for (int k = 0; k < 4; ++k)
-    pts[k] = cv::Point2f(static_cast<float>(det->corners_px[k].x()),
-                         static_cast<float>(det->corners_px[k].y()));
-  const cv::Rect inside(half + 1, half + 1, gray.cols - 2 * half - 2, gray.rows - 2 * half - 2);
-  for (int k = 0; k < 4; ++k) {
-    if (!inside.contains(cv::Point(static_cast<int>(pts[k].x), static_cast<int>(pts[k].y))))
-      return;  // too close to the border for the window: keep all unrefined
-  }
-  std::vector<cv::Point2f> refined = pts;
-  cv::cornerSubPix(gray, refined, cv::Size(half, half), cv::Size(-1, -1),
+  if (!(uv->x() >= half + 1 && uv->y() >= half + 1 && uv->x() < gray.cols - half - 2 &&
+        uv->y() < gray.rows - half - 2))
+    return false;  // too close to the border for the window
+  std::vector<cv::Point2f> pt = {
+      cv::Point2f(static_cast<float>(uv->x()), static_cast<float>(uv->y()))};
+  cv::cornerSubPix(gray, pt, cv::Size(half, half), cv::Size(-1, -1),
                    cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 40, 1e-3));
-  const double max_shift_px = std::max(1.0, o.subpix_max_shift_bits * bit_px);
-  for (int k = 0; k < 4; ++k) {
-    const Eigen::Vector2d r(refined[k].x, refined[k].y);
-    if ((r - det->corners_px[k]).norm() <= max_shift_px && std::isfinite(r.x()) &&
-        std::isfinite(r.y())) {
-      det->corners_px[k] = r;
-      det->corner_refined[k] = true;
-    }
-  }
+  const Eigen::Vector2d r(pt[0].x, pt[0].y);
+  if (!(std::isfinite(r.x()) && std::isfinite(r.y())) || (r - *uv).norm() > max_shift_px)
+    return false;
+  *uv = r;
+  return true;
 }
 
 std::vector<TagDetection> AprilTagDetector::Detect(const cv::Mat& detect_image,
                                                    const cv::Mat& refine_image) const {
   CheckGray(detect_image, "detect_image");
+  return Detect(detect_image, refine_image, cv::Rect(0, 0, detect_image.cols, detect_image.rows));
+}
+
+std::vector<TagDetection> AprilTagDetector::Detect(const cv::Mat& detect_image,
+                                                   const cv::Mat& refine_image,
+                                                   const cv::Rect& roi_in) const {
+  CheckGray(detect_image, "detect_image");
   CheckGray(refine_image, "refine_image");
   if (detect_image.size() != refine_image.size())
     throw InputError("AprilTagDetector: detect_image and refine_image differ in size");
-  image_u8_t im{detect_image.cols, detect_image.rows, static_cast<int32_t>(detect_image.step),
-                const_cast<uint8_t*>(detect_image.ptr<uint8_t>())};
-  zarray_t* dets = apriltag_detector_detect(impl_->td, &im);
+  const cv::Rect roi = roi_in & cv::Rect(0, 0, detect_image.cols, detect_image.rows);
   std::vector<TagDetection> out;
+  if (roi.width < 8 || roi.height < 8) return out;  // no tag fits
+  image_u8_t im{roi.width, roi.height, static_cast<int32_t>(detect_image.step),
+                const_cast<uint8_t*>(detect_image.ptr<uint8_t>(roi.y) + roi.x)};
+  zarray_t* dets = apriltag_detector_detect(impl_->td, &im);
+  // libapriltag's pixels (+0.5 convention) of the crop -> OpenCV pixels of the full image.
+  const Eigen::Vector2d offset(roi.x + kApriltagToOpenCvPx, roi.y + kApriltagToOpenCvPx);
   for (int i = 0; i < zarray_size(dets); ++i) {
     apriltag_detection_t* d = nullptr;
     zarray_get(dets, i, &d);
@@ -242,13 +253,13 @@ std::vector<TagDetection> AprilTagDetector::Detect(const cv::Mat& detect_image,
     t.tag_id = d->id;
     t.hamming = d->hamming;
     t.decision_margin = d->decision_margin;
-    for (int k = 0; k < 4; ++k)
-      t.corners_px[k] = Eigen::Vector2d(d->p[k][0], d->p[k][1]).array() + kApriltagToOpenCvPx;
+    for (int k = 0; k < 4; ++k) t.corners_px[k] = Eigen::Vector2d(d->p[k][0], d->p[k][1]) + offset;
     Eigen::Matrix3d H;
     for (int r = 0; r < 3; ++r)
       for (int c = 0; c < 3; ++c) H(r, c) = MATD_EL(d->H, r, c);
     Eigen::Matrix3d shift = Eigen::Matrix3d::Identity();
-    shift(0, 2) = shift(1, 2) = kApriltagToOpenCvPx;
+    shift(0, 2) = offset.x();
+    shift(1, 2) = offset.y();
     t.H_img_tag = shift * H;
     RefineCorners(refine_image, &t);
     out.push_back(t);

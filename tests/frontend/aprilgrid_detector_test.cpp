@@ -14,7 +14,12 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "tdvio/camera/camera_model.h"
 #include "tdvio/core/error.h"
+#include "tdvio/sim/render_scene.h"
+#include "tdvio/sim/scenarios.h"
+#include "tdvio/sim/sim_config.h"
+#include "tdvio/sim/simulator.h"
 
 namespace tdvio {
 namespace {
@@ -97,6 +102,18 @@ TEST(AprilGridDetector, RejectsBadGridAndOptions) {
   o.square_margin_ratio = -1;
   EXPECT_NE(o.validate(), "");
   EXPECT_THROW((AprilGridDetector{EurocGrid(), o}), InputError);
+  o = {};
+  o.coarse_decimate = 0.5;
+  EXPECT_NE(o.validate(), "");
+  o = {};
+  o.outlier_threshold_px = 0;
+  EXPECT_NE(o.validate(), "");
+  o = {};
+  o.outlier_threshold_ratio = -0.1;
+  EXPECT_NE(o.validate(), "");
+  o = {};
+  o.crop_margin_tags = -1;
+  EXPECT_NE(o.validate(), "");
   AprilGridDetector det(EurocGrid());
   EXPECT_THROW(det.Detect(cv::Mat()), InputError);
 }
@@ -156,9 +173,14 @@ TEST(AprilGridDetector, EurocPhotosFindAtLeast29TagsWithConsistentCorners) {
     ASSERT_FALSE(img.empty());
     const AprilGridDetection out = det.Detect(img);
     std::cout << entry.path().filename().string() << ": " << out.tags.size() << " / 36 tags, "
-              << out.passes << " passes\n";
+              << out.passes << " passes, " << out.corners.size() << " corners, "
+              << out.corners_rerefined << " re-refined, " << out.corners_dropped << " dropped\n";
     EXPECT_GE(out.tags.size(), 29u) << entry.path();  // the requirement
     EXPECT_GE(out.tags.size(), 34u) << entry.path();  // regression guard (36 found today)
+    // The cheap path (issue 4): one decimated pass and one painted decimated pass today.
+    EXPECT_LE(out.passes, 3) << entry.path();
+    EXPECT_EQ(out.corners.size() + static_cast<size_t>(out.corners_dropped), 4 * out.tags.size());
+    EXPECT_GE(out.corners.size(), 140u) << entry.path();
     int refined = 0;
     for (const auto& t : out.tags)
       for (bool r : t.corner_refined) refined += r;
@@ -189,6 +211,60 @@ TEST(AprilGridDetector, EurocPhotosFindAtLeast29TagsWithConsistentCorners) {
     EXPECT_LT(worst, cam1 ? 4.0 : 2.0);
   }
   EXPECT_EQ(files, 3);
+}
+
+// Rendered ks-board3 frames (fixed seed; the noiseless simulation gives the exact corner
+// projections): with the outlier check (defaults) no corner is more than 1 px from the
+// truth and >= 90 % of the visible corners come out; without it (check_outliers and
+// drop_unrefined off) the same frames give corners 2-14 px off, which is what the check
+// is for.
+TEST(AprilGridDetector, RenderedBoardCornersWithinOnePixelOfTruth) {
+  const sim::SimulationConfig config = sim::Noiseless(sim::ScenarioConfig("ks-board3"));
+  constexpr uint64_t kSeed = 3;
+  const sim::SimulatedRun run = sim::Simulate(config, kSeed);
+  const sim::ImageRenderer renderer = sim::MakeScenarioRenderer(config, kSeed);
+  const sim::Trajectory trajectory(config.trajectory);
+  AprilGridTarget g;
+  g.tag_rows = config.landmarks.tag_rows;
+  g.tag_cols = config.landmarks.tag_cols;
+  g.tag_size_m = config.landmarks.tag_size_m;
+  g.tag_spacing_ratio = config.landmarks.tag_spacing;
+  const AprilGridDetector checked(g);
+  AprilGridDetectorOptions raw_options;
+  raw_options.check_outliers = false;
+  raw_options.drop_unrefined = false;
+  const AprilGridDetector raw(g, raw_options);
+  size_t n_visible = 0, n_checked = 0, n_raw = 0, off_checked = 0, off_raw = 0;
+  std::vector<double> err;
+  for (size_t k = 0; k < run.dataset.frames.size(); k += 3) {
+    const cv::Mat image = sim::RenderFrame(renderer, trajectory, config, kSeed, k);
+    std::map<int64_t, Eigen::Vector2d> truth;
+    for (const FeatureObservation& f : run.dataset.frames[k].features) truth[f.feature_id] = f.uv_px;
+    n_visible += truth.size();
+    for (const AprilGridDetector* det : {&checked, &raw}) {
+      const AprilGridDetection out = det->Detect(image);
+      for (const FeatureObservation& c : out.corners) {
+        const auto it = truth.find(c.feature_id);
+        const double e = it == truth.end() ? 1e9 : (c.uv_px - it->second).norm();
+        if (det == &checked) {
+          ++n_checked;
+          off_checked += e > 1.0;
+          err.push_back(e);
+        } else {
+          ++n_raw;
+          off_raw += e > 1.0;
+        }
+      }
+    }
+  }
+  std::sort(err.begin(), err.end());
+  std::cout << "ks-board3: " << n_visible << " visible corners; checked: " << n_checked
+            << " found, " << off_checked << " > 1 px, median " << err[err.size() / 2]
+            << " px; unchecked: " << n_raw << " found, " << off_raw << " > 1 px\n";
+  EXPECT_EQ(off_checked, 0u);
+  EXPECT_GE(n_checked, n_visible * 9 / 10);
+  EXPECT_LT(err[err.size() / 2], 0.1);
+  EXPECT_GT(off_raw, 0u);
 }
 
 }  // namespace

@@ -154,6 +154,59 @@ TEST(AprilTagDetector, HalfPixelShiftHasTheRightSign) {
 
 // AprilTag's own regression images: the expected corners in the .txt files are raw
 // libapriltag output (pixel centres at +0.5), "id, (x y), (x y), (x y), (x y)" per line.
+// Detection inside a region of interest (no copy) returns corners in full-image pixels:
+// the same as on the whole image for a tag inside it, none for a region without the tag;
+// a region reaching outside the image is clipped, one too small to hold a tag is empty.
+TEST(AprilTagDetector, RoiDetectionGivesFullImageCorners) {
+  AprilTagDetector det;
+  for (const SyntheticCase& c : SyntheticCases()) {
+    if (c.border_bits != 1) continue;
+    const cv::Mat img = RenderTag36h11(c.tag_id, 1, HomographyFromCorners(c.corners), {320, 240});
+    const auto whole = det.Detect(img);
+    ASSERT_EQ(whole.size(), 1u);
+    // The tag spans about x 69..260, y 24..213 in these cases.
+    const auto inside = det.Detect(img, img, cv::Rect(40, 5, 250, 232));
+    ASSERT_EQ(inside.size(), 1u) << c.tag_id;
+    EXPECT_EQ(inside[0].tag_id, c.tag_id);
+    for (int k = 0; k < 4; ++k) {
+      EXPECT_LT((inside[0].corners_px[k] - whole[0].corners_px[k]).norm(), 0.05) << k;
+      EXPECT_LT((inside[0].corners_px[k] - c.corners[k]).norm(), 0.3) << k;
+      // The homography is shifted too: tag corner (-1, 1) is corner 0.
+      const Eigen::Vector3d q = inside[0].H_img_tag * Eigen::Vector3d(-1, 1, 1);
+      if (k == 0) EXPECT_LT((q.head<2>() / q.z() - c.corners[0]).norm(), 1.0);
+    }
+    EXPECT_TRUE(det.Detect(img, img, cv::Rect(250, 0, 70, 240)).empty());
+    EXPECT_EQ(det.Detect(img, img, cv::Rect(-50, -50, 500, 400)).size(), 1u);
+    EXPECT_TRUE(det.Detect(img, img, cv::Rect(400, 300, 50, 50)).empty());
+    EXPECT_TRUE(det.Detect(img, img, cv::Rect(10, 10, 5, 5)).empty());
+  }
+}
+
+// RefinePoint: from 1.5 px off, cornerSubPix lands on the X-junction of a Kalibr tag and
+// its grid square (within 0.1 px); a shift beyond max_shift_px or a window leaving the
+// image is refused with the point unchanged.
+TEST(AprilTagDetector, RefinePointConvergesToXJunction) {
+  AprilTagDetectorOptions o;
+  o.black_border_bits = 2;
+  o.subpix_refine = true;
+  const AprilTagDetector det(o);
+  std::array<Eigen::Vector2d, 4> c = {Eigen::Vector2d(110.3, 170.6), Eigen::Vector2d(212.8, 165.1),
+                                      Eigen::Vector2d(207.2, 68.4), Eigen::Vector2d(106.9, 72.2)};
+  const cv::Mat img = RenderTag36h11(5, 2, HomographyFromCorners(c), {320, 240}, 8, 255, 0.3);
+  const double bit_px = 100.0 / 10.0;
+  for (int k = 0; k < 4; ++k) {
+    Eigen::Vector2d uv = c[k] + Eigen::Vector2d(1.2, -0.9);
+    ASSERT_TRUE(det.RefinePoint(img, bit_px, 3.0, &uv)) << k;
+    EXPECT_LT((uv - c[k]).norm(), 0.1) << k;
+    Eigen::Vector2d far = c[k] + Eigen::Vector2d(1.2, -0.9);
+    EXPECT_FALSE(det.RefinePoint(img, bit_px, 0.5, &far)) << k;  // moves 1.5 px > 0.5
+    EXPECT_EQ(far, c[k] + Eigen::Vector2d(1.2, -0.9));
+  }
+  Eigen::Vector2d edge(3.0, 120.0);
+  EXPECT_FALSE(det.RefinePoint(img, bit_px, 3.0, &edge));
+  EXPECT_EQ(edge, Eigen::Vector2d(3.0, 120.0));
+}
+
 TEST(AprilTagDetector, NasaFlickrPhotosMatchExpectedCorners) {
   const fs::path dir = fs::path(kData) / "apriltag_images" / "apriltag_nasa_flickr";
   if (!fs::exists(dir)) GTEST_SKIP() << "shared data absent: " << dir;

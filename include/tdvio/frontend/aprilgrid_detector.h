@@ -5,9 +5,12 @@
 // detector handles them.
 #pragma once
 
+#include <array>
+#include <map>
 #include <string>
 #include <vector>
 
+#include <Eigen/Core>
 #include <opencv2/core.hpp>
 
 #include "tdvio/core/types.h"
@@ -25,15 +28,36 @@ struct AprilGridDetectorOptions {
     o.subpix_refine = true;
     return o;
   }();
-  /// Also run a first pass at quad_decimate 2 (finds tags whose corner links to the
-  /// squares vanish in the decimated image; cheap).
+  /// First pass at quad_decimate 2 (about 1/3 of the cost of a full-resolution pass; it
+  /// also finds tags whose corner links to the squares vanish when decimated). The
+  /// full-resolution pass over the whole image runs only when it finds no tag.
   bool decimated_pass = true;
-  /// Passes that paint white the grid squares around the tags found so far (their own and
-  /// their 8 neighbours', placed by the found tag's homography) and detect again (frees
-  /// the neighbouring tags). Stops early when a pass finds nothing new.
+  /// quad_decimate of the decimated passes (libapriltag's cost falls with its square).
+  double coarse_decimate = 3.0;
+  /// Passes that paint white all grid squares of the board, placed by the homography of a
+  /// found tag next to the square (or by the board homography fitted to all corners found
+  /// so far, for squares far from any found tag), and detect again inside the board's
+  /// predicted bounding box (frees the tags whose outline merged with the squares). The
+  /// first such pass is decimated (when decimated_pass), later ones at full resolution
+  /// and cropped to the predicted area of the tags still missing. Stops when all tags are
+  /// found or a full-resolution pass finds nothing new.
   int max_square_passes = 3;
   /// Painted square = the square grown by this fraction of its side on every edge.
   double square_margin_ratio = 0.12;
+  /// Crop of the painted passes: the predicted board outline grown by this many tag sides.
+  double crop_margin_tags = 0.5;
+  /// Outlier check: every corner is compared with its prediction by a homography fitted
+  /// (least squares, worst points removed while above the threshold) to the corners of
+  /// the neighbouring tags (Chebyshev distance 1 on the grid, 2 if too few). A corner off
+  /// by more than max(outlier_threshold_px, outlier_threshold_ratio * tag side in px), or
+  /// not refined by cornerSubPix, is refined again from the predicted position and kept
+  /// only when that lands within the threshold of the prediction; otherwise it is dropped.
+  bool check_outliers = true;
+  double outlier_threshold_px = 1.5;
+  double outlier_threshold_ratio = 0.02;
+  /// Drop corners that cornerSubPix could not refine (too close to the image border,
+  /// or moved too far) and that could not be re-refined from a prediction.
+  bool drop_unrefined = true;
 
   /// "" when valid, else the reason.
   std::string validate() const;
@@ -43,6 +67,8 @@ struct AprilGridDetection {
   std::vector<TagDetection> tags;            ///< ids in [0, rows * cols), sorted by id
   std::vector<FeatureObservation> corners;   ///< id = 4 * tag_id + k, sorted by id
   int passes = 0;                            ///< detector passes run
+  int corners_rerefined = 0;  ///< corners moved to their re-refined predicted position
+  int corners_dropped = 0;    ///< outliers / unrefined corners left out of `corners`
 };
 
 /// Not thread-safe (owns libapriltag detectors): one instance per thread.
@@ -59,7 +85,11 @@ class AprilGridDetector {
   const AprilGridDetectorOptions& options() const { return options_; }
 
  private:
-  void PaintSquares(const TagDetection& tag, cv::Mat* image) const;
+  using CornerMask = std::map<int, std::array<bool, 4>>;  ///< tag id -> corner k kept
+  void PaintSquares(const std::map<int, TagDetection>& tags, const CornerMask& valid,
+                    const Eigen::Matrix3d& H_img_board, cv::Mat* image) const;
+  void CheckCorners(const cv::Mat& gray, std::map<int, TagDetection>* tags, CornerMask* keep,
+                    int* rerefined) const;
 
   AprilGridTarget grid_;
   AprilGridDetectorOptions options_;

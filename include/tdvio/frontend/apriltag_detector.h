@@ -87,6 +87,16 @@ class AprilTagDetector {
   std::vector<TagDetection> Detect(const cv::Mat& detect_image,
                                    const cv::Mat& refine_image) const;
   std::vector<TagDetection> Detect(const cv::Mat& gray) const { return Detect(gray, gray); }
+  /// Detects only inside `roi` of `detect_image` (clipped to the image; no copy), returns
+  /// corners and homographies in full-image pixels, refined on the full `refine_image`.
+  std::vector<TagDetection> Detect(const cv::Mat& detect_image, const cv::Mat& refine_image,
+                                   const cv::Rect& roi) const;
+
+  /// cv::cornerSubPix of one point with the configured window for a tag whose code bits
+  /// are `bit_px` wide; false (point unchanged) when the window leaves the image, the
+  /// result moves further than max_shift_px or is not finite.
+  bool RefinePoint(const cv::Mat& gray, double bit_px, double max_shift_px,
+                   Eigen::Vector2d* uv) const;
 
   /// Corner refinement alone (used after detection on a pre-processed image): refines
   /// det->corners_px on `gray` as configured.
