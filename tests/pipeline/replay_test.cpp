@@ -131,10 +131,14 @@ TEST(RunWarnings, FlagsAGateRateFarAboveItsProbability) {
   w = RunWarnings(m);
   ASSERT_EQ(w.size(), 1u);
   EXPECT_NE(w[0].find("feature tracks"), std::string::npos) << w[0];
-  // Frames without an update (fewer than the lost-track diagnosis's half).
+  // Map mode: frames without an update (fewer than the lost-track diagnosis's half) were
+  // fully gated; in MSCKF mode they are frames on which no track ended.
   m.counters.msckf.gated = 0;
   m.counters.frames_no_update = 20;
-  w = RunWarnings(m);
+  EXPECT_TRUE(RunWarnings(m).empty());
+  r.counters.observations.gated = 0;
+  r.counters.frames_no_update = 20;
+  w = RunWarnings(r);
   ASSERT_EQ(w.size(), 1u);
   EXPECT_NE(w[0].find("no usable update"), std::string::npos) << w[0];
 }
