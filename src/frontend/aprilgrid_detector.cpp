@@ -385,7 +385,7 @@ AprilGridDetection AprilGridDetector::Detect(const cv::Mat& gray) const {
     AddNew(detector_.Detect(gray, gray), num_tags, &tags, &added);
     ++out.passes;
   }
-  const double r = grid_.tag_spacing_ratio, p = 1.0 + r, m = options_.crop_margin_tags;
+  const double m = options_.crop_margin_tags;
   cv::Mat painted;
   bool decimated = options_.decimated_pass;
   for (int pass = 0; pass < options_.max_square_passes; ++pass) {
@@ -400,27 +400,23 @@ AprilGridDetection AprilGridDetector::Detect(const cv::Mat& gray) const {
     }
     Eigen::Matrix3d H_img_board;
     if (!FitHomography(board, px, &H_img_board)) break;
-    // Crop: the whole board for the decimated pass, the missing tags' area at full
-    // resolution (grown by the margin); the whole image when the prediction fails.
+    // Crop: the predicted area of the missing tags wholly inside the image (libapriltag
+    // needs the whole quad), grown by the margin; the whole image when the prediction
+    // fails. Nothing to do when no missing tag is wholly inside.
     std::vector<Eigen::Vector2d> outline;
-    if (decimated) {
-      AddOutline(-r - m, -r - m, grid_.tag_cols * p + m, grid_.tag_rows * p + m, &outline);
-    } else {
-      // Only tags predicted wholly inside the image: libapriltag needs the whole quad.
-      for (int id = 0; id < num_tags; ++id) {
-        if (tags.count(id)) continue;
-        bool inside = true;
-        for (int k = 0; k < 4 && inside; ++k) {
-          Eigen::Vector2d uv;
-          inside = Project(H_img_board, BoardCorner(grid_, id, k), &uv) && uv.x() >= 0 &&
-                   uv.y() >= 0 && uv.x() <= gray.cols - 1 && uv.y() <= gray.rows - 1;
-        }
-        if (!inside) continue;
-        const Eigen::Vector2d o = BoardCorner(grid_, id, 0);
-        AddOutline(o.x() - m, o.y() - m, o.x() + 1 + m, o.y() + 1 + m, &outline);
+    for (int id = 0; id < num_tags; ++id) {
+      if (tags.count(id)) continue;
+      bool inside = true;
+      for (int k = 0; k < 4 && inside; ++k) {
+        Eigen::Vector2d uv;
+        inside = Project(H_img_board, BoardCorner(grid_, id, k), &uv) && uv.x() >= 0 &&
+                 uv.y() >= 0 && uv.x() <= gray.cols - 1 && uv.y() <= gray.rows - 1;
       }
-      if (outline.empty()) break;  // the missing tags are not (wholly) in the image
+      if (!inside) continue;
+      const Eigen::Vector2d o = BoardCorner(grid_, id, 0);
+      AddOutline(o.x() - m, o.y() - m, o.x() + 1 + m, o.y() + 1 + m, &outline);
     }
+    if (outline.empty()) break;
     cv::Rect roi;
     if (!BoundingRect(H_img_board, outline, &roi)) roi = whole;
     roi &= whole;

@@ -35,16 +35,17 @@ struct AprilGridDetectorOptions {
   /// quad_decimate of the decimated passes (libapriltag's cost falls with its square).
   double coarse_decimate = 3.0;
   /// Passes that paint white all grid squares of the board, placed by the homography of a
-  /// found tag next to the square (or by the board homography fitted to all corners found
-  /// so far, for squares far from any found tag), and detect again inside the board's
-  /// predicted bounding box (frees the tags whose outline merged with the squares). The
-  /// first such pass is decimated (when decimated_pass), later ones at full resolution
-  /// and cropped to the predicted area of the tags still missing. Stops when all tags are
-  /// found or a full-resolution pass finds nothing new.
+  /// found tag next to the square (or by a homography fitted to the checked corners of
+  /// the nearest found tags, for squares far from any), and detect again inside the
+  /// predicted area of the tags still missing that lie wholly inside the image (frees the
+  /// tags whose outline merged with the squares). The first such pass is decimated (when
+  /// decimated_pass), later ones at full resolution. Stops when no missing tag is wholly
+  /// inside the image or a full-resolution pass finds nothing new.
   int max_square_passes = 3;
   /// Painted square = the square grown by this fraction of its side on every edge.
   double square_margin_ratio = 0.12;
-  /// Crop of the painted passes: the predicted board outline grown by this many tag sides.
+  /// Crop of the painted passes: each missing tag's predicted outline grown by this many
+  /// tag sides.
   double crop_margin_tags = 0.5;
   /// Outlier check: every corner is compared with its prediction by a homography fitted
   /// (least squares, worst points removed while above the threshold) to the corners of
