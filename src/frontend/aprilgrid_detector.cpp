@@ -431,7 +431,7 @@ AprilGridDetection AprilGridDetector::Detect(const cv::Mat& gray) const {
     AddNew(det.Detect(painted, gray, roi), num_tags, &tags, &added);
     ++out.passes;
     if (added == 0 && !decimated) break;
-    decimated = false;
+    decimated = decimated && added > 0;  // full resolution once a decimated pass adds nothing
   }
   CornerMask keep;
   CheckCorners(gray, &tags, &keep, &out.corners_rerefined);

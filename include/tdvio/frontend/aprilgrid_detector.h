@@ -38,9 +38,9 @@ struct AprilGridDetectorOptions {
   /// found tag next to the square (or by a homography fitted to the checked corners of
   /// the nearest found tags, for squares far from any), and detect again inside the
   /// predicted area of the tags still missing that lie wholly inside the image (frees the
-  /// tags whose outline merged with the squares). The first such pass is decimated (when
-  /// decimated_pass), later ones at full resolution. Stops when no missing tag is wholly
-  /// inside the image or a full-resolution pass finds nothing new.
+  /// tags whose outline merged with the squares). Decimated (when decimated_pass) while
+  /// the decimated passes add tags, then at full resolution. Stops when no missing tag is
+  /// wholly inside the image or a full-resolution pass finds nothing new.
   int max_square_passes = 3;
   /// Painted square = the square grown by this fraction of its side on every edge.
   double square_margin_ratio = 0.12;
