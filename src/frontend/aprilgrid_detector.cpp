@@ -7,7 +7,7 @@
 #include <sstream>
 #include <utility>
 
-#include <Eigen/Eigenvalues>
+#include <Eigen/Cholesky>
 #include <Eigen/LU>
 
 #include <opencv2/imgproc.hpp>
@@ -114,27 +114,33 @@ Eigen::Matrix3d Normaliser(const std::vector<Eigen::Vector2d>& pts) {
   return N;
 }
 
-// Least-squares homography px ~ H * board (normalised DLT, >= 4 points); false when
-// degenerate.
+// Least-squares homography px ~ H * board (>= 4 points; false when degenerate): linear
+// (DLT) equations with h33 = 1 on Hartley-normalised points, solved by the 8x8 normal
+// equations (several times cheaper than the 9x9 eigen decomposition; h33 = 0 would need
+// the centroid of the board points to map to infinity, impossible for a visible board).
 bool FitHomography(const std::vector<Eigen::Vector2d>& board,
                    const std::vector<Eigen::Vector2d>& px, Eigen::Matrix3d* H) {
   if (board.size() < 4 || board.size() != px.size()) return false;
   const Eigen::Matrix3d Nb = Normaliser(board), Np = Normaliser(px);
-  Eigen::Matrix<double, 9, 9> AtA = Eigen::Matrix<double, 9, 9>::Zero();
+  Eigen::Matrix<double, 8, 8> AtA = Eigen::Matrix<double, 8, 8>::Zero();
+  Eigen::Matrix<double, 8, 1> Atb = Eigen::Matrix<double, 8, 1>::Zero();
   for (size_t i = 0; i < board.size(); ++i) {
     const Eigen::Vector3d b = Nb * Eigen::Vector3d(board[i].x(), board[i].y(), 1.0);
     const Eigen::Vector3d q = Np * Eigen::Vector3d(px[i].x(), px[i].y(), 1.0);
-    Eigen::Matrix<double, 9, 1> r1, r2;
-    r1 << b.x(), b.y(), 1, 0, 0, 0, -q.x() * b.x(), -q.x() * b.y(), -q.x();
-    r2 << 0, 0, 0, b.x(), b.y(), 1, -q.y() * b.x(), -q.y() * b.y(), -q.y();
-    AtA += r1 * r1.transpose() + r2 * r2.transpose();
+    Eigen::Matrix<double, 8, 1> r1, r2;
+    r1 << b.x(), b.y(), 1, 0, 0, 0, -q.x() * b.x(), -q.x() * b.y();
+    r2 << 0, 0, 0, b.x(), b.y(), 1, -q.y() * b.x(), -q.y() * b.y();
+    AtA.selfadjointView<Eigen::Lower>().rankUpdate(r1);
+    AtA.selfadjointView<Eigen::Lower>().rankUpdate(r2);
+    Atb += r1 * q.x() + r2 * q.y();
   }
-  Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 9, 9>> es(AtA);
-  if (es.info() != Eigen::Success) return false;
-  const Eigen::Matrix<double, 9, 1> h = es.eigenvectors().col(0);
-  if (es.eigenvalues()(1) < 1e-12 * std::max(1.0, es.eigenvalues()(8))) return false;
+  const Eigen::LDLT<Eigen::Matrix<double, 8, 8>> ldlt(AtA.selfadjointView<Eigen::Lower>());
+  if (ldlt.info() != Eigen::Success) return false;
+  const Eigen::Matrix<double, 8, 1> h = ldlt.solve(Atb);
+  const Eigen::Vector<double, 8> d = ldlt.vectorD();
+  if (!(d.minCoeff() > 1e-12 * std::max(1.0, d.maxCoeff()))) return false;
   Eigen::Matrix3d Hn;
-  Hn << h(0), h(1), h(2), h(3), h(4), h(5), h(6), h(7), h(8);
+  Hn << h(0), h(1), h(2), h(3), h(4), h(5), h(6), h(7), 1.0;
   *H = Np.inverse() * Hn * Nb;
   return H->allFinite();
 }
