@@ -119,13 +119,14 @@ TEST(ImageRendererTest, BoardCornersDetectedAtTrueProjections) {
   EXPECT_GT(err_subpix.size(), n_truth * 9 / 10);
   EXPECT_LT(max_subpix, 0.3);
   EXPECT_LT(mean_subpix, 0.1);
-  // The detector finds most corners there; a few of its corners (about 1 %: unrefined
-  // libapriltag corners of tags found in the square-painting passes) are 2-9 px off, a
-  // property of the detector, not of the images (the same corners refine to < 0.3 px above).
-  EXPECT_GT(n_detected, n_truth * 8 / 10);
+  // The detector finds most corners there, all sub-pixel (its local-homography check drops
+  // or re-refines the unrefined corners that used to be 2-9 px off: 0 above 0.3 px here,
+  // max 0.22 px).
+  EXPECT_GT(n_detected, n_truth * 9 / 10);
   EXPECT_LT(Percentile(err, 0.5), 0.1);
   EXPECT_LT(Percentile(err, 0.95), 0.3);
-  EXPECT_LT(n_outliers, n_detected / 20);
+  EXPECT_LE(n_outliers, n_detected / 200);
+  EXPECT_LT(Percentile(err, 1.0), 1.0);
   EXPECT_GT(Percentile(err_wrong_time, 0.5), 1.0);
 }
 
