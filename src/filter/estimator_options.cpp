@@ -113,6 +113,10 @@ std::string MsckfModeOptions::validate() const {
     why << "msckf.gating_probability must be in (0, 1) (got " << gating_probability << ")";
   } else if (min_track_length < 2 || min_track_length > max_clones) {
     why << "msckf.min_track_length must be in [2, max_clones] (got " << min_track_length << ")";
+  } else if (max_track_length != 0 &&
+             (max_track_length < min_track_length || max_track_length > max_clones + 1)) {
+    why << "msckf.max_track_length must be 0 or in [min_track_length, max_clones + 1] (got "
+        << max_track_length << ")";
   } else if (!(std::isfinite(min_parallax_deg) && min_parallax_deg >= 0)) {
     why << "msckf.min_parallax_deg must be finite and >= 0 (got " << min_parallax_deg << ")";
   } else if (!FinitePositive(max_reprojection_error)) {
@@ -203,7 +207,9 @@ void EstimatorOptions::Print(std::ostream& os) const {
      << "  pixel_sigma_px: " << msckf.pixel_sigma_px << "  # 0: update.pixel_sigma_px\n"
      << "  gating_probability: " << msckf.gating_probability << "\n"
      << "  min_track_length: " << msckf.min_track_length << "\n"
+     << "  max_track_length: " << msckf.max_track_length << "  # 0: max_clones\n"
      << "  use_fej: " << (msckf.use_fej ? "true" : "false") << "\n"
+     << "  defer_first_update: " << (msckf.defer_first_update ? "true" : "false") << "\n"
      << "  check_covariance_pd: " << (msckf.check_covariance_pd ? "true" : "false") << "\n"
      << "  min_parallax_deg: " << msckf.min_parallax_deg << "\n"
      << "  max_reprojection_error: " << msckf.max_reprojection_error << "  # normalised\n"
@@ -290,14 +296,16 @@ EstimatorOptions FromView(const YamlView& root) {
   if (root.Has("msckf")) {
     const YamlView m = root.Map("msckf");
     CheckKeys(m, {"max_clones", "pixel_sigma_px", "gating_probability", "min_track_length",
-                  "use_fej", "check_covariance_pd", "min_parallax_deg", "max_reprojection_error",
-                  "min_depth_m", "max_depth_m"});
+                  "max_track_length", "use_fej", "defer_first_update", "check_covariance_pd",
+                  "min_parallax_deg", "max_reprojection_error", "min_depth_m", "max_depth_m"});
     MsckfModeOptions& k = o.msckf;
     k.max_clones = static_cast<int>(m.GetInt("max_clones", k.max_clones));
     k.pixel_sigma_px = m.GetDouble("pixel_sigma_px", k.pixel_sigma_px);
     k.gating_probability = m.GetDouble("gating_probability", k.gating_probability);
     k.min_track_length = static_cast<int>(m.GetInt("min_track_length", k.min_track_length));
+    k.max_track_length = static_cast<int>(m.GetInt("max_track_length", k.max_track_length));
     k.use_fej = m.GetBool("use_fej", k.use_fej);
+    k.defer_first_update = m.GetBool("defer_first_update", k.defer_first_update);
     k.check_covariance_pd = m.GetBool("check_covariance_pd", k.check_covariance_pd);
     k.min_parallax_deg = m.GetDouble("min_parallax_deg", k.min_parallax_deg);
     k.max_reprojection_error = m.GetDouble("max_reprojection_error", k.max_reprojection_error);

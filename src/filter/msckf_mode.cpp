@@ -25,8 +25,12 @@ MsckfOptions ToMsckfOptions(const EstimatorOptions& o) {
 
 MsckfMode::MsckfMode(const EstimatorOptions& options, const CameraIntrinsics& intrinsics)
     : max_clones_(options.msckf.max_clones),
+      defer_first_update_(options.msckf.defer_first_update),
       updater_(ToMsckfOptions(options), intrinsics),
-      tracks_(options.msckf.max_clones) {}
+      // The update sees max_clones + 1 clones (the new one and the window); with
+      // max_track_length = max_clones + 1 a track may span them all.
+      tracks_(options.msckf.max_track_length > 0 ? options.msckf.max_track_length
+                                                 : options.msckf.max_clones) {}
 
 ModeUpdate MsckfMode::ProcessFrame(State* state, const CameraFrame& frame,
                                    const Eigen::Vector3d& w_I_rad_s) {
@@ -42,7 +46,19 @@ ModeUpdate MsckfMode::ProcessFrame(State* state, const CameraFrame& frame,
   }
   // Clone of the IMU pose at t_cam + td_hat (eq. 36-37: td column [R_G_I w_I; v_G_I]).
   StateHelper::AugmentClone(state, frame.t_ns, w_I_rad_s);
-  const std::vector<MsckfTrack> ended = tracks_.AddFrame(frame.t_ns, features);
+  std::vector<MsckfTrack> ended = tracks_.AddFrame(frame.t_ns, features);
+  // First window (docs/math/msckf.md, "First window"): keep the tracks that end before the
+  // window is full and use them all in the first update, at max_clones clones.
+  if (defer_first_update_ && !first_update_done_) {
+    if (static_cast<int>(state->clones().size()) < max_clones_) {
+      for (MsckfTrack& t : ended) deferred_.push_back(std::move(t));
+      ended.clear();
+    } else {
+      for (MsckfTrack& t : deferred_) ended.push_back(std::move(t));
+      deferred_.clear();
+      first_update_done_ = true;
+    }
+  }
   out.status = FrameStatus::kNoUpdate;
   if (!ended.empty()) {
     const MsckfUpdateResult r = updater_.Update(state, ended);
@@ -70,7 +86,8 @@ ModeUpdate MsckfMode::ProcessFrame(State* state, const CameraFrame& frame,
     }
   }
   // Marginalise the oldest clones beyond the window and forget their observations (a
-  // track as long as the window was used above, so nothing observed is lost).
+  // track as long as max_track_length <= max_clones + 1 ended above, so nothing observed
+  // is lost).
   while (static_cast<int>(state->clones().size()) > max_clones_) {
     const int64_t oldest = state->clones().begin()->first;
     StateHelper::Marginalize(state, state->clone(oldest));

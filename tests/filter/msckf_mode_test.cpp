@@ -1,6 +1,7 @@
 // MSCKF mode through the Estimator (not the raw updater): the clone window, tracks and
 // marginalisation of filter/msckf_mode.h driven by Estimator::AddImu/AddFrame via RunReplay.
 // Oracle: the seeded simulator (qs-vio: true td 15 ms, estimate started at 0).
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <random>
@@ -10,6 +11,7 @@
 
 #include "tdvio/core/error.h"
 #include "tdvio/core/time.h"
+#include "tdvio/eval/monte_carlo.h"
 #include "tdvio/filter/estimator.h"
 #include "tdvio/filter/static_init.h"
 #include "tdvio/math/so3.h"
@@ -122,6 +124,80 @@ TEST(MsckfMode, GrossOutliersAreRejectedAndCounted) {
   EXPECT_LT(r.max_position_error_m, 0.3);
 }
 
+TEST(MsckfMode, FirstUpdateWaitsForAFullWindow) {
+  // qs-vio from ground truth: no update before the window holds max_clones clones, then one
+  // update with every track that ended so far (without the deferral: updates from frame 4).
+  const sim::SimulatedRun run = ShortQsVio();
+  const Dataset& ds = run.dataset;
+  EstimatorOptions o;
+  o.mode = FilterMode::kMsckf;
+  o.init.mode = InitMode::kGroundTruth;
+  o.pixel_sigma_px = run.truth.pixel_noise_px;
+  for (const bool defer : {true, false}) {
+    o.msckf.defer_first_update = defer;
+    Estimator est(o, run.truth.calib, run.truth.noise);
+    GroundTruthSample g0;
+    ASSERT_TRUE(InterpolateGroundTruth(ds.groundtruth, ds.frames.front().t_ns, &g0));
+    est.SetGroundTruthInit(g0);
+    int processed = 0, first_update = -1;
+    int64_t first_tracks = 0, tracks_before = 0;
+    ReplayOptions ro;
+    ro.on_processed = [&](const FrameResult& f, const Estimator&) {
+      ++processed;
+      if (f.msckf.updates > 0 && first_update < 0) {
+        first_update = processed;
+        first_tracks = f.msckf.tracks;
+      }
+      if (first_update < 0) tracks_before += f.msckf.tracks;
+    };
+    const ReplayResult rr = RunReplay(ds, &est, ro);
+    ASSERT_FALSE(rr.stopped) << rr.stop_reason;
+    std::printf("defer %d: first update at processed frame %d with %lld tracks (%lld given "
+                "before)\n", defer, first_update, static_cast<long long>(first_tracks),
+                static_cast<long long>(tracks_before));
+    if (defer) {
+      // The initialisation frame is processed first and gets the first clone.
+      EXPECT_EQ(first_update, o.msckf.max_clones);
+      EXPECT_EQ(tracks_before, 0);
+      EXPECT_GT(first_tracks, 20);
+    } else {
+      EXPECT_LT(first_update, o.msckf.max_clones);
+    }
+  }
+  // msckf.max_track_length = max_clones + 1: a track as long as all the clones the update
+  // sees ends then (not one earlier).
+  MsckfTrackCollector tracks(o.msckf.max_clones + 1);
+  std::vector<MsckfTrack> ended;
+  for (int k = 0; k <= o.msckf.max_clones; ++k) {
+    FeatureObservation f;
+    f.feature_id = 7;
+    ended = tracks.AddFrame(k, {f});
+    if (k < o.msckf.max_clones) EXPECT_TRUE(ended.empty()) << k;
+  }
+  ASSERT_EQ(ended.size(), 1u);
+  EXPECT_EQ(ended[0].observations.size(), static_cast<size_t>(o.msckf.max_clones + 1));
+}
+
+TEST(MsckfMode, QsVioMonteCarloTrialThatDivergedWithEarlyUpdates) {
+  // Seed 2, trial 8 (td 5 ms): the first updates on 2-3 short tracks with the covariance
+  // at its priors moved td by 15 ms, velocity by 0.7 m/s and the attitude by 0.5 deg, after
+  // which every track was gated and the filter dead-reckoned (~200 m off at 30 s).
+  MonteCarloOptions mc = MonteCarloDefaults("qs-vio");
+  mc.seed = 2;
+  mc.fixed_td_s = 0.005;
+  const TrialResult t = RunMonteCarloTrial(mc, 8);
+  ASSERT_TRUE(t.ok) << t.failure;
+  ASSERT_GT(t.samples, 0);
+  const double p_rmse = std::sqrt(t.sq_p_m2 / t.samples);
+  const double nees_imu = t.nees_imu / t.samples;
+  std::printf("seed 2 trial 8: final td error %.4f ms (sigma %.4f), p RMSE %.3f m, IMU NEES "
+              "%.1f\n", 1e3 * t.final_td_error_s, 1e3 * t.final_td_sigma_s, p_rmse, nees_imu);
+  EXPECT_LT(std::abs(t.final_td_error_s), 4 * t.final_td_sigma_s);
+  EXPECT_LT(std::abs(t.final_td_error_s), 0.2e-3);
+  EXPECT_LT(p_rmse, 0.2);
+  EXPECT_LT(nees_imu, 45.0);  // 3x its dimension
+}
+
 TEST(MsckfMode, ImuStaticInitAtRest) {
   // At rest, tilted: f_I = R_G_I^T (0, 0, g) + ba, rate = bg, plus noise.
   const Eigen::Quaterniond q_true(so3::Exp(Eigen::Vector3d(0.1, -0.2, 0.7)));
@@ -167,7 +243,9 @@ TEST(MsckfMode, ImuStaticInitAtRest) {
 TEST(MsckfMode, OptionsSectionParsesValidatesAndPrints) {
   EstimatorOptions o = ParseEstimatorOptions(
       "mode: msckf\nmsckf:\n  max_clones: 8\n  gating_probability: 0.9\n"
-      "  max_reprojection_error: 0.02\n  pixel_sigma_px: 0.5\n", "t");
+      "  max_reprojection_error: 0.02\n  pixel_sigma_px: 0.5\n  defer_first_update: false\n"
+      "  max_track_length: 6\n",
+      "t");
   EXPECT_EQ(o.mode, FilterMode::kMsckf);
   EXPECT_EQ(o.msckf.max_clones, 8);
   EXPECT_NEAR(o.msckf.gating_probability, 0.9, 1e-15);
@@ -177,6 +255,15 @@ TEST(MsckfMode, OptionsSectionParsesValidatesAndPrints) {
   EXPECT_EQ(p.msckf.max_clones, 8);
   EXPECT_NEAR(p.msckf.max_reprojection_error, 0.02, 1e-15);
   EXPECT_NEAR(p.msckf.pixel_sigma_px, 0.5, 1e-15);
+  EXPECT_FALSE(o.msckf.defer_first_update);
+  EXPECT_FALSE(p.msckf.defer_first_update);
+  EXPECT_EQ(p.msckf.max_track_length, 6);
+  EXPECT_TRUE(EstimatorOptions().msckf.defer_first_update);
+  EstimatorOptions len;
+  len.msckf.max_track_length = len.msckf.max_clones + 2;
+  EXPECT_NE(len.validate().find("msckf.max_track_length"), std::string::npos);
+  len.msckf.max_track_length = len.msckf.max_clones + 1;
+  EXPECT_EQ(len.validate(), "");
   EstimatorOptions bad;
   bad.msckf.max_clones = 1;
   EXPECT_NE(bad.validate().find("msckf.max_clones"), std::string::npos);

@@ -65,12 +65,23 @@ struct InitOptions {
 /// MSCKF mode (Li & Mourikis 2014 sec. 5.2; docs/math/msckf.md): clone window, track
 /// gating, triangulation. YAML section `msckf:`.
 struct MsckfModeOptions {
-  int max_clones = 11;               ///< clone window N (also the longest track used)
+  int max_clones = 11;               ///< clone window N
   double pixel_sigma_px = 0.0;       ///< > 0: own pixel sigma; 0: update.pixel_sigma_px
   double gating_probability = 0.95;  ///< chi-square gate per track (dof 2M-3), in (0, 1)
   int min_track_length = 3;          ///< observations with a clone, >= 2
+  /// A track ends (and is used) at this many observations; 0: max_clones. At most
+  /// max_clones + 1: the update sees that many clones (the new one and the window), so such
+  /// a track ends when its oldest observation would be marginalised (docs/math/msckf.md,
+  /// "Integration": better on the corridor and the EuRoC early start, not yet the default).
+  int max_track_length = 0;
   /// First-estimate Jacobians for the clone blocks and for propagation (Phi).
   bool use_fej = true;
+  /// The first update waits until the clone window is full (max_clones clones): tracks
+  /// that end before are kept and used then, all in one update. Early updates on the 2-3
+  /// short, low-parallax tracks that end first, with P still dominated by the priors (td,
+  /// velocity, extrinsics), are far outside the linear regime (docs/math/msckf.md,
+  /// "First window"); no clone is marginalised before, so nothing is lost.
+  bool defer_first_update = true;
   /// Full positive-semi-definiteness check of P after each update (StateHelper's tolerant
   /// check accepts the exact singularity a fresh clone brings, docs/math/error_state.md).
   bool check_covariance_pd = true;

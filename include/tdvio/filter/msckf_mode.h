@@ -1,11 +1,13 @@
 // MSCKF mode of the Estimator (Li & Mourikis 2014 sec. 5.2; docs/math/msckf.md,
 // "Integration"): per frame, once the Estimator has propagated the state to the frame's
 // IMU time t_cam + td_hat, augment a clone there (eq. 36-37), extend the feature tracks,
-// update with the tracks that ended (lost, or as long as the window), then marginalise
-// the oldest clones beyond msckf.max_clones.
+// update with the tracks that ended (lost, or msckf.max_track_length long), then
+// marginalise the oldest clones beyond msckf.max_clones. The first update waits for a full
+// window (msckf.defer_first_update; docs/math/msckf.md, "First window").
 #pragma once
 
 #include <cstddef>
+#include <vector>
 
 #include <Eigen/Core>
 
@@ -36,6 +38,9 @@ class MsckfMode {
 
  private:
   int max_clones_;
+  bool defer_first_update_;
+  bool first_update_done_ = false;
+  std::vector<MsckfTrack> deferred_;  ///< tracks ended before the window was first full
   MsckfUpdater updater_;
   MsckfTrackCollector tracks_;
 };
