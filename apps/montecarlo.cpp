@@ -25,6 +25,8 @@ int Run(int argc, char** argv) {
       .Option("ext-rot-deg", "sigma of the initial extrinsic rotation error per axis [deg]", "")
       .Option("ext-trans-m", "sigma of the initial extrinsic translation error per axis [m]", "")
       .Option("estimate-td", "1 | 0 (0: td held at its initial value 0)", "1")
+      .Option("perturb-init", "1 | 0 (1: initial IMU state drawn from the init prior around "
+                              "the truth; 0: exactly the truth)", "1")
       .Option("estimate-extrinsics", "1 | 0 (0: extrinsics held at their initial guess)", "1")
       .Option("duration-s", "override the scenario duration [s]", "");
   const std::string why = args.Parse(argc, argv);
@@ -57,6 +59,7 @@ int Run(int argc, char** argv) {
   if (args.Has("ext-trans-m")) o.extrinsic_translation_sigma_m = args.GetDouble("ext-trans-m");
   if (args.Has("duration-s")) o.sim.duration_s = args.GetDouble("duration-s");
   o.estimator.estimate_td = args.GetInt("estimate-td") != 0;
+  o.perturb_initial_state = args.GetInt("perturb-init") != 0;
   o.estimator.estimate_extrinsics = args.GetInt("estimate-extrinsics") != 0;
   const std::string v = o.validate();
   if (!v.empty()) throw tdvio::InputError("Monte Carlo options: " + v);

@@ -137,6 +137,19 @@ TrialResult RunMonteCarloTrial(const MonteCarloOptions& options, int index) {
                                 &gt0)) {
       gt0 = ds.groundtruth.front();
     }
+    if (options.perturb_initial_state) {
+      const InitOptions& io = eo.init;
+      const Eigen::Vector3d dtheta_G(io.sigma_roll_pitch_rad * rng.Normal(),
+                                     io.sigma_roll_pitch_rad * rng.Normal(),
+                                     io.sigma_yaw_rad * rng.Normal());
+      gt0.q_G_I = (so3::ExpQuat(dtheta_G) * gt0.q_G_I).normalized();
+      gt0.p_G_I += io.sigma_position_m * rng.Normal3();
+      if (gt0.has_velocity) gt0.v_G_I += io.sigma_velocity_mps * rng.Normal3();
+      if (gt0.has_biases) {
+        gt0.bg_rad_s += io.sigma_gyro_bias_rad_s * rng.Normal3();
+        gt0.ba_mps2 += io.sigma_accel_bias_mps2 * rng.Normal3();
+      }
+    }
     est.SetGroundTruthInit(gt0, run.truth.T_G_B.linear());
 
     const int64_t t_mid_ns =

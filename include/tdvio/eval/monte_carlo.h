@@ -33,6 +33,12 @@ struct MonteCarloOptions {
   /// Error of the initial extrinsic guess (per axis); the estimator's priors match them.
   double extrinsic_rotation_sigma_rad = 1.0 * 3.14159265358979323846 / 180.0;
   double extrinsic_translation_sigma_m = 0.10;
+  /// The initial IMU state (attitude about G x, y, z; position; velocity; biases) drawn
+  /// from the estimator's init prior (estimator.init sigmas) around the truth, so that the
+  /// NEES tests what the filter claims from the first frame on. Off: initialised exactly
+  /// at the truth while claiming the prior's sigmas, which biases the NEES low in the
+  /// directions that never become observable (VIO yaw and position).
+  bool perturb_initial_state = true;
 
   sim::SimulationConfig sim;  ///< filled from the scenario (and a YAML override)
   EstimatorOptions estimator;
