@@ -1,9 +1,11 @@
 // Front-end benchmarks on real data: KLT tracking over the 95 EuRoC V1_01 micro frames
 // (frames/s = items_per_second), AprilGrid detection per EuRoC board photo and per rendered
-// ks-board3 frame. Images are loaded / rendered before timing. Data: ../shared/data (skipped with a message when absent).
+// ks-board3 frame (single images, and in order with the temporal hint), PNG decode of the
+// rendered frames. Images are loaded / rendered before timing. Data: ../shared/data (skipped with a message when absent).
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <benchmark/benchmark.h>
@@ -123,6 +125,72 @@ void BM_AprilGridDetectRenderedBoard(benchmark::State& state) {
   state.counters["passes_per_image"] = static_cast<double>(passes) / static_cast<double>(n);
 }
 BENCHMARK(BM_AprilGridDetectRenderedBoard)->Unit(benchmark::kMillisecond);
+
+// The same board replayed in order (all 118 frames at 20 Hz) with the temporal hint: each
+// frame's first pass cropped to the previous detection's grown box (as ImageFrontend does).
+void BM_AprilGridTrackRenderedBoard(benchmark::State& state) {
+  const tdvio::sim::SimulationConfig config = tdvio::sim::ScenarioConfig("ks-board3");
+  constexpr uint64_t kSeed = 3;
+  const tdvio::sim::SimulatedRun run = tdvio::sim::Simulate(config, kSeed);
+  const tdvio::sim::ImageRenderer renderer = tdvio::sim::MakeScenarioRenderer(config, kSeed);
+  const tdvio::sim::Trajectory trajectory(config.trajectory);
+  std::vector<cv::Mat> imgs;
+  for (size_t k = 0; k < run.dataset.frames.size(); ++k)
+    imgs.push_back(tdvio::sim::RenderFrame(renderer, trajectory, config, kSeed, k));
+  tdvio::AprilGridTarget grid;
+  grid.tag_rows = config.landmarks.tag_rows;
+  grid.tag_cols = config.landmarks.tag_cols;
+  grid.tag_size_m = config.landmarks.tag_size_m;
+  grid.tag_spacing_ratio = config.landmarks.tag_spacing;
+  tdvio::AprilGridDetector det(grid);
+  int64_t n = 0, corners = 0, passes = 0, fell_back = 0;
+  for (auto _ : state) {
+    tdvio::AprilGridDetection previous;
+    for (const cv::Mat& im : imgs) {
+      tdvio::AprilGridDetection out = det.Detect(im, &previous);
+      corners += static_cast<int64_t>(out.corners.size());
+      passes += out.passes;
+      fell_back += out.hint_fell_back;
+      previous = std::move(out);
+      ++n;
+    }
+  }
+  state.SetItemsProcessed(n);  // images
+  state.counters["corners_per_image"] = static_cast<double>(corners) / static_cast<double>(n);
+  state.counters["passes_per_image"] = static_cast<double>(passes) / static_cast<double>(n);
+  state.counters["fell_back_per_image"] =
+      static_cast<double>(fell_back) / static_cast<double>(n);
+}
+BENCHMARK(BM_AprilGridTrackRenderedBoard)->Unit(benchmark::kMillisecond);
+
+// PNG decode of the rendered frames (cv::imread, IMREAD_GRAYSCALE as ImageFrontend does,
+// and IMREAD_UNCHANGED for comparison), files written to a scratch directory first.
+void BM_PngDecodeRenderedBoard(benchmark::State& state) {
+  const tdvio::sim::SimulationConfig config = tdvio::sim::ScenarioConfig("ks-board3");
+  constexpr uint64_t kSeed = 3;
+  const tdvio::sim::SimulatedRun run = tdvio::sim::Simulate(config, kSeed);
+  const tdvio::sim::ImageRenderer renderer = tdvio::sim::MakeScenarioRenderer(config, kSeed);
+  const tdvio::sim::Trajectory trajectory(config.trajectory);
+  const fs::path dir = fs::temp_directory_path() / "tdvio_bench_png_decode";
+  fs::create_directories(dir);
+  std::vector<std::string> files;
+  for (size_t k = 0; k < run.dataset.frames.size(); k += 6) {
+    files.push_back((dir / (std::to_string(k) + ".png")).string());
+    cv::imwrite(files.back(), tdvio::sim::RenderFrame(renderer, trajectory, config, kSeed, k));
+  }
+  const int flags = state.range(0) == 0 ? cv::IMREAD_GRAYSCALE : cv::IMREAD_UNCHANGED;
+  int64_t n = 0;
+  for (auto _ : state) {
+    for (const std::string& f : files) {
+      cv::Mat im = cv::imread(f, flags);
+      benchmark::DoNotOptimize(im.data);
+      ++n;
+    }
+  }
+  state.SetItemsProcessed(n);  // images
+  fs::remove_all(dir);
+}
+BENCHMARK(BM_PngDecodeRenderedBoard)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

@@ -32,6 +32,12 @@ std::string AprilGridDetectorOptions::validate() const {
     s << "outlier_threshold_px must be > 0, got " << outlier_threshold_px;
   else if (!(outlier_threshold_ratio >= 0.0 && outlier_threshold_ratio <= 1.0))
     s << "outlier_threshold_ratio must be in [0, 1], got " << outlier_threshold_ratio;
+  else if (!(track_margin_ratio >= 0.0 && track_margin_ratio <= 10.0))
+    s << "track_margin_ratio must be in [0, 10], got " << track_margin_ratio;
+  else if (!(track_margin_tags >= 0.0 && track_margin_tags <= 100.0))
+    s << "track_margin_tags must be in [0, 100], got " << track_margin_tags;
+  else if (!(track_min_fraction >= 0.0 && track_min_fraction <= 1.0))
+    s << "track_min_fraction must be in [0, 1], got " << track_min_fraction;
   return s.str();
 }
 
@@ -185,6 +191,41 @@ void AddOutline(double x0, double y0, double x1, double y1, std::vector<Eigen::V
     pts->emplace_back(x0, y0 + a * (y1 - y0));
     pts->emplace_back(x1, y0 + a * (y1 - y0));
   }
+}
+
+// The temporal hint's crop for the first pass: the bounding box of the previous frame's
+// tag corners grown by track_margin_ratio of its size plus track_margin_tags of its
+// largest tag side, the origin moved down to a multiple of 4 * decimate px (libapriltag
+// thresholds the decimated image in 4x4 tiles and samples every decimate-th pixel, so
+// with this alignment a tag inside the crop meets the same pixels and tiles as in the
+// whole image), clipped to the image. False when there is nothing to crop to.
+bool HintRect(const AprilGridDetection& previous, const AprilGridDetectorOptions& o,
+              double decimate, const cv::Size& size, cv::Rect* roi) {
+  double x0 = 1e300, y0 = 1e300, x1 = -1e300, y1 = -1e300, side = 0;
+  for (const TagDetection& t : previous.tags) {
+    for (int k = 0; k < 4; ++k) {
+      const Eigen::Vector2d& c = t.corners_px[k];
+      if (!c.allFinite()) return false;
+      x0 = std::min(x0, c.x());
+      y0 = std::min(y0, c.y());
+      x1 = std::max(x1, c.x());
+      y1 = std::max(y1, c.y());
+      side = std::max(side, (c - t.corners_px[(k + 1) % 4]).norm());
+    }
+  }
+  if (previous.tags.empty() || !(side < 1e5)) return false;
+  const double gx = o.track_margin_ratio * (x1 - x0) + o.track_margin_tags * side;
+  const double gy = o.track_margin_ratio * (y1 - y0) + o.track_margin_tags * side;
+  const double lim = 1e6;
+  if (!(x0 - gx > -lim && y0 - gy > -lim && x1 + gx < lim && y1 + gy < lim)) return false;
+  const int align = std::max(1, static_cast<int>(std::lround(4.0 * std::floor(decimate))));
+  const int ix0 = std::max(0, static_cast<int>(std::floor((x0 - gx) / align)) * align);
+  const int iy0 = std::max(0, static_cast<int>(std::floor((y0 - gy) / align)) * align);
+  const int ix1 = std::min(size.width, static_cast<int>(std::ceil(x1 + gx)) + 1);
+  const int iy1 = std::min(size.height, static_cast<int>(std::ceil(y1 + gy)) + 1);
+  if (ix1 - ix0 < 8 || iy1 - iy0 < 8) return false;
+  *roi = cv::Rect(ix0, iy0, ix1 - ix0, iy1 - iy0);
+  return true;
 }
 
 }  // namespace
@@ -374,7 +415,8 @@ void AprilGridDetector::CheckCorners(const cv::Mat& gray, std::map<int, TagDetec
   }
 }
 
-AprilGridDetection AprilGridDetector::Detect(const cv::Mat& gray) const {
+AprilGridDetection AprilGridDetector::Detect(const cv::Mat& gray,
+                                             const AprilGridDetection* previous) const {
   if (gray.empty() || gray.type() != CV_8UC1)
     throw InputError("AprilGridDetector::Detect: expected a non-empty CV_8UC1 image");
   const int num_tags = grid_.tag_rows * grid_.tag_cols;
@@ -382,8 +424,33 @@ AprilGridDetection AprilGridDetector::Detect(const cv::Mat& gray) const {
   AprilGridDetection out;
   std::map<int, TagDetection> tags;
   int added = 0;
+  // Temporal hint: the first pass inside the previous board's grown box; when it finds
+  // too few tags, forget them and run the whole-image passes below (the single-image
+  // detection exactly).
+  bool first_pass_done = false;
+  cv::Rect hint_roi;
+  if (previous != nullptr &&
+      HintRect(*previous, options_, options_.decimated_pass ? options_.coarse_decimate : 1.0,
+               gray.size(), &hint_roi)) {
+    out.hint_used = true;
+    const AprilTagDetector& first = options_.decimated_pass ? decimated_detector_ : detector_;
+    AddNew(first.Detect(gray, gray, hint_roi), num_tags, &tags, &added);
+    ++out.passes;
+    // Compared with the previous first pass (the painted passes find many more tags).
+    const size_t reference = previous->first_pass_tags > 0
+                                 ? static_cast<size_t>(previous->first_pass_tags)
+                                 : previous->tags.size();
+    first_pass_done = !tags.empty() && static_cast<double>(tags.size()) >=
+                                           options_.track_min_fraction *
+                                               static_cast<double>(reference);
+    if (!first_pass_done) {
+      out.hint_fell_back = true;
+      tags.clear();
+      added = 0;
+    }
+  }
   // Cheapest pass first; the full resolution over the whole image only when it found none.
-  if (options_.decimated_pass) {
+  if (options_.decimated_pass && !first_pass_done) {
     AddNew(decimated_detector_.Detect(gray, gray), num_tags, &tags, &added);
     ++out.passes;
   }
@@ -391,6 +458,7 @@ AprilGridDetection AprilGridDetector::Detect(const cv::Mat& gray) const {
     AddNew(detector_.Detect(gray, gray), num_tags, &tags, &added);
     ++out.passes;
   }
+  out.first_pass_tags = static_cast<int>(tags.size());
   const double m = options_.crop_margin_tags;
   cv::Mat painted;
   bool decimated = options_.decimated_pass;

@@ -1,6 +1,7 @@
 #include "tdvio/pipeline/image_frontend.h"
 
 #include <chrono>
+#include <utility>
 
 #include <opencv2/imgcodecs.hpp>
 
@@ -22,28 +23,41 @@ bool ImageFrontend::Process(CameraFrame* frame, std::string* why) {
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     return ok;
   };
+  auto skip = [&]() {
+    previous_grid_.reset();  // the hint is only for consecutive frames
+    return done(false);
+  };
   if (frame->image_path.empty()) {
     ++counters_.images_missing;
     *why = "image file missing";
-    return done(false);
+    return skip();
   }
+  // IMREAD_GRAYSCALE decodes a gray PNG directly (a colour one is converted); no
+  // IMREAD_REDUCED_*: the detector needs full resolution.
   const cv::Mat gray = cv::imread(frame->image_path, cv::IMREAD_GRAYSCALE);
+  counters_.read_s +=
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   if (gray.empty()) {
     ++counters_.images_unreadable;
     *why = "unreadable image";
-    return done(false);
+    return skip();
   }
   if (gray.cols != intrinsics_.width_px || gray.rows != intrinsics_.height_px) {
     ++counters_.images_wrong_size;
     *why = "image size " + std::to_string(gray.cols) + "x" + std::to_string(gray.rows) +
            " differs from the calibration's " + std::to_string(intrinsics_.width_px) + "x" +
            std::to_string(intrinsics_.height_px);
-    return done(false);
+    return skip();
   }
   if (klt_) {
     frame->features = klt_->Track(gray, frame->t_ns);
   } else {
-    frame->features = grid_->Detect(gray).corners;
+    AprilGridDetection det =
+        grid_->Detect(gray, previous_grid_ ? &*previous_grid_ : nullptr);
+    counters_.grid_hint_used += det.hint_used;
+    counters_.grid_hint_fell_back += det.hint_fell_back;
+    frame->features = det.corners;
+    previous_grid_ = std::move(det);
   }
   ++counters_.images_processed;
   counters_.observations += static_cast<int64_t>(frame->features.size());

@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <cmath>
 #include <map>
 #include <sstream>
 
@@ -113,6 +114,15 @@ TEST(AprilGridDetector, RejectsBadGridAndOptions) {
   EXPECT_NE(o.validate(), "");
   o = {};
   o.crop_margin_tags = -1;
+  EXPECT_NE(o.validate(), "");
+  o = {};
+  o.track_margin_ratio = -0.1;
+  EXPECT_NE(o.validate(), "");
+  o = {};
+  o.track_margin_tags = std::nan("");
+  EXPECT_NE(o.validate(), "");
+  o = {};
+  o.track_min_fraction = 1.5;
   EXPECT_NE(o.validate(), "");
   AprilGridDetector det(EurocGrid());
   EXPECT_THROW(det.Detect(cv::Mat()), InputError);
@@ -265,6 +275,122 @@ TEST(AprilGridDetector, RenderedBoardCornersWithinOnePixelOfTruth) {
   EXPECT_GE(n_checked, n_visible * 9 / 10);
   EXPECT_LT(err[err.size() / 2], 0.1);
   EXPECT_GT(off_raw, 0u);
+}
+
+// Largest corner distance between two detections; -1 when the corner ids differ.
+double MaxCornerDifference(const AprilGridDetection& a, const AprilGridDetection& b) {
+  if (a.corners.size() != b.corners.size()) return -1;
+  double worst = 0;
+  for (size_t i = 0; i < a.corners.size(); ++i) {
+    if (a.corners[i].feature_id != b.corners[i].feature_id) return -1;
+    worst = std::max(worst, (a.corners[i].uv_px - b.corners[i].uv_px).norm());
+  }
+  return worst;
+}
+
+struct RenderedSequence {
+  AprilGridTarget grid;
+  std::vector<cv::Mat> images;
+};
+
+// Consecutive rendered ks-board3 frames [first, first + count) (seed 3, noiseless).
+RenderedSequence RenderKsBoard3(size_t first, size_t count) {
+  const sim::SimulationConfig config = sim::Noiseless(sim::ScenarioConfig("ks-board3"));
+  constexpr uint64_t kSeed = 3;
+  const sim::SimulatedRun run = sim::Simulate(config, kSeed);
+  const sim::ImageRenderer renderer = sim::MakeScenarioRenderer(config, kSeed);
+  const sim::Trajectory trajectory(config.trajectory);
+  RenderedSequence seq;
+  seq.grid.tag_rows = config.landmarks.tag_rows;
+  seq.grid.tag_cols = config.landmarks.tag_cols;
+  seq.grid.tag_size_m = config.landmarks.tag_size_m;
+  seq.grid.tag_spacing_ratio = config.landmarks.tag_spacing;
+  for (size_t k = first; k < std::min(first + count, run.dataset.frames.size()); ++k)
+    seq.images.push_back(sim::RenderFrame(renderer, trajectory, config, kSeed, k));
+  return seq;
+}
+
+// Temporal hint over every frame of the rendered ks-board3 sequence (20 Hz, the board
+// seen from many angles, partly outside the image): each frame, detected with the
+// previous frame's tracked detection as the hint, gives the same corner ids and
+// positions (within 0.05 px) as the single-image detection; the hint is used on every
+// frame after the first and almost never falls back.
+TEST(AprilGridDetector, TrackingGivesSingleImageCornersOnRenderedSequence) {
+  const RenderedSequence seq = RenderKsBoard3(0, 1000);
+  ASSERT_GT(seq.images.size(), 100u);
+  const AprilGridDetector det(seq.grid);
+  AprilGridDetection previous;
+  int used = 0, fell_back = 0, single_passes = 0, tracked_passes = 0;
+  double worst = 0;
+  size_t corners = 0;
+  for (size_t k = 0; k < seq.images.size(); ++k) {
+    const AprilGridDetection single = det.Detect(seq.images[k]);
+    const AprilGridDetection tracked = det.Detect(seq.images[k], k > 0 ? &previous : nullptr);
+    EXPECT_EQ(tracked.hint_used, k > 0 && !previous.tags.empty()) << "frame " << k;
+    used += tracked.hint_used;
+    fell_back += tracked.hint_fell_back;
+    single_passes += single.passes;
+    tracked_passes += tracked.passes;
+    const double d = MaxCornerDifference(single, tracked);
+    EXPECT_GE(d, 0.0) << "frame " << k << ": corner ids differ (" << single.corners.size()
+                      << " single, " << tracked.corners.size() << " tracked)";
+    EXPECT_LE(d, 0.05) << "frame " << k;
+    worst = std::max(worst, d);
+    corners += tracked.corners.size();
+    previous = tracked;
+  }
+  std::cout << "ks-board3 tracked: " << seq.images.size() << " frames, " << corners
+            << " corners, hint used " << used << ", fell back " << fell_back
+            << ", max difference to single-image " << worst << " px, passes " << tracked_passes
+            << " (single-image " << single_passes << ")\n";
+  EXPECT_EQ(used, static_cast<int>(seq.images.size()) - 1);
+  EXPECT_LE(fell_back, used / 10);
+}
+
+// A jump: the hint is a detection from far away in the sequence (frames skipped) or a
+// board moved to where the current board is not. The crop then finds fewer than half of
+// the hint's tags, the whole-image pass runs, and the result is the single-image one.
+TEST(AprilGridDetector, TrackingFallsBackAfterAJump) {
+  const RenderedSequence seq = RenderKsBoard3(0, 1000);
+  ASSERT_GT(seq.images.size(), 100u);
+  const AprilGridDetector det(seq.grid);
+  int fell_back = 0;
+  for (size_t k = 0; k + 60 < seq.images.size(); k += 20) {
+    const AprilGridDetection far = det.Detect(seq.images[k + 60]);
+    const AprilGridDetection single = det.Detect(seq.images[k]);
+    ASSERT_GE(single.tags.size(), 4u) << "frame " << k;
+    // Real skip: the detection 3 s later as the hint.
+    const AprilGridDetection skipped = det.Detect(seq.images[k], &far);
+    EXPECT_TRUE(skipped.hint_used);
+    fell_back += skipped.hint_fell_back;
+    const double d = MaxCornerDifference(single, skipped);
+    EXPECT_GE(d, 0.0) << "frame " << k;
+    EXPECT_LE(d, 0.05) << "frame " << k;
+    // Synthetic jump: the board's tags squeezed into a 40 px box in the image corner
+    // farthest from the current board (no tag fits there), all tags kept.
+    double cx = 0, cy = 0;
+    for (const auto& c : single.corners) {
+      cx += c.uv_px.x() / static_cast<double>(single.corners.size());
+      cy += c.uv_px.y() / static_cast<double>(single.corners.size());
+    }
+    const Eigen::Vector2d origin(cx < seq.images[k].cols / 2 ? seq.images[k].cols - 40 : 0,
+                                 cy < seq.images[k].rows / 2 ? seq.images[k].rows - 40 : 0);
+    AprilGridDetection moved = single;
+    for (auto& t : moved.tags)
+      for (int i = 0; i < 4; ++i)
+        t.corners_px[i] = origin + Eigen::Vector2d(i == 1 || i == 2 ? 8 : 0, i >= 2 ? 8 : 0);
+    const AprilGridDetection jumped = det.Detect(seq.images[k], &moved);
+    EXPECT_TRUE(jumped.hint_used) << "frame " << k;
+    EXPECT_TRUE(jumped.hint_fell_back) << "frame " << k;
+    EXPECT_EQ(MaxCornerDifference(single, jumped), 0.0) << "frame " << k;
+    EXPECT_EQ(jumped.passes, single.passes + 1) << "frame " << k;
+  }
+  std::cout << "skips of 60 frames: " << fell_back << " fell back\n";
+  // No hint (empty previous detection): exactly the single-image path.
+  const AprilGridDetection none;
+  const AprilGridDetection a = det.Detect(seq.images[0], &none);
+  EXPECT_FALSE(a.hint_used);
+  EXPECT_EQ(MaxCornerDifference(a, det.Detect(seq.images[0])), 0.0);
 }
 
 }  // namespace

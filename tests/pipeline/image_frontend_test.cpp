@@ -10,6 +10,11 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "tdvio/sim/render_scene.h"
+#include "tdvio/sim/scenarios.h"
+#include "tdvio/sim/sim_config.h"
+#include "tdvio/sim/simulator.h"
+
 namespace tdvio {
 namespace {
 
@@ -100,6 +105,56 @@ TEST(ImageFrontend, KltTracksFeaturesAcrossShiftedImages) {
     prev = f.features;
   }
   EXPECT_EQ(fe.counters().images_processed, 3);
+  std::filesystem::remove_all(dir);
+}
+
+// AprilGrid mode over rendered ks-board3 PNGs (seed 3): the front end passes the previous
+// frame's detection as the hint (counted), gives the corners of the single-image
+// detection of each file, and forgets the hint after a missing frame.
+TEST(ImageFrontend, AprilGridUsesThePreviousFrameAndResetsAfterASkip) {
+  const sim::SimulationConfig config = sim::Noiseless(sim::ScenarioConfig("ks-board3"));
+  constexpr uint64_t kSeed = 3;
+  const sim::SimulatedRun run = sim::Simulate(config, kSeed);
+  const sim::ImageRenderer renderer = sim::MakeScenarioRenderer(config, kSeed);
+  const sim::Trajectory trajectory(config.trajectory);
+  AprilGridTarget grid;
+  grid.tag_rows = config.landmarks.tag_rows;
+  grid.tag_cols = config.landmarks.tag_cols;
+  grid.tag_size_m = config.landmarks.tag_size_m;
+  grid.tag_spacing_ratio = config.landmarks.tag_spacing;
+  const std::string dir = TempDir();
+  ImageFrontend fe(config.camera.intrinsics, grid);
+  const AprilGridDetector single(grid);
+  // Frames 20..27; the file of frame 24 is missing.
+  for (size_t k = 20; k < 28; ++k) {
+    CameraFrame f;
+    f.t_ns = run.dataset.frames[k].t_ns;
+    std::string why;
+    if (k == 24) {
+      EXPECT_FALSE(fe.Process(&f, &why));
+      EXPECT_EQ(fe.counters().grid_hint_used, 3);
+      continue;
+    }
+    f.image_path = dir + "/f" + std::to_string(k) + ".png";
+    ASSERT_TRUE(cv::imwrite(f.image_path, sim::RenderFrame(renderer, trajectory, config, kSeed, k)));
+    ASSERT_TRUE(fe.Process(&f, &why)) << why;
+    const AprilGridDetection ref =
+        single.Detect(cv::imread(f.image_path, cv::IMREAD_GRAYSCALE));
+    ASSERT_GT(ref.corners.size(), 20u) << "frame " << k;
+    ASSERT_EQ(f.features.size(), ref.corners.size()) << "frame " << k;
+    for (size_t i = 0; i < ref.corners.size(); ++i) {
+      EXPECT_EQ(f.features[i].feature_id, ref.corners[i].feature_id);
+      EXPECT_LT((f.features[i].uv_px - ref.corners[i].uv_px).norm(), 0.05) << "frame " << k;
+    }
+    // Hint on every frame but the first and the one after the skip.
+    const int64_t expected_hints = k < 24 ? static_cast<int64_t>(k - 20)
+                                           : static_cast<int64_t>(k - 22);
+    EXPECT_EQ(fe.counters().grid_hint_used, expected_hints) << "frame " << k;
+  }
+  EXPECT_EQ(fe.counters().images_processed, 7);
+  EXPECT_EQ(fe.counters().images_missing, 1);
+  EXPECT_GT(fe.counters().read_s, 0.0);
+  EXPECT_LE(fe.counters().read_s, fe.counters().wall_s);
   std::filesystem::remove_all(dir);
 }
 

@@ -60,6 +60,19 @@ struct AprilGridDetectorOptions {
   /// or moved too far) and that could not be re-refined from a prediction.
   bool drop_unrefined = true;
 
+  /// Temporal hint (Detect with a previous detection; issue 4): the first (decimated)
+  /// pass runs only inside the previous detection's corner bounding box grown on every
+  /// side by track_margin_ratio of the box's size plus track_margin_tags tag sides (the
+  /// previous frame's largest tag side in px; room for the motion between frames). The
+  /// crop's origin is aligned to 4 * coarse_decimate px (libapriltag's threshold tiles),
+  /// so a tag inside it is detected exactly as in the whole image. When the crop finds
+  /// fewer than track_min_fraction of the tags the previous frame's first pass found
+  /// (AprilGridDetection::first_pass_tags, or its tags when 0; board moved far, frames
+  /// skipped), they are forgotten and the whole-image pass runs as without the hint.
+  double track_margin_ratio = 0.25;
+  double track_margin_tags = 2.0;
+  double track_min_fraction = 0.5;
+
   /// "" when valid, else the reason.
   std::string validate() const;
 };
@@ -70,6 +83,13 @@ struct AprilGridDetection {
   int passes = 0;                            ///< detector passes run
   int corners_rerefined = 0;  ///< corners moved to their re-refined predicted position
   int corners_dropped = 0;    ///< outliers / unrefined corners left out of `corners`
+  /// Tags found by the first pass(es), before the painted passes (the temporal hint's
+  /// reference: the painted passes find many more).
+  int first_pass_tags = 0;
+  /// Temporal hint: the first pass was cropped to the previous detection's box...
+  bool hint_used = false;
+  /// ... and found too few tags there, so the whole-image pass ran as well.
+  bool hint_fell_back = false;
 };
 
 /// Not thread-safe (owns libapriltag detectors): one instance per thread.
@@ -80,7 +100,13 @@ class AprilGridDetector {
                              const AprilGridDetectorOptions& options = {});
 
   /// Detects the grid in an 8-bit grayscale image (throws InputError otherwise).
-  AprilGridDetection Detect(const cv::Mat& gray) const;
+  AprilGridDetection Detect(const cv::Mat& gray) const { return Detect(gray, nullptr); }
+  /// The same with a temporal hint: `previous` is the detection in the preceding frame of
+  /// the same camera (nullptr or no tags: no hint, exactly Detect(gray)). Only the first
+  /// pass's search area depends on it (see AprilGridDetectorOptions::track_*); the result
+  /// is the single-image detection's whenever the board stays inside the grown box.
+  /// Stateless: the caller keeps the previous detection (ImageFrontend does).
+  AprilGridDetection Detect(const cv::Mat& gray, const AprilGridDetection* previous) const;
 
   const AprilGridTarget& grid() const { return grid_; }
   const AprilGridDetectorOptions& options() const { return options_; }

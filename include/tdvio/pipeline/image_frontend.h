@@ -6,6 +6,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
 
 #include "tdvio/core/calibration.h"
@@ -23,6 +24,9 @@ struct ImageFrontendCounters {
   int64_t images_wrong_size = 0;  ///< size differs from the calibration's resolution
   int64_t observations = 0;       ///< features / corners produced
   double wall_s = 0;              ///< time spent reading and in the front end
+  double read_s = 0;              ///< of which reading / decoding the image files
+  int64_t grid_hint_used = 0;     ///< AprilGrid frames detected with the previous frame's hint
+  int64_t grid_hint_fell_back = 0;  ///< ... of which the whole-image pass was needed
 };
 
 class ImageFrontend {
@@ -36,7 +40,13 @@ class ImageFrontend {
 
   /// Reads frame->image_path and replaces frame->features with the front end's output.
   /// Returns false with *why set (and counts it) when the image cannot be used.
+  /// AprilGrid mode passes the previous frame's detection as a temporal hint
+  /// (AprilGridDetector::Detect(gray, previous)); a frame that cannot be used forgets it.
   bool Process(CameraFrame* frame, std::string* why);
+
+  /// Forgets the AprilGrid hint (the next frame is detected as a single image), e.g.
+  /// after the caller dropped frames.
+  void ResetTracking() { previous_grid_.reset(); }
 
   const ImageFrontendCounters& counters() const { return counters_; }
 
@@ -44,6 +54,7 @@ class ImageFrontend {
   CameraIntrinsics intrinsics_;
   std::unique_ptr<KltTracker> klt_;
   std::unique_ptr<AprilGridDetector> grid_;
+  std::optional<AprilGridDetection> previous_grid_;  ///< per-sequence hint state
   ImageFrontendCounters counters_;
 };
 
