@@ -17,3 +17,12 @@ update:
   # injected shift from -50 to +50 ms with the same final accuracy.
   pixel_sigma_px: 2.0
   gating_probability: 0.99
+propagation:
+  # The IMU yaml's white-noise densities x3. A board calibration waves the rig at up to
+  # 3 rad/s, where the IMU's unmodelled scale-factor and misalignment errors and vibration
+  # exceed the at-rest (datasheet / Allan) densities. Measured on euroc_imu_april: with x1,
+  # 20.6% of the corners fail the 0.99 gate and 202 frames end fully gated (a consistent
+  # filter gates ~1%); with x3, 0.02% and 23. The replay warns when the gate rate says the
+  # model is too optimistic; set 1 for an IMU model identified under motion.
+  imu_noise_scale: 3.0
+

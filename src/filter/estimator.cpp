@@ -76,6 +76,13 @@ const EstimatorOptions& Validated(const EstimatorOptions& o, const CameraImuCali
   return o;
 }
 
+// The IMU yaml's white-noise densities times options.imu_noise_scale.
+ImuNoise ScaledNoise(const EstimatorOptions& o, ImuNoise n) {
+  n.gyro_noise_density *= o.imu_noise_scale;
+  n.accel_noise_density *= o.imu_noise_scale;
+  return n;
+}
+
 }  // namespace
 
 // Shared part: options, IMU buffer, propagation, frame deferral, initialisation and the
@@ -84,8 +91,8 @@ struct Estimator::Impl {
   Impl(const EstimatorOptions& o, const CameraImuCalibration& c, const ImuNoise& n)
       : options(Validated(o, c, n)),
         calib(c),
-        noise(n),
-        propagator(ToPropagatorOptions(o), n),
+        noise(ScaledNoise(options, n)),
+        propagator(ToPropagatorOptions(o), noise),
         state(std::make_unique<State>(ImuStateValue(), c.q_C_I, c.p_C_I, c.td_s, 0)) {
     if (options.mode == FilterMode::kMsckf) {
       msckf = std::make_unique<MsckfMode>(options, c.intrinsics);

@@ -117,6 +117,10 @@ std::string MsckfModeOptions::validate() const {
              (max_track_length < min_track_length || max_track_length > max_clones + 1)) {
     why << "msckf.max_track_length must be 0 or in [min_track_length, max_clones + 1] (got "
         << max_track_length << ")";
+  } else if (iterated_updates < 0) {
+    why << "msckf.iterated_updates must be >= 0 (got " << iterated_updates << ")";
+  } else if (update_iterations < 1 || update_iterations > 20) {
+    why << "msckf.update_iterations must be in [1, 20] (got " << update_iterations << ")";
   } else if (!(std::isfinite(min_parallax_deg) && min_parallax_deg >= 0)) {
     why << "msckf.min_parallax_deg must be finite and >= 0 (got " << min_parallax_deg << ")";
   } else if (!FinitePositive(max_reprojection_error)) {
@@ -138,7 +142,8 @@ std::string EstimatorOptions::validate() const {
       {"update.pixel_sigma_px", pixel_sigma_px},
       {"update.min_depth_m", min_depth_m},
       {"propagation.max_imu_gap_s", max_imu_gap_s},
-      {"propagation.gravity_mps2", gravity_mps2}};
+      {"propagation.gravity_mps2", gravity_mps2},
+      {"propagation.imu_noise_scale", imu_noise_scale}};
   for (const auto& p : pos) {
     if (!FinitePositive(p.second)) {
       why << p.first << " must be finite and positive (got " << p.second << ")";
@@ -185,6 +190,7 @@ void EstimatorOptions::Print(std::ostream& os) const {
      << "propagation:\n"
      << "  max_imu_gap_s: " << max_imu_gap_s << "\n"
      << "  gravity_mps2: " << gravity_mps2 << "\n"
+     << "  imu_noise_scale: " << imu_noise_scale << "\n"
      << "init:\n"
      << "  mode: " << InitModeName(init.mode) << "\n"
      << "  static_window_s: " << init.static_window_s << "\n"
@@ -210,6 +216,8 @@ void EstimatorOptions::Print(std::ostream& os) const {
      << "  max_track_length: " << msckf.max_track_length << "  # 0: max_clones\n"
      << "  use_fej: " << (msckf.use_fej ? "true" : "false") << "\n"
      << "  defer_first_update: " << (msckf.defer_first_update ? "true" : "false") << "\n"
+     << "  iterated_updates: " << msckf.iterated_updates << "\n"
+     << "  update_iterations: " << msckf.update_iterations << "\n"
      << "  check_covariance_pd: " << (msckf.check_covariance_pd ? "true" : "false") << "\n"
      << "  min_parallax_deg: " << msckf.min_parallax_deg << "\n"
      << "  max_reprojection_error: " << msckf.max_reprojection_error << "  # normalised\n"
@@ -256,9 +264,10 @@ EstimatorOptions FromView(const YamlView& root) {
   }
   if (root.Has("propagation")) {
     const YamlView p = root.Map("propagation");
-    CheckKeys(p, {"max_imu_gap_s", "gravity_mps2"});
+    CheckKeys(p, {"max_imu_gap_s", "gravity_mps2", "imu_noise_scale"});
     o.max_imu_gap_s = p.GetDouble("max_imu_gap_s", o.max_imu_gap_s);
     o.gravity_mps2 = p.GetDouble("gravity_mps2", o.gravity_mps2);
+    o.imu_noise_scale = p.GetDouble("imu_noise_scale", o.imu_noise_scale);
   }
   if (root.Has("init")) {
     const YamlView i = root.Map("init");
@@ -296,7 +305,8 @@ EstimatorOptions FromView(const YamlView& root) {
   if (root.Has("msckf")) {
     const YamlView m = root.Map("msckf");
     CheckKeys(m, {"max_clones", "pixel_sigma_px", "gating_probability", "min_track_length",
-                  "max_track_length", "use_fej", "defer_first_update", "check_covariance_pd",
+                  "max_track_length", "use_fej", "defer_first_update", "iterated_updates",
+                  "update_iterations", "check_covariance_pd",
                   "min_parallax_deg", "max_reprojection_error", "min_depth_m", "max_depth_m"});
     MsckfModeOptions& k = o.msckf;
     k.max_clones = static_cast<int>(m.GetInt("max_clones", k.max_clones));
@@ -306,6 +316,8 @@ EstimatorOptions FromView(const YamlView& root) {
     k.max_track_length = static_cast<int>(m.GetInt("max_track_length", k.max_track_length));
     k.use_fej = m.GetBool("use_fej", k.use_fej);
     k.defer_first_update = m.GetBool("defer_first_update", k.defer_first_update);
+    k.iterated_updates = static_cast<int>(m.GetInt("iterated_updates", k.iterated_updates));
+    k.update_iterations = static_cast<int>(m.GetInt("update_iterations", k.update_iterations));
     k.check_covariance_pd = m.GetBool("check_covariance_pd", k.check_covariance_pd);
     k.min_parallax_deg = m.GetDouble("min_parallax_deg", k.min_parallax_deg);
     k.max_reprojection_error = m.GetDouble("max_reprojection_error", k.max_reprojection_error);

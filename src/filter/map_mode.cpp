@@ -238,11 +238,17 @@ CameraFrame MapMode::WithoutPnpOutliers(const CameraFrame& frame, int64_t* outli
 
 ModeUpdate MapMode::Update(State* state, const CameraFrame& frame, const Eigen::Vector3d& w_I_rad_s) {
   ModeUpdate out;
-  // Gross outliers out first, by the frame's own geometry (the gate below cannot see them
-  // while the prior is wide; update/pnp_consistency.h).
+  MapLinearization lin = map_.Linearize(state, frame, w_I_rad_s);
+  // While the state's uncertainty spreads the predictions by more than the pixel noise, the
+  // chi-square gate is wide and lets gross outliers through (the first updates, with the
+  // priors): then the frame's own geometry removes them first (update/pnp_consistency.h),
+  // and what is left is linearised again. Once the filter has converged the gate suffices
+  // and the RANSAC is skipped.
   int64_t pnp_outliers = 0;
-  const CameraFrame kept = WithoutPnpOutliers(frame, &pnp_outliers);
-  MapLinearization lin = map_.Linearize(state, kept, w_I_rad_s);
+  if (lin.max_state_sigma_px > pnp_options_.pixel_sigma_px) {
+    const CameraFrame kept = WithoutPnpOutliers(frame, &pnp_outliers);
+    if (pnp_outliers > 0) lin = map_.Linearize(state, kept, w_I_rad_s);
+  }
   out.observations = lin.counts;
   out.observations.pnp_outlier = pnp_outliers;
   if (lin.r.size() == 0) {

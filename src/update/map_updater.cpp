@@ -1,5 +1,7 @@
 #include "tdvio/update/map_updater.h"
 
+#include <algorithm>
+
 #include <cmath>
 #include <limits>
 #include <sstream>
@@ -169,6 +171,7 @@ MapLinearization MapUpdater::Linearize(State* state, const CameraFrame& frame,
     if (c_board >= 0) Hi.block<2, 2>(0, c_board) = J.dz_dboard;
     const Eigen::Vector2d ri = obs.uv_px - z_hat;  // eq. 24
     Eigen::Matrix2d Si = Hi * P * Hi.transpose();
+    lin.max_state_sigma_px = std::max(lin.max_state_sigma_px, std::sqrt(0.5 * Si.trace()));
     Si.diagonal().array() += var_px;
     if (var_t > 0) Si += var_t * J.dz_dtd * J.dz_dtd.transpose();
     const double gamma = ri.dot(Si.ldlt().solve(ri));

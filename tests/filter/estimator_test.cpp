@@ -43,6 +43,10 @@ TEST(EstimatorOptions, DefaultsAreValidAndValidateNamesTheOption) {
   o = EstimatorOptions();
   o.init.sigma_velocity_mps = 0;
   EXPECT_NE(o.validate().find("init.sigma_velocity_mps"), std::string::npos);
+  o = EstimatorOptions();
+  EXPECT_EQ(o.imu_noise_scale, 1.0);
+  o.imu_noise_scale = 0;
+  EXPECT_NE(o.validate().find("propagation.imu_noise_scale"), std::string::npos);
 }
 
 TEST(EstimatorOptions, PrintThenParseRoundTrips) {
@@ -54,6 +58,7 @@ TEST(EstimatorOptions, PrintThenParseRoundTrips) {
   o.init.mode = InitMode::kGroundTruth;
   o.init.sigma_yaw_rad = 3 * kDeg;
   o.estimate_extrinsics = false;
+  o.imu_noise_scale = 3.0;
   std::ostringstream os;
   o.Print(os);
   const EstimatorOptions p = ParseEstimatorOptions(os.str(), "printed");
@@ -64,6 +69,7 @@ TEST(EstimatorOptions, PrintThenParseRoundTrips) {
   EXPECT_EQ(p.init.mode, InitMode::kGroundTruth);
   EXPECT_NEAR(p.init.sigma_yaw_rad, 3 * kDeg, 1e-6);
   EXPECT_FALSE(p.estimate_extrinsics);
+  EXPECT_EQ(p.imu_noise_scale, 3.0);
   std::ostringstream os2;
   p.Print(os2);
   EXPECT_EQ(os.str(), os2.str());
@@ -253,6 +259,41 @@ TEST(Estimator, MapModeConvergesOnSyntheticRunGroundTruthInit) {
   EXPECT_NEAR(e.td_s, 0.030, 2e-3);
   EXPECT_GT(e.sigma_td_s, 0.0);
   EXPECT_LT(e.sigma_td_s, 2e-3);
+}
+
+// propagation.imu_noise_scale multiplies the white-noise densities: between updates the
+// velocity variance grows by the accelerometer's q = (scale * sigma_a)^2 per second, so over
+// 0.5 s without any update the growth scales by scale^2.
+TEST(Estimator, ImuNoiseScaleScalesThePropagatedCovariance) {
+  const SyntheticRun run = MakeRun(3.0, 0.030, 7);
+  double growth[2];
+  for (int k = 0; k < 2; ++k) {
+    EstimatorOptions o;
+    o.init.mode = InitMode::kGroundTruth;
+    o.imu_noise_scale = k == 0 ? 1.0 : 3.0;
+    // Tight priors so that the white noise, not the prior, drives the growth.
+    o.init.sigma_accel_bias_mps2 = 1e-7;
+    o.init.sigma_gyro_bias_rad_s = 1e-8;
+    o.init.sigma_roll_pitch_rad = o.init.sigma_yaw_rad = 1e-7;
+    Estimator est(o, PerturbedGuess(run.truth), Noise());
+    est.SetMapLandmarks(run.landmarks, LandmarkFrame::kWorld);
+    est.SetGroundTruthInit(run.Truth(run.frames.front().t_ns));
+    ASSERT_EQ(est.AddFrame(CameraFrame{run.frames.front().t_ns, "", {}}).status,
+              FrameStatus::kDeferred);
+    size_t i = 0;
+    while (!est.initialized() && i < run.imu.size()) est.AddImu(run.imu[i++]);
+    ASSERT_TRUE(est.initialized());
+    const double v0 = est.estimate().sigma_v_G_I_mps.squaredNorm();
+    // One frame without features, 0.5 s later: propagation only.
+    const int64_t t1 = run.frames.front().t_ns + SecondsToNs(0.5);
+    while (i < run.imu.size() && run.imu[i].t_ns < t1 + SecondsToNs(0.1)) est.AddImu(run.imu[i++]);
+    est.AddFrame(CameraFrame{t1, "", {}});
+    growth[k] = est.estimate().sigma_v_G_I_mps.squaredNorm() - v0;
+    ASSERT_GT(growth[k], 0.0);
+  }
+  // Attitude uncertainty also leaks gravity into v, so the ratio is near, not exactly, 9.
+  EXPECT_GT(growth[1] / growth[0], 5.0);
+  EXPECT_LT(growth[1] / growth[0], 9.5);
 }
 
 TEST(Estimator, MapModeStaticInitWithPnP) {

@@ -82,6 +82,13 @@ struct MsckfModeOptions {
   /// velocity, extrinsics), are far outside the linear regime (docs/math/msckf.md,
   /// "First window"); no clone is marginalised before, so nothing is lost.
   bool defer_first_update = true;
+  /// The first `iterated_updates` MSCKF updates are iterated EKF updates (re-triangulate
+  /// and re-linearise at the updated clones, up to `update_iterations` linearisations;
+  /// docs/math/msckf.md, "Iterated update"): the first update corrects prior-sized errors
+  /// (velocity 0.5 m/s over a 1 s window = decimetres) far outside the linear regime.
+  /// 0 or update_iterations = 1: plain EKF updates.
+  int iterated_updates = 1;
+  int update_iterations = 4;
   /// Full positive-semi-definiteness check of P after each update (StateHelper's tolerant
   /// check accepts the exact singularity a fresh clone brings, docs/math/error_state.md).
   bool check_covariance_pd = true;
@@ -120,6 +127,11 @@ struct EstimatorOptions {
   // Propagation (sec. 4.2, 4.4).
   double max_imu_gap_s = 0.05;   ///< larger gaps between IMU samples are reported
   double gravity_mps2 = 9.81;    ///< g_G = (0, 0, -gravity_mps2)
+  /// Multiplies the white-noise densities of the IMU yaml (gyro and accelerometer; not the
+  /// bias random walks). Datasheet or Allan-variance densities describe a sensor at rest;
+  /// in motion, unmodelled scale-factor, misalignment and vibration errors add to them. The
+  /// replay warns when the chi-square gate's rate says the model is too optimistic.
+  double imu_noise_scale = 1.0;
 
   /// Frames waiting for IMU coverage (t_cam + td_hat beyond the newest IMU sample); the
   /// oldest is dropped (and counted) beyond this.

@@ -70,6 +70,10 @@ struct MapLinearization {
   Eigen::MatrixXd R;
   ObservationCounts counts;
   std::vector<int64_t> used_ids;  ///< landmark ids of the rows, 2 rows each
+  /// Largest RMS spread of a prediction from the state's uncertainty alone,
+  /// sqrt(trace(H_i P H_i^T) / 2) over the observations [px]: when it is not small against
+  /// the pixel sigma, the gate is wide and passes gross outliers.
+  double max_state_sigma_px = 0.0;
 };
 
 class MapUpdater {
