@@ -82,11 +82,9 @@ bool MapMode::PnP(const CameraFrame& frame, Eigen::Matrix3d* R_M_C, Eigen::Vecto
   bool ok = false;
   try {
     // Planar targets (a board) by IPPE, which has no planar ambiguity issue; else EPnP.
-    Eigen::MatrixXd X(obj.size(), 3);
-    for (size_t i = 0; i < obj.size(); ++i) X.row(i) << obj[i].x, obj[i].y, obj[i].z;
-    const Eigen::MatrixXd Xc = X.rowwise() - X.colwise().mean();
-    const Eigen::Vector3d sv = Eigen::JacobiSVD<Eigen::MatrixXd>(Xc).singularValues();
-    const bool planar = sv(2) < 1e-6 * std::max(1e-12, sv(0));
+    std::vector<Eigen::Vector3d> X;
+    for (const cv::Point3d& p : obj) X.emplace_back(p.x, p.y, p.z);
+    const bool planar = IsPlanar(X);
     ok = cv::solvePnP(obj, img, K, cv::noArray(), rvec, tvec, false,
                       planar ? cv::SOLVEPNP_IPPE : cv::SOLVEPNP_EPNP);
     if (ok) ok = cv::solvePnP(obj, img, K, cv::noArray(), rvec, tvec, true, cv::SOLVEPNP_ITERATIVE);

@@ -30,15 +30,14 @@ std::string PnpConsistencyOptions::validate() const {
   return s.str();
 }
 
-namespace {
 bool IsPlanar(const std::vector<Eigen::Vector3d>& p) {
+  if (p.size() < 3) return true;
   Eigen::MatrixXd X(p.size(), 3);
   for (size_t i = 0; i < p.size(); ++i) X.row(i) = p[i].transpose();
   const Eigen::MatrixXd Xc = X.rowwise() - X.colwise().mean();
   const Eigen::Vector3d sv = Eigen::JacobiSVD<Eigen::MatrixXd>(Xc).singularValues();
   return sv(2) < 1e-6 * std::max(1e-12, sv(0));
 }
-}  // namespace
 
 PnpConsistencyResult CheckPnpConsistency(const std::vector<Eigen::Vector3d>& p_M,
                                          const std::vector<Eigen::Vector2d>& xn,

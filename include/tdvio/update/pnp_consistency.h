@@ -39,6 +39,10 @@ struct PnpConsistencyResult {
   int outliers = 0;
 };
 
+/// True when the points lie on a plane (smallest singular value of the centred points
+/// below 1e-6 of the largest): PnP then by IPPE.
+bool IsPlanar(const std::vector<Eigen::Vector3d>& points);
+
 /// p_M: landmark positions in the map frame; xn: their undistorted normalised image
 /// coordinates (same order); focal_px converts pixel_sigma_px to normalised units.
 PnpConsistencyResult CheckPnpConsistency(const std::vector<Eigen::Vector3d>& p_M,
