@@ -37,9 +37,10 @@ class MapMode {
   bool StaticInit(const CameraFrame& frame, int64_t t_ns, const ImuBuffer& imu,
                   const CameraImuCalibration& calib, InitGuess* guess, std::string* why);
 
-  /// Drop the observations inconsistent with the frame's RANSAC-PnP pose (counted as
-  /// pnp_outlier), linearise the rest at the propagated state (w_I: bias-corrected rate
-  /// at its IMU time), compress, EKF update. Throws FilterError (state unchanged).
+  /// Linearise the frame's observations at the propagated state (w_I: bias-corrected rate
+  /// at its IMU time); while the state spreads the predictions by more than the pixel
+  /// sigma (a wide gate), first drop those inconsistent with the frame's RANSAC-PnP pose
+  /// (counted as pnp_outlier) and linearise again; compress, EKF update. Throws FilterError (state unchanged).
   ModeUpdate Update(State* state, const CameraFrame& frame, const Eigen::Vector3d& w_I_rad_s);
 
  private:

@@ -4,7 +4,7 @@
 // reject it while the predicted pixel covariance is still dominated by wide priors (the first
 // update: extrinsics 5 deg, td 30 ms give a predicted sigma of ~40 px, so a 50 px outlier
 // passes and corrupts the state; tests/pipeline/bad_input_test.cpp). Used by the map mode
-// before each update. Derivation: docs/math/map_update.md ("Gross outliers while the gate
+// while the gate is wide. Derivation: docs/math/map_update.md ("Gross outliers while the gate
 // is wide").
 #pragma once
 
