@@ -121,6 +121,13 @@ std::string MsckfModeOptions::validate() const {
     why << "msckf.iterated_updates must be >= 0 (got " << iterated_updates << ")";
   } else if (update_iterations < 1 || update_iterations > 20) {
     why << "msckf.update_iterations must be in [1, 20] (got " << update_iterations << ")";
+  } else if (!(std::isfinite(iterate_min_correction_sigma) && iterate_min_correction_sigma >= 0)) {
+    why << "msckf.iterate_min_correction_sigma must be finite and >= 0 (got "
+        << iterate_min_correction_sigma << ")";
+  } else if (!(std::isfinite(iterate_linear_tolerance_sigma) &&
+               iterate_linear_tolerance_sigma >= 0)) {
+    why << "msckf.iterate_linear_tolerance_sigma must be finite and >= 0 (got "
+        << iterate_linear_tolerance_sigma << ")";
   } else if (!(std::isfinite(min_parallax_deg) && min_parallax_deg >= 0)) {
     why << "msckf.min_parallax_deg must be finite and >= 0 (got " << min_parallax_deg << ")";
   } else if (!FinitePositive(max_reprojection_error)) {
@@ -218,6 +225,8 @@ void EstimatorOptions::Print(std::ostream& os) const {
      << "  defer_first_update: " << (msckf.defer_first_update ? "true" : "false") << "\n"
      << "  iterated_updates: " << msckf.iterated_updates << "\n"
      << "  update_iterations: " << msckf.update_iterations << "\n"
+     << "  iterate_min_correction_sigma: " << msckf.iterate_min_correction_sigma << "\n"
+     << "  iterate_linear_tolerance_sigma: " << msckf.iterate_linear_tolerance_sigma << "\n"
      << "  check_covariance_pd: " << (msckf.check_covariance_pd ? "true" : "false") << "\n"
      << "  min_parallax_deg: " << msckf.min_parallax_deg << "\n"
      << "  max_reprojection_error: " << msckf.max_reprojection_error << "  # normalised\n"
@@ -306,7 +315,8 @@ EstimatorOptions FromView(const YamlView& root) {
     const YamlView m = root.Map("msckf");
     CheckKeys(m, {"max_clones", "pixel_sigma_px", "gating_probability", "min_track_length",
                   "max_track_length", "use_fej", "defer_first_update", "iterated_updates",
-                  "update_iterations", "check_covariance_pd",
+                  "update_iterations", "iterate_min_correction_sigma",
+                  "iterate_linear_tolerance_sigma", "check_covariance_pd",
                   "min_parallax_deg", "max_reprojection_error", "min_depth_m", "max_depth_m"});
     MsckfModeOptions& k = o.msckf;
     k.max_clones = static_cast<int>(m.GetInt("max_clones", k.max_clones));
@@ -318,6 +328,10 @@ EstimatorOptions FromView(const YamlView& root) {
     k.defer_first_update = m.GetBool("defer_first_update", k.defer_first_update);
     k.iterated_updates = static_cast<int>(m.GetInt("iterated_updates", k.iterated_updates));
     k.update_iterations = static_cast<int>(m.GetInt("update_iterations", k.update_iterations));
+    k.iterate_min_correction_sigma =
+        m.GetDouble("iterate_min_correction_sigma", k.iterate_min_correction_sigma);
+    k.iterate_linear_tolerance_sigma =
+        m.GetDouble("iterate_linear_tolerance_sigma", k.iterate_linear_tolerance_sigma);
     k.check_covariance_pd = m.GetBool("check_covariance_pd", k.check_covariance_pd);
     k.min_parallax_deg = m.GetDouble("min_parallax_deg", k.min_parallax_deg);
     k.max_reprojection_error = m.GetDouble("max_reprojection_error", k.max_reprojection_error);

@@ -26,6 +26,10 @@ MsckfOptions ToMsckfOptions(const EstimatorOptions& o) {
 MsckfMode::MsckfMode(const EstimatorOptions& options, const CameraIntrinsics& intrinsics)
     : max_clones_(options.msckf.max_clones),
       defer_first_update_(options.msckf.defer_first_update),
+      iterated_updates_(options.msckf.iterated_updates),
+      update_iterations_(options.msckf.update_iterations),
+      iterate_min_correction_sigma_(options.msckf.iterate_min_correction_sigma),
+      iterate_linear_tolerance_sigma_(options.msckf.iterate_linear_tolerance_sigma),
       updater_(ToMsckfOptions(options), intrinsics),
       // The update sees max_clones + 1 clones (the new one and the window); with
       // max_track_length = max_clones + 1 a track may span them all.
@@ -61,7 +65,16 @@ ModeUpdate MsckfMode::ProcessFrame(State* state, const CameraFrame& frame,
   }
   out.status = FrameStatus::kNoUpdate;
   if (!ended.empty()) {
-    const MsckfUpdateResult r = updater_.Update(state, ended);
+    // Iterated EKF for the first updates (docs/math/msckf.md, "Iterated update").
+    MsckfIterationOptions iter;
+    iter.max_iterations = updates_done_ < iterated_updates_ ? update_iterations_ : 1;
+    // The first update always iterates; later ones only when their plain correction is
+    // large (msckf.iterate_min_correction_sigma), else they keep the plain FEJ update.
+    iter.min_correction_sigma = updates_done_ == 0 ? 0.0 : iterate_min_correction_sigma_;
+    iter.linear_tolerance_sigma = iterate_linear_tolerance_sigma_;
+    const MsckfUpdateResult r = updater_.Update(state, ended, iter);
+    if (r.updated) ++updates_done_;
+    last_update_iterations_ = r.iterations;
     out.msckf = r.counts;
     int64_t given = 0;
     for (const MsckfTrack& t : ended) given += static_cast<int64_t>(t.observations.size());
@@ -80,6 +93,13 @@ ModeUpdate MsckfMode::ProcessFrame(State* state, const CameraFrame& frame,
     // then gates every track and dead-reckons (qs-vio Monte Carlo before this: 3 of 20 trials
     // tens of metres off). So during the first window the clones' first estimates follow the
     // updates; afterwards they stay frozen.
+    // After an iterated update (a large correction) the IMU's first estimate too: the next
+    // propagation's Phi is evaluated at it (PropagatorOptions::use_fej), and it was saved
+    // before the update, off by the whole correction (0.5 m/s prior velocity error: IMU
+    // NEES 67 -> 18, docs/math/msckf.md, "Iterated update").
+    if (r.updated && r.iterations > 1 && updater_.options().use_fej) {
+      state->imu().SaveFirstEstimate();
+    }
     if (r.updated && updater_.options().use_fej &&
         static_cast<int>(state->clones().size()) <= max_clones_) {
       for (const auto& kv : state->clones()) kv.second->SaveFirstEstimate();

@@ -1,8 +1,10 @@
 #include "tdvio/update/msckf_updater.h"
 
 #include <algorithm>
+#include <cmath>
 #include <iterator>
 #include <map>
+#include <memory>
 #include <set>
 #include <sstream>
 
@@ -126,6 +128,13 @@ MsckfTrackStatus MsckfUpdater::Linearize(const State& state, const MsckfTrack& t
                                          MsckfFeatureSystem* system,
                                          TriangulationStatus* triangulation_status,
                                          MsckfCounters* counts) const {
+  return LinearizeImpl(state, track, options_.use_fej, system, triangulation_status, counts);
+}
+
+MsckfTrackStatus MsckfUpdater::LinearizeImpl(const State& state, const MsckfTrack& track,
+                                             bool use_fej, MsckfFeatureSystem* system,
+                                             TriangulationStatus* triangulation_status,
+                                             MsckfCounters* counts) const {
   if (triangulation_status) *triangulation_status = TriangulationStatus::kOk;
   // Usable observations, ordered by frame stamp (= clone key).
   std::map<int64_t, Eigen::Vector2d> obs;  // t_cam_ns -> uv_px
@@ -190,9 +199,8 @@ MsckfTrackStatus MsckfUpdater::Linearize(const State& state, const MsckfTrack& t
       return MsckfTrackStatus::kProjectionFailed;
     }
     // Jacobians at the clone's first estimate (FEJ) or at its current value.
-    const Eigen::Matrix3d R_G_I_lin =
-        options_.use_fej ? c->q_G_I_fej().toRotationMatrix() : c->R_G_I();
-    const Eigen::Vector3d p_G_I_lin = options_.use_fej ? c->p_G_I_fej() : c->p_G_I();
+    const Eigen::Matrix3d R_G_I_lin = use_fej ? c->q_G_I_fej().toRotationMatrix() : c->R_G_I();
+    const Eigen::Vector3d p_G_I_lin = use_fej ? c->p_G_I_fej() : c->p_G_I();
     Eigen::Vector2d uv_lin;
     Eigen::Matrix<double, 2, 6> J_pose, J_ex;
     Eigen::Matrix<double, 2, 3> J_f;
@@ -210,11 +218,56 @@ MsckfTrackStatus MsckfUpdater::Linearize(const State& state, const MsckfTrack& t
   return MsckfTrackStatus::kUsed;
 }
 
-MsckfUpdateResult MsckfUpdater::Update(State* state, const std::vector<MsckfTrack>& tracks) {
-  MsckfUpdateResult result;
-  MsckfCounters& cnt = result.counts;
-  const double sigma2 = options_.pixel_sigma_px * options_.pixel_sigma_px;
+struct MsckfUpdater::Stacked {
+  std::vector<Variable*> vars;  ///< clones used (by stamp), then the extrinsics if used
+  Eigen::MatrixXd H;            ///< compressed
+  Eigen::VectorXd r;            ///< compressed
+};
 
+namespace {
+
+// Error-state indices of the variables, in order.
+std::vector<int> ErrorIndices(const std::vector<const Variable*>& vars) {
+  std::vector<int> idx;
+  for (const Variable* v : vars) {
+    for (int j = 0; j < v->size(); ++j) idx.push_back(v->id() + j);
+  }
+  return idx;
+}
+
+// Values of every variable of the state (the iterated update restarts from them).
+struct StateValues {
+  ImuStateValue imu;
+  Eigen::Quaterniond q_C_I;
+  Eigen::Vector3d p_C_I;
+  double td_s = 0.0;
+  Eigen::Matrix3d R_G_B = Eigen::Matrix3d::Identity();
+  std::map<int64_t, std::pair<Eigen::Quaterniond, Eigen::Vector3d>> clones;
+
+  explicit StateValues(const State& s)
+      : imu(s.imu().value()),
+        q_C_I(s.extrinsics().q_C_I()),
+        p_C_I(s.extrinsics().p_C_I()),
+        td_s(s.td().td_s()) {
+    if (s.board_gravity()) R_G_B = s.board_gravity()->R_G_B();
+    for (const auto& [t, c] : s.clones()) clones.emplace(t, std::make_pair(c->q_G_I(), c->p_G_I()));
+  }
+  void RestoreTo(State* s) const {
+    s->imu().set_value(imu);
+    s->extrinsics().set(q_C_I, p_C_I);
+    s->td().set(td_s);
+    if (s->board_gravity()) s->board_gravity()->set(R_G_B);
+    for (const auto& [t, qp] : clones) s->clone(t)->set(qp.first, qp.second);
+  }
+};
+
+}  // namespace
+
+void MsckfUpdater::BuildStacked(const State& state, const std::vector<MsckfTrack>& tracks,
+                                bool use_fej, const Eigen::VectorXd* e, MsckfCounters* counts,
+                                Stacked* out) {
+  MsckfCounters& cnt = *counts;
+  const double sigma2 = options_.pixel_sigma_px * options_.pixel_sigma_px;
   struct Accepted {
     std::vector<int64_t> keys;
     bool with_ex;
@@ -226,7 +279,7 @@ MsckfUpdateResult MsckfUpdater::Update(State* state, const std::vector<MsckfTrac
   for (const MsckfTrack& track : tracks) {
     ++cnt.tracks;
     TriangulationStatus ts = TriangulationStatus::kOk;
-    const MsckfTrackStatus st = Linearize(*state, track, &sys, &ts, &cnt);
+    const MsckfTrackStatus st = LinearizeImpl(state, track, use_fej, &sys, &ts, &cnt);
     if (st == MsckfTrackStatus::kTooShort) {
       ++cnt.too_short;
       continue;
@@ -242,11 +295,13 @@ MsckfUpdateResult MsckfUpdater::Update(State* state, const std::vector<MsckfTrac
     }
     // Left null-space projection removes dp_f (Mourikis & Roumeliotis 2007 eq. 23-24).
     NullspaceProjectInPlace(&sys.H_f, &sys.H_x, &sys.r);
+    std::vector<const Variable*> vars;
+    for (int64_t t : sys.clone_keys) vars.push_back(state.clone(t));
+    if (sys.with_extrinsics) vars.push_back(&state.extrinsics());
+    // Iterated update: residual wrt the prior, r(x_i) + H_i (x_i [-] x0).
+    if (e) sys.r += sys.H_x * (*e)(ErrorIndices(vars));
     if (options_.enable_gating) {
-      std::vector<const Variable*> vars;
-      for (int64_t t : sys.clone_keys) vars.push_back(state->clone(t));
-      if (sys.with_extrinsics) vars.push_back(&state->extrinsics());
-      const Eigen::MatrixXd P = state->Covariance(vars);
+      const Eigen::MatrixXd P = state.Covariance(vars);
       Eigen::MatrixXd S = sys.H_x * P * sys.H_x.transpose();
       S.diagonal().array() += sigma2;
       Eigen::LDLT<Eigen::MatrixXd> ldlt(S);
@@ -260,10 +315,10 @@ MsckfUpdateResult MsckfUpdater::Update(State* state, const std::vector<MsckfTrac
     cnt.observations_used += static_cast<int64_t>(sys.clone_keys.size());
     accepted.push_back({sys.clone_keys, sys.with_extrinsics, sys.H_x, sys.r});
   }
-  if (accepted.empty()) {
-    total_.Add(cnt);
-    return result;
-  }
+  out->vars.clear();
+  out->H.resize(0, 0);
+  out->r.resize(0);
+  if (accepted.empty()) return;
 
   // Stack over the union of the clones used (by stamp) and the extrinsics.
   std::map<int64_t, int> clone_col;
@@ -274,20 +329,23 @@ MsckfUpdateResult MsckfUpdater::Update(State* state, const std::vector<MsckfTrac
     with_ex = with_ex || a.with_ex;
     rows += static_cast<int>(a.r.size());
   }
-  std::vector<Variable*> vars;
+  // The variables are the state's own (EkfUpdate needs them non-const).
+  State& mutable_state = const_cast<State&>(state);
   int cols = 0;
   for (auto& [t, col] : clone_col) {
     col = cols;
     cols += 6;
-    vars.push_back(state->clone(t));
+    out->vars.push_back(mutable_state.clone(t));
   }
   const int ex_col = cols;
   if (with_ex) {
-    vars.push_back(&state->extrinsics());
+    out->vars.push_back(&mutable_state.extrinsics());
     cols += 6;
   }
-  Eigen::MatrixXd H = Eigen::MatrixXd::Zero(rows, cols);
-  Eigen::VectorXd r(rows);
+  Eigen::MatrixXd& H = out->H;
+  Eigen::VectorXd& r = out->r;
+  H = Eigen::MatrixXd::Zero(rows, cols);
+  r.resize(rows);
   int row = 0;
   for (const Accepted& a : accepted) {
     const int n = static_cast<int>(a.r.size());
@@ -302,12 +360,89 @@ MsckfUpdateResult MsckfUpdater::Update(State* state, const std::vector<MsckfTrac
   // QR compression (Mourikis & Roumeliotis 2007 eq. 26-28); R stays σ² I.
   CompressMeasurementInPlace(&H, &r);
   cnt.rows_after_compression = r.size();
-  const Eigen::MatrixXd R = sigma2 * Eigen::MatrixXd::Identity(r.size(), r.size());
+}
+
+std::string MsckfIterationOptions::validate() const {
+  std::ostringstream os;
+  if (max_iterations < 1) {
+    os << "max_iterations must be >= 1 (got " << max_iterations << ")";
+  } else if (!(min_correction_sigma >= 0.0 && std::isfinite(min_correction_sigma))) {
+    os << "min_correction_sigma must be finite and >= 0 (got " << min_correction_sigma << ")";
+  } else if (!(tolerance_sigma > 0.0 && std::isfinite(tolerance_sigma))) {
+    os << "tolerance_sigma must be finite and > 0 (got " << tolerance_sigma << ")";
+  } else if (!(linear_tolerance_sigma >= 0.0 && std::isfinite(linear_tolerance_sigma))) {
+    os << "linear_tolerance_sigma must be finite and >= 0 (got " << linear_tolerance_sigma << ")";
+  }
+  return os.str();
+}
+
+MsckfUpdateResult MsckfUpdater::Update(State* state, const std::vector<MsckfTrack>& tracks,
+                                       const MsckfIterationOptions& iteration) {
+  const std::string why = iteration.validate();
+  if (!why.empty()) throw InputError("MsckfUpdater::Update: iteration." + why);
+  const int max_iterations = iteration.max_iterations;
+  MsckfUpdateResult result;
+  const double sigma2 = options_.pixel_sigma_px * options_.pixel_sigma_px;
+  // Iterated EKF (docs/math/msckf.md, "Iterated update"): x0, P0 = the prior; e = x_i [-] x0.
+  std::unique_ptr<StateValues> x0;
+  if (max_iterations > 1) x0 = std::make_unique<StateValues>(*state);
+  const Eigen::MatrixXd& P0 = state->covariance();  // unchanged until the final EkfUpdate
+  Eigen::VectorXd e = Eigen::VectorXd::Zero(state->dim());
+  Stacked s;
+  Stacked plain;               // the first (plain, FEJ) linearisation
+  MsckfCounters plain_counts;
+  for (int it = 0;; ++it) {
+    result.counts = MsckfCounters();
+    BuildStacked(*state, tracks, options_.use_fej && it == 0, it > 0 ? &e : nullptr,
+                 &result.counts, &s);
+    result.iterations = it + 1;
+    if (s.vars.empty()) break;
+    if (it + 1 >= max_iterations) break;
+    // e_{i+1} = K_i (r(x_i) + H_i e_i), K_i = P0 H_i^T (H_i P0 H_i^T + R)^-1.
+    std::vector<const Variable*> cv(s.vars.begin(), s.vars.end());
+    const std::vector<int> idx = ErrorIndices(cv);
+    const Eigen::MatrixXd M = P0(Eigen::all, idx) * s.H.transpose();
+    Eigen::MatrixXd S = s.H * M(idx, Eigen::all);
+    S.diagonal().array() += sigma2;
+    Eigen::LLT<Eigen::MatrixXd> llt(S);
+    if (llt.info() != Eigen::Success) break;  // EkfUpdate below reports it
+    const Eigen::VectorXd e_next = M * llt.solve(s.r);
+    if (!e_next.allFinite()) break;
+    double step = 0.0;
+    for (int j = 0; j < state->dim(); ++j) {
+      step = std::max(step, std::abs(e_next(j) - e(j)) / std::sqrt(std::max(P0(j, j), 1e-300)));
+    }
+    result.last_step = step;
+    // Small plain correction: the plain (FEJ) update. Converged: this linearisation is the last.
+    if (it == 0 && step < iteration.min_correction_sigma) break;
+    if (step < iteration.tolerance_sigma) break;
+    if (it == 1 && step < iteration.linear_tolerance_sigma) {
+      s = std::move(plain);  // linear enough: the plain update of the first linearisation
+      result.counts = plain_counts;
+      result.iterations = 1;
+      break;
+    }
+    if (it == 0) {
+      plain = s;
+      plain_counts = result.counts;
+    }
+    e = e_next;
+    x0->RestoreTo(state);
+    for (Variable* v : state->estimated_variables()) v->BoxPlus(e.segment(v->id(), v->size()));
+  }
+  // The final update from the prior with the last linearisation.
+  if (x0) x0->RestoreTo(state);
+  MsckfCounters& cnt = result.counts;
+  if (s.vars.empty()) {
+    total_.Add(cnt);
+    return result;
+  }
+  const Eigen::MatrixXd R = sigma2 * Eigen::MatrixXd::Identity(s.r.size(), s.r.size());
   UpdateInfo info;
   try {
-    info = StateHelper::EkfUpdate(state, vars, H, r, R, options_.check_covariance_pd);
+    info = StateHelper::EkfUpdate(state, s.vars, s.H, s.r, R, options_.check_covariance_pd);
   } catch (const FilterError&) {
-    total_.Add(cnt);  // the tracks were examined; the state is unchanged
+    total_.Add(cnt);  // the tracks were examined; the state is unchanged (the prior)
     throw;
   }
   cnt.updates = 1;

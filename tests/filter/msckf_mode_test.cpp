@@ -290,5 +290,63 @@ TEST(MsckfMode, OptionsSectionParsesValidatesAndPrints) {
   EXPECT_THROW(est.SetMapLandmarks({Landmark{}}, LandmarkFrame::kWorld), InputError);
 }
 
+TEST(MsckfMode, QsVioSurvivesInitialStateDrawnFromTheDefaultPrior) {
+  // The Monte Carlo draws the initial IMU state from the estimator's default init prior
+  // (velocity 0.5 m/s, attitude 1.15 deg, position 5 cm). Seed 2, td 5 ms: with plain EKF
+  // updates every such trial diverged (hundreds of metres); with only the first update
+  // iterated, trials 10 and 18 still did. The iterated updates (first one, then any with a
+  // correction above 0.5 prior sigmas) keep both (docs/math/msckf.md, "Iterated update").
+  MonteCarloOptions mc = MonteCarloDefaults("qs-vio");
+  ASSERT_TRUE(mc.perturb_initial_state);
+  mc.estimator.mode = FilterMode::kMsckf;
+  mc.seed = 2;
+  mc.fixed_td = true;
+  mc.fixed_td_s = 0.005;
+  for (int index : {0, 10, 18}) {
+    const TrialResult t = RunMonteCarloTrial(mc, index);
+    ASSERT_TRUE(t.ok) << t.failure;
+    ASSERT_GT(t.samples, 0);
+    const double p_rmse = std::sqrt(t.sq_p_m2 / t.samples);
+    const double nees_imu = t.nees_imu / t.samples;
+    std::printf("seed 2 trial %d: final td error %.4f ms (sigma %.4f), p RMSE %.3f m, IMU NEES "
+                "%.1f\n", index, 1e3 * t.final_td_error_s, 1e3 * t.final_td_sigma_s, p_rmse,
+                nees_imu);
+    EXPECT_LT(std::abs(t.final_td_error_s), 0.2e-3) << "trial " << index;
+    EXPECT_LT(p_rmse, 0.3) << "trial " << index;  // the position prior (5 cm/axis) is unobservable
+  }
+  // Plain EKF updates (the old behaviour) on trial 10: diverged.
+  mc.estimator.msckf.update_iterations = 1;
+  const TrialResult plain = RunMonteCarloTrial(mc, 10);
+  const double plain_p_rmse =
+      plain.ok && plain.samples > 0 ? std::sqrt(plain.sq_p_m2 / plain.samples) : 1e9;
+  std::printf("plain EKF updates, trial 10: p RMSE %.1f m\n", plain_p_rmse);
+  EXPECT_GT(plain_p_rmse, 1.0);
+}
+
+TEST(MsckfMode, IteratedUpdateOptionsParseValidateAndPrint) {
+  EstimatorOptions o = ParseEstimatorOptions(
+      "msckf:\n  iterated_updates: 3\n  update_iterations: 5\n"
+      "  iterate_min_correction_sigma: 0.25\n",
+      "t");
+  EXPECT_EQ(o.msckf.iterated_updates, 3);
+  EXPECT_EQ(o.msckf.update_iterations, 5);
+  EXPECT_NEAR(o.msckf.iterate_min_correction_sigma, 0.25, 1e-15);
+  std::ostringstream os;
+  o.Print(os);
+  const EstimatorOptions p = ParseEstimatorOptions(os.str(), "printed");
+  EXPECT_EQ(p.msckf.iterated_updates, 3);
+  EXPECT_EQ(p.msckf.update_iterations, 5);
+  EXPECT_NEAR(p.msckf.iterate_min_correction_sigma, 0.25, 1e-15);
+  EstimatorOptions bad;
+  bad.msckf.update_iterations = 0;
+  EXPECT_NE(bad.validate().find("msckf.update_iterations"), std::string::npos);
+  bad = EstimatorOptions();
+  bad.msckf.iterated_updates = -1;
+  EXPECT_NE(bad.validate().find("msckf.iterated_updates"), std::string::npos);
+  bad = EstimatorOptions();
+  bad.msckf.iterate_min_correction_sigma = -1;
+  EXPECT_NE(bad.validate().find("msckf.iterate_min_correction_sigma"), std::string::npos);
+}
+
 }  // namespace
 }  // namespace tdvio

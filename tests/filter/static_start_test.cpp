@@ -100,23 +100,34 @@ TEST_F(EurocStaticStart, WaitsForTakeOffAndShiftsMoveTdByMinusTheShift) {
   }
 }
 
-TEST_F(EurocStaticStart, StartingAtTheFirstRestWindowIsWorse) {
-  // The old behaviour (start as soon as 3 s of rest are covered, ~2 s before take-off): the
-  // velocity sigma grows unchecked at rest and the +20 ms case loses track. Kept as the
-  // evidence for the wait; if it ever passes, the wait may no longer be needed.
-  EstimatorOptions early = options_;
-  early.init.wait_for_motion = false;
-  early.init.max_static_accel_std_mps2 = 0.5;  // the old config value
-  Dataset ds = data_;
-  ShiftCameraStamps(&ds, 0.020);
-  Estimator est(early, calib_, noise_);
-  const ReplayResult r = RunReplay(ds, &est);
-  ASSERT_FALSE(r.records.empty());
-  const double start_s = NsToSeconds(r.records.front().estimate.t_ns - ds.imu.front().t_ns);
-  std::printf("early start at %.2f s: td %.3f ms, diagnosis: %s\n", start_s,
-              r.records.back().estimate.td_s * 1e3, DiagnoseRun(r).c_str());
-  EXPECT_LT(start_s, 3.5);
-  EXPECT_FALSE(DiagnoseRun(r).empty());
+// The old start (as soon as 3 s of rest are covered, ~2 s before take-off): the velocity
+// sigma grows unchecked at rest, and the first moving updates are linearised far off. With
+// plain EKF updates the +20 ms case loses track there (the evidence for the wait); the
+// iterated updates of the MSCKF (msckf.iterated_updates) re-linearise those first large
+// corrections and now survive it too (td -20.06 ms measured).
+TEST_F(EurocStaticStart, EarlyStartNeedsTheWaitOrIteratedUpdates) {
+  for (bool iterated : {false, true}) {
+    EstimatorOptions early = options_;
+    early.init.wait_for_motion = false;
+    early.init.max_static_accel_std_mps2 = 0.5;  // the old config value
+    if (!iterated) early.msckf.iterated_updates = 0;
+    Dataset ds = data_;
+    ShiftCameraStamps(&ds, 0.020);
+    Estimator est(early, calib_, noise_);
+    const ReplayResult r = RunReplay(ds, &est);
+    ASSERT_FALSE(r.records.empty());
+    const double start_s = NsToSeconds(r.records.front().estimate.t_ns - ds.imu.front().t_ns);
+    const double td_ms = r.records.back().estimate.td_s * 1e3;
+    std::printf("early start at %.2f s, %s updates: td %.3f ms, diagnosis: %s\n", start_s,
+                iterated ? "iterated" : "plain", td_ms, DiagnoseRun(r).c_str());
+    EXPECT_LT(start_s, 3.5);
+    if (iterated) {
+      EXPECT_TRUE(DiagnoseRun(r).empty());
+      EXPECT_NEAR(td_ms, -20.0, 0.5);
+    } else {
+      EXPECT_FALSE(DiagnoseRun(r).empty());
+    }
+  }
 }
 
 }  // namespace

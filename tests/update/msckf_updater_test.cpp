@@ -502,5 +502,105 @@ TEST(MsckfUpdater, UpdateIsConsistentMonteCarlo) {
   RecordProperty("td_variance_ratio", std::to_string(td_var_ratio));
 }
 
+// Squared error of what vision observes: each clone's position and attitude relative to
+// the first clone (truth minus estimate), in m^2 + rad^2.
+double RelativeError(const Scene& s) {
+  const State& st = *s.state;
+  const PoseVariable* c0 = st.clone(s.keys.front());
+  double sum = 0.0;
+  for (size_t k = 1; k < s.keys.size(); ++k) {
+    const PoseVariable* c = st.clone(s.keys[k]);
+    const Eigen::Vector3d dp_true = s.truth[k].p_G_I - s.truth[0].p_G_I;
+    const Eigen::Vector3d dp_est = c->p_G_I() - c0->p_G_I();
+    const Eigen::Quaterniond dq_true = s.truth[0].q_G_I.conjugate() * s.truth[k].q_G_I;
+    const Eigen::Quaterniond dq_est = c0->q_G_I().conjugate() * c->q_G_I();
+    sum += (dp_true - dp_est).squaredNorm() + so3::LogQuat(dq_true * dq_est.conjugate()).squaredNorm();
+  }
+  return sum;
+}
+
+TEST(MsckfUpdater, IteratedUpdateFixesLinearisationErrorOfLargePriorErrors) {
+  // Estimate = truth [+] (-4 e), e ~ N(0, P): errors four prior sigmas (the Monte Carlo's first
+  // update sees velocity errors of 0.5 m/s, decimetres over the window), 0.05 px noise and no
+  // gate, so the result is dominated by the linearisation. The plain EKF update, linearised
+  // at the wrong poses and triangulated features, leaves a large error; the iterated update
+  // (Gauss-Newton on prior + tracks) converges and leaves a smaller one (measured -30%).
+  std::mt19937 rng(31);
+  const int trials = 8;
+  double plain = 0.0, iterated = 0.0;
+  for (int trial = 0; trial < trials; ++trial) {
+    const uint32_t seed = rng();
+    double err[2];
+    for (int pass = 0; pass < 2; ++pass) {
+      std::mt19937 r(seed);
+      Scene s = MakeScene(8, 30, &r);
+      State& st = *s.state;
+      std::normal_distribution<double> nd(0.0, 1.0);
+      Eigen::VectorXd w(st.dim());
+      for (int i = 0; i < w.size(); ++i) w(i) = nd(r);
+      const Eigen::LLT<Eigen::MatrixXd> llt(st.covariance());
+      Eigen::VectorXd e = llt.matrixL() * w;
+      e *= 4.0;
+      for (Variable* v : st.estimated_variables()) {
+        v->BoxPlus(-e.segment(v->id(), v->size()));
+        v->SaveFirstEstimate();
+      }
+      MsckfOptions o;
+      o.pixel_sigma_px = 0.05;
+      o.enable_gating = false;
+      o.triangulation.max_reprojection_error = 1.0;
+      MsckfUpdater up(o, sim::CameraSimConfig::EurocIntrinsics());
+      MsckfIterationOptions it;
+      it.max_iterations = pass == 0 ? 1 : 10;
+      const MsckfUpdateResult res = up.Update(&st, Observe(s, 0.05, &r), it);
+      ASSERT_TRUE(res.updated) << res.counts.Summary();
+      if (pass == 1) {
+        EXPECT_GT(res.iterations, 1);
+        EXPECT_LT(res.iterations, 10) << "not converged, last step " << res.last_step;
+        EXPECT_LT(res.last_step, it.tolerance_sigma);
+      } else {
+        EXPECT_EQ(res.iterations, 1);
+      }
+      err[pass] = RelativeError(s);
+    }
+    plain += err[0] / trials;
+    iterated += err[1] / trials;
+  }
+  std::printf("relative clone error after the update (mean of %d): plain %.3g, iterated %.3g\n",
+              trials, plain, iterated);
+  EXPECT_LT(iterated, 0.8 * plain);  // measured 0.0092 vs 0.0133
+}
+
+TEST(MsckfUpdater, OneIterationIsThePlainUpdateAndSmallCorrectionsStayPlain) {
+  std::mt19937 rng(32);
+  Scene a = MakeScene(6, 20, &rng);
+  std::mt19937 rng2(32);
+  Scene b = MakeScene(6, 20, &rng2);
+  PerturbEstimate(a.state.get(), &rng);
+  PerturbEstimate(b.state.get(), &rng2);
+  const std::vector<MsckfTrack> tracks = Observe(a, 0.5, &rng);
+  MsckfOptions o;
+  o.pixel_sigma_px = 0.5;
+  MsckfUpdater up(o, sim::CameraSimConfig::EurocIntrinsics());
+  const MsckfUpdateResult ra = up.Update(a.state.get(), tracks);
+  MsckfIterationOptions it;
+  it.max_iterations = 5;
+  it.min_correction_sigma = 1e6;  // never large enough: the plain FEJ update
+  const MsckfUpdateResult rb = up.Update(b.state.get(), tracks, it);
+  ASSERT_TRUE(ra.updated && rb.updated);
+  EXPECT_EQ(ra.iterations, 1);
+  EXPECT_EQ(rb.iterations, 1);
+  EXPECT_GT(rb.last_step, 0.0);
+  // Same update (the values are only restored, with a renormalised quaternion, in between).
+  EXPECT_LT((ErrorVector(a) - ErrorVector(b)).cwiseAbs().maxCoeff(), 1e-12);
+  EXPECT_LT((a.state->covariance() - b.state->covariance()).cwiseAbs().maxCoeff(), 1e-12);
+  MsckfIterationOptions bad;
+  bad.max_iterations = 0;
+  EXPECT_THROW(up.Update(a.state.get(), tracks, bad), InputError);
+  bad.max_iterations = 2;
+  bad.tolerance_sigma = 0.0;
+  EXPECT_NE(bad.validate().find("tolerance_sigma"), std::string::npos);
+}
+
 }  // namespace
 }  // namespace tdvio

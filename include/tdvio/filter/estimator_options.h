@@ -82,13 +82,19 @@ struct MsckfModeOptions {
   /// velocity, extrinsics), are far outside the linear regime (docs/math/msckf.md,
   /// "First window"); no clone is marginalised before, so nothing is lost.
   bool defer_first_update = true;
-  /// The first `iterated_updates` MSCKF updates are iterated EKF updates (re-triangulate
-  /// and re-linearise at the updated clones, up to `update_iterations` linearisations;
-  /// docs/math/msckf.md, "Iterated update"): the first update corrects prior-sized errors
-  /// (velocity 0.5 m/s over a 1 s window = decimetres) far outside the linear regime.
-  /// 0 or update_iterations = 1: plain EKF updates.
-  int iterated_updates = 1;
-  int update_iterations = 4;
+  /// Iterated EKF updates (re-triangulate and re-linearise at the updated clones, up to
+  /// `update_iterations` linearisations; docs/math/msckf.md, "Iterated update"): the first
+  /// update corrects prior-sized errors (velocity 0.5 m/s over a 1 s window = decimetres)
+  /// far outside the linear regime. The first update always iterates; the next ones, up to
+  /// the `iterated_updates`-th, only if their plain correction exceeds
+  /// `iterate_min_correction_sigma` prior sigmas in some state component.
+  /// iterated_updates = 0 or update_iterations = 1: plain EKF updates.
+  int iterated_updates = 1000000;
+  int update_iterations = 8;
+  double iterate_min_correction_sigma = 1.0;
+  /// An update iterates only if re-linearising once moves its correction by at least this
+  /// many prior sigmas (else the plain FEJ update; the corridor's first update is linear).
+  double iterate_linear_tolerance_sigma = 0.2;
   /// Full positive-semi-definiteness check of P after each update (StateHelper's tolerant
   /// check accepts the exact singularity a fresh clone brings, docs/math/error_state.md).
   bool check_covariance_pd = true;

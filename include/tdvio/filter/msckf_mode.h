@@ -34,12 +34,20 @@ class MsckfMode {
   ModeUpdate ProcessFrame(State* state, const CameraFrame& frame, const Eigen::Vector3d& w_I_rad_s);
 
   const MsckfCounters& counters() const { return updater_.counters(); }
+  /// Linearisations of the last update (1: plain EKF, more: iterated, msckf.iterated_updates).
+  int last_update_iterations() const { return last_update_iterations_; }
   size_t live_tracks() const { return tracks_.size(); }
 
  private:
   int max_clones_;
   bool defer_first_update_;
   bool first_update_done_ = false;
+  int iterated_updates_;    ///< msckf.iterated_updates
+  int update_iterations_;   ///< msckf.update_iterations
+  double iterate_min_correction_sigma_;  ///< msckf.iterate_min_correction_sigma
+  double iterate_linear_tolerance_sigma_;  ///< msckf.iterate_linear_tolerance_sigma
+  int updates_done_ = 0;    ///< MSCKF updates so far
+  int last_update_iterations_ = 0;
   std::vector<MsckfTrack> deferred_;  ///< tracks ended before the window was first full
   MsckfUpdater updater_;
   MsckfTrackCollector tracks_;

@@ -116,12 +116,27 @@ struct MsckfFeatureSystem {
   Eigen::VectorXd r;
 };
 
+/// Iterated EKF update (MsckfUpdater::Update; docs/math/msckf.md, "Iterated update").
+struct MsckfIterationOptions {
+  int max_iterations = 1;              ///< linearisations at most; 1 = plain EKF update
+  double min_correction_sigma = 0.0;   ///< iterate only if the plain correction is this large
+  double tolerance_sigma = 1e-3;       ///< converged when the step is below (prior sigmas)
+  /// If re-linearising once changes the correction by less than this (prior sigmas), the
+  /// update is linear enough: the plain (FEJ) update is kept. 0: always iterate.
+  double linear_tolerance_sigma = 0.0;
+  std::string validate() const;        ///< "" or the reason
+};
+
 /// Result of one Update call.
 struct MsckfUpdateResult {
   MsckfCounters counts;   ///< of this call only
   bool updated = false;   ///< EkfUpdate was called
   int rows = 0;           ///< rows handed to EkfUpdate (after compression)
   double chi2 = 0.0;      ///< r^T S^-1 r of that update
+  int iterations = 0;     ///< linearisations done (1: plain EKF; see Update)
+  /// Largest component of the last iterate step |dx_{i+1} - dx_i| / sigma_prior (0 if one
+  /// iteration); small = the iterated update converged.
+  double last_step = 0.0;
 };
 
 /// Predicted raw pixel of p_G_f seen from the camera of IMU pose (R_G_I, p_G_I) with
@@ -145,7 +160,21 @@ class MsckfUpdater {
   /// observations of frames without a clone are dropped and counted). The caller then
   /// discards these tracks. Throws FilterError (from StateHelper::EkfUpdate; the state is
   /// then unchanged) if the update would break the covariance.
-  MsckfUpdateResult Update(State* state, const std::vector<MsckfTrack>& tracks);
+  ///
+  /// iteration.max_iterations > 1: iterated EKF (Gauss-Newton on the prior + all tracks;
+  /// docs/math/msckf.md, "Iterated update"): at iterate x_i the tracks are re-triangulated,
+  /// re-linearised at the current clone values (no FEJ after the first pass), projected and
+  /// gated against the prior with the residual r(x_i) + H_i (x_i - x0), and
+  /// x_{i+1} = x0 [+] K_i (r(x_i) + H_i (x_i - x0)). Only if the plain correction is at
+  /// least min_correction_sigma prior sigmas in some component (else the plain FEJ update);
+  /// kept as well if the first re-linearisation moves it by less than linear_tolerance_sigma;
+  /// stops when the step is below tolerance_sigma prior sigmas or after max_iterations
+  /// linearisations; the state
+  /// and P are then set by one EkfUpdate from the prior with the last linearisation (P from
+  /// the last H). The counts are those of the last linearisation. Throws InputError if
+  /// iteration.validate() fails.
+  MsckfUpdateResult Update(State* state, const std::vector<MsckfTrack>& tracks,
+                           const MsckfIterationOptions& iteration = MsckfIterationOptions());
 
   /// Triangulates and linearises one track (no projection, no gate); the building block of
   /// Update, public for tests. Counts observation-level drops in *counts if given.
@@ -163,6 +192,16 @@ class MsckfUpdater {
   const CameraModel& camera() const { return camera_; }
 
  private:
+  struct Stacked;
+  /// Linearise, project, gate (residual offset by H e on the involved variables if e is
+  /// given; e has the state dimension) and stack the tracks; counts into *counts.
+  void BuildStacked(const State& state, const std::vector<MsckfTrack>& tracks, bool use_fej,
+                    const Eigen::VectorXd* e, MsckfCounters* counts, Stacked* out);
+  MsckfTrackStatus LinearizeImpl(const State& state, const MsckfTrack& track, bool use_fej,
+                                 MsckfFeatureSystem* system,
+                                 TriangulationStatus* triangulation_status,
+                                 MsckfCounters* counts) const;
+
   MsckfOptions options_;
   CameraModel camera_;
   MsckfCounters total_;
