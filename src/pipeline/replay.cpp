@@ -167,17 +167,20 @@ std::vector<std::string> RunWarnings(const ReplayResult& result) {
     }
   };
   const int64_t map_tested = c.observations.used + c.observations.gated;
-  if (c.msckf.tracks == 0) check_gate(c.observations.gated, map_tested, result.gating_probability, "observations");
+  if (c.msckf.tracks == 0) {
+    check_gate(c.observations.gated, map_tested, result.gating_probability, "observations");
+  }
   const int64_t tracks_tested = c.msckf.tracks_used + c.msckf.gated;
   check_gate(c.msckf.gated, tracks_tested, result.msckf_gating_probability, "feature tracks");
-  // Map mode: every frame sees the map, so a frame without update was fully gated (in MSCKF
-  // mode a frame on which no track ended has none, normally).
+  // Map mode: a frame without update had no observation of the map or had all of them
+  // gated (in MSCKF mode a frame on which no track ended has none, normally).
   const int64_t after_init = c.frames_used + c.frames_no_update;
   if (c.msckf.tracks == 0 && after_init >= 20 && DiagnoseRun(result).empty()) {
     const double f = static_cast<double>(c.frames_no_update) / static_cast<double>(after_init);
     if (f > 0.05) {
-      out.push_back(percent(f) + " of the frames after initialisation had no usable update " +
-                    "(every observation gated): the estimate dead-reckoned through them");
+      out.push_back(percent(f) +
+                    " of the frames after initialisation had no usable update (no observation "
+                    "of the map, or all of them gated): the estimate dead-reckoned through them");
     }
   }
   return out;
