@@ -41,7 +41,13 @@ std::string DescribeYamlNode(const YAML::Node& node) {
   if (!node.IsDefined()) return "nothing (the key is missing)";
   switch (node.Type()) {
     case YAML::NodeType::Null: return "null (no value)";
-    case YAML::NodeType::Scalar: return "'" + node.Scalar() + "'";
+    case YAML::NodeType::Scalar: {
+      // A long scalar (e.g. a CSV file given where a YAML file belongs) is cut.
+      const std::string& v = node.Scalar();
+      return v.size() <= 80 ? "'" + v + "'"
+                            : "'" + v.substr(0, 60) + "...' (" + std::to_string(v.size()) +
+                                  " characters; is this a YAML file?)";
+    }
     case YAML::NodeType::Sequence: return "a sequence of " + std::to_string(node.size());
     case YAML::NodeType::Map: return "a map";
     case YAML::NodeType::Undefined: break;

@@ -163,6 +163,14 @@ TEST(YamlView, FilesSyntaxErrorsAndOpenCvHeader) {
   const std::string list = tmp.Write("list.yaml", "- 1\n- 2\n");
   EXPECT_EQ(ErrorOf([&] { YamlView::LoadFile(list); }),
             list + ": expected a YAML map at the top level, got a sequence of 2");
+
+  // A CSV given where a YAML file belongs: one long scalar, quoted only in part.
+  std::string csv_text;
+  for (int i = 0; i < 1000; ++i) csv_text += std::to_string(1000 + i) + ",0.1,0.2,9.81\n";
+  const std::string csv = tmp.Write("data.csv", csv_text);
+  const std::string ce = ErrorOf([&] { YamlView::LoadFile(csv); });
+  EXPECT_LT(ce.size(), csv.size() + 200) << ce.substr(0, 300);
+  EXPECT_NE(ce.find("is this a YAML file?"), std::string::npos) << ce.substr(0, 300);
 }
 
 }  // namespace
