@@ -14,6 +14,7 @@
 
 #include "tdvio/frontend/aprilgrid_detector.h"
 #include "tdvio/frontend/klt_tracker.h"
+#include "tdvio/sim/landmark_layout.h"
 #include "tdvio/sim/render_scene.h"
 #include "tdvio/sim/scenarios.h"
 #include "tdvio/sim/sim_config.h"
@@ -94,23 +95,30 @@ void BM_AprilGridDetectEuroc(benchmark::State& state) {
 }
 BENCHMARK(BM_AprilGridDetectEuroc)->Unit(benchmark::kMillisecond);
 
-// AprilGrid detection on rendered ks-board3 frames (seed 3; every 2nd of the 118 frames,
-// rendered before timing): the board seen from many angles, partly outside the image.
-void BM_AprilGridDetectRenderedBoard(benchmark::State& state) {
+// Every `step`-th frame of ks-board3 (seed 3), rendered before timing, and its board.
+struct RenderedBoard {
+  tdvio::AprilGridTarget grid;
+  std::vector<cv::Mat> images;
+};
+RenderedBoard RenderKsBoard3(size_t step) {
   const tdvio::sim::SimulationConfig config = tdvio::sim::ScenarioConfig("ks-board3");
   constexpr uint64_t kSeed = 3;
   const tdvio::sim::SimulatedRun run = tdvio::sim::Simulate(config, kSeed);
   const tdvio::sim::ImageRenderer renderer = tdvio::sim::MakeScenarioRenderer(config, kSeed);
   const tdvio::sim::Trajectory trajectory(config.trajectory);
-  std::vector<cv::Mat> imgs;
-  for (size_t k = 0; k < run.dataset.frames.size(); k += 2)
-    imgs.push_back(tdvio::sim::RenderFrame(renderer, trajectory, config, kSeed, k));
-  tdvio::AprilGridTarget grid;
-  grid.tag_rows = config.landmarks.tag_rows;
-  grid.tag_cols = config.landmarks.tag_cols;
-  grid.tag_size_m = config.landmarks.tag_size_m;
-  grid.tag_spacing_ratio = config.landmarks.tag_spacing;
-  tdvio::AprilGridDetector det(grid);
+  RenderedBoard out;
+  out.grid = tdvio::sim::BoardTarget(config.landmarks);
+  for (size_t k = 0; k < run.dataset.frames.size(); k += step)
+    out.images.push_back(tdvio::sim::RenderFrame(renderer, trajectory, config, kSeed, k));
+  return out;
+}
+
+// AprilGrid detection on rendered ks-board3 frames (seed 3; every 2nd of the 118 frames,
+// rendered before timing): the board seen from many angles, partly outside the image.
+void BM_AprilGridDetectRenderedBoard(benchmark::State& state) {
+  const RenderedBoard board = RenderKsBoard3(2);
+  const std::vector<cv::Mat>& imgs = board.images;
+  const tdvio::AprilGridDetector det(board.grid);
   int64_t n = 0, corners = 0, passes = 0;
   for (auto _ : state) {
     for (const cv::Mat& im : imgs) {
@@ -129,20 +137,9 @@ BENCHMARK(BM_AprilGridDetectRenderedBoard)->Unit(benchmark::kMillisecond);
 // The same board replayed in order (all 118 frames at 20 Hz) with the temporal hint: each
 // frame's first pass cropped to the previous detection's grown box (as ImageFrontend does).
 void BM_AprilGridTrackRenderedBoard(benchmark::State& state) {
-  const tdvio::sim::SimulationConfig config = tdvio::sim::ScenarioConfig("ks-board3");
-  constexpr uint64_t kSeed = 3;
-  const tdvio::sim::SimulatedRun run = tdvio::sim::Simulate(config, kSeed);
-  const tdvio::sim::ImageRenderer renderer = tdvio::sim::MakeScenarioRenderer(config, kSeed);
-  const tdvio::sim::Trajectory trajectory(config.trajectory);
-  std::vector<cv::Mat> imgs;
-  for (size_t k = 0; k < run.dataset.frames.size(); ++k)
-    imgs.push_back(tdvio::sim::RenderFrame(renderer, trajectory, config, kSeed, k));
-  tdvio::AprilGridTarget grid;
-  grid.tag_rows = config.landmarks.tag_rows;
-  grid.tag_cols = config.landmarks.tag_cols;
-  grid.tag_size_m = config.landmarks.tag_size_m;
-  grid.tag_spacing_ratio = config.landmarks.tag_spacing;
-  tdvio::AprilGridDetector det(grid);
+  const RenderedBoard board = RenderKsBoard3(1);
+  const std::vector<cv::Mat>& imgs = board.images;
+  const tdvio::AprilGridDetector det(board.grid);
   int64_t n = 0, corners = 0, passes = 0, fell_back = 0;
   for (auto _ : state) {
     tdvio::AprilGridDetection previous;
@@ -166,17 +163,13 @@ BENCHMARK(BM_AprilGridTrackRenderedBoard)->Unit(benchmark::kMillisecond);
 // PNG decode of the rendered frames (cv::imread, IMREAD_GRAYSCALE as ImageFrontend does,
 // and IMREAD_UNCHANGED for comparison), files written to a scratch directory first.
 void BM_PngDecodeRenderedBoard(benchmark::State& state) {
-  const tdvio::sim::SimulationConfig config = tdvio::sim::ScenarioConfig("ks-board3");
-  constexpr uint64_t kSeed = 3;
-  const tdvio::sim::SimulatedRun run = tdvio::sim::Simulate(config, kSeed);
-  const tdvio::sim::ImageRenderer renderer = tdvio::sim::MakeScenarioRenderer(config, kSeed);
-  const tdvio::sim::Trajectory trajectory(config.trajectory);
+  const RenderedBoard board = RenderKsBoard3(6);
   const fs::path dir = fs::temp_directory_path() / "tdvio_bench_png_decode";
   fs::create_directories(dir);
   std::vector<std::string> files;
-  for (size_t k = 0; k < run.dataset.frames.size(); k += 6) {
-    files.push_back((dir / (std::to_string(k) + ".png")).string());
-    cv::imwrite(files.back(), tdvio::sim::RenderFrame(renderer, trajectory, config, kSeed, k));
+  for (size_t i = 0; i < board.images.size(); ++i) {
+    files.push_back((dir / (std::to_string(6 * i) + ".png")).string());
+    cv::imwrite(files.back(), board.images[i]);
   }
   const int flags = state.range(0) == 0 ? cv::IMREAD_GRAYSCALE : cv::IMREAD_UNCHANGED;
   int64_t n = 0;

@@ -51,12 +51,7 @@ ImageRenderer MakeScenarioRenderer(const SimulationConfig& config, uint64_t seed
   const LandmarkConfig& lm = config.landmarks;
   ImageRenderer renderer(config.camera.intrinsics, options.image);
   if (lm.layout == LandmarkConfig::Layout::kBoard) {
-    AprilGridTarget grid;
-    grid.tag_rows = lm.tag_rows;
-    grid.tag_cols = lm.tag_cols;
-    grid.tag_size_m = lm.tag_size_m;
-    grid.tag_spacing_ratio = lm.tag_spacing;
-    renderer.AddPlane(MakeAprilGridPlane(grid, BoardPose(lm), options.board_texture));
+    renderer.AddPlane(MakeAprilGridPlane(BoardTarget(lm), BoardPose(lm), options.board_texture));
   } else if (lm.layout == LandmarkConfig::Layout::kWalls) {
     const Eigen::Vector3d lo = lm.room_min_m, hi = lm.room_max_m, c = 0.5 * (lo + hi);
     const Eigen::Vector3d size = hi - lo;

@@ -17,6 +17,7 @@
 
 #include "tdvio/camera/camera_model.h"
 #include "tdvio/core/error.h"
+#include "tdvio/sim/landmark_layout.h"
 #include "tdvio/sim/render_scene.h"
 #include "tdvio/sim/scenarios.h"
 #include "tdvio/sim/sim_config.h"
@@ -234,11 +235,7 @@ TEST(AprilGridDetector, RenderedBoardCornersWithinOnePixelOfTruth) {
   const sim::SimulatedRun run = sim::Simulate(config, kSeed);
   const sim::ImageRenderer renderer = sim::MakeScenarioRenderer(config, kSeed);
   const sim::Trajectory trajectory(config.trajectory);
-  AprilGridTarget g;
-  g.tag_rows = config.landmarks.tag_rows;
-  g.tag_cols = config.landmarks.tag_cols;
-  g.tag_size_m = config.landmarks.tag_size_m;
-  g.tag_spacing_ratio = config.landmarks.tag_spacing;
+  const AprilGridTarget g = sim::BoardTarget(config.landmarks);
   const AprilGridDetector checked(g);
   AprilGridDetectorOptions raw_options;
   raw_options.check_outliers = false;
@@ -301,10 +298,7 @@ RenderedSequence RenderKsBoard3(size_t first, size_t count) {
   const sim::ImageRenderer renderer = sim::MakeScenarioRenderer(config, kSeed);
   const sim::Trajectory trajectory(config.trajectory);
   RenderedSequence seq;
-  seq.grid.tag_rows = config.landmarks.tag_rows;
-  seq.grid.tag_cols = config.landmarks.tag_cols;
-  seq.grid.tag_size_m = config.landmarks.tag_size_m;
-  seq.grid.tag_spacing_ratio = config.landmarks.tag_spacing;
+  seq.grid = sim::BoardTarget(config.landmarks);
   for (size_t k = first; k < std::min(first + count, run.dataset.frames.size()); ++k)
     seq.images.push_back(sim::RenderFrame(renderer, trajectory, config, kSeed, k));
   return seq;

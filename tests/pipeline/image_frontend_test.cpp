@@ -10,6 +10,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "tdvio/sim/landmark_layout.h"
 #include "tdvio/sim/render_scene.h"
 #include "tdvio/sim/scenarios.h"
 #include "tdvio/sim/sim_config.h"
@@ -117,11 +118,7 @@ TEST(ImageFrontend, AprilGridUsesThePreviousFrameAndResetsAfterASkip) {
   const sim::SimulatedRun run = sim::Simulate(config, kSeed);
   const sim::ImageRenderer renderer = sim::MakeScenarioRenderer(config, kSeed);
   const sim::Trajectory trajectory(config.trajectory);
-  AprilGridTarget grid;
-  grid.tag_rows = config.landmarks.tag_rows;
-  grid.tag_cols = config.landmarks.tag_cols;
-  grid.tag_size_m = config.landmarks.tag_size_m;
-  grid.tag_spacing_ratio = config.landmarks.tag_spacing;
+  const AprilGridTarget grid = sim::BoardTarget(config.landmarks);
   const std::string dir = TempDir();
   ImageFrontend fe(config.camera.intrinsics, grid);
   const AprilGridDetector single(grid);

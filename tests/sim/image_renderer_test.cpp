@@ -40,15 +40,6 @@ std::map<int64_t, Eigen::Vector2d> ById(const std::vector<FeatureObservation>& o
   return out;
 }
 
-AprilGridTarget GridOf(const LandmarkConfig& lm) {
-  AprilGridTarget g;
-  g.tag_rows = lm.tag_rows;
-  g.tag_cols = lm.tag_cols;
-  g.tag_size_m = lm.tag_size_m;
-  g.tag_spacing_ratio = lm.tag_spacing;
-  return g;
-}
-
 // Noiseless observations are the exact projections at the true capture time; the images
 // carry their own (default) noise of 2 gray levels.
 TEST(ImageRendererTest, BoardCornersDetectedAtTrueProjections) {
@@ -56,7 +47,7 @@ TEST(ImageRendererTest, BoardCornersDetectedAtTrueProjections) {
   const SimulatedRun run = Simulate(config, kSeed);
   const ImageRenderer renderer = MakeScenarioRenderer(config, kSeed);
   const Trajectory trajectory(config.trajectory);
-  const AprilGridDetector detector(GridOf(config.landmarks));
+  const AprilGridDetector detector(BoardTarget(config.landmarks));
   const CameraModel camera(config.camera.intrinsics);
 
   std::vector<double> err, err_wrong_time, err_subpix;
