@@ -1,6 +1,8 @@
 // tdvio_replay: runs the filter over an EuRoC-layout dataset in timestamp order
-// (deterministic, single thread) and writes trajectory, td, calibration and a summary.
+// (deterministic: the image decoding and front end may run ahead on worker threads, with the
+// same results) and writes trajectory, td, calibration and a summary.
 // A thin program: everything it does is a library call.
+#include <algorithm>
 #include <cstdlib>
 #include <filesystem>
 #include <iostream>
@@ -55,6 +57,9 @@ int Run(int argc, char** argv) {
       .Flag("features", "use cam0/features.csv even when the dataset has PNGs")
       .Option("td-shift-ms", "add this shift to every camera timestamp (injection test)", "0")
       .Option("end-s", "stop after this many seconds of data (0: all)", "0")
+      .Option("prefetch", "images decoded and run through the front end up to this many frames "
+                          "ahead of the filter, on two worker threads (0: all on one thread; "
+                          "the results are the same)", "4")
       .Flag("plots", "write PNG plots with tools/plot_run.py (Debian python3-matplotlib)")
       .Flag("quiet", "no progress output");
   const std::string why = args.Parse(argc, argv);
@@ -134,6 +139,10 @@ int Run(int argc, char** argv) {
     estimator.SetGroundTruthInit(gt0);
   }
 
+  const long long prefetch = args.GetInt("prefetch");
+  if (prefetch < 0 || prefetch > 1000) {
+    throw tdvio::InputError("--prefetch: expected 0 to 1000 frames, got " + args.Get("prefetch"));
+  }
   // Images win over features.csv unless --features says otherwise.
   std::unique_ptr<tdvio::ImageFrontend> frontend;
   tdvio::ReplayOptions ro;
@@ -152,9 +161,14 @@ int Run(int argc, char** argv) {
     }
     std::cout << "front end: " << (options.mode == tdvio::FilterMode::kMap ? "AprilGrid" : "KLT")
               << " on the dataset's images\n";
+    // Runs on RunReplay's worker thread when prefetching (the front end reads no filter state).
     ro.prepare_frame = [&](tdvio::CameraFrame* f, std::string* why) {
       return frontend->Process(f, why);
     };
+    if (prefetch > 0) {
+      frontend->PrefetchImages(dataset.frames, static_cast<size_t>(prefetch));
+      ro.prepare_ahead = static_cast<int>(prefetch);
+    }
   } else if (!dataset.has_features) {
     throw tdvio::InputError(args.Get("dataset") +
                             ": neither images (mav0/cam0/data/*.png) nor cam0/features.csv");
@@ -177,6 +191,16 @@ int Run(int argc, char** argv) {
                       args.Get("config"), args.Get("mode"), lf, args.Get("init"), shift_s};
   tdvio::WriteRunOutputs(args.Get("out"), info, dataset, calib, result);
   tdvio::PrintRunSummary(std::cout, dataset, result);
+  if (frontend) {
+    const tdvio::ImageFrontendCounters& fc = frontend->counters();
+    const double n = static_cast<double>(std::max<int64_t>(fc.images_processed, 1));
+    std::cout << "front end: " << fc.images_processed << " images, decoding "
+              << 1e3 * fc.read_s / n << " ms/image"
+              << (prefetch > 0 ? " (on the prefetch thread)" : "") << ", front end "
+              << 1e3 * (fc.wall_s - (prefetch > 0 ? 0.0 : fc.read_s)) / n << " ms/image"
+              << (prefetch > 0 ? " (on the front-end thread, including waits for decoding)" : "")
+              << "\n";
+  }
   std::cout << "outputs: " << args.Get("out") << "\n";
 
   if (args.FlagSet("plots")) {

@@ -3,7 +3,6 @@
 #include <chrono>
 #include <utility>
 
-#include <opencv2/imgcodecs.hpp>
 
 namespace tdvio {
 
@@ -15,6 +14,15 @@ ImageFrontend::ImageFrontend(const CameraIntrinsics& intrinsics, const AprilGrid
     : intrinsics_(intrinsics), grid_(std::make_unique<AprilGridDetector>(target, options)) {}
 
 ImageFrontend::~ImageFrontend() = default;
+
+void ImageFrontend::PrefetchImages(const std::vector<CameraFrame>& frames, std::size_t depth) {
+  std::vector<std::string> paths;
+  for (const CameraFrame& f : frames) {
+    if (!f.image_path.empty()) paths.push_back(f.image_path);
+  }
+  prefetcher_.reset();  // a previous one joins first
+  prefetcher_ = std::make_unique<ImagePrefetcher>(std::move(paths), depth);
+}
 
 bool ImageFrontend::Process(CameraFrame* frame, std::string* why) {
   const auto start = std::chrono::steady_clock::now();
@@ -32,11 +40,13 @@ bool ImageFrontend::Process(CameraFrame* frame, std::string* why) {
     *why = "image file missing";
     return skip();
   }
-  // IMREAD_GRAYSCALE decodes a gray PNG directly (a colour one is converted); no
-  // IMREAD_REDUCED_*: the detector needs full resolution.
-  const cv::Mat gray = cv::imread(frame->image_path, cv::IMREAD_GRAYSCALE);
-  counters_.read_s +=
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  double decode_s = 0;
+  const cv::Mat gray = prefetcher_ ? prefetcher_->Take(frame->image_path, &decode_s) : [&] {
+    cv::Mat g = ReadGrayImage(frame->image_path);
+    decode_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    return g;
+  }();
+  counters_.read_s += decode_s;
   if (gray.empty()) {
     ++counters_.images_unreadable;
     *why = "unreadable image";

@@ -4,9 +4,11 @@
 #include <chrono>
 #include <iomanip>
 #include <map>
+#include <memory>
 #include <sstream>
 
 #include "tdvio/core/time.h"
+#include "tdvio/pipeline/frame_preparer.h"
 
 namespace tdvio {
 
@@ -66,6 +68,21 @@ ReplayResult RunReplay(const Dataset& dataset, Estimator* estimator,
   int64_t last_t_ns = 0;  // the last sample or frame handed to the estimator
   const auto& imu = dataset.imu;
   const auto& frames = dataset.frames;
+  // The front end ahead of the filter on a worker thread (joined when `ahead` goes out of
+  // scope, also on an early stop or an exception), for the frames the loop can reach.
+  std::unique_ptr<FramePreparer> ahead;
+  if (options.prepare_frame && options.prepare_ahead > 0) {
+    size_t reachable = frames.size();
+    if (options.end_t_ns > 0) {
+      // The loop takes frames in order and ends at the first one after end_t_ns.
+      reachable = static_cast<size_t>(
+          std::find_if(frames.begin(), frames.end(),
+                       [&](const CameraFrame& f) { return f.t_ns > options.end_t_ns; }) -
+          frames.begin());
+    }
+    ahead = std::make_unique<FramePreparer>(frames, reachable, options.prepare_frame,
+                                            static_cast<size_t>(options.prepare_ahead));
+  }
   while ((i_imu < imu.size() || i_frame < frames.size()) && !estimator->stopped()) {
     const bool take_imu =
         i_frame >= frames.size() ||
@@ -80,9 +97,18 @@ ReplayResult RunReplay(const Dataset& dataset, Estimator* estimator,
       const CameraFrame* to_add = &frames[i_frame++];
       CameraFrame prepared;
       if (options.prepare_frame) {
-        prepared = *to_add;
         std::string why;
-        if (!options.prepare_frame(&prepared, &why)) {
+        bool ok = false;
+        if (ahead) {
+          PreparedFrame p = ahead->Next();
+          prepared = std::move(p.frame);
+          ok = p.ok;
+          why = std::move(p.why);
+        } else {
+          prepared = *to_add;
+          ok = options.prepare_frame(&prepared, &why);
+        }
+        if (!ok) {
           FrameResult dropped;
           dropped.t_cam_ns = prepared.t_ns;
           dropped.status = FrameStatus::kDropped;

@@ -94,6 +94,21 @@ TEST_F(RenderedReplay, BoardImagesThroughAprilGridAndMapMode) {
   EXPECT_NEAR(td, td_true, 1e-3) << summary;
   EXPECT_LT(std::abs(td - td_true), 4.0 * sigma + 1e-4) << summary;
   EXPECT_GT(JsonNumber(summary, "observations_used"), 5000) << summary;
+  // The default run decodes and detects ahead on worker threads (--prefetch 4); all on one
+  // thread gives the same estimates, to the printed digit.
+  const std::string seq_out = tmp_.File("board-seq-out");
+  const CliRun seq = RunCommand(
+      Q(kReplay) + " --dataset " + Q(data) + " --camchain " + Q(tmp_.File("board-guess.yaml")) +
+          " --imu " + Q(data + "/imu.yaml") +
+          " --mode map --landmark-frame board --init static --target " +
+          Q(data + "/aprilgrid.yaml") + " --prefetch 0 --quiet --out " + Q(seq_out),
+      tmp_.path());
+  ASSERT_EQ(seq.exit_code, 0) << seq.out << seq.err;
+  const std::string td_csv = ReadText(tmp_.File("board-out") + "/td.csv");
+  EXPECT_GT(td_csv.size(), 1000u);
+  EXPECT_EQ(ReadText(seq_out + "/td.csv"), td_csv);
+  EXPECT_EQ(ReadText(seq_out + "/trajectory_tum.txt"),
+            ReadText(tmp_.File("board-out") + "/trajectory_tum.txt"));
 }
 
 TEST_F(RenderedReplay, WallImagesThroughKltAndMsckf) {

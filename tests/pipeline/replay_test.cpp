@@ -6,6 +6,8 @@
 
 #include "tdvio/core/time.h"
 #include "tdvio/filter/estimator.h"
+#include "tdvio/sim/scenarios.h"
+#include "tdvio/sim/simulator.h"
 
 namespace tdvio {
 namespace {
@@ -75,6 +77,60 @@ namespace tdvio {
 namespace {
 
 // The real-time factor's data span is what was replayed: --end-s cuts it.
+// A front end run ahead on a worker thread (ReplayOptions::prepare_ahead) changes nothing:
+// the same frames dropped, the same estimate after every frame, to the last bit.
+TEST(RunReplay, PreparingFramesAheadGivesTheSequentialResults) {
+  sim::SimulationConfig sc = sim::ScenarioConfig("qs-vio");
+  sc.duration_s = 8.0;
+  const sim::SimulatedRun run = sim::Simulate(sc, 5);
+  const Dataset& ds = run.dataset;
+  auto replay = [&](int ahead) {
+    EstimatorOptions o;
+    o.mode = FilterMode::kMsckf;
+    o.init.mode = InitMode::kGroundTruth;
+    o.pixel_sigma_px = run.truth.pixel_noise_px;
+    Estimator est(o, run.truth.calib, run.truth.noise);
+    GroundTruthSample g0;
+    EXPECT_TRUE(InterpolateGroundTruth(ds.groundtruth, ds.frames.front().t_ns, &g0));
+    est.SetGroundTruthInit(g0);
+    ReplayOptions ro;
+    ro.prepare_ahead = ahead;
+    ro.end_t_ns = ds.imu.front().t_ns + SecondsToNs(7.0);
+    int64_t calls = 0;
+    // A "front end" that drops every 9th frame and every feature with id % 4 == 1.
+    ro.prepare_frame = [&calls](CameraFrame* f, std::string* why) {
+      if (++calls % 9 == 0) {
+        *why = "every 9th";
+        return false;
+      }
+      std::vector<FeatureObservation> kept;
+      for (const FeatureObservation& o : f->features) {
+        if (o.feature_id % 4 != 1) kept.push_back(o);
+      }
+      f->features = kept;
+      return true;
+    };
+    ReplayResult r = RunReplay(ds, &est, ro);
+    EXPECT_GT(calls, 50);
+    return r;
+  };
+  const ReplayResult seq = replay(0), par = replay(3);
+  ASSERT_GT(seq.records.size(), 40u);
+  EXPECT_GT(seq.frames_dropped_by_frontend, 5);
+  EXPECT_EQ(par.frames_dropped_by_frontend, seq.frames_dropped_by_frontend);
+  ASSERT_EQ(par.frames.size(), seq.frames.size());
+  ASSERT_EQ(par.records.size(), seq.records.size());
+  for (size_t i = 0; i < seq.records.size(); ++i) {
+    const EstimateSnapshot &a = seq.records[i].estimate, &b = par.records[i].estimate;
+    ASSERT_EQ(a.t_ns, b.t_ns) << i;
+    EXPECT_EQ(a.td_s, b.td_s) << i;
+    EXPECT_EQ(a.p_G_I, b.p_G_I) << i;
+    EXPECT_EQ(a.sigma_td_s, b.sigma_td_s) << i;
+  }
+  EXPECT_EQ(par.counters.msckf.tracks_used, seq.counters.msckf.tracks_used);
+  EXPECT_GT(seq.counters.msckf.tracks_used, 100);
+}
+
 TEST(RunReplay, DataSpanEndsWhereTheReplayEnded) {
   Dataset ds;
   for (int i = 0; i <= 1000; ++i) {  // 10 s at 100 Hz, at rest

@@ -8,12 +8,14 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "tdvio/core/calibration.h"
 #include "tdvio/core/types.h"
 #include "tdvio/frontend/aprilgrid_detector.h"
 #include "tdvio/frontend/klt_tracker.h"
 #include "tdvio/io/kalibr.h"
+#include "tdvio/pipeline/image_prefetcher.h"
 
 namespace tdvio {
 
@@ -23,8 +25,8 @@ struct ImageFrontendCounters {
   int64_t images_unreadable = 0;  ///< cv::imread failed
   int64_t images_wrong_size = 0;  ///< size differs from the calibration's resolution
   int64_t observations = 0;       ///< features / corners produced
-  double wall_s = 0;              ///< time spent reading and in the front end
-  double read_s = 0;              ///< of which reading / decoding the image files
+  double wall_s = 0;  ///< time spent in Process (with prefetching: waiting, not decoding)
+  double read_s = 0;  ///< time spent decoding the image files (on the prefetch thread if any)
   int64_t grid_hint_used = 0;     ///< AprilGrid frames detected with the previous frame's hint
   int64_t grid_hint_fell_back = 0;  ///< ... of which the whole-image pass was needed
 };
@@ -44,6 +46,11 @@ class ImageFrontend {
   /// (AprilGridDetector::Detect(gray, previous)); a frame that cannot be used forgets it.
   bool Process(CameraFrame* frame, std::string* why);
 
+  /// Decodes the images of `frames` (those with an image_path, in order) ahead of Process
+  /// on a thread of its own, keeping up to `depth` decoded images waiting
+  /// (image_prefetcher.h). Process then takes them from there; the output is unchanged.
+  void PrefetchImages(const std::vector<CameraFrame>& frames, std::size_t depth);
+
   /// Forgets the AprilGrid hint (the next frame is detected as a single image), e.g.
   /// after the caller dropped frames.
   void ResetTracking() { previous_grid_.reset(); }
@@ -55,6 +62,7 @@ class ImageFrontend {
   std::unique_ptr<KltTracker> klt_;
   std::unique_ptr<AprilGridDetector> grid_;
   std::optional<AprilGridDetection> previous_grid_;  ///< per-sequence hint state
+  std::unique_ptr<ImagePrefetcher> prefetcher_;
   ImageFrontendCounters counters_;
 };
 

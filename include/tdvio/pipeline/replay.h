@@ -1,7 +1,9 @@
-// Deterministic single-thread replay of a dataset through the Estimator (the path the
-// threaded pipeline of Li & Mourikis sec. 4.4 will wrap): IMU samples and camera frames
-// are fed in stamp order; the estimator defers each frame until the IMU covers
-// t_cam + td_hat. Records the estimate after every processed frame.
+// Deterministic replay of a dataset through the Estimator (the path the threaded pipeline
+// of Li & Mourikis sec. 4.4 will wrap): IMU samples and camera frames are fed in stamp
+// order from one thread; the estimator defers each frame until the IMU covers
+// t_cam + td_hat. Records the estimate after every processed frame. The per-frame
+// preparation (the image front end) may run ahead on a worker thread
+// (ReplayOptions::prepare_ahead) without changing any result.
 #pragma once
 
 #include <cstdint>
@@ -49,6 +51,11 @@ struct ReplayOptions {
   /// Called on each frame before the estimator sees it (e.g. the image front end fills
   /// its features). Returning false drops the frame with the reason in *why.
   std::function<bool(CameraFrame* frame, std::string* why)> prepare_frame;
+  /// 0: prepare_frame runs in the replay's thread, just before its frame. N > 0: it runs
+  /// on a worker thread (frame_preparer.h) up to N frames ahead of the estimator, so the
+  /// front end overlaps the filter. The results are the same frame for frame, provided
+  /// prepare_frame depends only on the frames (it must not read the estimator).
+  int prepare_ahead = 0;
   /// Frames and IMU samples after this IMU time are not fed (0 = all).
   int64_t end_t_ns = 0;
 };
