@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <ctime>
 #include <deque>
 #include <sstream>
 
@@ -45,6 +46,13 @@ void ObservationCounts::Add(const ObservationCounts& o) {
 }
 
 namespace {
+
+// CPU time of the calling thread in ms (0 if the clock is unavailable).
+double ThreadCpuMs() {
+  timespec ts{};
+  if (clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts) != 0) return 0.0;
+  return 1e3 * static_cast<double>(ts.tv_sec) + 1e-6 * static_cast<double>(ts.tv_nsec);
+}
 
 PropagatorOptions ToPropagatorOptions(const EstimatorOptions& o) {
   PropagatorOptions p;
@@ -301,11 +309,13 @@ void Estimator::Impl::BuildState(const InitGuess& g, int64_t t_target, std::stri
 
 void Estimator::Impl::UpdateWith(const CameraFrame& frame, const Eigen::Vector3d& w_I,
                                  FrameResult* res) {
+  const double cpu0_ms = ThreadCpuMs();
   const auto t0 = std::chrono::steady_clock::now();
   const ModeUpdate u = map ? map->Update(state.get(), frame, w_I)
                            : msckf->ProcessFrame(state.get(), frame, w_I);
   res->update_wall_ms =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  res->update_cpu_ms = ThreadCpuMs() - cpu0_ms;
   res->observations = u.observations;
   res->msckf = u.msckf;
   if (res->status != FrameStatus::kInitialized) res->status = u.status;

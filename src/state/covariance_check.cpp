@@ -75,16 +75,13 @@ CovarianceCheckResult CheckCovarianceFull(const Eigen::MatrixXd& P, double relat
   CovarianceCheckResult r = CheckCovarianceCheap(P, relative_tolerance);
   r.full = true;
   if (!r.ok || P.rows() == 0) return r;
-  const double max_diag = P.diagonal().maxCoeff();
-  const Eigen::LDLT<Eigen::MatrixXd> ldlt(P);
-  if (ldlt.info() == Eigen::Success) {
-    const double d_min = ldlt.vectorD().minCoeff();
-    if (d_min >= 0.0) return r;
-    const Eigen::MatrixXd L = ldlt.matrixL();
-    // lambda_min >= d_min ||L||_F^2 and lambda_max >= max_diag (header comment).
-    if (-d_min * L.squaredNorm() <= relative_tolerance * max_diag) return r;
-  }
-  // The bound is not enough (or LDLT failed): the eigenvalues decide.
+  // Shifted Cholesky (header): P + t I = L L^T with t = tol max diag(P) <= tol lambda_max.
+  const double t = relative_tolerance * P.diagonal().maxCoeff();
+  Eigen::MatrixXd Ps = P;
+  Ps.diagonal().array() += t;
+  const Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>> llt(Ps);
+  if (llt.info() == Eigen::Success) return r;
+  // The shifted Cholesky failed: the eigenvalues decide.
   r.used_eigen = true;
   const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(P, Eigen::EigenvaluesOnly);
   if (es.info() != Eigen::Success) return Fail(r, "eigenvalue decomposition failed");

@@ -114,21 +114,49 @@ UpdateInfo StateHelper::EkfUpdate(State* state, const std::vector<Variable*>& va
     throw FilterError("StateHelper::EkfUpdate: non-finite H, r or R");
   }
   const Eigen::MatrixXd& P = state->P_;
-  const Eigen::MatrixXd M = P(Eigen::all, idx) * H.transpose();  // P H^T, n x k
-  Eigen::MatrixXd S = H * M(idx, Eigen::all) + R;
+  const int n = state->dim();
+  // M = P H^T (n x k) over the listed columns: one product on a contiguous block, else on
+  // the gathered columns.
+  Eigen::MatrixXd M(n, k);
+  const bool contiguous = std::adjacent_find(idx.begin(), idx.end(), [](int a, int b) {
+                            return b != a + 1;
+                          }) == idx.end();
+  if (contiguous) {
+    M.noalias() = P.middleCols(idx.front(), m) * H.transpose();
+  } else {
+    const Eigen::MatrixXd Pc = P(Eigen::all, idx);
+    M.noalias() = Pc * H.transpose();
+  }
+  Eigen::MatrixXd S = R;
+  if (contiguous) {
+    S.noalias() += H * M.middleRows(idx.front(), m);
+  } else {
+    const Eigen::MatrixXd Mr = M(idx, Eigen::all);
+    S.noalias() += H * Mr;
+  }
   Symmetrize(&S);
   Eigen::LLT<Eigen::MatrixXd> llt(S);
   if (llt.info() != Eigen::Success) {
     throw FilterError("StateHelper::EkfUpdate: innovation covariance S (" + std::to_string(k) +
                       "x" + std::to_string(k) + ") is not positive definite");
   }
-  const Eigen::MatrixXd K = llt.solve(M.transpose()).transpose();  // n x k
-  const Eigen::VectorXd dx = K * r;
-  info.chi2 = r.dot(llt.solve(r));
-  // Joseph form (I-KH)P(I-KH)^T + K R K^T, expanded with M = P H^T (exact for any K).
-  const Eigen::MatrixXd KMt = K * M.transpose();
-  Eigen::MatrixXd Pn = P - KMt - KMt.transpose() + K * S * K.transpose();
-  Symmetrize(&Pn);
+  // With S = L L^T, W = L^-1 M^T (k x n) and v = L^-1 r: the optimal gain K = M S^-1 gives
+  // dx = K r = W^T v, r^T S^-1 r = |v|^2 and the Joseph form (eq. 31 with this K)
+  //   (I-KH)P(I-KH)^T + K R K^T = P - K M^T - M K^T + K S K^T = P - M S^-1 M^T = P - W^T W,
+  // a symmetric rank-k downdate of the lower triangle: about a third of the flops of the
+  // expanded Joseph form, and symmetric by construction.
+  Eigen::MatrixXd W = M.transpose();
+  llt.matrixL().solveInPlace(W);
+  Eigen::VectorXd Lr = r;
+  llt.matrixL().solveInPlace(Lr);
+  info.chi2 = Lr.squaredNorm();
+  Eigen::VectorXd dx(n);
+  dx.noalias() = W.transpose() * Lr;
+  Eigen::MatrixXd Pn = P;
+  Pn.selfadjointView<Eigen::Lower>().rankUpdate(W.transpose(), -1.0);
+  for (int j = 0; j < n; ++j) {
+    for (int i = j + 1; i < n; ++i) Pn(j, i) = Pn(i, j);  // exactly symmetric
+  }
   if (!Pn.allFinite() || !dx.allFinite()) {
     throw FilterError("StateHelper::EkfUpdate: non-finite correction or covariance");
   }

@@ -78,6 +78,59 @@ TEST(StateHelper, EkfUpdateIsJosephAndKeepsPsymmetricPd) {
   EXPECT_NEAR(info.chi2, r.dot(S.inverse() * r), 1e-9);
 }
 
+// The update P - W^T W (W = L^-1 M^T, S = L L^T) against the textbook Joseph form on an
+// MSCKF-sized random case (22 + 11 clones = 88 dims, 40 rows): once over the clones only
+// (contiguous columns), once over [extrinsics, clones, td] (gathered columns); also right
+// after an augmentation (P exactly singular) with the full covariance check on.
+TEST(StateHelper, EkfUpdateEqualsJosephOnAnMsckfSizedCase) {
+  for (const bool gathered : {false, true}) {
+    auto st = MakeState(21);
+    for (int c = 0; c < 11; ++c) {
+      StateHelper::AugmentClone(st.get(), 5000 + c, Eigen::Vector3d(0.2, -0.4, 0.1 * c));
+      StateHelper::Propagate(st.get(), {&st->imu()}, Eigen::MatrixXd::Identity(15, 15),
+                             RandomSpd(15, 40 + c, 1e-4), 1000 + c);
+    }
+    // The last clone without a propagation after it: P is singular.
+    StateHelper::AugmentClone(st.get(), 6000, Eigen::Vector3d(0.1, 0.1, 0.1));
+    StateHelper::Marginalize(st.get(), st->clones().begin()->second.get());
+    ASSERT_EQ(st->dim(), 88);
+    std::vector<Variable*> vars;
+    if (gathered) vars.push_back(&st->extrinsics());
+    for (auto& c : st->clones()) vars.push_back(c.second.get());
+    if (gathered) vars.push_back(&st->td());
+    std::vector<int> cols;
+    for (const Variable* v : vars)
+      for (int i = 0; i < v->size(); ++i) cols.push_back(v->id() + i);
+    const int m = static_cast<int>(cols.size()), k = 40, n = st->dim();
+    std::mt19937_64 rng(gathered ? 8 : 9);
+    std::normal_distribution<double> d;
+    Eigen::MatrixXd H(k, m);
+    for (int i = 0; i < k; ++i)
+      for (int j = 0; j < m; ++j) H(i, j) = 300.0 * d(rng);
+    Eigen::VectorXd r(k);
+    for (int i = 0; i < k; ++i) r(i) = d(rng);
+    const Eigen::MatrixXd R = Eigen::MatrixXd::Identity(k, k);
+    const Eigen::MatrixXd P0 = st->covariance();
+    const PoseVariable* c0 = st->clones().begin()->second.get();
+    const Eigen::Vector3d p0 = c0->p_G_I();
+    const UpdateInfo info = StateHelper::EkfUpdate(st.get(), vars, H, r, R, true);
+    Eigen::MatrixXd Hf = Eigen::MatrixXd::Zero(k, n);
+    for (int j = 0; j < m; ++j) Hf.col(cols[j]) = H.col(j);
+    const Eigen::MatrixXd S = Hf * P0 * Hf.transpose() + R;
+    const Eigen::MatrixXd K = P0 * Hf.transpose() * S.inverse();
+    const Eigen::MatrixXd IKH = Eigen::MatrixXd::Identity(n, n) - K * Hf;
+    const Eigen::MatrixXd Pj = IKH * P0 * IKH.transpose() + K * R * K.transpose();
+    const double scale = P0.cwiseAbs().maxCoeff();
+    EXPECT_LT((st->covariance() - Pj).cwiseAbs().maxCoeff(), 1e-12 * scale) << "gathered " << gathered;
+    EXPECT_EQ((st->covariance() - st->covariance().transpose()).cwiseAbs().maxCoeff(), 0.0);
+    const Eigen::VectorXd dx = K * r;
+    EXPECT_LT((c0->p_G_I() - p0 - dx.segment(c0->id() + 3, 3)).norm(), 1e-12 * (1 + dx.norm()));
+    EXPECT_NEAR(info.chi2, r.dot(S.ldlt().solve(r)), 1e-9 * info.chi2);
+    // The singular direction survives the update and the full check accepts it.
+    EXPECT_TRUE(StateHelper::TestCovariance(*st).ok);
+  }
+}
+
 TEST(StateHelper, ManyTightUpdatesStayPd) {
   auto st = MakeState(9);
   std::mt19937_64 rng(11);

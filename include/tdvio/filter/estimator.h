@@ -69,6 +69,9 @@ struct FrameResult {
   /// Wall time of the mode's work on this frame (map: linearise + update; MSCKF: clone,
   /// tracks, update, marginalisation), excluding propagation. 0 when not processed.
   double update_wall_ms = 0.0;
+  /// The same work's CPU time on the calling thread (CLOCK_THREAD_CPUTIME_ID): what one core
+  /// spends, insensitive to other processes' load. 0 when not processed.
+  double update_cpu_ms = 0.0;
   std::string message;         ///< why, for kDropped / kNotInitialized / kStopped
 };
 

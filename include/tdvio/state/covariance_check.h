@@ -9,11 +9,15 @@
 //  - cheap, O(n^2): finite, symmetric, diagonal > 0 and every 2x2 principal minor
 //    PSD up to t = relative_tolerance * trace(P). Necessary for the criterion (a principal
 //    submatrix's smallest eigenvalue is >= lambda_min, and trace >= lambda_max).
-//  - full, O(n^3/3): the cheap test, then a diagonally pivoted LDLT P = Pi^T L D L^T Pi.
-//    For any x, x^T P x = y^T D y with y = L^T Pi x, so
-//    lambda_min >= min(0, min D) ||L||_F^2; with max diag(P) <= lambda_max this accepts
-//    without an eigen-decomposition whenever -min(0, min D) ||L||_F^2 <= tol max diag(P).
+//  - full, O(n^3/3): the cheap test, then a Cholesky of the shifted P + t I with
+//    t = relative_tolerance * max diag(P). Since max diag(P) <= lambda_max, success gives
+//    lambda_min(P) > -t >= -relative_tolerance * lambda_max (up to the Cholesky's backward
+//    error, ~n eps ||P||, far below the tolerance), without an eigen-decomposition; an exactly
+//    singular P (after an augmentation) passes, since lambda_min(P + t I) = t > 0.
 //    Otherwise the eigenvalues decide (SelfAdjointEigenSolver) and give the reason.
+//    (Until 2026-12 a pivoted-LDLT bound, lambda_min >= min(0, min D) ||L||_F^2, was used:
+//    on the just-augmented, exactly singular MSCKF covariance the rounding-size pivots make
+//    ||L|| large, so it fell back to the eigenvalues on most updates.)
 // Derivation and measurements: docs/math/error_state.md ("Covariance checks").
 #pragma once
 
@@ -38,8 +42,8 @@ struct CovarianceCheckResult {
   bool ok = true;
   /// "" when ok; else what failed, starting with "covariance not positive semi-definite".
   std::string reason;
-  bool full = false;          ///< the full (LDLT / eigenvalue) test ran
-  bool used_eigen = false;    ///< the LDLT bound was not enough: eigenvalues were computed
+  bool full = false;          ///< the full (shifted Cholesky / eigenvalue) test ran
+  bool used_eigen = false;    ///< the shifted Cholesky failed: eigenvalues were computed
   double min_eigenvalue = 0;  ///< when used_eigen
   double max_eigenvalue = 0;  ///< when used_eigen
 };

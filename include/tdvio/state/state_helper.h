@@ -38,13 +38,16 @@ class StateHelper {
                         const Eigen::MatrixXd& Phi, const Eigen::MatrixXd& Q, int64_t t_ns);
 
   /// EKF update with r = z - h(x_hat) ~= H dx + n, n ~ N(0, R), H over the listed variables
-  /// (in that order; all estimated). Joseph form P+ = (I-KH)P(I-KH)^T + K R K^T, evaluated
-  /// as P - K M^T - M K^T + K S K^T with M = P H^T (O(n^2 k)). Applies dx = K r to every
+  /// (in that order; all estimated). Joseph form P+ = (I-KH)P(I-KH)^T + K R K^T with the
+  /// optimal gain K = M S^-1, M = P H^T, which equals P - M S^-1 M^T: evaluated as
+  /// P - W^T W with W = L^-1 M^T, S = L L^T (one triangular solve and a symmetric rank-k
+  /// update, about a third of the flops of the expanded Joseph form; exactly symmetric).
+  /// Applies dx = K r to every
   /// estimated variable. Throws FilterError (state unchanged) if S is not PD, or if the new
   /// P fails the covariance test of covariance_check.h with state->covariance_check():
   /// the cheap O(n^2) test (finite, diagonal > 0, 2x2 minors) at every update and, when
-  /// check_full_pd, the full tolerant test (lambda_min >= -tol lambda_max; LDLT bound,
-  /// eigenvalues if needed) at every full_check_interval-th such update. A singular P (just
+  /// check_full_pd, the full tolerant test (lambda_min >= -tol lambda_max; shifted
+  /// Cholesky, eigenvalues if needed) at every full_check_interval-th such update. A singular P (just
   /// after AugmentClone) passes.
   static UpdateInfo EkfUpdate(State* state, const std::vector<Variable*>& vars,
                               const Eigen::MatrixXd& H, const Eigen::VectorXd& r,
