@@ -65,6 +65,8 @@ TEST(CovarianceCheck, JustAugmentedCovariancePassesAlsoThroughAFullCheckedUpdate
   const CovarianceCheckResult r = StateHelper::TestCovariance(*st);
   EXPECT_TRUE(r.ok) << r.reason;
   EXPECT_TRUE(r.full);
+  // Accepted by the shifted Cholesky alone, without the eigen-decomposition.
+  EXPECT_FALSE(r.used_eigen);
 
   // An update over the clones right after the augmentation, with the full check on (what
   // threw "not positive definite" on every MSCKF update with the strict Cholesky check).
@@ -82,9 +84,11 @@ TEST(CovarianceCheck, JustAugmentedCovariancePassesAlsoThroughAFullCheckedUpdate
                                            Eigen::MatrixXd::Identity(5, 5), true))
         << "update " << it;
   }
-  // Still singular (the update keeps the linear dependence) and still accepted.
+  // Still singular (the update keeps the linear dependence) and still accepted, without
+  // eigenvalues.
   EXPECT_LT(RelativeMinEigenvalue(st->covariance()), 1e-12);
   EXPECT_NO_THROW(StateHelper::CheckCovariance(*st, "test"));
+  EXPECT_FALSE(StateHelper::TestCovariance(*st).used_eigen);
 }
 
 TEST(CovarianceCheck, IndefiniteMatrixFailsTheFullTestWithItsEigenvalue) {
