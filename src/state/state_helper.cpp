@@ -95,9 +95,9 @@ void StateHelper::Propagate(State* state, const std::vector<Variable*>& vars,
   state->t_ns_ = t_ns;
 }
 
-UpdateInfo StateHelper::EkfUpdate(State* state, const std::vector<Variable*>& vars,
-                                  const Eigen::MatrixXd& H, const Eigen::VectorXd& r,
-                                  const Eigen::MatrixXd& R, bool check_full_pd) {
+EkfUpdateTerms StateHelper::PrepareUpdate(const State& state, const std::vector<Variable*>& vars,
+                                          const Eigen::MatrixXd& H, const Eigen::VectorXd& r,
+                                          const Eigen::MatrixXd& R) {
   const std::vector<int> idx = Indices(vars, "StateHelper::EkfUpdate");
   const int m = static_cast<int>(idx.size());
   const int k = static_cast<int>(r.size());
@@ -107,14 +107,15 @@ UpdateInfo StateHelper::EkfUpdate(State* state, const std::vector<Variable*>& va
        << ", R " << R.rows() << "x" << R.cols() << " do not match " << m << " error columns";
     throw FilterError(os.str());
   }
-  UpdateInfo info;
-  info.rows = k;
-  if (k == 0) return info;
+  EkfUpdateTerms t;
+  t.dim = state.dim();
+  t.rows = k;
+  if (k == 0) return t;
   if (!H.allFinite() || !r.allFinite() || !R.allFinite()) {
     throw FilterError("StateHelper::EkfUpdate: non-finite H, r or R");
   }
-  const Eigen::MatrixXd& P = state->P_;
-  const int n = state->dim();
+  const Eigen::MatrixXd& P = state.P_;
+  const int n = state.dim();
   // M = P H^T (n x k) over the listed columns: one product on a contiguous block, else on
   // the gathered columns.
   Eigen::MatrixXd M(n, k);
@@ -135,7 +136,7 @@ UpdateInfo StateHelper::EkfUpdate(State* state, const std::vector<Variable*>& va
     S.noalias() += H * Mr;
   }
   Symmetrize(&S);
-  Eigen::LLT<Eigen::MatrixXd> llt(S);
+  Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>> llt(S);  // in place: S holds L
   if (llt.info() != Eigen::Success) {
     throw FilterError("StateHelper::EkfUpdate: innovation covariance S (" + std::to_string(k) +
                       "x" + std::to_string(k) + ") is not positive definite");
@@ -143,21 +144,38 @@ UpdateInfo StateHelper::EkfUpdate(State* state, const std::vector<Variable*>& va
   // With S = L L^T, W = L^-1 M^T (k x n) and v = L^-1 r: the optimal gain K = M S^-1 gives
   // dx = K r = W^T v, r^T S^-1 r = |v|^2 and the Joseph form (eq. 31 with this K)
   //   (I-KH)P(I-KH)^T + K R K^T = P - K M^T - M K^T + K S K^T = P - M S^-1 M^T = P - W^T W,
-  // a symmetric rank-k downdate of the lower triangle: about a third of the flops of the
-  // expanded Joseph form, and symmetric by construction.
-  Eigen::MatrixXd W = M.transpose();
-  llt.matrixL().solveInPlace(W);
+  // a symmetric rank-k downdate of the lower triangle (ApplyUpdate): about a third of the
+  // flops of the expanded Joseph form, and symmetric by construction.
+  t.W = M.transpose();
+  llt.matrixL().solveInPlace(t.W);
   Eigen::VectorXd Lr = r;
   llt.matrixL().solveInPlace(Lr);
-  info.chi2 = Lr.squaredNorm();
-  Eigen::VectorXd dx(n);
-  dx.noalias() = W.transpose() * Lr;
-  Eigen::MatrixXd Pn = P;
-  Pn.selfadjointView<Eigen::Lower>().rankUpdate(W.transpose(), -1.0);
+  t.chi2 = Lr.squaredNorm();
+  t.dx.resize(n);
+  t.dx.noalias() = t.W.transpose() * Lr;
+  return t;
+}
+
+UpdateInfo StateHelper::ApplyUpdate(State* state, const EkfUpdateTerms& terms,
+                                    bool check_full_pd) {
+  UpdateInfo info;
+  info.rows = terms.rows;
+  info.chi2 = terms.chi2;
+  if (terms.dim != state->dim()) {
+    throw FilterError("StateHelper::EkfUpdate: update terms for a " + std::to_string(terms.dim) +
+                      "-dim state applied to a " + std::to_string(state->dim()) + "-dim one");
+  }
+  if (terms.rows == 0) return info;
+  const int n = state->dim(), k = terms.rows;
+  if (terms.W.rows() != k || terms.W.cols() != n || terms.dx.size() != n) {
+    throw FilterError("StateHelper::EkfUpdate: inconsistent update terms");
+  }
+  Eigen::MatrixXd Pn = state->P_;
+  Pn.selfadjointView<Eigen::Lower>().rankUpdate(terms.W.transpose(), -1.0);
   for (int j = 0; j < n; ++j) {
     for (int i = j + 1; i < n; ++i) Pn(j, i) = Pn(i, j);  // exactly symmetric
   }
-  if (!Pn.allFinite() || !dx.allFinite()) {
+  if (!Pn.allFinite() || !terms.dx.allFinite()) {
     throw FilterError("StateHelper::EkfUpdate: non-finite correction or covariance");
   }
   // Cheap O(n^2) test at every update; the full tolerant PSD test (covariance_check.h)
@@ -173,8 +191,14 @@ UpdateInfo StateHelper::EkfUpdate(State* state, const std::vector<Variable*>& va
   }
   if (check_full_pd) state->updates_since_full_check_ = full ? 0 : state->updates_since_full_check_ + 1;
   state->P_ = std::move(Pn);
-  for (Variable* v : state->order_) v->BoxPlus(dx.segment(v->id(), v->size()));
+  for (Variable* v : state->order_) v->BoxPlus(terms.dx.segment(v->id(), v->size()));
   return info;
+}
+
+UpdateInfo StateHelper::EkfUpdate(State* state, const std::vector<Variable*>& vars,
+                                  const Eigen::MatrixXd& H, const Eigen::VectorXd& r,
+                                  const Eigen::MatrixXd& R, bool check_full_pd) {
+  return ApplyUpdate(state, PrepareUpdate(*state, vars, H, r, R), check_full_pd);
 }
 
 Eigen::Matrix<double, 6, 1> StateHelper::CloneTdJacobian(const ImuStateValue& imu,

@@ -131,6 +131,34 @@ TEST(StateHelper, EkfUpdateEqualsJosephOnAnMsckfSizedCase) {
   }
 }
 
+// PrepareUpdate leaves the state alone; ApplyUpdate of its terms is EkfUpdate bit for bit;
+// terms for another dimension are refused.
+TEST(StateHelper, PrepareThenApplyIsEkfUpdate) {
+  auto a = MakeState(12);
+  auto b = MakeState(12);
+  std::mt19937_64 rng(13);
+  std::normal_distribution<double> d;
+  Eigen::MatrixXd H(3, 7);
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 7; ++j) H(i, j) = d(rng);
+  const Eigen::VectorXd r = Eigen::Vector3d(0.01, -0.02, 0.005);
+  const Eigen::MatrixXd R = 1e-3 * Eigen::MatrixXd::Identity(3, 3);
+  const Eigen::MatrixXd P0 = b->covariance();
+  const UpdateInfo ia = StateHelper::EkfUpdate(a.get(), {&a->extrinsics(), &a->td()}, H, r, R);
+  const EkfUpdateTerms t = StateHelper::PrepareUpdate(*b, {&b->extrinsics(), &b->td()}, H, r, R);
+  EXPECT_EQ(b->covariance(), P0);
+  EXPECT_EQ(t.rows, 3);
+  EXPECT_EQ(t.dim, 22);
+  const UpdateInfo ib = StateHelper::ApplyUpdate(b.get(), t);
+  EXPECT_EQ(a->covariance(), b->covariance());
+  EXPECT_EQ(a->extrinsics().p_C_I(), b->extrinsics().p_C_I());
+  EXPECT_EQ(a->td().td_s(), b->td().td_s());
+  EXPECT_EQ(ia.chi2, ib.chi2);
+  EXPECT_GT(ia.chi2, 0.0);
+  StateHelper::AugmentClone(b.get(), 99, Eigen::Vector3d::Zero());
+  EXPECT_THROW(StateHelper::ApplyUpdate(b.get(), t), FilterError);
+}
+
 TEST(StateHelper, ManyTightUpdatesStayPd) {
   auto st = MakeState(9);
   std::mt19937_64 rng(11);

@@ -20,6 +20,17 @@ struct UpdateInfo {
   double chi2 = 0.0;     ///< r^T S^-1 r of the whole update
 };
 
+/// The parts of an EKF update that do not change the state (StateHelper::PrepareUpdate), so
+/// a caller that needs the correction before deciding to apply it (the iterated MSCKF update's
+/// first step) computes the products once. Valid only for the covariance it was computed from.
+struct EkfUpdateTerms {
+  int dim = 0;            ///< state dimension n it was computed for
+  int rows = 0;           ///< measurement rows k
+  double chi2 = 0.0;      ///< r^T S^-1 r
+  Eigen::VectorXd dx;     ///< K r over the whole error state (n), in covariance order
+  Eigen::MatrixXd W;      ///< L^-1 (P H^T)^T (k x n), S = L L^T: P+ = P - W^T W
+};
+
 class StateHelper {
  public:
   /// Puts a variable of the state into the covariance with the prior `cov` (size x size,
@@ -52,6 +63,18 @@ class StateHelper {
   static UpdateInfo EkfUpdate(State* state, const std::vector<Variable*>& vars,
                               const Eigen::MatrixXd& H, const Eigen::VectorXd& r,
                               const Eigen::MatrixXd& R, bool check_full_pd = true);
+
+  /// EkfUpdate in two halves: PrepareUpdate computes S, K r and W without touching the state
+  /// (throws FilterError as EkfUpdate for bad sizes, non-finite input or S not PD);
+  /// ApplyUpdate(state, terms) then does P <- P - W^T W, the covariance checks and dx, exactly
+  /// as EkfUpdate (which is ApplyUpdate(state, PrepareUpdate(*state, ...))). The state's
+  /// covariance must not change in between (its values may: dx is an increment from them);
+  /// ApplyUpdate throws FilterError if the dimension differs.
+  static EkfUpdateTerms PrepareUpdate(const State& state, const std::vector<Variable*>& vars,
+                                      const Eigen::MatrixXd& H, const Eigen::VectorXd& r,
+                                      const Eigen::MatrixXd& R);
+  static UpdateInfo ApplyUpdate(State* state, const EkfUpdateTerms& terms,
+                                bool check_full_pd = true);
 
   /// Clones the current IMU pose as the pose of the frame stamped t_cam_ns (IMU time
   /// t_cam + td_hat = state->t_ns()). Covariance augmented by eq. 36 with
