@@ -102,6 +102,25 @@ std::string InitOptions::validate() const {
   return why.str();
 }
 
+const char* MsckfJacobiansName(MsckfJacobians j) {
+  switch (j) {
+    case MsckfJacobians::kFej: return "fej";
+    case MsckfJacobians::kCurrent: return "current";
+    case MsckfJacobians::kOc: return "oc";
+  }
+  return "unknown";
+}
+
+bool ParseMsckfJacobians(const std::string& s, MsckfJacobians* j) {
+  for (MsckfJacobians c : {MsckfJacobians::kFej, MsckfJacobians::kCurrent, MsckfJacobians::kOc}) {
+    if (s == MsckfJacobiansName(c)) {
+      *j = c;
+      return true;
+    }
+  }
+  return false;
+}
+
 std::string MsckfModeOptions::validate() const {
   std::ostringstream why;
   if (max_clones < 2) {
@@ -128,6 +147,10 @@ std::string MsckfModeOptions::validate() const {
                iterate_linear_tolerance_sigma >= 0)) {
     why << "msckf.iterate_linear_tolerance_sigma must be finite and >= 0 (got "
         << iterate_linear_tolerance_sigma << ")";
+  } else if (jacobians != MsckfJacobians::kCurrent && !use_fej) {
+    why << "msckf.jacobians " << MsckfJacobiansName(jacobians)
+        << " needs the first estimates in propagation (msckf.use_fej: true); use "
+           "msckf.jacobians: current without them";
   } else if (!(std::isfinite(min_parallax_deg) && min_parallax_deg >= 0)) {
     why << "msckf.min_parallax_deg must be finite and >= 0 (got " << min_parallax_deg << ")";
   } else if (!FinitePositive(max_reprojection_error)) {
@@ -221,7 +244,8 @@ void EstimatorOptions::Print(std::ostream& os) const {
      << "  gating_probability: " << msckf.gating_probability << "\n"
      << "  min_track_length: " << msckf.min_track_length << "\n"
      << "  max_track_length: " << msckf.max_track_length << "  # 0: max_clones\n"
-     << "  use_fej: " << (msckf.use_fej ? "true" : "false") << "\n"
+     << "  use_fej: " << (msckf.use_fej ? "true" : "false") << "  # FEJ in propagation\n"
+     << "  jacobians: " << MsckfJacobiansName(msckf.jacobians) << "  # fej | current | oc\n"
      << "  defer_first_update: " << (msckf.defer_first_update ? "true" : "false") << "\n"
      << "  iterated_updates: " << msckf.iterated_updates << "\n"
      << "  update_iterations: " << msckf.update_iterations << "\n"
@@ -314,8 +338,8 @@ EstimatorOptions FromView(const YamlView& root) {
   if (root.Has("msckf")) {
     const YamlView m = root.Map("msckf");
     CheckKeys(m, {"max_clones", "pixel_sigma_px", "gating_probability", "min_track_length",
-                  "max_track_length", "use_fej", "defer_first_update", "iterated_updates",
-                  "update_iterations", "iterate_min_correction_sigma",
+                  "max_track_length", "use_fej", "jacobians", "defer_first_update",
+                  "iterated_updates", "update_iterations", "iterate_min_correction_sigma",
                   "iterate_linear_tolerance_sigma", "check_covariance_pd",
                   "min_parallax_deg", "max_reprojection_error", "min_depth_m", "max_depth_m"});
     MsckfModeOptions& k = o.msckf;
@@ -324,7 +348,19 @@ EstimatorOptions FromView(const YamlView& root) {
     k.gating_probability = m.GetDouble("gating_probability", k.gating_probability);
     k.min_track_length = static_cast<int>(m.GetInt("min_track_length", k.min_track_length));
     k.max_track_length = static_cast<int>(m.GetInt("max_track_length", k.max_track_length));
-    k.use_fej = m.GetBool("use_fej", k.use_fej);
+    // jacobians: fej | current | oc. The older use_fej alone: true = fej, false = current
+    // (no FEJ anywhere). Given both, use_fej sets the propagation and jacobians the update.
+    if (m.Has("use_fej")) {
+      k.use_fej = m.GetBool("use_fej", k.use_fej);
+      k.jacobians = k.use_fej ? MsckfJacobians::kFej : MsckfJacobians::kCurrent;
+    }
+    if (m.Has("jacobians")) {
+      const std::string j = m.GetString("jacobians", MsckfJacobiansName(k.jacobians));
+      if (!ParseMsckfJacobians(j, &k.jacobians)) {
+        m.Fail("jacobians", "fej, current or oc", "'" + j + "'");
+      }
+      if (!m.Has("use_fej")) k.use_fej = k.jacobians != MsckfJacobians::kCurrent;
+    }
     k.defer_first_update = m.GetBool("defer_first_update", k.defer_first_update);
     k.iterated_updates = static_cast<int>(m.GetInt("iterated_updates", k.iterated_updates));
     k.update_iterations = static_cast<int>(m.GetInt("update_iterations", k.update_iterations));

@@ -13,7 +13,7 @@ MsckfOptions ToMsckfOptions(const EstimatorOptions& o) {
   m.gating_probability = k.gating_probability;
   m.enable_gating = true;
   m.min_track_length = k.min_track_length;
-  m.use_fej = k.use_fej;
+  m.jacobians = k.jacobians;
   m.min_depth_m = k.min_depth_m;
   m.check_covariance_pd = k.check_covariance_pd;
   m.triangulation.min_parallax_rad = k.min_parallax_deg * 3.14159265358979323846 / 180.0;
@@ -72,6 +72,11 @@ ModeUpdate MsckfMode::ProcessFrame(State* state, const CameraFrame& frame,
     // large (msckf.iterate_min_correction_sigma), else they keep the plain FEJ update.
     iter.min_correction_sigma = updates_done_ == 0 ? 0.0 : iterate_min_correction_sigma_;
     iter.linear_tolerance_sigma = iterate_linear_tolerance_sigma_;
+    // Warm-up (below): the first estimates are re-anchored to this update's result, so its
+    // iterations annihilate the gauge at the iterate (current Jacobians), not at the stale
+    // first estimates. Afterwards the first estimates stay and so does the constraint.
+    const bool warm_up = static_cast<int>(state->clones().size()) <= max_clones_;
+    iter.constrain_iterations = !warm_up;
     const MsckfUpdateResult r = updater_.Update(state, ended, iter);
     if (r.updated) ++updates_done_;
     last_update_iterations_ = r.iterations;
@@ -97,10 +102,17 @@ ModeUpdate MsckfMode::ProcessFrame(State* state, const CameraFrame& frame,
     // propagation's Phi is evaluated at it (PropagatorOptions::use_fej), and it was saved
     // before the update, off by the whole correction (0.5 m/s prior velocity error: IMU
     // NEES 67 -> 18, docs/math/msckf.md, "Iterated update").
-    if (r.updated && r.iterations > 1 && updater_.options().use_fej) {
+    const bool first_estimates = updater_.options().jacobians != MsckfJacobians::kCurrent;
+    // With oc the clones' first estimates are re-anchored there too, so that the IMU and the
+    // clones share one gauge (only the gauge enters the OC Jacobians, not the linearisation
+    // point; qs-vio td 15 ms, 100 trials: IMU NEES 39.5 -> 17.0).
+    if (r.updated && r.iterations > 1 && first_estimates) {
       state->imu().SaveFirstEstimate();
+      if (updater_.options().jacobians == MsckfJacobians::kOc) {
+        for (const auto& kv : state->clones()) kv.second->SaveFirstEstimate();
+      }
     }
-    if (r.updated && updater_.options().use_fej &&
+    if (r.updated && first_estimates &&
         static_cast<int>(state->clones().size()) <= max_clones_) {
       for (const auto& kv : state->clones()) kv.second->SaveFirstEstimate();
     }

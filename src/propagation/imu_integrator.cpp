@@ -30,10 +30,19 @@ Eigen::Quaterniond IntegrateRotation(const Eigen::Vector3d& w0, const Eigen::Vec
 }
 
 void ApplyFirstEstimates(const ImuStateValue& x0_fej, const ImuStateValue& x1, double T_s,
-                         const Eigen::Vector3d& g_G, Matrix15d* Phi) {
+                         const Eigen::Vector3d& g_G, Matrix15d* Phi, bool yaw_column_only) {
   using so3::Skew;
   const Eigen::Vector3d dp = x1.p_G_I - x0_fej.p_G_I - x0_fej.v_G_I * T_s - 0.5 * g_G * T_s * T_s;
   const Eigen::Vector3d dv = x1.v_G_I - x0_fej.v_G_I - g_G * T_s;
+  if (yaw_column_only) {
+    // Observability constraint (docs/math/msckf.md, "Observability-constrained
+    // propagation"): Phi N(x0_fej) = N(x1) constrains only Phi_{p,v theta} e_z, and
+    // -[d]x e_z = e_z x d; the roll/pitch columns stay at the current estimate.
+    const Eigen::Vector3d ez = Eigen::Vector3d::UnitZ();
+    Phi->block<3, 1>(ImuState::kP, ImuState::kTheta + 2) = ez.cross(dp);
+    Phi->block<3, 1>(ImuState::kV, ImuState::kTheta + 2) = ez.cross(dv);
+    return;
+  }
   Phi->block<3, 3>(ImuState::kP, ImuState::kTheta) = -Skew(dp);
   Phi->block<3, 3>(ImuState::kV, ImuState::kTheta) = -Skew(dv);
 }

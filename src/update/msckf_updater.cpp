@@ -36,6 +36,37 @@ std::string MsckfOptions::validate() const {
   return os.str();
 }
 
+void ApplyObservabilityConstraint(const std::vector<Eigen::Vector3d>& p_G_I_fej,
+                                  bool with_extrinsics, const Eigen::Vector3d& p_G_f,
+                                  Eigen::MatrixXd* H_x, Eigen::MatrixXd* H_f) {
+  // docs/math/msckf.md, "Observability-constrained Jacobians" (Hesch et al. 2014; per
+  // track): the minimal (Frobenius) change of the whole row block [H_x | H_f] with
+  // [H_x | H_f] N = 0, i.e. H* = H (I - N (N^T N)^-1 N^T).
+  const int m = static_cast<int>(p_G_I_fej.size());
+  const int nx = 6 * m + (with_extrinsics ? 6 : 0);
+  if (H_x->cols() != nx || H_f->cols() != 3 || H_x->rows() != H_f->rows()) {
+    throw InputError("ApplyObservabilityConstraint: H_x must have " + std::to_string(nx) +
+                     " columns and H_f 3, with equal rows (got " + std::to_string(H_x->cols()) +
+                     ", " + std::to_string(H_f->cols()) + ", rows " +
+                     std::to_string(H_x->rows()) + "/" + std::to_string(H_f->rows()) + ")");
+  }
+  const Eigen::Vector3d ez = Eigen::Vector3d::UnitZ();
+  Eigen::MatrixXd N_x = Eigen::MatrixXd::Zero(nx, 4);  // extrinsic rows stay 0
+  for (int k = 0; k < m; ++k) {
+    N_x.block<3, 3>(6 * k + 3, 0).setIdentity();           // translation: dp_k = t
+    N_x.block<3, 1>(6 * k, 3) = ez;                          // yaw: dθ_k = e_z
+    N_x.block<3, 1>(6 * k + 3, 3) = ez.cross(p_G_I_fej[k]);  //      dp_k = e_z x p_fej_k
+  }
+  Eigen::Matrix<double, 3, 4> N_f;
+  N_f.leftCols<3>().setIdentity();  // dp_f = t
+  N_f.col(3) = ez.cross(p_G_f);     // dp_f = e_z x p_f (current triangulation)
+  const Eigen::MatrixXd HN = (*H_x) * N_x + (*H_f) * N_f;  // rows x 4
+  const Eigen::Matrix4d NtN = N_x.transpose() * N_x + N_f.transpose() * N_f;
+  const Eigen::MatrixXd C = NtN.ldlt().solve(HN.transpose()).transpose();  // H N (N^T N)^-1
+  H_x->noalias() -= C * N_x.transpose();
+  H_f->noalias() -= C * N_f.transpose();
+}
+
 const char* MsckfTrackStatusName(MsckfTrackStatus status) {
   switch (status) {
     case MsckfTrackStatus::kUsed: return "used";
@@ -128,11 +159,12 @@ MsckfTrackStatus MsckfUpdater::Linearize(const State& state, const MsckfTrack& t
                                          MsckfFeatureSystem* system,
                                          TriangulationStatus* triangulation_status,
                                          MsckfCounters* counts) const {
-  return LinearizeImpl(state, track, options_.use_fej, system, triangulation_status, counts);
+  return LinearizeImpl(state, track, options_.jacobians, system, triangulation_status, counts);
 }
 
 MsckfTrackStatus MsckfUpdater::LinearizeImpl(const State& state, const MsckfTrack& track,
-                                             bool use_fej, MsckfFeatureSystem* system,
+                                             MsckfJacobians jacobians,
+                                             MsckfFeatureSystem* system,
                                              TriangulationStatus* triangulation_status,
                                              MsckfCounters* counts) const {
   if (triangulation_status) *triangulation_status = TriangulationStatus::kOk;
@@ -198,7 +230,8 @@ MsckfTrackStatus MsckfUpdater::LinearizeImpl(const State& state, const MsckfTrac
                       nullptr, nullptr, nullptr, options_.min_depth_m)) {
       return MsckfTrackStatus::kProjectionFailed;
     }
-    // Jacobians at the clone's first estimate (FEJ) or at its current value.
+    // Jacobians at the clone's first estimate (FEJ) or at its current value (current, oc).
+    const bool use_fej = jacobians == MsckfJacobians::kFej;
     const Eigen::Matrix3d R_G_I_lin = use_fej ? c->q_G_I_fej().toRotationMatrix() : c->R_G_I();
     const Eigen::Vector3d p_G_I_lin = use_fej ? c->p_G_I_fej() : c->p_G_I();
     Eigen::Vector2d uv_lin;
@@ -214,6 +247,12 @@ MsckfTrackStatus MsckfUpdater::LinearizeImpl(const State& state, const MsckfTrac
     if (with_ex) system->H_x.block<2, 6>(2 * k, 6 * m) = J_ex;
     system->H_f.block<2, 3>(2 * k, 0) = J_f;
     ++k;
+  }
+  if (jacobians == MsckfJacobians::kOc) {
+    std::vector<Eigen::Vector3d> p_fej;
+    p_fej.reserve(m);
+    for (int64_t t : system->clone_keys) p_fej.push_back(state.clone(t)->p_G_I_fej());
+    ApplyObservabilityConstraint(p_fej, with_ex, tri.p_G_f, &system->H_x, &system->H_f);
   }
   return MsckfTrackStatus::kUsed;
 }
@@ -264,7 +303,8 @@ struct StateValues {
 }  // namespace
 
 void MsckfUpdater::BuildStacked(const State& state, const std::vector<MsckfTrack>& tracks,
-                                bool use_fej, const Eigen::VectorXd* e, MsckfCounters* counts,
+                                MsckfJacobians jacobians, const Eigen::VectorXd* e,
+                                MsckfCounters* counts,
                                 Stacked* out) {
   MsckfCounters& cnt = *counts;
   const double sigma2 = options_.pixel_sigma_px * options_.pixel_sigma_px;
@@ -279,7 +319,7 @@ void MsckfUpdater::BuildStacked(const State& state, const std::vector<MsckfTrack
   for (const MsckfTrack& track : tracks) {
     ++cnt.tracks;
     TriangulationStatus ts = TriangulationStatus::kOk;
-    const MsckfTrackStatus st = LinearizeImpl(state, track, use_fej, &sys, &ts, &cnt);
+    const MsckfTrackStatus st = LinearizeImpl(state, track, jacobians, &sys, &ts, &cnt);
     if (st == MsckfTrackStatus::kTooShort) {
       ++cnt.too_short;
       continue;
@@ -393,8 +433,13 @@ MsckfUpdateResult MsckfUpdater::Update(State* state, const std::vector<MsckfTrac
   MsckfCounters plain_counts;
   for (int it = 0;; ++it) {
     result.counts = MsckfCounters();
-    BuildStacked(*state, tracks, options_.use_fej && it == 0, it > 0 ? &e : nullptr,
-                 &result.counts, &s);
+    // Iteration 0 at the configured Jacobians; re-linearisations at the iterate (current
+    // values), observability-constrained with kOc.
+    const MsckfJacobians jac = it == 0 || (options_.jacobians == MsckfJacobians::kOc &&
+                                           iteration.constrain_iterations)
+                                   ? options_.jacobians
+                                   : MsckfJacobians::kCurrent;
+    BuildStacked(*state, tracks, jac, it > 0 ? &e : nullptr, &result.counts, &s);
     result.iterations = it + 1;
     if (s.vars.empty()) break;
     if (it + 1 >= max_iterations) break;

@@ -4,8 +4,12 @@
 // translation + yaw about g, from the first estimates at the start) stays in the null space
 // of the stacked observability matrix O = [H_k T_k] (T_k maps the initial error to the
 // error at frame k through every Phi, augmentation and marginalisation) with FEJ, and
-// leaves it without. Also: ApplyFirstEstimates at x0_fej = x0 is the composed Phi, and the
-// Propagator applies exactly that Phi.
+// leaves it without. The same holds with the observability-constrained update Jacobians
+// (msckf jacobians: oc, linearised at the current clones and projected onto the
+// first-estimate gauge's complement), and fails with plain current-estimate ones; and with
+// either FEJ Phi (full blocks, or only their yaw column: PropagatorOptions::
+// fej_yaw_column_only). Also: ApplyFirstEstimates at x0_fej = x0 is the composed Phi, and
+// the Propagator applies exactly that Phi.
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -64,7 +68,8 @@ struct Observability {
   int rows = 0, updates = 0, frames = 0;
 };
 
-Observability RunWindow(bool propagation_fej) {
+Observability RunWindow(bool propagation_fej, MsckfJacobians jacobians = MsckfJacobians::kFej,
+                        bool yaw_column_only = true) {
   const sim::SimulatedRun run = sim::Simulate(sim::ScenarioConfig("qs-vio"), 7);
   const Dataset& ds = run.dataset;
   const sim::SimTruth& truth = run.truth;
@@ -72,6 +77,7 @@ Observability RunWindow(bool propagation_fej) {
   for (const ImuSample& s : ds.imu) buffer.Add(s);
   PropagatorOptions popt;
   popt.use_fej = propagation_fej;
+  popt.fej_yaw_column_only = yaw_column_only;
   const Propagator prop(popt, truth.noise);
 
   // Start from a perturbed truth at the first frame so that the updates move the estimate
@@ -95,7 +101,7 @@ Observability RunWindow(bool propagation_fej) {
 
   MsckfOptions mo;
   mo.pixel_sigma_px = truth.pixel_noise_px;
-  mo.use_fej = true;
+  mo.jacobians = jacobians;
   mo.check_covariance_pd = true;  // the tolerant full test, after every augmentation
   MsckfUpdater updater(mo, truth.calib.intrinsics);
   MsckfTrackCollector tracks(6);
@@ -113,7 +119,8 @@ Observability RunWindow(bool propagation_fej) {
     Matrix15d Phi, Qd;
     EXPECT_TRUE(prop.PredictValue(buffer, st.imu().value(), st.t_ns(), t_imu, &x1, &Phi, &Qd).ok);
     if (propagation_fej) {
-      ApplyFirstEstimates(st.imu().fej(), x1, DtSeconds(t_imu, st.t_ns()), prop.gravity_G(), &Phi);
+      ApplyFirstEstimates(st.imu().fej(), x1, DtSeconds(t_imu, st.t_ns()), prop.gravity_G(), &Phi,
+                          yaw_column_only);
     }
     const int n = st.dim(), i0 = st.imu().id();
     Eigen::MatrixXd Phi_full = Eigen::MatrixXd::Identity(n, n);
@@ -177,6 +184,10 @@ Observability RunWindow(bool propagation_fej) {
 }
 
 TEST(FirstEstimateJacobians, KeepGaugeInTheNullSpaceOfTheStackedObservabilityMatrix) {
+  const Observability fej_full = RunWindow(true, MsckfJacobians::kFej, false);
+  EXPECT_LT(fej_full.o_null, 1e-9);
+  EXPECT_LT(fej_full.gauge_drift, 1e-9);
+  EXPECT_LT(fej_full.max_prop_diff, 1e-12);
   const Observability fej = RunWindow(true);
   const Observability std_ekf = RunWindow(false);
   std::printf("FEJ: |O N0|/(|O||N0|) = %.3g (worst feature %.3g), gauge drift %.3g, %d rows, "
@@ -193,6 +204,26 @@ TEST(FirstEstimateJacobians, KeepGaugeInTheNullSpaceOfTheStackedObservabilityMat
   // Without FEJ in the propagation the updates' corrections enter Phi: the gauge leaks.
   EXPECT_GT(std_ekf.o_null, 1e-6);
   EXPECT_GT(std_ekf.gauge_drift, 1e-4);
+}
+
+// msckf jacobians: oc. The update Jacobians are taken at the current clones (they move
+// away from their first estimates with every update here: no warm-up refresh), then made
+// to annihilate the first-estimate gauge; with the FEJ Phi chain the stacked O keeps the
+// 4-dof gauge in its null space. Plain current-estimate Jacobians do not.
+TEST(FirstEstimateJacobians, ObservabilityConstrainedUpdateKeepsGaugeInTheNullSpace) {
+  const Observability oc = RunWindow(true, MsckfJacobians::kOc);
+  const Observability cur = RunWindow(true, MsckfJacobians::kCurrent);
+  std::printf("OC: |O N0|/(|O||N0|) = %.3g (worst feature %.3g), %d rows, %d updates\n"
+              "current: %.3g (worst feature %.3g), %d rows\n",
+              oc.o_null, oc.worst_block, oc.rows, oc.updates, cur.o_null, cur.worst_block,
+              cur.rows);
+  ASSERT_GT(oc.updates, 10);
+  ASSERT_GT(oc.rows, 100);
+  EXPECT_LT(oc.o_null, 1e-9);
+  EXPECT_LT(oc.worst_block, 1e-9);
+  EXPECT_LT(oc.gauge_drift, 1e-9);
+  EXPECT_GT(cur.o_null, 1e-6);
+  EXPECT_GT(cur.worst_block, 1e-5);
 }
 
 TEST(FirstEstimateJacobians, AtTheCurrentEstimateTheyAreTheComposedPhi) {
@@ -222,6 +253,14 @@ TEST(FirstEstimateJacobians, AtTheCurrentEstimateTheyAreTheComposedPhi) {
     ApplyFirstEstimates(xf, x1, T_s, prop.gravity_G(), &Phi_f);
     EXPECT_LT((Phi_f * ImuGauge(xf) - ImuGauge(x1)).norm() / ImuGauge(x1).norm(), 1e-12) << T_s;
     EXPECT_GT((Phi * ImuGauge(xf) - ImuGauge(x1)).norm() / ImuGauge(x1).norm(), 1e-3) << T_s;
+    // Only the yaw column: the same gauge map, roll/pitch columns those of the current Phi.
+    Matrix15d Phi_y = Phi;
+    ApplyFirstEstimates(xf, x1, T_s, prop.gravity_G(), &Phi_y, true);
+    EXPECT_LT((Phi_y * ImuGauge(xf) - ImuGauge(x1)).norm() / ImuGauge(x1).norm(), 1e-12) << T_s;
+    Matrix15d diff = Phi_y - Phi;
+    diff.col(ImuState::kTheta + 2).setZero();
+    EXPECT_EQ(diff.norm(), 0.0) << T_s;
+    EXPECT_GT((Phi_y - Phi).norm(), 1e-4 * T_s) << T_s;
   }
 }
 

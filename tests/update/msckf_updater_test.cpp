@@ -4,6 +4,7 @@
 #include "tdvio/update/msckf_updater.h"
 
 #include <cmath>
+#include <cstdio>
 #include <random>
 #include <vector>
 
@@ -279,7 +280,7 @@ TEST(MsckfUpdater, FeatureSystemMatchesCentralDifferencesThroughState) {
   PerturbEstimate(s.state.get(), &rng);
   const std::vector<MsckfTrack> tracks = Observe(s, 0.5, &rng);
   MsckfOptions o;
-  o.use_fej = false;
+  o.jacobians = MsckfJacobians::kCurrent;
   const MsckfUpdater up(o, sim::CameraSimConfig::EurocIntrinsics());
   State& st = *s.state;
   for (const MsckfTrack& tr : tracks) {
@@ -358,7 +359,7 @@ TEST(MsckfUpdater, FejKeepsGlobalPositionAndYawUnobservable) {
   }
   for (bool fej : {true, false}) {
     MsckfOptions o;
-    o.use_fej = fej;
+    o.jacobians = fej ? MsckfJacobians::kFej : MsckfJacobians::kCurrent;
     o.triangulation.max_reprojection_error = 1.0;  // the moved clones no longer fit the data
     const MsckfUpdater up(o, sim::CameraSimConfig::EurocIntrinsics());
     double worst_fej = 0.0, worst_cur = 0.0;
@@ -382,6 +383,90 @@ TEST(MsckfUpdater, FejKeepsGlobalPositionAndYawUnobservable) {
       EXPECT_LT(worst_cur, 1e-10);
     }
   }
+}
+
+// The observability-constrained Jacobian (jacobians: oc; docs/math/msckf.md,
+// "Observability-constrained Jacobians"): H* N_fej = 0 per feature before and after the
+// null-space projection, whereas the current-estimate H violates it; when the first
+// estimates equal the current values H* is the current-estimate H up to rounding.
+TEST(MsckfUpdater, OcJacobianAnnihilatesTheFirstEstimateGaugeAndIsCurrentWhenFejIsCurrent) {
+  std::mt19937 rng(31);
+  Scene s = MakeScene(8, 6, &rng);
+  PerturbEstimate(s.state.get(), &rng);  // first estimates = these values
+  const std::vector<MsckfTrack> tracks = Observe(s, 0.5, &rng);
+  auto make = [](MsckfJacobians j) {
+    MsckfOptions o;
+    o.jacobians = j;
+    o.triangulation.max_reprojection_error = 1.0;  // the moved clones no longer fit the data
+    return MsckfUpdater(o, sim::CameraSimConfig::EurocIntrinsics());
+  };
+  const MsckfUpdater oc = make(MsckfJacobians::kOc);
+  const MsckfUpdater cur = make(MsckfJacobians::kCurrent);
+  // Gauge over [clones, extrinsics, feature] at the first estimates (feature: current p_f).
+  auto gauge = [&](const MsckfFeatureSystem& sys) {
+    const Eigen::MatrixXd N_x = GaugeDirections(*s.state, sys, true);
+    Eigen::MatrixXd N(N_x.rows() + 3, 4);
+    N.topRows(N_x.rows()) = N_x;
+    N.bottomRows<3>().leftCols<3>().setIdentity();
+    N.bottomRows<3>().col(3) = Eigen::Vector3d::UnitZ().cross(sys.p_G_f);
+    return N;
+  };
+  auto joined = [](const MsckfFeatureSystem& sys) {
+    Eigen::MatrixXd H(sys.H_x.rows(), sys.H_x.cols() + 3);
+    H << sys.H_x, sys.H_f;
+    return H;
+  };
+  // 1. First estimates = current values: OC = current.
+  for (const MsckfTrack& tr : tracks) {
+    MsckfFeatureSystem a, b;
+    ASSERT_EQ(oc.Linearize(*s.state, tr, &a), MsckfTrackStatus::kUsed);
+    ASSERT_EQ(cur.Linearize(*s.state, tr, &b), MsckfTrackStatus::kUsed);
+    EXPECT_LT((joined(a) - joined(b)).norm(), 1e-12 * joined(b).norm());
+    EXPECT_LT((a.r - b.r).norm(), 1e-12 * (1.0 + b.r.norm()));
+  }
+  // 2. Move the clones away from their first estimates, as updates do (yaw and position
+  // errors of an update along the track: 0.5 deg, 10 cm).
+  std::normal_distribution<double> nd(0.0, 1.0);
+  for (int64_t t : s.keys) {
+    Eigen::Matrix<double, 6, 1> d;
+    for (int i = 0; i < 6; ++i) d(i) = (i < 3 ? 0.01 : 0.1) * nd(rng);
+    s.state->clone(t)->BoxPlus(d);
+  }
+  double worst_oc = 0.0, worst_oc_projected = 0.0, worst_cur = 0.0, max_change = 0.0;
+  for (const MsckfTrack& tr : tracks) {
+    MsckfFeatureSystem a, b;
+    ASSERT_EQ(oc.Linearize(*s.state, tr, &a), MsckfTrackStatus::kUsed);
+    ASSERT_EQ(cur.Linearize(*s.state, tr, &b), MsckfTrackStatus::kUsed);
+    const Eigen::MatrixXd N = gauge(a);
+    const Eigen::MatrixXd Ha = joined(a), Hb = joined(b);
+    worst_oc = std::max(worst_oc, (Ha * N).norm() / (Ha.norm() * N.norm()));
+    worst_cur = std::max(worst_cur, (Hb * N).norm() / (Hb.norm() * N.norm()));
+    max_change = std::max(max_change, (Ha - Hb).norm() / Hb.norm());
+    // The change is minimal: H - H* lies in the row span of N^T (orthogonal projection).
+    const Eigen::MatrixXd Pn = N * (N.transpose() * N).inverse() * N.transpose();
+    EXPECT_LT(((Hb - Ha) - (Hb - Ha) * Pn).norm(), 1e-12 * Hb.norm());
+    // After the left null-space projection of H_f*, the clone/extrinsic block keeps it.
+    ASSERT_EQ(a.r, b.r);  // same triangulation and residual
+    NullspaceProjectInPlace(&a.H_f, &a.H_x, &a.r);
+    const Eigen::MatrixXd N_x = GaugeDirections(*s.state, a, true);
+    worst_oc_projected =
+        std::max(worst_oc_projected, (a.H_x * N_x).norm() / (a.H_x.norm() * N_x.norm()));
+  }
+  std::printf("OC: |H* N| %.3g (projected %.3g), current |H N| %.3g, |H* - H| / |H| <= %.3g\n",
+              worst_oc, worst_oc_projected, worst_cur, max_change);
+  EXPECT_LT(worst_oc, 1e-12);
+  EXPECT_LT(worst_oc_projected, 1e-10);
+  EXPECT_GT(worst_cur, 1e-4);
+  EXPECT_LT(max_change, 0.1);  // a small correction of an accurate Jacobian
+  EXPECT_GT(max_change, 1e-6);
+}
+
+TEST(MsckfUpdater, ObservabilityConstraintRejectsSizeMismatch) {
+  Eigen::MatrixXd H_x = Eigen::MatrixXd::Ones(4, 12), H_f = Eigen::MatrixXd::Ones(4, 3);
+  const std::vector<Eigen::Vector3d> p(2, Eigen::Vector3d::Zero());
+  EXPECT_THROW(ApplyObservabilityConstraint(p, true, Eigen::Vector3d::Zero(), &H_x, &H_f),
+               InputError);  // 2 clones + extrinsics = 18 columns
+  EXPECT_NO_THROW(ApplyObservabilityConstraint(p, false, Eigen::Vector3d::Zero(), &H_x, &H_f));
 }
 
 TEST(MsckfUpdater, RejectionCounters) {

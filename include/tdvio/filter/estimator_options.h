@@ -15,6 +15,19 @@ enum class TdModel { kConstant, kRandomWalk };          ///< sec. 4.2, eq. 12 or
 enum class InitMode { kStatic, kGroundTruth };
 enum class LandmarkFrame { kWorld, kBoard };             ///< map landmarks given in G or in B
 
+/// Where the clone blocks and H_f of a track are linearised (docs/math/msckf.md,
+/// "First-estimate Jacobians" and "Observability-constrained Jacobians").
+enum class MsckfJacobians {
+  kFej = 0,  ///< at the clones' first estimates (FEJ): exact gauge, stale H_f if clones move
+  kCurrent,  ///< at the current estimates: H_f matches the triangulation, gauge leaks
+  /// At the current estimates, then per track the minimal change of [H_x | H_f] that
+  /// annihilates the gauge (global yaw + translation) built from the clones' first
+  /// estimates: H* = H - H N (N^T N)^-1 N^T (Hesch et al. 2014 OC-EKF).
+  kOc,
+};
+const char* MsckfJacobiansName(MsckfJacobians j);          ///< "fej" | "current" | "oc"
+bool ParseMsckfJacobians(const std::string& s, MsckfJacobians* j);  ///< false if unknown
+
 std::string FilterModeName(FilterMode m);                ///< "map" | "msckf" | "slam"
 std::string TdModelName(TdModel m);                      ///< "constant" | "random_walk"
 std::string InitModeName(InitMode m);                    ///< "static" | "groundtruth"
@@ -74,8 +87,14 @@ struct MsckfModeOptions {
   /// a track ends when its oldest observation would be marginalised (docs/math/msckf.md,
   /// "Integration": better on the corridor and the EuRoC early start, not yet the default).
   int max_track_length = 0;
-  /// First-estimate Jacobians for the clone blocks and for propagation (Phi).
+  /// First-estimate Jacobians in propagation (Phi at the IMU's first estimates), and the
+  /// clones' first estimates kept; needed by jacobians fej and oc.
   bool use_fej = true;
+  /// Measurement Jacobians of the update (docs/math/msckf.md): fej (at the clones' first
+  /// estimates), current (at the current estimates; the gauge leaks), oc (current, then
+  /// constrained to the first-estimate gauge). YAML `jacobians: fej | current | oc`; the
+  /// older `use_fej: false` alone means `current` (and no propagation FEJ).
+  MsckfJacobians jacobians = MsckfJacobians::kOc;
   /// The first update waits until the clone window is full (max_clones clones): tracks
   /// that end before are kept and used then, all in one update. Early updates on the 2-3
   /// short, low-parallax tracks that end first, with P still dominated by the priors (td,

@@ -30,6 +30,13 @@ struct PropagatorOptions {
   /// unobservable in the linearised MSCKF (pair with MsckfOptions::use_fej). Off for map
   /// mode, where the known map makes them observable.
   bool use_fej = false;
+  /// With use_fej: only the yaw (e_z) column of those blocks is taken at the first
+  /// estimate (ApplyFirstEstimates yaw_column_only; the observability-constrained Phi), the
+  /// roll/pitch columns stay at the current estimate. Full FEJ evaluates roll/pitch at a
+  /// stale point too; on lm-loop (perfect IMU, 1 px, 60 s, seeds 1-3) with OC updates:
+  /// position NEES 21 / 3.1 / 46 with full FEJ, 1.05 / 1.5 / 4.1 with this
+  /// (docs/math/msckf.md, "Observability-constrained propagation").
+  bool fej_yaw_column_only = true;
   std::string validate() const;
 };
 

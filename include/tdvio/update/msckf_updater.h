@@ -24,6 +24,7 @@
 #include "tdvio/camera/camera_model.h"
 #include "tdvio/core/calibration.h"
 #include "tdvio/core/types.h"
+#include "tdvio/filter/estimator_options.h"  // MsckfJacobians
 #include "tdvio/state/state.h"
 #include "tdvio/update/triangulation.h"
 
@@ -46,7 +47,9 @@ struct MsckfOptions {
   double gating_probability = 0.95;  ///< chi-square gate per feature (dof 2M-3), in (0, 1)
   bool enable_gating = true;
   int min_track_length = 3;          ///< observations with a clone; >= 2
-  bool use_fej = true;               ///< first-estimate Jacobians for the clone blocks
+  /// Linearisation of the clone blocks and H_f (fej and oc need the clones' first
+  /// estimates to be the values the propagation's FEJ Phi transports, see msckf_mode.cpp).
+  MsckfJacobians jacobians = MsckfJacobians::kOc;
   double min_depth_m = 0.05;         ///< prediction in front of each camera (linearisation)
   /// Passed to StateHelper::EkfUpdate (full Cholesky of P after the update). Off by default:
   /// right after AugmentClone P is exactly singular (the new clone is a linear function of
@@ -124,6 +127,12 @@ struct MsckfIterationOptions {
   /// If re-linearising once changes the correction by less than this (prior sigmas), the
   /// update is linear enough: the plain (FEJ) update is kept. 0: always iterate.
   double linear_tolerance_sigma = 0.0;
+  /// With jacobians = kOc: the re-linearisations (iterations after the first) are
+  /// observability-constrained to the first-estimate gauge as well. False: they are taken
+  /// at the current iterate unconstrained, which annihilates the gauge AT the iterate; use
+  /// that when the first estimates are re-anchored to the result right after
+  /// (msckf_mode.cpp: until the window has been full once).
+  bool constrain_iterations = true;
   std::string validate() const;        ///< "" or the reason
 };
 
@@ -138,6 +147,17 @@ struct MsckfUpdateResult {
   /// iteration); small = the iterated update converged.
   double last_step = 0.0;
 };
+
+/// Observability constraint (docs/math/msckf.md, "Observability-constrained Jacobians";
+/// Hesch et al. 2014, per track): [H_x | H_f] of one track (MsckfFeatureSystem layout:
+/// clone columns at 6k, extrinsics if with_extrinsics, then the feature) is replaced in
+/// place by H* = H - H N (N^T N)^-1 N^T, the minimal (Frobenius) change with H* N = 0, N the
+/// 4 gauge directions: translation ([0; I] per clone, I for the feature) and yaw about G's
+/// z ([e_z; e_z x p_fej[k]] per clone, e_z x p_G_f for the feature); extrinsic rows of N
+/// are 0, so those columns are unchanged. Throws InputError on a size mismatch.
+void ApplyObservabilityConstraint(const std::vector<Eigen::Vector3d>& p_G_I_fej,
+                                  bool with_extrinsics, const Eigen::Vector3d& p_G_f,
+                                  Eigen::MatrixXd* H_x, Eigen::MatrixXd* H_f);
 
 /// Predicted raw pixel of p_G_f seen from the camera of IMU pose (R_G_I, p_G_I) with
 /// extrinsics (R_C_I, p_C_I): p_C = R_C_I R_G_I^T (p_G_f - p_G_I) + p_C_I (eq. 23).
@@ -165,7 +185,8 @@ class MsckfUpdater {
   /// docs/math/msckf.md, "Iterated update"): at iterate x_i the tracks are re-triangulated,
   /// re-linearised at the current clone values (no FEJ after the first pass), projected and
   /// gated against the prior with the residual r(x_i) + H_i (x_i - x0), and
-  /// x_{i+1} = x0 [+] K_i (r(x_i) + H_i (x_i - x0)). Only if the plain correction is at
+  /// x_{i+1} = x0 [+] K_i (r(x_i) + H_i (x_i - x0)); with jacobians = kOc the later
+  /// linearisations are observability-constrained as well. Only if the plain correction is at
   /// least min_correction_sigma prior sigmas in some component (else the plain FEJ update);
   /// kept as well if the first re-linearisation moves it by less than linear_tolerance_sigma;
   /// stops when the step is below tolerance_sigma prior sigmas or after max_iterations
@@ -176,8 +197,8 @@ class MsckfUpdater {
   MsckfUpdateResult Update(State* state, const std::vector<MsckfTrack>& tracks,
                            const MsckfIterationOptions& iteration = MsckfIterationOptions());
 
-  /// Triangulates and linearises one track (no projection, no gate); the building block of
-  /// Update, public for tests. Counts observation-level drops in *counts if given.
+  /// Triangulates and linearises one track (no null-space projection, no gate; with kOc the
+  /// returned [H_x | H_f] is the OC one); the building block of Update, public for tests. Counts observation-level drops in *counts if given.
   MsckfTrackStatus Linearize(const State& state, const MsckfTrack& track,
                              MsckfFeatureSystem* system,
                              TriangulationStatus* triangulation_status = nullptr,
@@ -195,9 +216,11 @@ class MsckfUpdater {
   struct Stacked;
   /// Linearise, project, gate (residual offset by H e on the involved variables if e is
   /// given; e has the state dimension) and stack the tracks; counts into *counts.
-  void BuildStacked(const State& state, const std::vector<MsckfTrack>& tracks, bool use_fej,
+  void BuildStacked(const State& state, const std::vector<MsckfTrack>& tracks,
+                    MsckfJacobians jacobians,
                     const Eigen::VectorXd* e, MsckfCounters* counts, Stacked* out);
-  MsckfTrackStatus LinearizeImpl(const State& state, const MsckfTrack& track, bool use_fej,
+  MsckfTrackStatus LinearizeImpl(const State& state, const MsckfTrack& track,
+                                 MsckfJacobians jacobians,
                                  MsckfFeatureSystem* system,
                                  TriangulationStatus* triangulation_status,
                                  MsckfCounters* counts) const;
