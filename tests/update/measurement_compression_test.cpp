@@ -2,8 +2,10 @@
 #include "tdvio/update/measurement_compression.h"
 
 #include <random>
+#include <vector>
 
 #include <Eigen/Cholesky>
+#include <Eigen/QR>
 #include <gtest/gtest.h>
 
 #include "tdvio/core/error.h"
@@ -60,6 +62,61 @@ TEST(MeasurementCompression, KalmanUpdateUnchanged) {
   update(H, r, &P_comp, &dx_comp);
   EXPECT_LT((P_full - P_comp).norm(), 1e-9 * P.norm());
   EXPECT_LT((dx_full - dx_comp).norm(), 1e-9 * (1.0 + dx_full.norm()));
+}
+
+// The MSCKF layout the row sort exploits: blocks of rows (tracks) that are zero left of their
+// oldest clone's columns, in mixed order, blocks with an inner zero column, all-zero rows.
+// Against a dense Householder QR of the same H: same H^T H, H^T r, dropped residual and
+// |diag T_H|. Then with column 0 zero (rank deficient: no reflector there, T_H(0, 0) = 0):
+// H^T H and H^T r still kept (Q1 then spans more than range(H), so the split of |r|^2 is
+// not unique).
+TEST(MeasurementCompression, StaircaseRowsMatchDenseQr) {
+  std::mt19937 rng(7);
+  const int cols = 4 * 6 + 6;  // 4 clones, extrinsics last
+  std::vector<Eigen::MatrixXd> blocks;
+  for (int len : {2, 4, 1, 3, 4, 2, 0, 3, 1, 4}) {
+    Eigen::MatrixXd B = Eigen::MatrixXd::Zero(2 * len + 1, cols);
+    if (len > 0) {
+      B.middleCols(6 * (4 - len), 6 * len) = RandomMatrix(2 * len + 1, 6 * len, &rng);
+      B.rightCols(6) = RandomMatrix(2 * len + 1, 6, &rng);
+      if (len < 4) B.col(6 * (4 - len) + 1).setZero();  // an inner zero column
+    }
+    blocks.push_back(B);
+  }
+  int rows = 0;
+  for (const auto& B : blocks) rows += static_cast<int>(B.rows());
+  Eigen::MatrixXd H0(rows, cols);
+  int row = 0;
+  for (const auto& B : blocks) {
+    H0.middleRows(row, B.rows()) = B;
+    row += static_cast<int>(B.rows());
+  }
+  const Eigen::VectorXd r0 = RandomMatrix(rows, 1, &rng);
+  for (const bool deficient : {false, true}) {
+    if (deficient) H0.col(0).setZero();
+    Eigen::MatrixXd H = H0;
+    Eigen::VectorXd r = r0;
+    double dropped = -1.0;
+    CompressMeasurementInPlace(&H, &r, &dropped);
+    ASSERT_EQ(H.rows(), cols);
+    ASSERT_EQ(r.size(), cols);
+    EXPECT_EQ(H.triangularView<Eigen::StrictlyLower>().toDenseMatrix().norm(), 0.0);
+    const double scale = (H0.transpose() * H0).norm();
+    EXPECT_LT((H.transpose() * H - H0.transpose() * H0).norm(), 1e-13 * scale) << deficient;
+    EXPECT_LT((H.transpose() * r - H0.transpose() * r0).norm(), 1e-13 * scale) << deficient;
+    EXPECT_NEAR(r.squaredNorm() + dropped, r0.squaredNorm(), 1e-12 * r0.squaredNorm());
+    if (deficient) {
+      EXPECT_EQ(H(0, 0), 0.0);
+      continue;
+    }
+    Eigen::HouseholderQR<Eigen::MatrixXd> qr(H0);
+    Eigen::VectorXd qtr = r0;
+    qtr.applyOnTheLeft(qr.householderQ().adjoint());
+    EXPECT_NEAR(dropped, qtr.tail(rows - cols).squaredNorm(), 1e-12 * r0.squaredNorm());
+    EXPECT_GT(dropped, 0.0);
+    const Eigen::MatrixXd Rd = qr.matrixQR().topRows(cols).triangularView<Eigen::Upper>();
+    EXPECT_LT((H.diagonal().cwiseAbs() - Rd.diagonal().cwiseAbs()).norm(), 1e-12 * H0.norm());
+  }
 }
 
 TEST(MeasurementCompression, WideOrSquareUnchanged) {

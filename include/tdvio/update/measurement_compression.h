@@ -14,7 +14,10 @@
 
 namespace tdvio {
 
-/// Compresses (H, r) in place with a Householder QR of H. When H has more rows than
+/// Compresses (H, r) in place with a Householder QR of H that skips known zeros: rows are
+/// sorted by their first non-zero column (the stacked MSCKF H is zero left of each track's
+/// oldest clone) and each column's reflector spans only the rows that can be non-zero there
+/// (corridor: 2.7M -> 1.1M instructions per call). When H has more rows than
 /// columns, on return H has min(rows, cols) = cols rows (upper triangular) and r as many
 /// entries; otherwise H and r are left unchanged. Optional output: |Q2^T r|^2, the squared
 /// residual norm that was dropped (0 when nothing was compressed). Throws
