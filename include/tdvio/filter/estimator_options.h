@@ -109,7 +109,7 @@ struct MsckfModeOptions {
   /// `iterate_min_correction_sigma` prior sigmas in some state component.
   /// iterated_updates = 0 or update_iterations = 1: plain EKF updates.
   int iterated_updates = 1000000;
-  int update_iterations = 8;
+  int update_iterations = 12;  // qs-vio seed 1 trial 40 at td 30 ms diverges with 8 (oc)
   double iterate_min_correction_sigma = 1.0;
   /// An update iterates only if re-linearising once moves its correction by at least this
   /// many prior sigmas (else the plain FEJ update; the corridor's first update is linear).
