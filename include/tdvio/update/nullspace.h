@@ -7,6 +7,10 @@
 // the left null space of H_f, so Q2^T r = Q2^T H_x dx + Q2^T n no longer depends on the
 // feature error, and Q2^T n keeps the isotropic covariance sigma^2 I (Q2 has orthonormal
 // columns). Q is built from Givens rotations and applied in place; it is never formed.
+// The bottom-up Givens order keeps the projected rows sparse: a row mixes only the later
+// observations, so it is zero on the older clones' columns, which CompressMeasurementInPlace
+// skips. (Measured on the corridor, 2026-12: three Householder reflectors instead cut this
+// function by 20% but fill those zeros and double the compression, +9% back end overall.)
 #pragma once
 
 #include <Eigen/Core>
