@@ -116,23 +116,32 @@ EkfUpdateTerms StateHelper::PrepareUpdate(const State& state, const std::vector<
   }
   const Eigen::MatrixXd& P = state.P_;
   const int n = state.dim();
-  // M = P H^T (n x k) over the listed columns: one product on a contiguous block, else on
-  // the gathered columns.
-  Eigen::MatrixXd M(n, k);
+  // M = P H^T (n x k) over the listed columns (a view when they are contiguous, else
+  // gathered) and S = H M[idx] + R. A square upper-triangular H (CompressMeasurementInPlace's
+  // output) uses triangular products: half the flops.
   const bool contiguous = std::adjacent_find(idx.begin(), idx.end(), [](int a, int b) {
                             return b != a + 1;
                           }) == idx.end();
-  if (contiguous) {
-    M.noalias() = P.middleCols(idx.front(), m) * H.transpose();
+  const bool triangular = k == m && H.isUpperTriangular(0.0);
+  Eigen::MatrixXd Pc_gathered, Mr_gathered;
+  if (!contiguous) Pc_gathered = P(Eigen::all, idx);
+  const Eigen::Ref<const Eigen::MatrixXd> Pc =
+      contiguous ? Eigen::Ref<const Eigen::MatrixXd>(P.middleCols(idx.front(), m))
+                 : Eigen::Ref<const Eigen::MatrixXd>(Pc_gathered);
+  Eigen::MatrixXd M(n, k);
+  if (triangular) {
+    M.noalias() = Pc * H.triangularView<Eigen::Upper>().transpose();
   } else {
-    const Eigen::MatrixXd Pc = P(Eigen::all, idx);
     M.noalias() = Pc * H.transpose();
   }
+  if (!contiguous) Mr_gathered = M(idx, Eigen::all);
+  const Eigen::Ref<const Eigen::MatrixXd> Mr =
+      contiguous ? Eigen::Ref<const Eigen::MatrixXd>(M.middleRows(idx.front(), m))
+                 : Eigen::Ref<const Eigen::MatrixXd>(Mr_gathered);
   Eigen::MatrixXd S = R;
-  if (contiguous) {
-    S.noalias() += H * M.middleRows(idx.front(), m);
+  if (triangular) {
+    S.noalias() += H.triangularView<Eigen::Upper>() * Mr;
   } else {
-    const Eigen::MatrixXd Mr = M(idx, Eigen::all);
     S.noalias() += H * Mr;
   }
   Symmetrize(&S);

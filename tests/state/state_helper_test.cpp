@@ -81,9 +81,11 @@ TEST(StateHelper, EkfUpdateIsJosephAndKeepsPsymmetricPd) {
 // The update P - W^T W (W = L^-1 M^T, S = L L^T) against the textbook Joseph form on an
 // MSCKF-sized random case (22 + 11 clones = 88 dims, 40 rows): once over the clones only
 // (contiguous columns), once over [extrinsics, clones, td] (gathered columns); also right
-// after an augmentation (P exactly singular) with the full covariance check on.
+// after an augmentation (P exactly singular) with the full covariance check on; and with a
+// square upper-triangular H over the clones (the compressed form: triangular products).
 TEST(StateHelper, EkfUpdateEqualsJosephOnAnMsckfSizedCase) {
-  for (const bool gathered : {false, true}) {
+  for (const int variant : {0, 1, 2}) {
+    const bool gathered = variant == 1, triangular = variant == 2;
     auto st = MakeState(21);
     for (int c = 0; c < 11; ++c) {
       StateHelper::AugmentClone(st.get(), 5000 + c, Eigen::Vector3d(0.2, -0.4, 0.1 * c));
@@ -101,12 +103,12 @@ TEST(StateHelper, EkfUpdateEqualsJosephOnAnMsckfSizedCase) {
     std::vector<int> cols;
     for (const Variable* v : vars)
       for (int i = 0; i < v->size(); ++i) cols.push_back(v->id() + i);
-    const int m = static_cast<int>(cols.size()), k = 40, n = st->dim();
-    std::mt19937_64 rng(gathered ? 8 : 9);
+    const int m = static_cast<int>(cols.size()), k = triangular ? m : 40, n = st->dim();
+    std::mt19937_64 rng(8 + variant);
     std::normal_distribution<double> d;
     Eigen::MatrixXd H(k, m);
     for (int i = 0; i < k; ++i)
-      for (int j = 0; j < m; ++j) H(i, j) = 300.0 * d(rng);
+      for (int j = 0; j < m; ++j) H(i, j) = (triangular && i > j) ? 0.0 : 300.0 * d(rng);
     Eigen::VectorXd r(k);
     for (int i = 0; i < k; ++i) r(i) = d(rng);
     const Eigen::MatrixXd R = Eigen::MatrixXd::Identity(k, k);
@@ -121,7 +123,7 @@ TEST(StateHelper, EkfUpdateEqualsJosephOnAnMsckfSizedCase) {
     const Eigen::MatrixXd IKH = Eigen::MatrixXd::Identity(n, n) - K * Hf;
     const Eigen::MatrixXd Pj = IKH * P0 * IKH.transpose() + K * R * K.transpose();
     const double scale = P0.cwiseAbs().maxCoeff();
-    EXPECT_LT((st->covariance() - Pj).cwiseAbs().maxCoeff(), 1e-12 * scale) << "gathered " << gathered;
+    EXPECT_LT((st->covariance() - Pj).cwiseAbs().maxCoeff(), 1e-12 * scale) << "variant " << variant;
     EXPECT_EQ((st->covariance() - st->covariance().transpose()).cwiseAbs().maxCoeff(), 0.0);
     const Eigen::VectorXd dx = K * r;
     EXPECT_LT((c0->p_G_I() - p0 - dx.segment(c0->id() + 3, 3)).norm(), 1e-12 * (1 + dx.norm()));
