@@ -6,10 +6,20 @@
 #include <vector>
 
 #include <Eigen/Householder>
+#include <Eigen/QR>
 
 #include "tdvio/core/error.h"
 
 namespace tdvio {
+
+namespace {
+
+// The dense blocked QR for more rows than this per column unless the profile QR needs at
+// most kMaxProfileFraction of its flops.
+constexpr Eigen::Index kMaxRowsPerColumn = 8;
+constexpr double kMaxProfileFraction = 0.5;
+
+}  // namespace
 
 void CompressMeasurementInPlace(Eigen::MatrixXd* H, Eigen::VectorXd* r,
                                 double* discarded_residual_sq) {
@@ -36,6 +46,29 @@ void CompressMeasurementInPlace(Eigen::MatrixXd* H, Eigen::VectorXd* r,
         first[i] = j;
         break;
       }
+    }
+  }
+  // Tall and not sparse enough (e.g. 1881 x 72 from 100 full-window tracks): Eigen's blocked
+  // (level-3) QR beats these column-by-column reflectors (measured ~8% there), while on the
+  // corridor's ~145 x 72 the profile QR takes 2.5x fewer instructions.
+  if (rows > kMaxRowsPerColumn * cols) {
+    std::vector<Eigen::Index> sorted = first;
+    std::sort(sorted.begin(), sorted.end());
+    double profile = 0.0, dense = 0.0;  // sum over columns of rows x columns touched
+    Eigen::Index last = 0;
+    for (Eigen::Index j = 0; j < cols; ++j) {
+      while (last < rows && sorted[last] <= j) ++last;
+      profile += static_cast<double>(std::max<Eigen::Index>(last - j, 0)) * (cols - j);
+      dense += static_cast<double>(rows - j) * (cols - j);
+    }
+    if (profile > kMaxProfileFraction * dense) {
+      Eigen::HouseholderQR<Eigen::Ref<Eigen::MatrixXd>> qr(*H);
+      r->applyOnTheLeft(qr.householderQ().adjoint());
+      if (discarded_residual_sq) *discarded_residual_sq = r->tail(rows - cols).squaredNorm();
+      const Eigen::MatrixXd T = H->topRows(cols).triangularView<Eigen::Upper>();
+      *H = T;
+      r->conservativeResize(cols);
+      return;
     }
   }
   std::vector<Eigen::Index> order(rows);

@@ -18,7 +18,9 @@ using testing::RandomMatrix;
 
 TEST(MeasurementCompression, KeepsInformationAndProjectedResidual) {
   std::mt19937 rng(4);
-  for (auto [rows, cols] : {std::pair<int, int>{40, 12}, {301, 60}, {13, 12}}) {
+  // 1000 x 12 takes the dense blocked QR (more than 8 rows per column, no zeros).
+  for (auto [rows, cols] :
+       {std::pair<int, int>{40, 12}, {301, 60}, {13, 12}, {1000, 12}}) {
     const Eigen::MatrixXd H0 = RandomMatrix(rows, cols, &rng);
     const Eigen::VectorXd r0 = RandomMatrix(rows, 1, &rng);
     Eigen::MatrixXd H = H0;
