@@ -102,15 +102,23 @@ TEST_F(EurocStaticStart, WaitsForTakeOffAndShiftsMoveTdByMinusTheShift) {
 
 // The old start (as soon as 3 s of rest are covered, ~2 s before take-off): the velocity
 // sigma grows unchecked at rest, and the first moving updates are linearised far off. With
-// plain EKF updates the +20 ms case loses track there (the evidence for the wait); the
-// iterated updates of the MSCKF (msckf.iterated_updates) re-linearise those first large
-// corrections and now survive it too (td -20.06 ms measured).
-TEST_F(EurocStaticStart, EarlyStartNeedsTheWaitOrIteratedUpdates) {
-  for (bool iterated : {false, true}) {
+// plain first-estimate (FEJ) updates the +20 ms case loses track there (the evidence for
+// the wait); the iterated updates (msckf.iterated_updates) re-linearise those first large
+// corrections and survive it (td -20.06 ms measured), and so do plain updates with the
+// observability-constrained Jacobians at the current estimates (msckf.jacobians: oc, the
+// default; td -19.67 ms measured).
+TEST_F(EurocStaticStart, EarlyStartNeedsTheWaitOrIteratedOrOcUpdates) {
+  struct Case {
+    MsckfJacobians jacobians;
+    bool iterated, survives;
+  };
+  for (const Case& c : {Case{MsckfJacobians::kFej, false, false}, Case{MsckfJacobians::kFej, true, true},
+                        Case{MsckfJacobians::kOc, false, true}}) {
     EstimatorOptions early = options_;
     early.init.wait_for_motion = false;
     early.init.max_static_accel_std_mps2 = 0.5;  // the old config value
-    if (!iterated) early.msckf.iterated_updates = 0;
+    early.msckf.jacobians = c.jacobians;
+    if (!c.iterated) early.msckf.iterated_updates = 0;
     Dataset ds = data_;
     ShiftCameraStamps(&ds, 0.020);
     Estimator est(early, calib_, noise_);
@@ -118,12 +126,13 @@ TEST_F(EurocStaticStart, EarlyStartNeedsTheWaitOrIteratedUpdates) {
     ASSERT_FALSE(r.records.empty());
     const double start_s = NsToSeconds(r.records.front().estimate.t_ns - ds.imu.front().t_ns);
     const double td_ms = r.records.back().estimate.td_s * 1e3;
-    std::printf("early start at %.2f s, %s updates: td %.3f ms, diagnosis: %s\n", start_s,
-                iterated ? "iterated" : "plain", td_ms, DiagnoseRun(r).c_str());
+    std::printf("early start at %.2f s, %s %s updates: td %.3f ms, diagnosis: %s\n", start_s,
+                MsckfJacobiansName(c.jacobians), c.iterated ? "iterated" : "plain", td_ms,
+                DiagnoseRun(r).c_str());
     EXPECT_LT(start_s, 3.5);
-    if (iterated) {
-      EXPECT_TRUE(DiagnoseRun(r).empty());
-      EXPECT_NEAR(td_ms, -20.0, 0.5);
+    if (c.survives) {
+      EXPECT_TRUE(DiagnoseRun(r).empty()) << MsckfJacobiansName(c.jacobians);
+      EXPECT_NEAR(td_ms, -20.0, 0.5) << MsckfJacobiansName(c.jacobians);
     } else {
       EXPECT_FALSE(DiagnoseRun(r).empty());
     }
