@@ -431,6 +431,10 @@ MsckfUpdateResult MsckfUpdater::Update(State* state, const std::vector<MsckfTrac
   Stacked s;
   Stacked plain;               // the first (plain, FEJ) linearisation
   MsckfCounters plain_counts;
+  // The EKF terms (P0 H^T, Cholesky of S, dx) of s and of plain, computed once in the loop
+  // and reused by the final update (StateHelper::PrepareUpdate / ApplyUpdate).
+  EkfUpdateTerms terms, plain_terms;
+  bool have_terms = false;
   for (int it = 0;; ++it) {
     result.counts = MsckfCounters();
     // Iteration 0 at the configured Jacobians; re-linearisations at the iterate (current
@@ -441,17 +445,19 @@ MsckfUpdateResult MsckfUpdater::Update(State* state, const std::vector<MsckfTrac
                                    : MsckfJacobians::kCurrent;
     BuildStacked(*state, tracks, jac, it > 0 ? &e : nullptr, &result.counts, &s);
     result.iterations = it + 1;
+    have_terms = false;
     if (s.vars.empty()) break;
     if (it + 1 >= max_iterations) break;
-    // e_{i+1} = K_i (r(x_i) + H_i e_i), K_i = P0 H_i^T (H_i P0 H_i^T + R)^-1.
-    std::vector<const Variable*> cv(s.vars.begin(), s.vars.end());
-    const std::vector<int> idx = ErrorIndices(cv);
-    const Eigen::MatrixXd M = P0(Eigen::all, idx) * s.H.transpose();
-    Eigen::MatrixXd S = s.H * M(idx, Eigen::all);
-    S.diagonal().array() += sigma2;
-    Eigen::LLT<Eigen::MatrixXd> llt(S);
-    if (llt.info() != Eigen::Success) break;  // EkfUpdate below reports it
-    const Eigen::VectorXd e_next = M * llt.solve(s.r);
+    // e_{i+1} = K_i (r(x_i) + H_i e_i), K_i = P0 H_i^T (H_i P0 H_i^T + R)^-1: the dx of an
+    // EKF update from the prior (the state's covariance is still P0).
+    try {
+      terms = StateHelper::PrepareUpdate(*state, s.vars, s.H, s.r,
+                                         sigma2 * Eigen::MatrixXd::Identity(s.r.size(), s.r.size()));
+    } catch (const FilterError&) {
+      break;  // the final EkfUpdate below reports it
+    }
+    have_terms = true;
+    const Eigen::VectorXd e_next = terms.dx;
     if (!e_next.allFinite()) break;
     double step = 0.0;
     for (int j = 0; j < state->dim(); ++j) {
@@ -463,6 +469,7 @@ MsckfUpdateResult MsckfUpdater::Update(State* state, const std::vector<MsckfTrac
     if (step < iteration.tolerance_sigma) break;
     if (it == 1 && step < iteration.linear_tolerance_sigma) {
       s = std::move(plain);  // linear enough: the plain update of the first linearisation
+      terms = std::move(plain_terms);
       result.counts = plain_counts;
       result.iterations = 1;
       break;
@@ -470,6 +477,7 @@ MsckfUpdateResult MsckfUpdater::Update(State* state, const std::vector<MsckfTrac
     if (it == 0) {
       plain = s;
       plain_counts = result.counts;
+      plain_terms = terms;
     }
     e = e_next;
     x0->RestoreTo(state);
@@ -485,7 +493,9 @@ MsckfUpdateResult MsckfUpdater::Update(State* state, const std::vector<MsckfTrac
   const Eigen::MatrixXd R = sigma2 * Eigen::MatrixXd::Identity(s.r.size(), s.r.size());
   UpdateInfo info;
   try {
-    info = StateHelper::EkfUpdate(state, s.vars, s.H, s.r, R, options_.check_covariance_pd);
+    info = have_terms
+               ? StateHelper::ApplyUpdate(state, terms, options_.check_covariance_pd)
+               : StateHelper::EkfUpdate(state, s.vars, s.H, s.r, R, options_.check_covariance_pd);
   } catch (const FilterError&) {
     total_.Add(cnt);  // the tracks were examined; the state is unchanged (the prior)
     throw;
