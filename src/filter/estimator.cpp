@@ -63,9 +63,9 @@ PropagatorOptions ToPropagatorOptions(const EstimatorOptions& o) {
   // First-estimate Jacobians in propagation keep yaw and global position unobservable in
   // the linearised VIO system (docs/math/propagation.md); with a known map they are observable.
   p.use_fej = o.mode == FilterMode::kMsckf && o.msckf.use_fej;
-  // Full FEJ Phi for the FEJ updates; with the OC updates only Phi's yaw column is taken
-  // at the first estimate (PropagatorOptions::fej_yaw_column_only, docs/math/msckf.md).
-  p.fej_yaw_column_only = o.msckf.jacobians != MsckfJacobians::kFej;
+  // Full FEJ Phi for the FEJ updates; with the OC updates the observability-constrained
+  // Phi (PropagatorOptions::oc_phi, docs/math/msckf.md).
+  p.oc_phi = o.msckf.jacobians != MsckfJacobians::kFej;
   return p;
 }
 

@@ -30,19 +30,31 @@ Eigen::Quaterniond IntegrateRotation(const Eigen::Vector3d& w0, const Eigen::Vec
 }
 
 void ApplyFirstEstimates(const ImuStateValue& x0_fej, const ImuStateValue& x1, double T_s,
-                         const Eigen::Vector3d& g_G, Matrix15d* Phi, bool yaw_column_only) {
+                         const Eigen::Vector3d& g_G, Matrix15d* Phi, bool observability_constrained) {
   using so3::Skew;
-  const Eigen::Vector3d dp = x1.p_G_I - x0_fej.p_G_I - x0_fej.v_G_I * T_s - 0.5 * g_G * T_s * T_s;
-  const Eigen::Vector3d dv = x1.v_G_I - x0_fej.v_G_I - g_G * T_s;
-  if (yaw_column_only) {
-    // Observability constraint (docs/math/msckf.md, "Observability-constrained
-    // propagation"): Phi N(x0_fej) = N(x1) constrains only Phi_{p,v theta} e_z, and
-    // -[d]x e_z = e_z x d; the roll/pitch columns stay at the current estimate.
+  if (observability_constrained) {
+    // Hesch et al.'s minimal (Frobenius) change of the current-estimate Phi with
+    // Phi* N(x0_fej) = N(x1) (docs/math/msckf.md, "Observability-constrained propagation"):
+    // the translation columns of N are mapped exactly already (Phi_pp = I, nothing else
+    // depends on p), so the correction is the yaw column's mismatch u = Phi n0 - n1 times
+    // the yaw row of N0's pseudo-inverse, n0_perp^T / |n0_perp|^2 (n0 without its
+    // position part, which the translations span).
     const Eigen::Vector3d ez = Eigen::Vector3d::UnitZ();
-    Phi->block<3, 1>(ImuState::kP, ImuState::kTheta + 2) = ez.cross(dp);
-    Phi->block<3, 1>(ImuState::kV, ImuState::kTheta + 2) = ez.cross(dv);
+    Eigen::Matrix<double, 15, 1> n0 = Eigen::Matrix<double, 15, 1>::Zero(), n1 = n0;
+    n0.segment<3>(ImuState::kTheta) = ez;
+    n0.segment<3>(ImuState::kP) = ez.cross(x0_fej.p_G_I);
+    n0.segment<3>(ImuState::kV) = ez.cross(x0_fej.v_G_I);
+    n1.segment<3>(ImuState::kTheta) = ez;
+    n1.segment<3>(ImuState::kP) = ez.cross(x1.p_G_I);
+    n1.segment<3>(ImuState::kV) = ez.cross(x1.v_G_I);
+    Eigen::Matrix<double, 15, 1> n0_perp = n0;
+    n0_perp.segment<3>(ImuState::kP).setZero();
+    const Eigen::Matrix<double, 15, 1> u = (*Phi) * n0 - n1;
+    *Phi -= u * n0_perp.transpose() / n0_perp.squaredNorm();
     return;
   }
+  const Eigen::Vector3d dp = x1.p_G_I - x0_fej.p_G_I - x0_fej.v_G_I * T_s - 0.5 * g_G * T_s * T_s;
+  const Eigen::Vector3d dv = x1.v_G_I - x0_fej.v_G_I - g_G * T_s;
   Phi->block<3, 3>(ImuState::kP, ImuState::kTheta) = -Skew(dp);
   Phi->block<3, 3>(ImuState::kV, ImuState::kTheta) = -Skew(dv);
 }

@@ -137,7 +137,7 @@ PropagationResult Propagator::Propagate(const ImuBuffer& buffer, int64_t t_ns,
   if (state->imu().estimated()) {
     if (options_.use_fej) {
       ApplyFirstEstimates(state->imu().fej(), x1, DtSeconds(t_ns, t0), gravity_G(), &Phi,
-                          options_.fej_yaw_column_only);
+                          options_.oc_phi);
     }
     StateHelper::Propagate(state, {&state->imu()}, Phi, Qd, t_ns);
   }

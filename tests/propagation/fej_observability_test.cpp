@@ -7,14 +7,15 @@
 // leaves it without. The same holds with the observability-constrained update Jacobians
 // (msckf jacobians: oc, linearised at the current clones and projected onto the
 // first-estimate gauge's complement), and fails with plain current-estimate ones; and with
-// either FEJ Phi (full blocks, or only their yaw column: PropagatorOptions::
-// fej_yaw_column_only). Also: ApplyFirstEstimates at x0_fej = x0 is the composed Phi, and
+// either FEJ Phi (full blocks, or the observability-constrained Phi: PropagatorOptions::
+// oc_phi). Also: ApplyFirstEstimates at x0_fej = x0 is the composed Phi, and
 // the Propagator applies exactly that Phi.
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <vector>
 
+#include <Eigen/SVD>
 #include <gtest/gtest.h>
 
 #include "tdvio/core/time.h"
@@ -69,7 +70,7 @@ struct Observability {
 };
 
 Observability RunWindow(bool propagation_fej, MsckfJacobians jacobians = MsckfJacobians::kFej,
-                        bool yaw_column_only = true) {
+                        bool oc_phi = true) {
   const sim::SimulatedRun run = sim::Simulate(sim::ScenarioConfig("qs-vio"), 7);
   const Dataset& ds = run.dataset;
   const sim::SimTruth& truth = run.truth;
@@ -77,7 +78,7 @@ Observability RunWindow(bool propagation_fej, MsckfJacobians jacobians = MsckfJa
   for (const ImuSample& s : ds.imu) buffer.Add(s);
   PropagatorOptions popt;
   popt.use_fej = propagation_fej;
-  popt.fej_yaw_column_only = yaw_column_only;
+  popt.oc_phi = oc_phi;
   const Propagator prop(popt, truth.noise);
 
   // Start from a perturbed truth at the first frame so that the updates move the estimate
@@ -120,7 +121,7 @@ Observability RunWindow(bool propagation_fej, MsckfJacobians jacobians = MsckfJa
     EXPECT_TRUE(prop.PredictValue(buffer, st.imu().value(), st.t_ns(), t_imu, &x1, &Phi, &Qd).ok);
     if (propagation_fej) {
       ApplyFirstEstimates(st.imu().fej(), x1, DtSeconds(t_imu, st.t_ns()), prop.gravity_G(), &Phi,
-                          yaw_column_only);
+                          oc_phi);
     }
     const int n = st.dim(), i0 = st.imu().id();
     Eigen::MatrixXd Phi_full = Eigen::MatrixXd::Identity(n, n);
@@ -253,14 +254,27 @@ TEST(FirstEstimateJacobians, AtTheCurrentEstimateTheyAreTheComposedPhi) {
     ApplyFirstEstimates(xf, x1, T_s, prop.gravity_G(), &Phi_f);
     EXPECT_LT((Phi_f * ImuGauge(xf) - ImuGauge(x1)).norm() / ImuGauge(x1).norm(), 1e-12) << T_s;
     EXPECT_GT((Phi * ImuGauge(xf) - ImuGauge(x1)).norm() / ImuGauge(x1).norm(), 1e-3) << T_s;
-    // Only the yaw column: the same gauge map, roll/pitch columns those of the current Phi.
+    // The observability-constrained Phi: the same gauge map, translations still exact, and
+    // the smallest change of the current Phi that does it (smaller than replacing the yaw
+    // columns of the theta blocks, another admissible change).
+    Matrix15d Phi_oc = Phi;
+    ApplyFirstEstimates(xf, x1, T_s, prop.gravity_G(), &Phi_oc, true);
+    const Eigen::Matrix<double, 15, 4> N_f = ImuGauge(xf), N_1 = ImuGauge(x1);
+    EXPECT_LT((Phi_oc * N_f - N_1).norm() / N_1.norm(), 1e-12) << T_s;
+    const Eigen::Vector3d ez = Eigen::Vector3d::UnitZ();
+    const Eigen::Vector3d dp = x1.p_G_I - xf.p_G_I - xf.v_G_I * T_s - 0.5 * prop.gravity_G() * T_s * T_s;
+    const Eigen::Vector3d dv = x1.v_G_I - xf.v_G_I - prop.gravity_G() * T_s;
     Matrix15d Phi_y = Phi;
-    ApplyFirstEstimates(xf, x1, T_s, prop.gravity_G(), &Phi_y, true);
-    EXPECT_LT((Phi_y * ImuGauge(xf) - ImuGauge(x1)).norm() / ImuGauge(x1).norm(), 1e-12) << T_s;
-    Matrix15d diff = Phi_y - Phi;
-    diff.col(ImuState::kTheta + 2).setZero();
-    EXPECT_EQ(diff.norm(), 0.0) << T_s;
-    EXPECT_GT((Phi_y - Phi).norm(), 1e-4 * T_s) << T_s;
+    Phi_y.block<3, 1>(ImuState::kP, ImuState::kTheta + 2) = ez.cross(dp);
+    Phi_y.block<3, 1>(ImuState::kV, ImuState::kTheta + 2) = ez.cross(dv);
+    EXPECT_LT((Phi_y * N_f - N_1).norm() / N_1.norm(), 1e-12) << T_s;
+    EXPECT_GT((Phi_oc - Phi).norm(), 1e-4 * T_s) << T_s;
+    EXPECT_LT((Phi_oc - Phi).norm(), (Phi_y - Phi).norm()) << T_s;
+    // Rank one: the change leaves every direction orthogonal to the gauge's yaw (without
+    // its position part) untouched, e.g. all position columns.
+    EXPECT_EQ((Phi_oc - Phi).middleCols<3>(ImuState::kP).norm(), 0.0) << T_s;
+    Eigen::JacobiSVD<Matrix15d> svd(Phi_oc - Phi);
+    EXPECT_LT(svd.singularValues()(1), 1e-12 * svd.singularValues()(0)) << T_s;
   }
 }
 

@@ -30,14 +30,15 @@ void PropagateImuStep(const ImuStateValue& x0, const ImuSample& s0, const ImuSam
 /// so that Phi N(x0_fej) = N(x1) exactly for the null space
 /// N(x) = [[0, e_z], [I, [e_z]x p], [0, [e_z]x v], 0, 0] (rows theta, p, v, bg, ba).
 /// With x0_fej = x0 (the start of the propagation) this is the composed Phi up to rounding.
-/// yaw_column_only (observability-constrained, Hesch et al. 2014): only the e_z (yaw)
-/// column of each block is replaced, Phi_{p,v theta} e_z = e_z x (p1 - ...), (v1 - ...),
-/// the minimal change of the current-estimate Phi with Phi N(x0_fej) = N(x1); the
-/// roll/pitch columns stay at the current estimate (docs/math/msckf.md,
-/// "Observability-constrained propagation").
+/// observability_constrained (Hesch et al. 2014, OC-EKF): instead, the current-estimate
+/// Phi is changed minimally (Frobenius norm) so that Phi N(x0_fej) = N(x1): a rank-one
+/// correction along the yaw direction of N without its position part; the translation
+/// columns are mapped exactly already (docs/math/msckf.md, "Observability-constrained
+/// propagation").
 /// Derivation: docs/math/propagation.md ("First-estimate Jacobians").
 void ApplyFirstEstimates(const ImuStateValue& x0_fej, const ImuStateValue& x1, double T_s,
-                         const Eigen::Vector3d& g_G, Matrix15d* Phi, bool yaw_column_only = false);
+                         const Eigen::Vector3d& g_G, Matrix15d* Phi,
+                         bool observability_constrained = false);
 
 /// Delta rotation of eq. 14 over dt for a body rate varying linearly from w0 to w1:
 /// returns q_k_t, rotating I(t_k + dt) to I(t_k). One RK4 step (error O(|w|^5 dt^5)).

@@ -30,13 +30,15 @@ struct PropagatorOptions {
   /// unobservable in the linearised MSCKF (pair with MsckfOptions::use_fej). Off for map
   /// mode, where the known map makes them observable.
   bool use_fej = false;
-  /// With use_fej: only the yaw (e_z) column of those blocks is taken at the first
-  /// estimate (ApplyFirstEstimates yaw_column_only; the observability-constrained Phi), the
-  /// roll/pitch columns stay at the current estimate. Full FEJ evaluates roll/pitch at a
-  /// stale point too; on lm-loop (perfect IMU, 1 px, 60 s, seeds 1-3) with OC updates:
-  /// position NEES 21 / 3.1 / 46 with full FEJ, 1.05 / 1.5 / 4.1 with this
-  /// (docs/math/msckf.md, "Observability-constrained propagation").
-  bool fej_yaw_column_only = true;
+  /// With use_fej: the observability-constrained Phi (ApplyFirstEstimates
+  /// observability_constrained; Hesch et al. 2014): Phi at the current estimate, minimally
+  /// changed so that it maps the gauge at the IMU's first estimate onto the gauge at the
+  /// propagated value. Full FEJ evaluates the whole theta blocks at the stale first
+  /// estimate. On lm-loop with OC updates (perfect IMU, 1 px, 60 s, seeds 1-3): position NEES
+  /// 21 / 3.1 / 46 with full FEJ, 1.03 / 1.63 / 4.30 with this; Li & Mourikis Table 3
+  /// (50 trials, both on) T_C_I NEES 181 with the earlier yaw-column-only constraint, 37
+  /// with this (docs/math/msckf.md, "Observability-constrained propagation").
+  bool oc_phi = true;
   std::string validate() const;
 };
 
