@@ -106,15 +106,12 @@ ModeUpdate MsckfMode::ProcessFrame(State* state, const CameraFrame& frame,
     // With oc the clones' first estimates are re-anchored there too, so that the IMU and the
     // clones share one gauge (only the gauge enters the OC Jacobians, not the linearisation
     // point; qs-vio td 15 ms, 100 trials: IMU NEES 39.5 -> 17.0).
-    if (r.updated && r.iterations > 1 && first_estimates) {
-      state->imu().SaveFirstEstimate();
-      if (updater_.options().jacobians == MsckfJacobians::kOc) {
+    if (r.updated && first_estimates) {
+      const bool iterated = r.iterations > 1;
+      if (iterated) state->imu().SaveFirstEstimate();
+      if (warm_up || (iterated && updater_.options().jacobians == MsckfJacobians::kOc)) {
         for (const auto& kv : state->clones()) kv.second->SaveFirstEstimate();
       }
-    }
-    if (r.updated && first_estimates &&
-        static_cast<int>(state->clones().size()) <= max_clones_) {
-      for (const auto& kv : state->clones()) kv.second->SaveFirstEstimate();
     }
   }
   // Marginalise the oldest clones beyond the window and forget their observations (a
