@@ -60,6 +60,9 @@ struct TrialRow {
   double ate_none_m = kNan, ate_posyaw_m = kNan, ate_posyaw_deg = kNan;
   double td_error_ms = kNan, td_sigma_ms = kNan;
   double ext_rot_deg = kNan, ext_trans_mm = kNan;
+  // Log(R_C_I_est R_C_I_true^T) [deg] and p_C_I est - truth [mm] (a bias shows in the mean).
+  Eigen::Vector3d ext_rot_vec_deg = Eigen::Vector3d::Constant(kNan);
+  Eigen::Vector3d ext_trans_vec_mm = Eigen::Vector3d::Constant(kNan);
   double yaw_sigma_deg = kNan;
   int64_t frames_used = 0;
   double wall_s = 0;
@@ -110,6 +113,8 @@ void RunOne(const Setup& s, const tdvio::Dataset& ds, TrialRow* row) {
       row->td_sigma_ms = 1e3 * e.sigma_td_s;
       row->ext_rot_deg = kRadToDeg * ce.rotation_error_rad;
       row->ext_trans_mm = 1e3 * ce.translation_error_m.norm();
+      row->ext_rot_vec_deg = kRadToDeg * ce.rotation_error_vec_rad;
+      row->ext_trans_vec_mm = 1e3 * ce.translation_error_m;
       row->yaw_sigma_deg = kRadToDeg * e.sigma_theta_G_rad.z();
       const tdvio::Trajectory est_traj = EstimatedTrajectory(rr);
       tdvio::eval::TrajectoryErrorOptions to;
@@ -221,6 +226,10 @@ void WriteRowJson(tdvio::JsonWriter* w, const TrialRow& r, const std::string& ke
   w->Number("td_error_ms", r.td_error_ms).Number("td_sigma_ms", r.td_sigma_ms);
   w->Number("extrinsic_rotation_error_deg", r.ext_rot_deg);
   w->Number("extrinsic_translation_error_mm", r.ext_trans_mm);
+  w->NumberArray("extrinsic_rotation_error_vec_deg",
+                 {r.ext_rot_vec_deg.x(), r.ext_rot_vec_deg.y(), r.ext_rot_vec_deg.z()});
+  w->NumberArray("extrinsic_translation_error_vec_mm",
+                 {r.ext_trans_vec_mm.x(), r.ext_trans_vec_mm.y(), r.ext_trans_vec_mm.z()});
   w->Number("yaw_sigma_deg", r.yaw_sigma_deg);
   w->Integer("frames_used", r.frames_used);
   w->Integer("observations_renoised", r.counts.renoised);
@@ -382,6 +391,7 @@ int Run(int argc, char** argv) {
   PrintRow(std::cout, recorded);
   std::vector<double> none, posyaw, posyaw_deg, yaw_sig, ext_rot, ext_trans;
   double td_sq = 0;
+  Eigen::Vector3d sum_rot_vec = Eigen::Vector3d::Zero(), sum_trans_vec = Eigen::Vector3d::Zero();
   int ok = 0;
   for (const TrialRow& r : rows) {
     PrintRow(std::cout, r);
@@ -394,7 +404,11 @@ int Run(int argc, char** argv) {
     ext_rot.push_back(r.ext_rot_deg);
     ext_trans.push_back(r.ext_trans_mm);
     td_sq += r.td_error_ms * r.td_error_ms;
+    sum_rot_vec += r.ext_rot_vec_deg;
+    sum_trans_vec += r.ext_trans_vec_mm;
   }
+  const Eigen::Vector3d mean_rot_vec = sum_rot_vec / std::max(ok, 1);
+  const Eigen::Vector3d mean_trans_vec = sum_trans_vec / std::max(ok, 1);
   const double td_rmse_ms = ok > 0 ? std::sqrt(td_sq / ok) : kNan;
   const Distribution d_none = Describe(none), d_posyaw = Describe(posyaw),
                      d_posyaw_deg = Describe(posyaw_deg), d_yaw_sig = Describe(yaw_sig),
@@ -414,6 +428,11 @@ int Run(int argc, char** argv) {
                     FractionBelow(ext_rot, recorded.ext_rot_deg));
   PrintDistribution(std::cout, "p_C_I error [mm]", d_ext_trans, recorded.ext_trans_mm,
                     FractionBelow(ext_trans, recorded.ext_trans_mm));
+  std::cout << std::fixed << std::setprecision(4) << "  mean R_C_I error vector [deg] ("
+            << mean_rot_vec.transpose() << "), recorded (" << recorded.ext_rot_vec_deg.transpose()
+            << ")\n  mean p_C_I error vector [mm]  (" << mean_trans_vec.transpose()
+            << "), recorded (" << recorded.ext_trans_vec_mm.transpose() << ")\n";
+  std::cout.unsetf(std::ios::floatfield);
   std::cout << "  final td error RMSE " << Cell(td_rmse_ms, 4) << " ms (recorded "
             << Cell(recorded.td_error_ms, 4) << " ms)\n";
   for (const TrialRow& r : rows) {
@@ -451,6 +470,10 @@ int Run(int argc, char** argv) {
     WriteDistributionJson(&w, "extrinsic_rotation_error_deg", d_ext_rot);
     WriteDistributionJson(&w, "extrinsic_translation_error_mm", d_ext_trans);
     w.Number("td_error_rmse_ms", td_rmse_ms);
+    w.NumberArray("mean_extrinsic_rotation_error_vec_deg",
+                  {mean_rot_vec.x(), mean_rot_vec.y(), mean_rot_vec.z()});
+    w.NumberArray("mean_extrinsic_translation_error_vec_mm",
+                  {mean_trans_vec.x(), mean_trans_vec.y(), mean_trans_vec.z()});
     w.Number("wall_s", wall_s);
     w.EndObject();
     WriteRowJson(&w, recorded, "recorded");

@@ -10,6 +10,7 @@
 #include "tdvio/camera/camera_model.h"
 #include "tdvio/core/error.h"
 #include "tdvio/core/time.h"
+#include "tdvio/math/so3.h"
 #include "tdvio/pipeline/replay.h"
 #include "tdvio/sim/random.h"
 
@@ -23,6 +24,47 @@ std::string Where(const Dataset& dataset) {
 }
 
 bool AllFinite(const Eigen::Isometry3d& T) { return T.matrix().allFinite(); }
+
+// T_G_I at t_ns from the ground truth (sorted, strictly increasing stamps); false outside.
+bool InterpolatePose(const std::vector<GroundTruthSample>& gt, int64_t t_ns,
+                     GroundTruthInterpolation interpolation, Eigen::Isometry3d* T_G_I) {
+  if (gt.empty() || t_ns < gt.front().t_ns || t_ns > gt.back().t_ns) return false;
+  const auto it = std::lower_bound(
+      gt.begin(), gt.end(), t_ns, [](const GroundTruthSample& s, int64_t t) { return s.t_ns < t; });
+  const size_t b = static_cast<size_t>(it - gt.begin());  // first sample at or after t
+  Eigen::Vector3d p;
+  Eigen::Quaterniond q;
+  if (interpolation == GroundTruthInterpolation::kCubic && gt[b].t_ns != t_ns && b >= 2 &&
+      b + 1 < gt.size()) {
+    // 4-point Lagrange through samples a-1, a, b, b+1 (a = b-1), times relative to t so the
+    // weights are exact: l_k(0) = prod_{m != k} (0 - t_m) / (t_k - t_m).
+    const size_t a = b - 1;
+    const Eigen::Quaterniond q_a = gt[a].q_G_I.normalized();
+    double t_s[4];
+    for (int k = 0; k < 4; ++k) t_s[k] = DtSeconds(gt[a - 1 + k].t_ns, t_ns);
+    p.setZero();
+    Eigen::Vector3d phi = Eigen::Vector3d::Zero();  // q(t) = q_a Exp(phi)
+    for (int k = 0; k < 4; ++k) {
+      double w = 1.0;
+      for (int m = 0; m < 4; ++m) {
+        if (m != k) w *= -t_s[m] / (t_s[k] - t_s[m]);
+      }
+      const GroundTruthSample& g = gt[a - 1 + k];
+      p += w * g.p_G_I;
+      phi += w * so3::LogQuat(q_a.conjugate() * g.q_G_I.normalized());
+    }
+    q = (q_a * so3::ExpQuat(phi)).normalized();
+  } else {
+    GroundTruthSample s;
+    if (!InterpolateGroundTruth(gt, t_ns, &s)) return false;
+    p = s.p_G_I;
+    q = s.q_G_I.normalized();  // file quaternions are unit to ~1e-10 only
+  }
+  *T_G_I = Eigen::Isometry3d::Identity();
+  T_G_I->linear() = q.toRotationMatrix();
+  T_G_I->translation() = p;
+  return true;
+}
 
 }  // namespace
 
@@ -85,15 +127,10 @@ TruePixels ComputeTruePixels(const Dataset& dataset, const CameraImuCalibration&
     out.observations += static_cast<int64_t>(frame.features.size());
     if (frame.features.empty()) continue;
     // The image stamped t_cam was taken at IMU time t_cam + td (Li & Mourikis eq. 1).
-    GroundTruthSample gt;
-    const bool have_pose = InterpolateGroundTruth(dataset.groundtruth, frame.t_ns + td_ns, &gt);
-    Eigen::Isometry3d T_C_G = Eigen::Isometry3d::Identity();
-    if (have_pose) {
-      Eigen::Isometry3d T_G_I = Eigen::Isometry3d::Identity();
-      T_G_I.linear() = gt.q_G_I.normalized().toRotationMatrix();  // file quaternions: ~unit
-      T_G_I.translation() = gt.p_G_I;
-      T_C_G = T_C_I * T_G_I.inverse();
-    }
+    Eigen::Isometry3d T_G_I;
+    const bool have_pose = InterpolatePose(dataset.groundtruth, frame.t_ns + td_ns,
+                                           options.interpolation, &T_G_I);
+    const Eigen::Isometry3d T_C_G = have_pose ? T_C_I * T_G_I.inverse() : T_C_I;
     for (size_t j = 0; j < frame.features.size(); ++j) {
       const auto it = p_G_of.find(frame.features[j].feature_id);
       if (it == p_G_of.end()) {

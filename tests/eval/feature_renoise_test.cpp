@@ -11,6 +11,7 @@
 
 #include <gtest/gtest.h>
 
+#include "tdvio/camera/camera_model.h"
 #include "tdvio/core/error.h"
 #include "tdvio/sim/scenarios.h"
 #include "tdvio/sim/simulator.h"
@@ -74,7 +75,8 @@ TEST(CheckFeatureModel, AWrongTdSignOrExtrinsicIsSeen) {
 
 // Board-frame landmarks: with T_G_B the model matches, without it it does not. At 10 Hz
 // every capture falls on a 100 Hz ground-truth sample (exact); at ks-board1's own 15 Hz the
-// pose is interpolated between samples (linear p, slerp q), which costs a few 0.01 px there.
+// pose is interpolated between samples: linear p / slerp q costs a few 0.01 px there, the
+// cubic default far less.
 TEST(CheckFeatureModel, BoardLandmarksNeedTheBoardPose) {
   for (double rate_hz : {10.0, 15.0}) {
     sim::SimulationConfig cfg = sim::ScenarioConfig("ks-board1");
@@ -90,11 +92,70 @@ TEST(CheckFeatureModel, BoardLandmarksNeedTheBoardPose) {
         CheckFeatureModel(run.dataset, run.truth.calib, run.truth.calib.intrinsics, o);
     ASSERT_GT(with.count, 100);
     EXPECT_EQ(with.count, with.observations);
-    EXPECT_LT(with.rms_px, rate_hz == 10.0 ? 1e-9 : 0.05) << rate_hz << " Hz: " << with.Summary();
+    EXPECT_LT(with.rms_px, rate_hz == 10.0 ? 1e-9 : 2e-3) << rate_hz << " Hz: " << with.Summary();
+    o.interpolation = GroundTruthInterpolation::kLinear;
+    const FeatureModelCheck linear =
+        CheckFeatureModel(run.dataset, run.truth.calib, run.truth.calib.intrinsics, o);
+    if (rate_hz == 10.0) {
+      EXPECT_LT(linear.rms_px, 1e-9) << linear.Summary();
+    } else {
+      EXPECT_GT(linear.rms_px, 5.0 * with.rms_px) << linear.Summary();
+      EXPECT_LT(linear.rms_px, 0.05) << linear.Summary();
+    }
     const FeatureModelCheck without =
         CheckFeatureModel(run.dataset, run.truth.calib, run.truth.calib.intrinsics);
     EXPECT_TRUE(without.count < with.count || without.rms_px > 10.0) << without.Summary();
   }
+}
+
+// Cubic interpolation is exact for a trajectory cubic in time (position, and rotation about a
+// fixed axis by a cubic angle); linear is not.
+TEST(ComputeTruePixels, CubicGroundTruthInterpolationIsExactForCubicMotion) {
+  const CameraIntrinsics K = sim::CameraSimConfig::EurocIntrinsics();
+  auto pose_at = [](double t) {
+    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+    const double angle = 0.3 * t + 0.8 * t * t - 0.5 * t * t * t;
+    T.linear() = Eigen::AngleAxisd(angle, Eigen::Vector3d(0.2, -0.3, 1.0).normalized()).matrix();
+    T.translation() = Eigen::Vector3d(1.0 * t - 2.0 * t * t * t, 0.5 * t * t, 0.3 * t * t * t);
+    return T;
+  };
+  Dataset ds;
+  const int64_t t0_ns = 1000000000000LL;
+  for (int k = 0; k <= 100; ++k) {  // 100 Hz over 1 s
+    GroundTruthSample g;
+    g.t_ns = t0_ns + 10000000LL * k;
+    const Eigen::Isometry3d T = pose_at(0.01 * k);
+    g.p_G_I = T.translation();
+    g.q_G_I = Eigen::Quaterniond(T.linear());
+    ds.groundtruth.push_back(g);
+  }
+  CameraImuCalibration calib;
+  calib.q_C_I = Eigen::Quaterniond(Eigen::AngleAxisd(1.2, Eigen::Vector3d::UnitX()));
+  calib.p_C_I = Eigen::Vector3d(0.05, -0.02, 0.01);
+  calib.td_s = 0.0123;
+  const CameraModel camera(K);
+  Landmark lm;
+  lm.id = 3;
+  lm.p_m = Eigen::Vector3d(0.4, 4.0, 0.8);
+  ds.landmarks.push_back(lm);
+  for (int k = 1; k < 18; ++k) {  // frames between samples, not near the ends
+    CameraFrame f;
+    f.t_ns = t0_ns + 50000000LL * k + 3300000LL;
+    const double t_s = 1e-9 * static_cast<double>(f.t_ns + 12300000LL - t0_ns);
+    const Eigen::Vector3d p_C = calib.T_C_I() * pose_at(t_s).inverse() * lm.p_m;
+    FeatureObservation o;
+    o.feature_id = lm.id;
+    ASSERT_TRUE(camera.Project(p_C, &o.uv_px));
+    f.features.push_back(o);
+    ds.frames.push_back(f);
+  }
+  const FeatureModelCheck cubic = CheckFeatureModel(ds, calib, K);
+  EXPECT_EQ(cubic.count, 17);
+  EXPECT_LT(cubic.max_px, 1e-6) << cubic.Summary();
+  FeatureTruthOptions o;
+  o.interpolation = GroundTruthInterpolation::kLinear;
+  const FeatureModelCheck linear = CheckFeatureModel(ds, calib, K, o);
+  EXPECT_GT(linear.max_px, 1e-3) << linear.Summary();
 }
 
 TEST(RenoiseFeatures, SigmaZeroReproducesNoiseFreeSimulatedPixels) {

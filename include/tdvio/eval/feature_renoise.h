@@ -3,8 +3,10 @@
 //
 // The true pixel of an observation of landmark l in the frame stamped t_cam (camera clock):
 //   the image was taken at IMU time t = t_cam + td (DESIGN.md; Li & Mourikis 2014, eq. 1:
-//   t_imu = t_cam + t_d), the ground-truth IMU pose T_G_I(t) is interpolated
-//   (InterpolateGroundTruth: linear in p, slerp in q), and
+//   t_imu = t_cam + t_d), the ground-truth IMU pose T_G_I(t) is interpolated (cubic by
+//   default: 4-point Lagrange through the two samples on either side, in p and in the
+//   rotation vectors Log(q_a^-1 q_k) about the sample a before t; or linear/slerp as
+//   InterpolateGroundTruth), and
 //   p_C = T_C_I * T_G_I(t)^-1 * T_G_B * p_B(l),  uv = CameraModel::Project(p_C)
 //   (pinhole + distortion, the model the estimator uses; Li & Mourikis eq. 24's h()).
 // Landmarks are in G (T_G_B = identity) unless FeatureTruthOptions::T_G_B says otherwise.
@@ -27,7 +29,17 @@
 namespace tdvio {
 namespace eval {
 
+enum class GroundTruthInterpolation {
+  /// InterpolateGroundTruth (linear in p, slerp in q). On the 292 s OpenVINS corridor
+  /// (100 Hz ground truth) it is off by 0.019 px RMS, 0.2 px max against cubic: small, but
+  /// systematic (it follows the motion) where the pixel noise is not.
+  kLinear,
+  /// 4-point Lagrange (third order); linear where a frame has no second sample on a side.
+  kCubic,
+};
+
 struct FeatureTruthOptions {
+  GroundTruthInterpolation interpolation = GroundTruthInterpolation::kCubic;
   /// Pose of the landmark frame in G (identity: landmarks.csv is in G).
   Eigen::Isometry3d T_G_B = Eigen::Isometry3d::Identity();
   /// A point closer than this in front of the camera is a projection failure [m].
