@@ -262,6 +262,8 @@ int Run(int argc, char** argv) {
       .Option("seed", "seed of the noise draws (trial i: SplitMix64(seed * phi + i))", "1")
       .Option("threads", "worker threads (joined; each trial has its own data and estimator)", "2")
       .Option("pixel-sigma-px", "sigma of the new pixel noise per axis [px]", "1")
+      .Option("gt-interpolation", "ground-truth pose at t_cam + td for the true pixels: cubic | "
+                                  "linear", "cubic")
       .Option("end-s", "stop each replay after this many seconds of data (0: all)", "0")
       .Option("out", "JSON output file (none when empty)", "");
   const std::string why = args.Parse(argc, argv);
@@ -335,7 +337,14 @@ int Run(int argc, char** argv) {
   std::cout << "read " << s.recorded.imu.size() << " IMU samples, " << s.recorded.frames.size()
             << " frames, " << s.recorded.landmarks.size() << " landmarks, "
             << s.recorded.groundtruth.size() << " ground-truth samples\n";
-  s.true_pixels = tdvio::eval::ComputeTruePixels(s.recorded, s.truth, intrinsics);
+  tdvio::eval::FeatureTruthOptions fto;
+  if (args.Get("gt-interpolation") == "linear") {
+    fto.interpolation = tdvio::eval::GroundTruthInterpolation::kLinear;
+  } else if (args.Get("gt-interpolation") != "cubic") {
+    throw tdvio::InputError("--gt-interpolation: expected cubic or linear, got '" +
+                            args.Get("gt-interpolation") + "'");
+  }
+  s.true_pixels = tdvio::eval::ComputeTruePixels(s.recorded, s.truth, intrinsics, fto);
   for (const tdvio::GroundTruthSample& g : s.recorded.groundtruth) {
     s.groundtruth.push_back(tdvio::StampedPose{g.t_ns, g.p_G_I, g.q_G_I});
   }
@@ -449,7 +458,7 @@ int Run(int argc, char** argv) {
     w.String("dataset", args.Get("dataset")).String("camchain", args.Get("camchain"));
     w.String("imu", args.Get("imu")).String("config", args.Get("config"));
     w.String("mode", args.Get("mode")).String("init", args.Get("init"));
-    w.String("truth", truth_path);
+    w.String("truth", truth_path).String("gt_interpolation", args.Get("gt-interpolation"));
     w.Integer("trials", trials).Integer("seed", seed).Integer("threads", threads);
     w.Number("pixel_sigma_px", s.sigma_px).Number("end_s", args.GetDouble("end-s"));
     w.EndObject();
