@@ -28,7 +28,8 @@ int Run(int argc, char** argv) {
       .Option("perturb-init", "1 | 0 (1: initial IMU state drawn from the init prior around "
                               "the truth; 0: exactly the truth)", "1")
       .Option("estimate-extrinsics", "1 | 0 (0: extrinsics held at their initial guess)", "1")
-      .Option("duration-s", "override the scenario duration [s]", "");
+      .Option("duration-s", "override the scenario duration [s]", "")
+      .Option("initial-td-ms", "the estimator's initial td guess [ms]", "0");
   const std::string why = args.Parse(argc, argv);
   if (args.help_requested()) {
     std::cout << args.Usage();
@@ -60,6 +61,7 @@ int Run(int argc, char** argv) {
   if (args.Has("duration-s")) o.sim.duration_s = args.GetDouble("duration-s");
   o.estimator.estimate_td = args.GetInt("estimate-td") != 0;
   o.perturb_initial_state = args.GetInt("perturb-init") != 0;
+  o.initial_td_s = 1e-3 * args.GetDouble("initial-td-ms");
   o.estimator.estimate_extrinsics = args.GetInt("estimate-extrinsics") != 0;
   const std::string v = o.validate();
   if (!v.empty()) throw tdvio::InputError("Monte Carlo options: " + v);

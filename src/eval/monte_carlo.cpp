@@ -1,6 +1,7 @@
 #include "tdvio/eval/monte_carlo.h"
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -34,6 +35,24 @@ double NeesOf(const Eigen::VectorXd& e, const Eigen::MatrixXd& P) {
   return e.dot(ldlt.solve(e));
 }
 
+// One block's NEES: its error against its marginal covariance (nan when not positive).
+double BlockNees(const Eigen::VectorXd& e, const Eigen::MatrixXd& P, int start, int dim) {
+  return NeesOf(e.segment(start, dim), P.block(start, start, dim, dim));
+}
+
+// The per-block NEES of one sample (kNeesBlocks entries, see NeesBlockName).
+std::array<double, kNeesBlocks> BlockNeesOf(const EstimationError& err) {
+  std::array<double, kNeesBlocks> b{};
+  b[0] = BlockNees(err.imu, err.P_imu, 0, 2);
+  b[1] = BlockNees(err.imu, err.P_imu, 2, 1);
+  for (int k = 0; k < 4; ++k) b[2 + k] = BlockNees(err.imu, err.P_imu, 3 + 3 * k, 3);
+  if (err.extrinsics_estimated) {
+    b[6] = BlockNees(err.extrinsics, err.P_extrinsics, 0, 3);
+    b[7] = BlockNees(err.extrinsics, err.P_extrinsics, 3, 3);
+  }
+  return b;
+}
+
 size_t FrameIndex(const std::vector<CameraFrame>& frames, int64_t t_cam_ns) {
   auto it = std::lower_bound(frames.begin(), frames.end(), t_cam_ns,
                              [](const CameraFrame& f, int64_t t) { return f.t_ns < t; });
@@ -49,6 +68,7 @@ std::string MonteCarloOptions::validate() const {
       !(extrinsic_translation_sigma_m >= 0)) {
     return "perturbation sigmas must be >= 0";
   }
+  if (!(std::abs(initial_td_s) <= 1.0)) return "initial_td_s must be within 1 s";
   std::string why = sim.validate();
   if (!why.empty()) return "simulation: " + why;
   why = estimator.validate();
@@ -113,7 +133,7 @@ TrialResult RunMonteCarloTrial(const MonteCarloOptions& options, int index) {
   const Eigen::Vector3d dp = options.extrinsic_translation_sigma_m * rng.Normal3();
   guess.q_C_I = (so3::ExpQuat(dphi) * run.truth.calib.q_C_I).normalized();
   guess.p_C_I = run.truth.calib.p_C_I + dp;
-  guess.td_s = 0.0;
+  guess.td_s = options.initial_td_s;
 
   EstimatorOptions eo = options.estimator;
   eo.pixel_sigma_px = std::max(cfg.camera.pixel_noise_px, 1e-3);
@@ -178,6 +198,8 @@ TrialResult RunMonteCarloTrial(const MonteCarloOptions& options, int index) {
       out.nees_imu += NeesOf(err.imu, err.P_imu);
       if (err.extrinsics_estimated) out.nees_ext += NeesOf(err.extrinsics, err.P_extrinsics);
       if (err.td_estimated) out.nees_td += err.td_s * err.td_s / err.P_td;
+      const std::array<double, kNeesBlocks> b = BlockNeesOf(err);
+      for (int k = 0; k < kNeesBlocks; ++k) out.nees_block[k] += b[k];
     };
     const ReplayResult rr = RunReplay(ds, &est, ro);
     out.frames_used = static_cast<int>(rr.counters.frames_used);
@@ -195,6 +217,14 @@ TrialResult RunMonteCarloTrial(const MonteCarloOptions& options, int index) {
   out.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return out;
 }
+
+const char* NeesBlockName(int block) {
+  static constexpr const char* kNames[kNeesBlocks] = {"theta_xy", "theta_z", "p_G_I", "v_G_I",
+                                                      "bg",       "ba",      "q_C_I", "p_C_I"};
+  return block >= 0 && block < kNeesBlocks ? kNames[block] : "";
+}
+
+int NeesBlockDim(int block) { return block == 0 ? 2 : block == 1 ? 1 : 3; }
 
 MonteCarloSummary RunMonteCarlo(const MonteCarloOptions& options) {
   MonteCarloSummary sum;
@@ -228,6 +258,7 @@ MonteCarloSummary RunMonteCarlo(const MonteCarloOptions& options) {
     pci += t.sq_pci_m2; qci += t.sq_qci_rad2;
     ni += t.nees_imu; ne += t.nees_ext; nt += t.nees_td;
     ftd += t.final_td_error_s * t.final_td_error_s;
+    for (int k = 0; k < kNeesBlocks; ++k) sum.nees_block[k] += t.nees_block[k];
   }
   if (n > 0) {
     sum.rmse_td_ms = 1e3 * std::sqrt(td / n);
@@ -239,6 +270,7 @@ MonteCarloSummary RunMonteCarlo(const MonteCarloOptions& options) {
     sum.nees_imu = ni / n;
     sum.nees_extrinsics = ne / n;
     sum.nees_td = nt / n;
+    for (double& b : sum.nees_block) b /= n;
     sum.final_td_rmse_ms = 1e3 * std::sqrt(ftd / sum.trials_ok);
   }
   sum.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -309,6 +341,11 @@ void PrintMonteCarloTable(const MonteCarloSummary& s, std::ostream& os) {
     os << "  " << std::left << std::setw(22) << l.name << std::right << std::setw(12)
        << Cell(l.ours, l.prec) << std::setw(12) << Cell(l.ref, l.prec) << "\n";
   }
+  os << "  NEES per block (dof):";
+  for (int k = 0; k < kNeesBlocks; ++k) {
+    os << " " << NeesBlockName(k) << " (" << NeesBlockDim(k) << ") " << Cell(s.nees_block[k], 2)
+       << (k + 1 < kNeesBlocks ? "," : "\n");
+  }
   if (has_paper) os << "  paper: " << paper.source << "\n";
   for (const TrialResult& t : s.trials) {
     if (!t.ok) os << "  trial " << t.index << " failed: " << t.failure << "\n";
@@ -332,9 +369,16 @@ void WriteMonteCarloJson(const MonteCarloSummary& s, std::ostream& os) {
   w.BeginObject("nees");
   w.Number("imu", s.nees_imu).Number("extrinsics", s.nees_extrinsics).Number("td", s.nees_td);
   w.EndObject();
+  w.BeginObject("nees_blocks");
+  for (int k = 0; k < kNeesBlocks; ++k) w.Number(NeesBlockName(k), s.nees_block[k]);
+  w.EndObject();
   w.Number("final_td_rmse_ms", s.final_td_rmse_ms);
-  std::vector<double> errs_ms, sig_ms, true_ms;
+  std::vector<double> errs_ms, sig_ms, true_ms, trial_imu, trial_ext, trial_td;
   for (const TrialResult& t : s.trials) {
+    const double m = t.ok && t.samples > 0 ? 1.0 / t.samples : std::nan("");
+    trial_imu.push_back(t.nees_imu * m);
+    trial_ext.push_back(t.nees_ext * m);
+    trial_td.push_back(t.nees_td * m);
     errs_ms.push_back(t.ok ? 1e3 * t.final_td_error_s : std::nan(""));
     sig_ms.push_back(t.ok ? 1e3 * t.final_td_sigma_s : std::nan(""));
     true_ms.push_back(1e3 * t.true_td_s);
@@ -342,6 +386,9 @@ void WriteMonteCarloJson(const MonteCarloSummary& s, std::ostream& os) {
   w.NumberArray("final_td_error_ms", errs_ms);
   w.NumberArray("final_td_sigma_ms", sig_ms);
   w.NumberArray("true_td_ms", true_ms);
+  w.NumberArray("trial_nees_imu", trial_imu);
+  w.NumberArray("trial_nees_extrinsics", trial_ext);
+  w.NumberArray("trial_nees_td", trial_td);
   w.BeginArray("failures");
   for (const TrialResult& t : s.trials) {
     if (!t.ok) w.String(std::to_string(t.index) + ": " + t.failure);

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <ctime>
 #include <deque>
+#include <iomanip>
 #include <sstream>
 
 #include <Eigen/Geometry>
@@ -16,6 +17,7 @@
 #include "tdvio/propagation/propagator.h"
 #include "tdvio/state/state.h"
 #include "tdvio/state/state_helper.h"
+#include "tdvio/filter/first_window.h"
 #include "tdvio/filter/map_mode.h"
 #include "tdvio/filter/msckf_mode.h"
 #include "tdvio/filter/static_init.h"
@@ -104,7 +106,10 @@ struct Estimator::Impl {
         calib(c),
         noise(ScaledNoise(options, n)),
         propagator(ToPropagatorOptions(o), noise),
-        state(std::make_unique<State>(ImuStateValue(), c.q_C_I, c.p_C_I, c.td_s, 0)) {
+        state(std::make_unique<State>(ImuStateValue(), c.q_C_I, c.p_C_I, c.td_s, 0)),
+        first_window(o.mode == FilterMode::kMsckf && o.msckf.relinearize_first_window &&
+                         o.estimate_td,
+                     4 * (o.msckf.max_clones + 1), o.msckf.relinearize_min_td_change_s) {
     if (options.mode == FilterMode::kMsckf) {
       msckf = std::make_unique<MsckfMode>(options, c.intrinsics);
     } else {
@@ -119,6 +124,10 @@ struct Estimator::Impl {
   std::unique_ptr<MapMode> map;      // mode kMap
   std::unique_ptr<MsckfMode> msckf;  // mode kMsckf
   std::unique_ptr<State> state;
+  FirstWindowRecorder first_window;
+  bool relinearize_due = false;    // once the IMU covers the recorded window at the new td
+  std::string relinearize_message;  // for the next frame's result
+  InitGuess last_guess;  // the guess the state was built from
   ImuBuffer imu;
   bool initialized = false;
   bool stopped = false;
@@ -146,8 +155,24 @@ struct Estimator::Impl {
 
   FrameResult Process(const CameraFrame& frame);
   FrameResult Initialize(const CameraFrame& frame, int64_t t_target);
+  // One frame of an initialised filter: propagate to its IMU time and update.
+  void Step(const CameraFrame& frame, int64_t t_target, FrameResult* res);
+  // The MSCKF's first window again from the initial guess, td at its current estimate
+  // (filter/first_window.h); says what it did in *message.
+  void RelinearizeFirstWindow(std::string* message);
+  // Runs a due re-linearisation once the IMU covers the recorded window's last frame at
+  // the new td (its IMU time moved with td).
+  void MaybeRelinearize() {
+    if (!relinearize_due || stopped) return;
+    if (imu.empty() || imu.newest_t_ns() < first_window.last_frame_t_ns() +
+                                               SecondsToNs(state->td().td_s())) {
+      return;
+    }
+    relinearize_due = false;
+    RelinearizeFirstWindow(&relinearize_message);  // keeps the filter if it fails
+  }
   bool Guess(const CameraFrame& frame, int64_t t_target, InitGuess* g, std::string* why);
-  void BuildState(const InitGuess& g, int64_t t_target, std::string* why);
+  void BuildState(const InitGuess& g, int64_t t_target, double td_s, std::string* why);
   // The mode's update with the frame at the propagated state (timed).
   void UpdateWith(const CameraFrame& frame, const Eigen::Vector3d& w_I, FrameResult* res);
   void Count(const FrameResult& r) {
@@ -164,11 +189,13 @@ struct Estimator::Impl {
   }
   // Processes pending frames front to back while the IMU covers them.
   void ProcessPending(std::vector<FrameResult>* out) {
+    MaybeRelinearize();
     while (!pending.empty() && (stopped || Processable(pending.front()))) {
       FrameResult r = Process(pending.front());
       pending.pop_front();
       Count(r);
       out->push_back(r);
+      MaybeRelinearize();
     }
   }
 };
@@ -208,7 +235,7 @@ FrameResult Estimator::Impl::Initialize(const CameraFrame& frame, int64_t t_targ
   res.status = FrameStatus::kNotInitialized;
   InitGuess g;
   if (!Guess(frame, t_target, &g, &res.message)) return res;
-  BuildState(g, t_target, &res.message);
+  BuildState(g, t_target, calib.td_s, &res.message);
   if (!initialized) return res;
   res.t_imu_ns = state->t_ns();
   res.status = FrameStatus::kInitialized;
@@ -217,11 +244,12 @@ FrameResult Estimator::Impl::Initialize(const CameraFrame& frame, int64_t t_targ
 
 // The state of the guess, then its covariance: IMU, extrinsics, td, board gravity. A guess
 // from a camera pose inherits the extrinsic, td and board errors (with correlations).
-void Estimator::Impl::BuildState(const InitGuess& g, int64_t t_target, std::string* why) {
+void Estimator::Impl::BuildState(const InitGuess& g, int64_t t_target, double td_s,
+                                  std::string* why) {
   const InitOptions& io = options.init;
   const ImuStateValue& x = g.x;
   const bool board = g.board;
-  auto st = std::make_unique<State>(x, calib.q_C_I, calib.p_C_I, calib.td_s, g.t_ns);
+  auto st = std::make_unique<State>(x, calib.q_C_I, calib.p_C_I, td_s, g.t_ns);
   Eigen::Matrix<double, 15, 1> sig;
   sig << io.sigma_roll_pitch_rad, io.sigma_roll_pitch_rad, io.sigma_yaw_rad,
       Eigen::Vector3d::Constant(io.sigma_position_m), Eigen::Vector3d::Constant(io.sigma_velocity_mps),
@@ -307,6 +335,7 @@ void Estimator::Impl::BuildState(const InitGuess& g, int64_t t_target, std::stri
   }
   for (Variable* v : st->estimated_variables()) v->SaveFirstEstimate();
   state = std::move(st);
+  last_guess = g;
   initialized = true;
 }
 
@@ -347,37 +376,105 @@ FrameResult Estimator::Impl::Process(const CameraFrame& frame) {
       // The MSCKF starts its window with the initialising frame (the map mode does not
       // update with it: its pose came from this frame's PnP).
       if (msckf && state->t_ns() == t_target) {
+        first_window.Start(last_guess, state->td().td_s(), frame);
         const Eigen::Vector3d w_I =
             imu.Interpolate(t_target).w_I_rad_s - state->imu().value().bg_rad_s;
         UpdateWith(frame, w_I, &res);
       }
       return res;
     }
-    // The MSCKF needs a new clone time; the map mode may update twice at one time.
-    const bool behind = msckf ? t_target <= state->t_ns() : t_target < state->t_ns();
-    if (behind) {
-      res.status = FrameStatus::kDropped;
-      std::ostringstream os;
-      os << "frame IMU time " << t_target << " ns is " << (t_target == state->t_ns() ? "at" : "before")
-         << " the state time " << state->t_ns() << " ns";
-      res.message = os.str();
-      return res;
+    Step(frame, t_target, &res);
+    if (!relinearize_message.empty()) {
+      res.message += (res.message.empty() ? "" : "; ") + relinearize_message;
+      relinearize_message.clear();
     }
-    const PropagationResult pr = propagator.Propagate(imu, t_target, state.get());
-    if (!pr.ok) {
-      res.status = FrameStatus::kDropped;
-      res.message = "propagation: " + pr.message;
-      return res;
+    if (first_window.recording() && res.status != FrameStatus::kDropped) {
+      first_window.Add(frame);
+      if (msckf->updates_done() > 0 && first_window.ShouldRelinearize(state->td().td_s())) {
+        relinearize_due = true;
+      }
     }
-    if (pr.gaps > 0) res.message = pr.message;
-    imu.PruneBefore(state->t_ns());
-    UpdateWith(frame, pr.w_I_rad_s, &res);
   } catch (const FilterError& e) {
     Stop(e.what());
     res.status = FrameStatus::kStopped;
     res.message = e.what();
   }
   return res;
+}
+
+void Estimator::Impl::Step(const CameraFrame& frame, int64_t t_target, FrameResult* res) {
+  // The MSCKF needs a new clone time; the map mode may update twice at one time.
+  const bool behind = msckf ? t_target <= state->t_ns() : t_target < state->t_ns();
+  if (behind) {
+    res->status = FrameStatus::kDropped;
+    std::ostringstream os;
+    os << "frame IMU time " << t_target << " ns is " << (t_target == state->t_ns() ? "at" : "before")
+       << " the state time " << state->t_ns() << " ns";
+    res->message = os.str();
+    return;
+  }
+  const PropagationResult pr = propagator.Propagate(imu, t_target, state.get());
+  if (!pr.ok) {
+    res->status = FrameStatus::kDropped;
+    res->message = "propagation: " + pr.message;
+    return;
+  }
+  if (pr.gaps > 0) res->message = pr.message;
+  // While the first window is recorded, its IMU data stays (it may be run again).
+  if (!first_window.recording()) imu.PruneBefore(state->t_ns());
+  UpdateWith(frame, pr.w_I_rad_s, res);
+}
+
+void Estimator::Impl::RelinearizeFirstWindow(std::string* message) {
+  const double td_s = state->td().td_s();
+  const double moved_ms = 1e3 * (td_s - first_window.start_td_s());
+  const InitGuess g = first_window.guess();
+  const std::vector<CameraFrame> frames = first_window.TakeFrames();
+  // The window starts at the first frame whose new IMU time is not before the guess (a
+  // guess cannot be propagated backwards; with td moved back, a frame or two drop out).
+  size_t first = 0;
+  while (first + 1 < frames.size() && frames[first].t_ns + SecondsToNs(td_s) < g.t_ns) ++first;
+  const int64_t t0 = frames[first].t_ns + SecondsToNs(td_s);
+  std::string why;
+  if (first + 1 >= frames.size() || t0 < g.t_ns) {
+    why = "td moved back beyond the window";
+  } else if (!imu.Covers(g.t_ns) || !imu.Covers(t0)) {
+    why = "the IMU data no longer covers the initial guess";
+  }
+  // The current filter stays if the rebuild or the re-run fails.
+  std::unique_ptr<State> old_state = std::move(state);
+  std::unique_ptr<MsckfMode> old_mode = std::move(msckf);
+  int dropped = 0;
+  try {
+    msckf = std::make_unique<MsckfMode>(options, calib.intrinsics);
+    if (why.empty()) BuildState(g, t0, td_s, &why);
+    if (why.empty() && state && state->t_ns() != t0) why = "the rebuilt state is not at the first frame";
+    if (why.empty()) {
+      FrameResult r;
+      const Eigen::Vector3d w_I0 = imu.Interpolate(t0).w_I_rad_s - state->imu().value().bg_rad_s;
+      UpdateWith(frames[first], w_I0, &r);
+      for (size_t k = first + 1; k < frames.size(); ++k) {
+        r = FrameResult();
+        Step(frames[k], TargetTime(frames[k]), &r);
+        if (r.status == FrameStatus::kDropped) ++dropped;
+      }
+    }
+  } catch (const FilterError& e) {
+    why = e.what();
+  }
+  if (!why.empty() || !state) {
+    state = std::move(old_state);
+    msckf = std::move(old_mode);
+    *message = "first window not re-linearised: " + (why.empty() ? std::string("no state") : why);
+    return;
+  }
+  std::ostringstream os;
+  os << "first window re-linearised at td " << std::fixed << std::setprecision(3) << 1e3 * td_s
+     << " ms (the first update had moved td by " << moved_ms << " ms";
+  if (first > 0) os << "; " << first << " frame(s) before the initial guess left out";
+  if (dropped > 0) os << "; " << dropped << " frame(s) dropped in the re-run";
+  os << ")";
+  *message = os.str();
 }
 
 Estimator::Estimator(const EstimatorOptions& options, const CameraImuCalibration& initial_calibration,

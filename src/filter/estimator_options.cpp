@@ -147,6 +147,9 @@ std::string MsckfModeOptions::validate() const {
                iterate_linear_tolerance_sigma >= 0)) {
     why << "msckf.iterate_linear_tolerance_sigma must be finite and >= 0 (got "
         << iterate_linear_tolerance_sigma << ")";
+  } else if (!(std::isfinite(relinearize_min_td_change_s) && relinearize_min_td_change_s >= 0)) {
+    why << "msckf.relinearize_min_td_change_s must be finite and >= 0 (got "
+        << relinearize_min_td_change_s << ")";
   } else if (jacobians != MsckfJacobians::kCurrent && !use_fej) {
     why << "msckf.jacobians " << MsckfJacobiansName(jacobians)
         << " needs the first estimates in propagation (msckf.use_fej: true); use "
@@ -251,6 +254,9 @@ void EstimatorOptions::Print(std::ostream& os) const {
      << "  update_iterations: " << msckf.update_iterations << "\n"
      << "  iterate_min_correction_sigma: " << msckf.iterate_min_correction_sigma << "\n"
      << "  iterate_linear_tolerance_sigma: " << msckf.iterate_linear_tolerance_sigma << "\n"
+     << "  relinearize_first_window: " << (msckf.relinearize_first_window ? "true" : "false")
+     << "\n"
+     << "  relinearize_min_td_change_s: " << msckf.relinearize_min_td_change_s << "\n"
      << "  check_covariance_pd: " << (msckf.check_covariance_pd ? "true" : "false") << "\n"
      << "  min_parallax_deg: " << msckf.min_parallax_deg << "\n"
      << "  max_reprojection_error: " << msckf.max_reprojection_error << "  # normalised\n"
@@ -340,7 +346,8 @@ EstimatorOptions FromView(const YamlView& root) {
     CheckKeys(m, {"max_clones", "pixel_sigma_px", "gating_probability", "min_track_length",
                   "max_track_length", "use_fej", "jacobians", "defer_first_update",
                   "iterated_updates", "update_iterations", "iterate_min_correction_sigma",
-                  "iterate_linear_tolerance_sigma", "check_covariance_pd",
+                  "iterate_linear_tolerance_sigma", "relinearize_first_window",
+                  "relinearize_min_td_change_s", "check_covariance_pd",
                   "min_parallax_deg", "max_reprojection_error", "min_depth_m", "max_depth_m"});
     MsckfModeOptions& k = o.msckf;
     k.max_clones = static_cast<int>(m.GetInt("max_clones", k.max_clones));
@@ -368,6 +375,9 @@ EstimatorOptions FromView(const YamlView& root) {
         m.GetDouble("iterate_min_correction_sigma", k.iterate_min_correction_sigma);
     k.iterate_linear_tolerance_sigma =
         m.GetDouble("iterate_linear_tolerance_sigma", k.iterate_linear_tolerance_sigma);
+    k.relinearize_first_window = m.GetBool("relinearize_first_window", k.relinearize_first_window);
+    k.relinearize_min_td_change_s =
+        m.GetDouble("relinearize_min_td_change_s", k.relinearize_min_td_change_s);
     k.check_covariance_pd = m.GetBool("check_covariance_pd", k.check_covariance_pd);
     k.min_parallax_deg = m.GetDouble("min_parallax_deg", k.min_parallax_deg);
     k.max_reprojection_error = m.GetDouble("max_reprojection_error", k.max_reprojection_error);

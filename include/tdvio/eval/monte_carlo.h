@@ -8,6 +8,7 @@
 // frame's estimate with the truth at the state's IMU time.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <ostream>
 #include <string>
@@ -30,6 +31,8 @@ struct MonteCarloOptions {
   double fixed_td_s = 0.0;
   double td_mean_s = 0.0;
   double td_sigma_s = 0.050;
+  /// The estimator's initial td guess (the protocols start from 0; the true td is above).
+  double initial_td_s = 0.0;
   /// Error of the initial extrinsic guess (per axis); the estimator's priors match them.
   double extrinsic_rotation_sigma_rad = 1.0 * 3.14159265358979323846 / 180.0;
   double extrinsic_translation_sigma_m = 0.10;
@@ -51,6 +54,14 @@ struct MonteCarloOptions {
 MonteCarloOptions MonteCarloDefaults(const std::string& scenario);
 
 /// Per-trial outcome.
+/// Blocks of the per-block NEES (each block's error against its marginal covariance):
+/// attitude about G's x-y (roll-pitch, 2), about G's z (yaw, 1), p_G_I, v_G_I, gyro bias,
+/// accel bias (3 each), then q_C_I and p_C_I (3 each).
+constexpr int kNeesBlocks = 8;
+/// Names and dimensions of the NEES blocks, in order.
+const char* NeesBlockName(int block);
+int NeesBlockDim(int block);
+
 struct TrialResult {
   int index = 0;
   bool ok = false;
@@ -64,6 +75,7 @@ struct TrialResult {
   int samples = 0;
   double sq_td_s2 = 0, sq_p_m2 = 0, sq_q_rad2 = 0, sq_v_mps2 = 0, sq_pci_m2 = 0, sq_qci_rad2 = 0;
   double nees_imu = 0, nees_ext = 0, nees_td = 0;
+  std::array<double, kNeesBlocks> nees_block{};  ///< sums over the second half
   double wall_s = 0;
 };
 
@@ -75,6 +87,8 @@ struct MonteCarloSummary {
   double rmse_td_ms = 0, rmse_p_I_m = 0, rmse_q_I_deg = 0, rmse_v_I_mps = 0, rmse_p_CI_m = 0,
          rmse_q_CI_deg = 0;
   double nees_imu = 0, nees_extrinsics = 0, nees_td = 0;
+  /// Per-block NEES averages (kNeesBlocks; expected value: the block's dimension).
+  std::array<double, kNeesBlocks> nees_block{};
   double final_td_rmse_ms = 0;
   double wall_s = 0;
 };

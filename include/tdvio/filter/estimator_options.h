@@ -114,6 +114,12 @@ struct MsckfModeOptions {
   /// An update iterates only if re-linearising once moves its correction by at least this
   /// many prior sigmas (else the plain FEJ update; the corridor's first update is linear).
   double iterate_linear_tolerance_sigma = 0.2;
+  /// Re-run the first window after the first update if that update moved td by more than
+  /// relinearize_min_td_change_s: the initial state is rebuilt with td at the update's value
+  /// and the clones are taken again, at nearly the right times (filter/first_window.h,
+  /// docs/math/msckf.md "Re-linearising the first window"). Once per run.
+  bool relinearize_first_window = true;
+  double relinearize_min_td_change_s = 0.001;
   /// Full positive-semi-definiteness check of P after each update (StateHelper's tolerant
   /// check accepts the exact singularity a fresh clone brings, docs/math/error_state.md).
   bool check_covariance_pd = true;

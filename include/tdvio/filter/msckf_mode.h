@@ -37,6 +37,8 @@ class MsckfMode {
   /// Linearisations of the last update (1: plain EKF, more: iterated, msckf.iterated_updates).
   int last_update_iterations() const { return last_update_iterations_; }
   size_t live_tracks() const { return tracks_.size(); }
+  /// MSCKF updates applied so far.
+  int updates_done() const { return updates_done_; }
 
  private:
   int max_clones_;
