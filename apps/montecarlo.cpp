@@ -42,7 +42,7 @@ int Run(int argc, char** argv) {
   tdvio::MonteCarloOptions o = tdvio::MonteCarloDefaults(args.Get("scenario"));
   if (!args.Get("config").empty()) {
     const tdvio::InitOptions init = o.estimator.init;
-    o.estimator = tdvio::LoadEstimatorOptions(args.Get("config"));
+    o.estimator = tdvio::LoadEstimatorOptions(args.Get("config"), o.estimator);
     o.estimator.init.mode = init.mode;
   }
   if (!args.Get("mode").empty() && !tdvio::ParseFilterMode(args.Get("mode"), &o.estimator.mode)) {

@@ -81,6 +81,14 @@ MonteCarloOptions MonteCarloDefaults(const std::string& scenario) {
   o.scenario = scenario;
   o.sim = sim::ScenarioConfig(scenario);  // throws for an unknown name
   o.estimator.init.mode = InitMode::kGroundTruth;
+  // The protocols start from a realistic initial error: that of an initialiser (the init
+  // sigmas), drawn around the truth (perturb_initial_state), not the ground truth's own.
+  InitOptions& in = o.estimator.init;
+  in.groundtruth_sigma_attitude_rad = in.sigma_roll_pitch_rad;
+  in.groundtruth_sigma_position_m = in.sigma_position_m;
+  in.groundtruth_sigma_velocity_mps = in.sigma_velocity_mps;
+  in.groundtruth_sigma_gyro_bias_rad_s = in.sigma_gyro_bias_rad_s;
+  in.groundtruth_sigma_accel_bias_mps2 = in.sigma_accel_bias_mps2;
   if (scenario == "lm-drift") {
     // sec. 7.2.4: td follows its own (linear) model; the filter models it as a random walk.
     o.td_sigma_s = 0.0;
@@ -158,16 +166,17 @@ TrialResult RunMonteCarloTrial(const MonteCarloOptions& options, int index) {
       gt0 = ds.groundtruth.front();
     }
     if (options.perturb_initial_state) {
-      const InitOptions& io = eo.init;
-      const Eigen::Vector3d dtheta_G(io.sigma_roll_pitch_rad * rng.Normal(),
-                                     io.sigma_roll_pitch_rad * rng.Normal(),
-                                     io.sigma_yaw_rad * rng.Normal());
+      // Drawn from the prior the estimator claims for this ground-truth init.
+      const Eigen::Matrix<double, 15, 1> sig =
+          eo.init.PriorSigmas(true, gt0.has_velocity, gt0.has_biases);
+      const double n2 = rng.Normal(), n1 = rng.Normal(), n0 = rng.Normal();  // z, y, x: the order of the earlier draws, so trials stay the same
+      const Eigen::Vector3d dtheta_G(sig(0) * n0, sig(1) * n1, sig(2) * n2);
       gt0.q_G_I = (so3::ExpQuat(dtheta_G) * gt0.q_G_I).normalized();
-      gt0.p_G_I += io.sigma_position_m * rng.Normal3();
-      if (gt0.has_velocity) gt0.v_G_I += io.sigma_velocity_mps * rng.Normal3();
+      gt0.p_G_I += sig.segment<3>(3).cwiseProduct(rng.Normal3());
+      if (gt0.has_velocity) gt0.v_G_I += sig.segment<3>(6).cwiseProduct(rng.Normal3());
       if (gt0.has_biases) {
-        gt0.bg_rad_s += io.sigma_gyro_bias_rad_s * rng.Normal3();
-        gt0.ba_mps2 += io.sigma_accel_bias_mps2 * rng.Normal3();
+        gt0.bg_rad_s += sig.segment<3>(9).cwiseProduct(rng.Normal3());
+        gt0.ba_mps2 += sig.segment<3>(12).cwiseProduct(rng.Normal3());
       }
     }
     est.SetGroundTruthInit(gt0, run.truth.T_G_B.linear());

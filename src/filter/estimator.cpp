@@ -220,6 +220,9 @@ bool Estimator::Impl::Guess(const CameraFrame& frame, int64_t t_target, InitGues
       g->x.ba_mps2 = gt_init.ba_mps2;
     }
     g->t_ns = gt_init.t_ns;
+    g->from_ground_truth = true;
+    g->has_velocity = gt_init.has_velocity;
+    g->has_biases = gt_init.has_biases;
     g->board = map && map->frame() == LandmarkFrame::kBoard;
     g->R_G_B = gt_R_G_B;
     return true;
@@ -250,11 +253,8 @@ void Estimator::Impl::BuildState(const InitGuess& g, int64_t t_target, double td
   const ImuStateValue& x = g.x;
   const bool board = g.board;
   auto st = std::make_unique<State>(x, calib.q_C_I, calib.p_C_I, td_s, g.t_ns);
-  Eigen::Matrix<double, 15, 1> sig;
-  sig << io.sigma_roll_pitch_rad, io.sigma_roll_pitch_rad, io.sigma_yaw_rad,
-      Eigen::Vector3d::Constant(io.sigma_position_m), Eigen::Vector3d::Constant(io.sigma_velocity_mps),
-      Eigen::Vector3d::Constant(io.sigma_gyro_bias_rad_s),
-      Eigen::Vector3d::Constant(io.sigma_accel_bias_mps2);
+  const Eigen::Matrix<double, 15, 1> sig =
+      io.PriorSigmas(g.from_ground_truth, g.has_velocity, g.has_biases);
   std::vector<Variable*> vars = {&st->imu()};
   std::vector<Eigen::MatrixXd> priors = {Eigen::MatrixXd(sig.array().square().matrix().asDiagonal())};
   std::vector<Eigen::MatrixXd> jac;  // d imu error / d variable error (camera-pose init)

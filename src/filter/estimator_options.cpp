@@ -63,6 +63,23 @@ bool ParseInitMode(const std::string& s, InitMode* m) {
   return true;
 }
 
+Eigen::Matrix<double, 15, 1> InitOptions::PriorSigmas(bool ground_truth, bool has_velocity,
+                                                      bool has_biases) const {
+  Eigen::Matrix<double, 15, 1> sig;
+  sig << sigma_roll_pitch_rad, sigma_roll_pitch_rad, sigma_yaw_rad,
+      Eigen::Vector3d::Constant(sigma_position_m), Eigen::Vector3d::Constant(sigma_velocity_mps),
+      Eigen::Vector3d::Constant(sigma_gyro_bias_rad_s), Eigen::Vector3d::Constant(sigma_accel_bias_mps2);
+  if (!ground_truth) return sig;
+  sig.head<3>().setConstant(groundtruth_sigma_attitude_rad);
+  sig.segment<3>(3).setConstant(groundtruth_sigma_position_m);
+  if (has_velocity) sig.segment<3>(6).setConstant(groundtruth_sigma_velocity_mps);
+  if (has_biases) {
+    sig.segment<3>(9).setConstant(groundtruth_sigma_gyro_bias_rad_s);
+    sig.segment<3>(12).setConstant(groundtruth_sigma_accel_bias_mps2);
+  }
+  return sig;
+}
+
 std::string InitOptions::validate() const {
   std::ostringstream why;
   const std::pair<const char*, double> pos[] = {
@@ -73,7 +90,12 @@ std::string InitOptions::validate() const {
       {"init.sigma_velocity_mps", sigma_velocity_mps},
       {"init.sigma_gyro_bias_rad_s", sigma_gyro_bias_rad_s},
       {"init.sigma_accel_bias_mps2", sigma_accel_bias_mps2},
-      {"init.sigma_board_gravity", sigma_board_gravity_rad}};
+      {"init.sigma_board_gravity", sigma_board_gravity_rad},
+      {"init.groundtruth_sigma_attitude", groundtruth_sigma_attitude_rad},
+      {"init.groundtruth_sigma_position_m", groundtruth_sigma_position_m},
+      {"init.groundtruth_sigma_velocity_mps", groundtruth_sigma_velocity_mps},
+      {"init.groundtruth_sigma_gyro_bias_rad_s", groundtruth_sigma_gyro_bias_rad_s},
+      {"init.groundtruth_sigma_accel_bias_mps2", groundtruth_sigma_accel_bias_mps2}};
   for (const auto& p : pos) {
     if (!FinitePositive(p.second)) {
       why << p.first << " must be finite and positive (got " << p.second << ")";
@@ -235,6 +257,11 @@ void EstimatorOptions::Print(std::ostream& os) const {
      << "  sigma_gyro_bias_rad_s: " << init.sigma_gyro_bias_rad_s << "\n"
      << "  sigma_accel_bias_mps2: " << init.sigma_accel_bias_mps2 << "\n"
      << "  sigma_board_gravity_deg: " << init.sigma_board_gravity_rad / kDeg << "\n"
+     << "  groundtruth_sigma_attitude_deg: " << init.groundtruth_sigma_attitude_rad / kDeg << "\n"
+     << "  groundtruth_sigma_position_m: " << init.groundtruth_sigma_position_m << "\n"
+     << "  groundtruth_sigma_velocity_mps: " << init.groundtruth_sigma_velocity_mps << "\n"
+     << "  groundtruth_sigma_gyro_bias_rad_s: " << init.groundtruth_sigma_gyro_bias_rad_s << "\n"
+     << "  groundtruth_sigma_accel_bias_mps2: " << init.groundtruth_sigma_accel_bias_mps2 << "\n"
      << "  max_static_accel_std_mps2: " << init.max_static_accel_std_mps2 << "\n"
      << "  wait_for_motion: " << (init.wait_for_motion ? "true" : "false") << "\n"
      << "  motion_window_s: " << init.motion_window_s << "\n"
@@ -266,8 +293,8 @@ void EstimatorOptions::Print(std::ostream& os) const {
 
 namespace {
 
-EstimatorOptions FromView(const YamlView& root) {
-  EstimatorOptions o;
+EstimatorOptions FromView(const YamlView& root, const EstimatorOptions& base) {
+  EstimatorOptions o = base;
   CheckKeys(root, {"mode", "estimate_td", "estimate_extrinsics", "td_model",
                    "td_random_walk_sigma", "max_pending_frames", "check_covariance_pd", "prior",
                    "update", "propagation", "init", "msckf"});
@@ -313,6 +340,9 @@ EstimatorOptions FromView(const YamlView& root) {
     CheckKeys(i, {"mode", "static_window_s", "min_static_samples", "sigma_roll_pitch_deg",
                   "sigma_yaw_deg", "sigma_position_m", "sigma_velocity_mps",
                   "sigma_gyro_bias_rad_s", "sigma_accel_bias_mps2", "sigma_board_gravity_deg",
+                  "groundtruth_sigma_attitude_deg", "groundtruth_sigma_position_m",
+                  "groundtruth_sigma_velocity_mps", "groundtruth_sigma_gyro_bias_rad_s",
+                  "groundtruth_sigma_accel_bias_mps2",
                   "max_static_accel_std_mps2", "wait_for_motion", "motion_window_s",
                   "motion_margin_s", "motion_gyro_threshold_rad_s",
                   "motion_accel_threshold_mps2"});
@@ -329,6 +359,16 @@ EstimatorOptions FromView(const YamlView& root) {
     in.sigma_velocity_mps = i.GetDouble("sigma_velocity_mps", in.sigma_velocity_mps);
     in.sigma_gyro_bias_rad_s = i.GetDouble("sigma_gyro_bias_rad_s", in.sigma_gyro_bias_rad_s);
     in.sigma_accel_bias_mps2 = i.GetDouble("sigma_accel_bias_mps2", in.sigma_accel_bias_mps2);
+    in.groundtruth_sigma_attitude_rad =
+        kDeg * i.GetDouble("groundtruth_sigma_attitude_deg", in.groundtruth_sigma_attitude_rad / kDeg);
+    in.groundtruth_sigma_position_m =
+        i.GetDouble("groundtruth_sigma_position_m", in.groundtruth_sigma_position_m);
+    in.groundtruth_sigma_velocity_mps =
+        i.GetDouble("groundtruth_sigma_velocity_mps", in.groundtruth_sigma_velocity_mps);
+    in.groundtruth_sigma_gyro_bias_rad_s =
+        i.GetDouble("groundtruth_sigma_gyro_bias_rad_s", in.groundtruth_sigma_gyro_bias_rad_s);
+    in.groundtruth_sigma_accel_bias_mps2 =
+        i.GetDouble("groundtruth_sigma_accel_bias_mps2", in.groundtruth_sigma_accel_bias_mps2);
     in.sigma_board_gravity_rad =
         kDeg * i.GetDouble("sigma_board_gravity_deg", in.sigma_board_gravity_rad / kDeg);
     in.max_static_accel_std_mps2 =
@@ -391,12 +431,13 @@ EstimatorOptions FromView(const YamlView& root) {
 
 }  // namespace
 
-EstimatorOptions LoadEstimatorOptions(const std::string& path) {
-  return FromView(YamlView::LoadFile(path));
+EstimatorOptions LoadEstimatorOptions(const std::string& path, const EstimatorOptions& base) {
+  return FromView(YamlView::LoadFile(path), base);
 }
 
-EstimatorOptions ParseEstimatorOptions(const std::string& yaml_text, const std::string& source) {
-  return FromView(YamlView::FromString(yaml_text, source));
+EstimatorOptions ParseEstimatorOptions(const std::string& yaml_text, const std::string& source,
+                                       const EstimatorOptions& base) {
+  return FromView(YamlView::FromString(yaml_text, source), base);
 }
 
 }  // namespace tdvio

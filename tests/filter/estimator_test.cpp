@@ -49,6 +49,47 @@ TEST(EstimatorOptions, DefaultsAreValidAndValidateNamesTheOption) {
   EXPECT_NE(o.validate().find("propagation.imu_noise_scale"), std::string::npos);
 }
 
+// A ground-truth init claims the truth's own sigmas for what the truth has; velocity and
+// biases it lacks keep the initialiser's.
+TEST(EstimatorOptions, GroundTruthPriorSigmas) {
+  InitOptions in;
+  in.groundtruth_sigma_attitude_rad = 0.001;
+  in.groundtruth_sigma_position_m = 0.002;
+  in.groundtruth_sigma_velocity_mps = 0.003;
+  in.groundtruth_sigma_gyro_bias_rad_s = 0.004;
+  in.groundtruth_sigma_accel_bias_mps2 = 0.005;
+  const Eigen::Matrix<double, 15, 1> st = in.PriorSigmas(false, true, true);
+  EXPECT_EQ(st(0), in.sigma_roll_pitch_rad);
+  EXPECT_EQ(st(2), in.sigma_yaw_rad);
+  EXPECT_EQ(st(6), in.sigma_velocity_mps);
+  EXPECT_EQ(st(14), in.sigma_accel_bias_mps2);
+  const Eigen::Matrix<double, 15, 1> gt = in.PriorSigmas(true, true, true);
+  EXPECT_EQ(gt(2), 0.001);
+  EXPECT_EQ(gt(5), 0.002);
+  EXPECT_EQ(gt(8), 0.003);
+  EXPECT_EQ(gt(9), 0.004);
+  EXPECT_EQ(gt(14), 0.005);
+  const Eigen::Matrix<double, 15, 1> bare = in.PriorSigmas(true, false, false);
+  EXPECT_EQ(bare(0), 0.001);
+  EXPECT_EQ(bare(6), in.sigma_velocity_mps);
+  EXPECT_EQ(bare(9), in.sigma_gyro_bias_rad_s);
+  EXPECT_EQ(bare(14), in.sigma_accel_bias_mps2);
+  in.groundtruth_sigma_velocity_mps = 0.0;
+  EXPECT_NE(in.validate().find("init.groundtruth_sigma_velocity_mps"), std::string::npos);
+}
+
+// Keys given override the base (a protocol's defaults); the others keep the base's values.
+TEST(EstimatorOptions, ParseOverridesOnlyTheKeysGiven) {
+  EstimatorOptions base;
+  base.prior_td_sigma_s = 0.050;
+  base.msckf.max_clones = 7;
+  const EstimatorOptions p =
+      ParseEstimatorOptions("msckf:\n  max_clones: 9\n", "override", base);
+  EXPECT_EQ(p.prior_td_sigma_s, 0.050);
+  EXPECT_EQ(p.msckf.max_clones, 9);
+  EXPECT_EQ(ParseEstimatorOptions("mode: msckf\n").prior_td_sigma_s, EstimatorOptions().prior_td_sigma_s);
+}
+
 TEST(EstimatorOptions, PrintThenParseRoundTrips) {
   EstimatorOptions o;
   o.td_model = TdModel::kRandomWalk;
@@ -57,6 +98,7 @@ TEST(EstimatorOptions, PrintThenParseRoundTrips) {
   o.pixel_sigma_px = 1.5;
   o.init.mode = InitMode::kGroundTruth;
   o.init.sigma_yaw_rad = 3 * kDeg;
+  o.init.groundtruth_sigma_velocity_mps = 0.02;
   o.estimate_extrinsics = false;
   o.imu_noise_scale = 3.0;
   std::ostringstream os;
@@ -68,6 +110,7 @@ TEST(EstimatorOptions, PrintThenParseRoundTrips) {
   EXPECT_NEAR(p.pixel_sigma_px, 1.5, 1e-15);
   EXPECT_EQ(p.init.mode, InitMode::kGroundTruth);
   EXPECT_NEAR(p.init.sigma_yaw_rad, 3 * kDeg, 1e-6);
+  EXPECT_NEAR(p.init.groundtruth_sigma_velocity_mps, 0.02, 1e-12);
   EXPECT_FALSE(p.estimate_extrinsics);
   EXPECT_EQ(p.imu_noise_scale, 3.0);
   std::ostringstream os2;
@@ -271,10 +314,11 @@ TEST(Estimator, ImuNoiseScaleScalesThePropagatedCovariance) {
     EstimatorOptions o;
     o.init.mode = InitMode::kGroundTruth;
     o.imu_noise_scale = k == 0 ? 1.0 : 3.0;
-    // Tight priors so that the white noise, not the prior, drives the growth.
-    o.init.sigma_accel_bias_mps2 = 1e-7;
-    o.init.sigma_gyro_bias_rad_s = 1e-8;
-    o.init.sigma_roll_pitch_rad = o.init.sigma_yaw_rad = 1e-7;
+    // Tight priors so that the white noise, not the prior, drives the growth (a ground-truth
+    // init takes the groundtruth_* sigmas).
+    o.init.groundtruth_sigma_accel_bias_mps2 = 1e-7;
+    o.init.groundtruth_sigma_gyro_bias_rad_s = 1e-8;
+    o.init.groundtruth_sigma_attitude_rad = 1e-7;
     Estimator est(o, PerturbedGuess(run.truth), Noise());
     est.SetMapLandmarks(run.landmarks, LandmarkFrame::kWorld);
     est.SetGroundTruthInit(run.Truth(run.frames.front().t_ns));

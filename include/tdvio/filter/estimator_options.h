@@ -6,6 +6,7 @@
 #pragma once
 
 #include <ostream>
+#include <Eigen/Core>
 #include <string>
 
 namespace tdvio {
@@ -53,6 +54,15 @@ struct InitOptions {
   double sigma_gyro_bias_rad_s = 0.01;
   double sigma_accel_bias_mps2 = 0.1;
   double sigma_board_gravity_rad = 0.035;  ///< R_G_B error about G x and y (board mode)
+  /// Ground-truth init (mode kGroundTruth): the prior is the truth's own uncertainty, not an
+  /// initialiser's (OpenVINS' initialize_with_gt: 1e-4 I). Components the ground truth does
+  /// not have (velocity, biases) keep the sigmas above. The Monte Carlo protocols set these
+  /// to the sigmas above and draw the initial error from them (eval/monte_carlo.h).
+  double groundtruth_sigma_attitude_rad = 0.01;  ///< per axis about G
+  double groundtruth_sigma_position_m = 0.01;
+  double groundtruth_sigma_velocity_mps = 0.01;
+  double groundtruth_sigma_gyro_bias_rad_s = 0.01;
+  double groundtruth_sigma_accel_bias_mps2 = 0.01;
   /// MSCKF static init (no map): the IMU window [t - static_window_s, t] before the frame's
   /// IMU time t counts as "at rest" when the standard deviation of the specific-force
   /// norm is below this; else initialisation waits (docs/math/msckf.md, "Integration").
@@ -71,6 +81,11 @@ struct InitOptions {
   double motion_margin_s = 0.1;
   double motion_gyro_threshold_rad_s = 0.03;
   double motion_accel_threshold_mps2 = 0.3;
+
+  /// The IMU prior's sigmas (attitude about G x, y, z; p; v; bg; ba) of a static init, or of
+  /// a ground-truth init that has (or lacks) velocity and biases.
+  Eigen::Matrix<double, 15, 1> PriorSigmas(bool ground_truth, bool has_velocity,
+                                           bool has_biases) const;
 
   std::string validate() const;
 };
@@ -183,9 +198,12 @@ struct EstimatorOptions {
 /// Reads options from a YAML file; keys not given keep their defaults. Throws InputError
 /// naming the file and key for an unknown key, a bad type or a bad enum value, and
 /// (after loading) if validate() fails.
-EstimatorOptions LoadEstimatorOptions(const std::string& path);
+/// `base`: the options the keys given override (a protocol's defaults, say).
+EstimatorOptions LoadEstimatorOptions(const std::string& path,
+                                      const EstimatorOptions& base = EstimatorOptions());
 /// Same, from YAML text; `source` names it in error messages.
 EstimatorOptions ParseEstimatorOptions(const std::string& yaml_text,
-                                       const std::string& source = "<string>");
+                                       const std::string& source = "<string>",
+                                       const EstimatorOptions& base = EstimatorOptions());
 
 }  // namespace tdvio

@@ -23,6 +23,11 @@ struct InitGuess {
   /// board-gravity errors (the Estimator adds these correlations to the prior).
   bool from_camera_pose = false;
   bool board = false;                                       ///< board-gravity variable needed
+  /// From ground truth (init.mode groundtruth): the prior is InitOptions' groundtruth_*
+  /// sigmas for what the truth has (velocity, biases: else the initialiser's sigmas).
+  bool from_ground_truth = false;
+  bool has_velocity = true;
+  bool has_biases = true;
   Eigen::Matrix3d R_G_B = Eigen::Matrix3d::Identity();
 };
 
