@@ -88,14 +88,7 @@ void RunOne(const Setup& s, const tdvio::Dataset& ds, TrialRow* row) {
       estimator.SetMapLandmarks(ds.landmarks, tdvio::LandmarkFrame::kWorld);
     }
     if (s.options.init.mode == tdvio::InitMode::kGroundTruth) {
-      tdvio::GroundTruthSample gt0;
-      if (ds.frames.empty() ||
-          !tdvio::InterpolateGroundTruth(
-              ds.groundtruth, ds.frames.front().t_ns + tdvio::SecondsToNs(s.guess.td_s), &gt0)) {
-        throw tdvio::InputError(ds.root + ": --init groundtruth needs ground truth at the first "
-                                          "frame");
-      }
-      estimator.SetGroundTruthInit(gt0);
+      estimator.SetGroundTruthInit(tdvio::GroundTruthInitSample(ds, s.guess.td_s, ds.root));
     }
     tdvio::ReplayOptions ro;
     ro.end_t_ns = s.end_t_ns;

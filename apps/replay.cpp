@@ -128,15 +128,8 @@ int Run(int argc, char** argv) {
                                                                : tdvio::LandmarkFrame::kWorld);
   }
   if (options.init.mode == tdvio::InitMode::kGroundTruth) {
-    tdvio::GroundTruthSample gt0;
-    if (dataset.frames.empty() ||
-        !tdvio::InterpolateGroundTruth(dataset.groundtruth,
-                                       dataset.frames.front().t_ns + tdvio::SecondsToNs(calib.td_s),
-                                       &gt0)) {
-      throw tdvio::InputError(args.Get("dataset") +
-                              ": --init groundtruth needs ground truth at the first frame");
-    }
-    estimator.SetGroundTruthInit(gt0);
+    estimator.SetGroundTruthInit(
+        tdvio::GroundTruthInitSample(dataset, calib.td_s, args.Get("dataset")));
   }
 
   const long long prefetch = args.GetInt("prefetch");

@@ -7,6 +7,7 @@
 #include <memory>
 #include <sstream>
 
+#include "tdvio/core/error.h"
 #include "tdvio/core/time.h"
 #include "tdvio/pipeline/frame_preparer.h"
 
@@ -215,6 +216,17 @@ std::vector<std::string> RunWarnings(const ReplayResult& result) {
 void ShiftCameraStamps(Dataset* dataset, double shift_s) {
   const int64_t shift_ns = SecondsToNs(shift_s);
   for (CameraFrame& f : dataset->frames) f.t_ns += shift_ns;
+}
+
+GroundTruthSample GroundTruthInitSample(const Dataset& dataset, double td_s,
+                                        const std::string& source) {
+  GroundTruthSample gt0;
+  for (const CameraFrame& f : dataset.frames) {
+    if (InterpolateGroundTruth(dataset.groundtruth, f.t_ns + SecondsToNs(td_s), &gt0)) return gt0;
+  }
+  throw InputError(source + ": --init groundtruth needs ground truth at the IMU time of a frame (" +
+                   std::to_string(dataset.frames.size()) + " frames, " +
+                   std::to_string(dataset.groundtruth.size()) + " ground-truth samples)");
 }
 
 bool InterpolateGroundTruth(const std::vector<GroundTruthSample>& gt, int64_t t_ns,

@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include "tdvio/core/error.h"
 #include "tdvio/core/time.h"
 #include "tdvio/filter/estimator.h"
 #include "tdvio/sim/scenarios.h"
@@ -31,6 +32,29 @@ TEST(InterpolateGroundTruth, LinearInPositionSlerpInRotation) {
   EXPECT_FALSE(InterpolateGroundTruth(gt, 999, &s));
   EXPECT_FALSE(InterpolateGroundTruth(gt, 3001, &s));
   EXPECT_FALSE(InterpolateGroundTruth({}, 0, &s));
+}
+
+// With td < 0 the first frames' IMU times precede the ground truth: the init starts at the
+// first covered frame; none covered is an input error naming the dataset.
+TEST(GroundTruthInitSample, StartsAtTheFirstFrameTheGroundTruthCovers) {
+  Dataset ds;
+  for (int k = 0; k < 5; ++k) ds.frames.push_back(CameraFrame{SecondsToNs(1.0 + 0.1 * k), "", {}});
+  for (int k = 0; k <= 40; ++k) {
+    GroundTruthSample g;
+    g.t_ns = SecondsToNs(1.0 + 0.01 * k);
+    g.p_G_I = Eigen::Vector3d(0.01 * k, 0, 0);
+    ds.groundtruth.push_back(g);
+  }
+  EXPECT_EQ(GroundTruthInitSample(ds, 0.0, "ds").t_ns, SecondsToNs(1.0));
+  const GroundTruthSample late = GroundTruthInitSample(ds, -0.075, "ds");
+  EXPECT_EQ(late.t_ns, SecondsToNs(1.1 - 0.075));
+  EXPECT_NEAR(late.p_G_I.x(), 0.025, 1e-9);
+  try {
+    GroundTruthInitSample(ds, 1.0, "my_dataset");
+    FAIL() << "expected InputError";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("my_dataset"), std::string::npos) << e.what();
+  }
 }
 
 TEST(ShiftCameraStamps, MovesEveryFrameByTheShift) {

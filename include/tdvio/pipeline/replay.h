@@ -86,4 +86,11 @@ void ShiftCameraStamps(Dataset* dataset, double shift_s);
 bool InterpolateGroundTruth(const std::vector<GroundTruthSample>& gt, int64_t t_ns,
                             GroundTruthSample* out);
 
+/// The ground truth a ground-truth initialisation starts from: at the IMU time t_cam + td_s
+/// of the first frame the ground truth covers (with td_s < 0 the first frames' IMU times may
+/// precede it; the filter then starts at that frame). Throws InputError naming `source` when
+/// no frame is covered.
+GroundTruthSample GroundTruthInitSample(const Dataset& dataset, double td_s,
+                                        const std::string& source);
+
 }  // namespace tdvio
