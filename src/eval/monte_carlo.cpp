@@ -169,7 +169,8 @@ TrialResult RunMonteCarloTrial(const MonteCarloOptions& options, int index) {
       // Drawn from the prior the estimator claims for this ground-truth init.
       const Eigen::Matrix<double, 15, 1> sig =
           eo.init.PriorSigmas(true, gt0.has_velocity, gt0.has_biases);
-      const double n2 = rng.Normal(), n1 = rng.Normal(), n0 = rng.Normal();  // z, y, x: the order of the earlier draws, so trials stay the same
+      // Drawn z, y, x: the order of the earlier code's draws, so the trials stay the same.
+      const double n2 = rng.Normal(), n1 = rng.Normal(), n0 = rng.Normal();
       const Eigen::Vector3d dtheta_G(sig(0) * n0, sig(1) * n1, sig(2) * n2);
       gt0.q_G_I = (so3::ExpQuat(dtheta_G) * gt0.q_G_I).normalized();
       gt0.p_G_I += sig.segment<3>(3).cwiseProduct(rng.Normal3());

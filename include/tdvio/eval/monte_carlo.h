@@ -37,7 +37,9 @@ struct MonteCarloOptions {
   double extrinsic_rotation_sigma_rad = 1.0 * 3.14159265358979323846 / 180.0;
   double extrinsic_translation_sigma_m = 0.10;
   /// The initial IMU state (attitude about G x, y, z; position; velocity; biases) drawn
-  /// from the estimator's init prior (estimator.init sigmas) around the truth, so that the
+  /// from the estimator's ground-truth init prior (estimator.init.groundtruth_sigma_*,
+  /// which MonteCarloDefaults sets to the initialiser's sigmas: set those keys in a config
+  /// to change the initial error) around the truth, so that the
   /// NEES tests what the filter claims from the first frame on. Off: initialised exactly
   /// at the truth while claiming the prior's sigmas, which biases the NEES low in the
   /// directions that never become observable (VIO yaw and position).
@@ -53,7 +55,6 @@ struct MonteCarloOptions {
 /// perturbations, estimator priors and td model. Throws InputError for an unknown name.
 MonteCarloOptions MonteCarloDefaults(const std::string& scenario);
 
-/// Per-trial outcome.
 /// Blocks of the per-block NEES (each block's error against its marginal covariance):
 /// attitude about G's x-y (roll-pitch, 2), about G's z (yaw, 1), p_G_I, v_G_I, gyro bias,
 /// accel bias (3 each), then q_C_I and p_C_I (3 each).
@@ -62,6 +63,7 @@ constexpr int kNeesBlocks = 8;
 const char* NeesBlockName(int block);
 int NeesBlockDim(int block);
 
+/// Per-trial outcome.
 struct TrialResult {
   int index = 0;
   bool ok = false;
