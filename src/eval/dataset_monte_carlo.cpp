@@ -5,12 +5,11 @@
 #include <chrono>
 #include <cmath>
 #include <iomanip>
-#include <mutex>
 #include <sstream>
 #include <stdexcept>
-#include <thread>
 
 #include "tdvio/core/error.h"
+#include "tdvio/core/parallel_for.h"
 #include "tdvio/core/time.h"
 #include "tdvio/eval/calibration_error.h"
 #include "tdvio/eval/stamped_pose.h"
@@ -134,26 +133,14 @@ void RunAll(const Setup& s, DatasetMonteCarloSummary* out) {
   const int trials = s.o.trials;
   out->recorded.name = "recorded";
   out->trials.assign(static_cast<size_t>(trials), DatasetMonteCarloTrial{});
-  std::mutex mu;
-  int next = -1;  // -1: the recorded data
-  auto worker = [&]() {
-    for (;;) {
-      int i;
-      {
-        std::lock_guard<std::mutex> lock(mu);
-        if (next >= trials) return;
-        i = next++;
-      }
-      if (i < 0) {
-        RunOne(s, s.recorded, &out->recorded);
-      } else {
-        out->trials[static_cast<size_t>(i)] = RunTrial(s, i);
-      }
+  // Job 0: the recorded data; job i > 0: trial i - 1.
+  ParallelFor(trials + 1, s.o.threads, [&](int job) {
+    if (job == 0) {
+      RunOne(s, s.recorded, &out->recorded);
+    } else {
+      out->trials[static_cast<size_t>(job - 1)] = RunTrial(s, job - 1);
     }
-  };
-  std::vector<std::thread> pool;
-  for (int t = 0; t < std::min(s.o.threads, trials + 1); ++t) pool.emplace_back(worker);
-  for (std::thread& th : pool) th.join();
+  });
 }
 
 // trials_ok, the metrics' distributions, the td RMSE and the mean error vectors.

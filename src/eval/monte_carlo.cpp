@@ -6,11 +6,10 @@
 #include <cmath>
 #include <cstdio>
 #include <iomanip>
-#include <mutex>
 #include <sstream>
-#include <thread>
 
 #include "tdvio/core/error.h"
+#include "tdvio/core/parallel_for.h"
 #include "tdvio/core/time.h"
 #include "tdvio/filter/estimator.h"
 #include "tdvio/io/json_writer.h"
@@ -241,24 +240,8 @@ MonteCarloSummary RunMonteCarlo(const MonteCarloOptions& options) {
   sum.options = options;
   const auto start = std::chrono::steady_clock::now();
   sum.trials.resize(options.trials);
-  {
-    std::mutex mu;
-    int next = 0;
-    auto worker = [&]() {
-      for (;;) {
-        int i;
-        {
-          std::lock_guard<std::mutex> lock(mu);
-          if (next >= options.trials) return;
-          i = next++;
-        }
-        sum.trials[i] = RunMonteCarloTrial(options, i);
-      }
-    };
-    std::vector<std::thread> pool;
-    for (int t = 0; t < std::min(options.threads, options.trials); ++t) pool.emplace_back(worker);
-    for (auto& th : pool) th.join();
-  }
+  ParallelFor(options.trials, options.threads,
+              [&](int i) { sum.trials[i] = RunMonteCarloTrial(options, i); });
   double n = 0, td = 0, p = 0, q = 0, v = 0, pci = 0, qci = 0, ni = 0, ne = 0, nt = 0, ftd = 0;
   for (const TrialResult& t : sum.trials) {
     if (!t.ok) continue;
