@@ -127,7 +127,6 @@ struct Estimator::Impl {
   FirstWindowRecorder first_window;
   bool relinearize_due = false;    // once the IMU covers the recorded window at the new td
   std::string relinearize_message;  // for the next frame's result
-  InitGuess last_guess;  // the guess the state was built from
   ImuBuffer imu;
   bool initialized = false;
   bool stopped = false;
@@ -240,6 +239,8 @@ FrameResult Estimator::Impl::Initialize(const CameraFrame& frame, int64_t t_targ
   if (!Guess(frame, t_target, &g, &res.message)) return res;
   BuildState(g, t_target, calib.td_s, &res.message);
   if (!initialized) return res;
+  // The MSCKF's window starts with this frame (Process): recorded for a re-run.
+  if (msckf && state->t_ns() == t_target) first_window.Start(g, state->td().td_s(), frame);
   res.t_imu_ns = state->t_ns();
   res.status = FrameStatus::kInitialized;
   return res;
@@ -335,7 +336,6 @@ void Estimator::Impl::BuildState(const InitGuess& g, int64_t t_target, double td
   }
   for (Variable* v : st->estimated_variables()) v->SaveFirstEstimate();
   state = std::move(st);
-  last_guess = g;
   initialized = true;
 }
 
@@ -376,7 +376,6 @@ FrameResult Estimator::Impl::Process(const CameraFrame& frame) {
       // The MSCKF starts its window with the initialising frame (the map mode does not
       // update with it: its pose came from this frame's PnP).
       if (msckf && state->t_ns() == t_target) {
-        first_window.Start(last_guess, state->td().td_s(), frame);
         const Eigen::Vector3d w_I =
             imu.Interpolate(t_target).w_I_rad_s - state->imu().value().bg_rad_s;
         UpdateWith(frame, w_I, &res);
