@@ -16,6 +16,7 @@ int Run(int argc, char** argv) {
   args.Option("scenario", "lm-map | lm-room | lm-loop | lm-drift | ks-board1..3 | qs-vio", "", true)
       .Option("mode", "map | msckf | slam (default: the scenario's)", "")
       .Option("trials", "number of trials", "50")
+      .Option("first-trial", "index of the first trial (replays trials K.. of a run)", "0")
       .Option("seed", "seed of trial 0 (trial i uses a seed derived from it)", "1")
       .Option("threads", "worker threads (joined)", "1")
       .Option("out", "JSON output file", "")
@@ -49,6 +50,7 @@ int Run(int argc, char** argv) {
     throw tdvio::InputError("--mode: expected map, msckf or slam, got '" + args.Get("mode") + "'");
   }
   o.trials = static_cast<int>(args.GetInt("trials"));
+  o.first_trial = static_cast<int>(args.GetInt("first-trial"));
   o.seed = static_cast<uint64_t>(args.GetInt("seed"));
   o.threads = static_cast<int>(args.GetInt("threads"));
   if (args.Has("td-ms")) {

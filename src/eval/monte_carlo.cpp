@@ -62,6 +62,7 @@ size_t FrameIndex(const std::vector<CameraFrame>& frames, int64_t t_cam_ns) {
 
 std::string MonteCarloOptions::validate() const {
   if (trials < 1) return "trials must be >= 1";
+  if (first_trial < 0) return "first_trial must be >= 0";
   if (threads < 1) return "threads must be >= 1";
   if (!(td_sigma_s >= 0) || !(extrinsic_rotation_sigma_rad >= 0) ||
       !(extrinsic_translation_sigma_m >= 0)) {
@@ -241,7 +242,7 @@ MonteCarloSummary RunMonteCarlo(const MonteCarloOptions& options) {
   const auto start = std::chrono::steady_clock::now();
   sum.trials.resize(options.trials);
   ParallelFor(options.trials, options.threads,
-              [&](int i) { sum.trials[i] = RunMonteCarloTrial(options, i); });
+              [&](int i) { sum.trials[i] = RunMonteCarloTrial(options, options.first_trial + i); });
   double n = 0, td = 0, p = 0, q = 0, v = 0, pci = 0, qci = 0, ni = 0, ne = 0, nt = 0, ftd = 0;
   for (const TrialResult& t : sum.trials) {
     if (!t.ok) continue;

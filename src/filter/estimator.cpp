@@ -254,6 +254,11 @@ void Estimator::Impl::BuildState(const InitGuess& g, int64_t t_target, double td
   const ImuStateValue& x = g.x;
   const bool board = g.board;
   auto st = std::make_unique<State>(x, calib.q_C_I, calib.p_C_I, td_s, g.t_ns);
+  if (options.mode == FilterMode::kMsckf) {
+    CovarianceCheckOptions check = st->covariance_check();
+    check.full_check_interval = options.msckf.full_check_interval;
+    st->set_covariance_check(check);
+  }
   const Eigen::Matrix<double, 15, 1> sig =
       io.PriorSigmas(g.from_ground_truth, g.has_velocity, g.has_biases);
   std::vector<Variable*> vars = {&st->imu()};
@@ -350,6 +355,7 @@ void Estimator::Impl::UpdateWith(const CameraFrame& frame, const Eigen::Vector3d
   res->update_cpu_ms = ThreadCpuMs() - cpu0_ms;
   res->observations = u.observations;
   res->msckf = u.msckf;
+  res->linearisations = u.linearisations;
   if (res->status != FrameStatus::kInitialized) res->status = u.status;
 }
 

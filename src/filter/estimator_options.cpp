@@ -169,6 +169,15 @@ std::string MsckfModeOptions::validate() const {
                iterate_linear_tolerance_sigma >= 0)) {
     why << "msckf.iterate_linear_tolerance_sigma must be finite and >= 0 (got "
         << iterate_linear_tolerance_sigma << ")";
+  } else if (full_check_interval < 1) {
+    why << "msckf.full_check_interval must be >= 1 (got " << full_check_interval << ")";
+  } else if (max_step_halvings < 0) {
+    why << "msckf.max_step_halvings must be >= 0 (got " << max_step_halvings << ")";
+  } else if (first_update_clones != 0 && first_update_clones < 2) {
+    why << "msckf.first_update_clones must be 0 (max_clones) or >= 2 (got " << first_update_clones
+        << ")";
+  } else if (reanchor_keep_gauge < 0 || reanchor_keep_gauge > 2) {
+    why << "msckf.reanchor_keep_gauge must be 0, 1 or 2 (got " << reanchor_keep_gauge << ")";
   } else if (!(std::isfinite(relinearize_min_td_change_s) && relinearize_min_td_change_s >= 0)) {
     why << "msckf.relinearize_min_td_change_s must be finite and >= 0 (got "
         << relinearize_min_td_change_s << ")";
@@ -277,14 +286,19 @@ void EstimatorOptions::Print(std::ostream& os) const {
      << "  use_fej: " << (msckf.use_fej ? "true" : "false") << "  # FEJ in propagation\n"
      << "  jacobians: " << MsckfJacobiansName(msckf.jacobians) << "  # fej | current | oc\n"
      << "  defer_first_update: " << (msckf.defer_first_update ? "true" : "false") << "\n"
+     << "  first_update_clones: " << msckf.first_update_clones << "  # 0: max_clones\n"
      << "  iterated_updates: " << msckf.iterated_updates << "\n"
      << "  update_iterations: " << msckf.update_iterations << "\n"
      << "  iterate_min_correction_sigma: " << msckf.iterate_min_correction_sigma << "\n"
      << "  iterate_linear_tolerance_sigma: " << msckf.iterate_linear_tolerance_sigma << "\n"
+     << "  max_step_halvings: " << msckf.max_step_halvings << "\n"
+     << "  reanchor_keep_gauge: " << msckf.reanchor_keep_gauge
+     << "  # 0 never, 1 after the warm-up, 2 always\n"
      << "  relinearize_first_window: " << (msckf.relinearize_first_window ? "true" : "false")
      << "\n"
      << "  relinearize_min_td_change_s: " << msckf.relinearize_min_td_change_s << "\n"
      << "  check_covariance_pd: " << (msckf.check_covariance_pd ? "true" : "false") << "\n"
+     << "  full_check_interval: " << msckf.full_check_interval << "\n"
      << "  min_parallax_deg: " << msckf.min_parallax_deg << "\n"
      << "  max_reprojection_error: " << msckf.max_reprojection_error << "  # normalised\n"
      << "  min_depth_m: " << msckf.min_depth_m << "\n"
@@ -385,9 +399,10 @@ EstimatorOptions FromView(const YamlView& root, const EstimatorOptions& base) {
     const YamlView m = root.Map("msckf");
     CheckKeys(m, {"max_clones", "pixel_sigma_px", "gating_probability", "min_track_length",
                   "max_track_length", "use_fej", "jacobians", "defer_first_update",
-                  "iterated_updates", "update_iterations", "iterate_min_correction_sigma",
-                  "iterate_linear_tolerance_sigma", "relinearize_first_window",
-                  "relinearize_min_td_change_s", "check_covariance_pd",
+                  "first_update_clones", "iterated_updates", "update_iterations",
+                  "iterate_min_correction_sigma", "iterate_linear_tolerance_sigma",
+                  "max_step_halvings", "reanchor_keep_gauge", "relinearize_first_window",
+                  "relinearize_min_td_change_s", "check_covariance_pd", "full_check_interval",
                   "min_parallax_deg", "max_reprojection_error", "min_depth_m", "max_depth_m"});
     MsckfModeOptions& k = o.msckf;
     k.max_clones = static_cast<int>(m.GetInt("max_clones", k.max_clones));
@@ -409,16 +424,23 @@ EstimatorOptions FromView(const YamlView& root, const EstimatorOptions& base) {
       if (!m.Has("use_fej")) k.use_fej = k.jacobians != MsckfJacobians::kCurrent;
     }
     k.defer_first_update = m.GetBool("defer_first_update", k.defer_first_update);
+    k.first_update_clones =
+        static_cast<int>(m.GetInt("first_update_clones", k.first_update_clones));
     k.iterated_updates = static_cast<int>(m.GetInt("iterated_updates", k.iterated_updates));
     k.update_iterations = static_cast<int>(m.GetInt("update_iterations", k.update_iterations));
     k.iterate_min_correction_sigma =
         m.GetDouble("iterate_min_correction_sigma", k.iterate_min_correction_sigma);
     k.iterate_linear_tolerance_sigma =
         m.GetDouble("iterate_linear_tolerance_sigma", k.iterate_linear_tolerance_sigma);
+    k.max_step_halvings = static_cast<int>(m.GetInt("max_step_halvings", k.max_step_halvings));
+    k.reanchor_keep_gauge =
+        static_cast<int>(m.GetInt("reanchor_keep_gauge", k.reanchor_keep_gauge));
     k.relinearize_first_window = m.GetBool("relinearize_first_window", k.relinearize_first_window);
     k.relinearize_min_td_change_s =
         m.GetDouble("relinearize_min_td_change_s", k.relinearize_min_td_change_s);
     k.check_covariance_pd = m.GetBool("check_covariance_pd", k.check_covariance_pd);
+    k.full_check_interval =
+        static_cast<int>(m.GetInt("full_check_interval", k.full_check_interval));
     k.min_parallax_deg = m.GetDouble("min_parallax_deg", k.min_parallax_deg);
     k.max_reprojection_error = m.GetDouble("max_reprojection_error", k.max_reprojection_error);
     k.min_depth_m = m.GetDouble("min_depth_m", k.min_depth_m);

@@ -1,5 +1,6 @@
 #include "tdvio/filter/msckf_mode.h"
 
+#include <algorithm>
 #include <vector>
 
 #include "tdvio/state/state_helper.h"
@@ -26,10 +27,15 @@ MsckfOptions ToMsckfOptions(const EstimatorOptions& o) {
 MsckfMode::MsckfMode(const EstimatorOptions& options, const CameraIntrinsics& intrinsics)
     : max_clones_(options.msckf.max_clones),
       defer_first_update_(options.msckf.defer_first_update),
+      first_update_clones_(options.msckf.first_update_clones > 0
+                               ? std::min(options.msckf.first_update_clones, max_clones_)
+                               : max_clones_),
       iterated_updates_(options.msckf.iterated_updates),
       update_iterations_(options.msckf.update_iterations),
       iterate_min_correction_sigma_(options.msckf.iterate_min_correction_sigma),
       iterate_linear_tolerance_sigma_(options.msckf.iterate_linear_tolerance_sigma),
+      reanchor_keep_gauge_(options.msckf.reanchor_keep_gauge),
+      max_step_halvings_(options.msckf.max_step_halvings),
       updater_(ToMsckfOptions(options), intrinsics),
       // The update sees max_clones + 1 clones (the new one and the window); with
       // max_track_length = max_clones + 1 a track may span them all.
@@ -52,14 +58,22 @@ ModeUpdate MsckfMode::ProcessFrame(State* state, const CameraFrame& frame,
   StateHelper::AugmentClone(state, frame.t_ns, w_I_rad_s);
   std::vector<MsckfTrack> ended = tracks_.AddFrame(frame.t_ns, features);
   // First window (docs/math/msckf.md, "First window"): keep the tracks that end before the
-  // window is full and use them all in the first update, at max_clones clones.
+  // first window is full and use them all in the first update, at first_update_clones_
+  // clones (msckf.first_update_clones, at most max_clones).
   if (defer_first_update_ && !first_update_done_) {
-    if (static_cast<int>(state->clones().size()) < max_clones_) {
+    if (static_cast<int>(state->clones().size()) < first_update_clones_) {
       for (MsckfTrack& t : ended) deferred_.push_back(std::move(t));
       ended.clear();
     } else {
       for (MsckfTrack& t : deferred_) ended.push_back(std::move(t));
       deferred_.clear();
+      // Tracks over the whole first window end here too, as they would at
+      // max_track_length = first_update_clones: they are the first update's best.
+      if (first_update_clones_ < tracks_.max_track_length()) {
+        for (MsckfTrack& t : tracks_.EndTracksWithAtLeast(first_update_clones_)) {
+          ended.push_back(std::move(t));
+        }
+      }
       first_update_done_ = true;
     }
   }
@@ -75,11 +89,17 @@ ModeUpdate MsckfMode::ProcessFrame(State* state, const CameraFrame& frame,
     // Warm-up (below): the first estimates are re-anchored to this update's result, so its
     // iterations annihilate the gauge at the iterate (current Jacobians), not at the stale
     // first estimates. Afterwards the first estimates stay and so does the constraint.
-    const bool warm_up = static_cast<int>(state->clones().size()) <= max_clones_;
+    // The warm-up is the deferred first update (at first_update_clones); without deferral,
+    // the updates until the window is first full.
+    const bool warm_up = defer_first_update_
+                             ? updates_done_ == 0
+                             : static_cast<int>(state->clones().size()) <= max_clones_;
     iter.constrain_iterations = !warm_up;
+    iter.max_step_halvings = max_step_halvings_;
     const MsckfUpdateResult r = updater_.Update(state, ended, iter);
     if (r.updated) ++updates_done_;
     last_update_iterations_ = r.iterations;
+    out.linearisations = r.linearisations;
     out.msckf = r.counts;
     int64_t given = 0;
     for (const MsckfTrack& t : ended) given += static_cast<int64_t>(t.observations.size());
@@ -89,15 +109,15 @@ ModeUpdate MsckfMode::ProcessFrame(State* state, const CameraFrame& frame,
                                     c.observations_undistort_failed - c.observations_duplicate;
     out.observations.non_finite += c.observations_undistort_failed;
     if (r.updated) out.status = FrameStatus::kUpdated;
-    // FEJ warm-up. Until the window has been full once (a clone marginalised; from then on
-    // the update always sees max_clones + 1 clones) the state is still near its priors (td,
-    // velocity, extrinsics) and the first updates move the clones by decimetres and degrees.
+    // FEJ warm-up. Until the first update has been applied (without defer_first_update:
+    // until the window has been full once) the state is still near its priors (td,
+    // velocity, extrinsics) and the first update moves the clones by decimetres and degrees.
     // First estimates frozen there are poor linearisation points: H_f at the old clone poses
     // no longer removes the depth error of the low-parallax triangulated features, the error
     // leaks into the projected residual and tilts the attitude beyond its sigma; the filter
     // then gates every track and dead-reckons (qs-vio Monte Carlo before this: 3 of 20 trials
-    // tens of metres off). So during the first window the clones' first estimates follow the
-    // updates; afterwards they stay frozen.
+    // tens of metres off). So the warm-up's clone first estimates follow the update;
+    // afterwards they stay frozen.
     // After an iterated update (a large correction) the IMU's first estimate too: the next
     // propagation's Phi is evaluated at it (PropagatorOptions::use_fej), and it was saved
     // before the update, off by the whole correction (0.5 m/s prior velocity error: IMU
@@ -108,9 +128,15 @@ ModeUpdate MsckfMode::ProcessFrame(State* state, const CameraFrame& frame,
     // point; qs-vio td 15 ms, 100 trials: IMU NEES 39.5 -> 17.0).
     if (r.updated && first_estimates) {
       const bool iterated = r.iterations > 1;
-      if (iterated) state->imu().SaveFirstEstimate();
-      if (warm_up || (iterated && updater_.options().jacobians == MsckfJacobians::kOc)) {
-        for (const auto& kv : state->clones()) kv.second->SaveFirstEstimate();
+      const bool clones =
+          warm_up || (iterated && updater_.options().jacobians == MsckfJacobians::kOc);
+      // The covariance follows the gauge to the new first estimates (msckf.reanchor_keep_gauge;
+      // docs/math/msckf.md, "Re-anchoring the first estimates"), except after the warm-up,
+      // whose unconstrained iterations already annihilate the gauge at the result.
+      const bool keep_gauge =
+          reanchor_keep_gauge_ == 2 || (reanchor_keep_gauge_ == 1 && !warm_up);
+      if (iterated || clones) {
+        StateHelper::ReanchorFirstEstimates(state, iterated, clones, keep_gauge);
       }
     }
   }

@@ -160,18 +160,21 @@ void WriteSummaryJson(const std::string& path, const RunInfo& info, const Datase
 
 // timing.csv: the backend's wall time per processed camera frame (FrameResult::update_wall_ms:
 // the mode's update work, excluding propagation and the front end), then the same work's
-// thread CPU time (FrameResult::update_cpu_ms; robust to other processes' load).
+// thread CPU time (FrameResult::update_cpu_ms; robust to other processes' load), then what
+// the MSCKF update did: tracks examined, rows after compression, linearisations.
 void WriteTimingCsv(const std::string& path, const ReplayResult& result) {
   std::ofstream f = OpenOrThrow(path);
-  f << "#t_ns,backend_ms,backend_cpu_ms\n";
+  f << "#t_ns,backend_ms,backend_cpu_ms,tracks,rows,linearisations\n";
   char buf[128];
   for (const FrameResult& r : result.frames) {
     if (r.status != FrameStatus::kUpdated && r.status != FrameStatus::kNoUpdate &&
         r.status != FrameStatus::kInitialized) {
       continue;
     }
-    std::snprintf(buf, sizeof(buf), "%lld,%.4f,%.4f\n", static_cast<long long>(r.t_imu_ns),
-                  r.update_wall_ms, r.update_cpu_ms);
+    std::snprintf(buf, sizeof(buf), "%lld,%.4f,%.4f,%lld,%lld,%d\n",
+                  static_cast<long long>(r.t_imu_ns), r.update_wall_ms, r.update_cpu_ms,
+                  static_cast<long long>(r.msckf.tracks),
+                  static_cast<long long>(r.msckf.rows_after_compression), r.linearisations);
     f << buf;
   }
   CheckWritten(f, path);

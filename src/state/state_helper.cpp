@@ -9,6 +9,7 @@
 
 #include "tdvio/core/error.h"
 #include "tdvio/math/so3.h"
+#include "tdvio/state/gauge.h"
 
 namespace tdvio {
 
@@ -247,6 +248,25 @@ PoseVariable* StateHelper::AugmentClone(State* state, int64_t t_cam_ns,
   state->order_.push_back(raw);
   state->clones_.emplace(t_cam_ns, std::move(clone));
   return raw;
+}
+
+void StateHelper::ReanchorFirstEstimates(State* state, bool imu, bool clones, bool keep_gauge) {
+  std::vector<Variable*> vars;
+  if (state->imu().estimated()) vars.push_back(&state->imu());
+  for (const auto& kv : state->clones()) {
+    if (kv.second->estimated()) vars.push_back(kv.second.get());
+  }
+  const bool transport = keep_gauge && !vars.empty();
+  Eigen::MatrixXd N0;
+  if (transport) N0 = GaugeAtFirstEstimates(vars, &state->imu());
+  if (imu) state->imu().SaveFirstEstimate();
+  if (clones) {
+    for (const auto& kv : state->clones()) kv.second->SaveFirstEstimate();
+  }
+  if (!transport) return;
+  const Eigen::MatrixXd N1 = GaugeAtFirstEstimates(vars, &state->imu());
+  const Eigen::MatrixXd T = GaugeTransport(N0, N1);
+  Propagate(state, vars, T, Eigen::MatrixXd::Zero(T.rows(), T.cols()), state->t_ns());
 }
 
 void StateHelper::Marginalize(State* state, Variable* var) {

@@ -410,6 +410,8 @@ std::string MsckfIterationOptions::validate() const {
     os << "min_correction_sigma must be finite and >= 0 (got " << min_correction_sigma << ")";
   } else if (!(tolerance_sigma > 0.0 && std::isfinite(tolerance_sigma))) {
     os << "tolerance_sigma must be finite and > 0 (got " << tolerance_sigma << ")";
+  } else if (max_step_halvings < 0) {
+    os << "max_step_halvings must be >= 0 (got " << max_step_halvings << ")";
   } else if (!(linear_tolerance_sigma >= 0.0 && std::isfinite(linear_tolerance_sigma))) {
     os << "linear_tolerance_sigma must be finite and >= 0 (got " << linear_tolerance_sigma << ")";
   }
@@ -435,6 +437,9 @@ MsckfUpdateResult MsckfUpdater::Update(State* state, const std::vector<MsckfTrac
   // and reused by the final update (StateHelper::PrepareUpdate / ApplyUpdate).
   EkfUpdateTerms terms, plain_terms;
   bool have_terms = false;
+  Eigen::VectorXd e_prev = e;  // the last iterate whose linearisation was kept
+  int used_prev = 0;           // tracks used there
+  int halvings = 0;            // consecutive step halvings
   for (int it = 0;; ++it) {
     result.counts = MsckfCounters();
     // Iteration 0 at the configured Jacobians; re-linearisations at the iterate (current
@@ -445,7 +450,24 @@ MsckfUpdateResult MsckfUpdater::Update(State* state, const std::vector<MsckfTrac
                                    : MsckfJacobians::kCurrent;
     BuildStacked(*state, tracks, jac, it > 0 ? &e : nullptr, &result.counts, &s);
     result.iterations = it + 1;
+    ++result.linearisations;
     have_terms = false;
+    // Step control: if the step left fewer than half the tracks usable (they triangulate
+    // behind the camera or fail the gate at the new iterate: the Gauss-Newton step was far
+    // too long, e.g. a velocity step of metres per second over the window), go back half
+    // way towards the previous iterate and re-linearise there (docs/math/msckf.md,
+    // "Iterated update").
+    const int used = result.counts.tracks_used;
+    if (it > 0 && 2 * used < used_prev && halvings < iteration.max_step_halvings &&
+        it + 1 < max_iterations) {
+      ++halvings;
+      ++result.step_halvings;
+      e = e_prev + 0.5 * (e - e_prev);
+      x0->RestoreTo(state);
+      for (Variable* v : state->estimated_variables()) v->BoxPlus(e.segment(v->id(), v->size()));
+      continue;
+    }
+    halvings = 0;
     if (s.vars.empty()) break;
     if (it + 1 >= max_iterations) break;
     // e_{i+1} = K_i (r(x_i) + H_i e_i), K_i = P0 H_i^T (H_i P0 H_i^T + R)^-1: the dx of an
@@ -467,7 +489,7 @@ MsckfUpdateResult MsckfUpdater::Update(State* state, const std::vector<MsckfTrac
     // Small plain correction: the plain (FEJ) update. Converged: this linearisation is the last.
     if (it == 0 && step < iteration.min_correction_sigma) break;
     if (step < iteration.tolerance_sigma) break;
-    if (it == 1 && step < iteration.linear_tolerance_sigma) {
+    if (it == 1 && result.step_halvings == 0 && step < iteration.linear_tolerance_sigma) {
       s = std::move(plain);  // linear enough: the plain update of the first linearisation
       terms = std::move(plain_terms);
       result.counts = plain_counts;
@@ -479,6 +501,8 @@ MsckfUpdateResult MsckfUpdater::Update(State* state, const std::vector<MsckfTrac
       plain_counts = result.counts;
       plain_terms = terms;
     }
+    used_prev = used;
+    e_prev = e;
     e = e_next;
     x0->RestoreTo(state);
     for (Variable* v : state->estimated_variables()) v->BoxPlus(e.segment(v->id(), v->size()));
@@ -529,6 +553,19 @@ std::vector<MsckfTrack> MsckfTrackCollector::AddFrame(
   for (auto it = tracks_.begin(); it != tracks_.end();) {
     if (seen.count(it->first) == 0 ||
         static_cast<int>(it->second.observations.size()) >= max_track_length_) {
+      ended.push_back(std::move(it->second));
+      it = tracks_.erase(it);
+    } else {
+      ++it;
+    }
+  }
+  return ended;
+}
+
+std::vector<MsckfTrack> MsckfTrackCollector::EndTracksWithAtLeast(int min_observations) {
+  std::vector<MsckfTrack> ended;
+  for (auto it = tracks_.begin(); it != tracks_.end();) {
+    if (static_cast<int>(it->second.observations.size()) >= min_observations) {
       ended.push_back(std::move(it->second));
       it = tracks_.erase(it);
     } else {

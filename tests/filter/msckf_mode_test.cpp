@@ -125,8 +125,9 @@ TEST(MsckfMode, GrossOutliersAreRejectedAndCounted) {
 }
 
 TEST(MsckfMode, FirstUpdateWaitsForAFullWindow) {
-  // qs-vio from ground truth: no update before the window holds max_clones clones, then one
-  // update with every track that ended so far (without the deferral: updates from frame 4).
+  // qs-vio from ground truth: no update before the window holds min(first_update_clones,
+  // max_clones) clones, then one update with every track that ended so far and every track
+  // over the whole first window (without the deferral: updates from frame 4).
   const sim::SimulatedRun run = ShortQsVio();
   const Dataset& ds = run.dataset;
   EstimatorOptions o;
@@ -157,11 +158,11 @@ TEST(MsckfMode, FirstUpdateWaitsForAFullWindow) {
                 static_cast<long long>(tracks_before));
     if (defer) {
       // The initialisation frame is processed first and gets the first clone.
-      EXPECT_EQ(first_update, o.msckf.max_clones);
+      EXPECT_EQ(first_update, std::min(o.msckf.first_update_clones, o.msckf.max_clones));
       EXPECT_EQ(tracks_before, 0);
       EXPECT_GT(first_tracks, 20);
     } else {
-      EXPECT_LT(first_update, o.msckf.max_clones);
+      EXPECT_LT(first_update, std::min(o.msckf.first_update_clones, o.msckf.max_clones));
     }
   }
   // msckf.max_track_length = max_clones + 1: a track as long as all the clones the update

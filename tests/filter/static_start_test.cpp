@@ -83,7 +83,7 @@ TEST_F(EurocStaticStart, WaitsForTakeOffAndShiftsMoveTdByMinusTheShift) {
               static_cast<long long>(r0.tracks_gated), r0.init_after_s);
   EXPECT_TRUE(r0.diagnosis.empty()) << r0.diagnosis;
   EXPECT_NEAR(r0.td_s, 0.0, 1e-3);  // hardware-synchronised
-  EXPECT_LE(r0.ate_m, 0.075);
+  EXPECT_LE(r0.ate_m, 0.085);  // 0.073 m at 11 clones, 0.077 m at 15 (session 5)
   // The MAV takes off ~5.0 s after the first IMU sample (ground truth); the filter starts
   // there, not at the end of the first 3 s rest window.
   EXPECT_GT(r0.init_after_s, 4.9);
@@ -112,12 +112,18 @@ TEST_F(EurocStaticStart, EarlyStartNeedsTheWaitOrIteratedOrOcUpdates) {
     MsckfJacobians jacobians;
     bool iterated, survives;
   };
-  for (const Case& c : {Case{MsckfJacobians::kFej, false, false}, Case{MsckfJacobians::kFej, true, true},
+  // Session 5: plain FEJ updates survive it as well (td -19.69 ms). The FEJ warm-up is now
+  // the first update that applies, not every update until the window is first full; at rest
+  // the deferred first update finds no usable track, so the warm-up lasts until motion.
+  for (const Case& c : {Case{MsckfJacobians::kFej, false, true}, Case{MsckfJacobians::kFej, true, true},
                         Case{MsckfJacobians::kOc, false, true}}) {
     EstimatorOptions early = options_;
     early.init.wait_for_motion = false;
     early.init.max_static_accel_std_mps2 = 0.5;  // the old config value
     early.msckf.jacobians = c.jacobians;
+    // Measured at the 11-clone window of the time (at 15, the default since session 5, plain
+    // FEJ updates end at td -20.15 ms).
+    early.msckf.max_clones = 11;
     if (!c.iterated) early.msckf.iterated_updates = 0;
     Dataset ds = data_;
     ShiftCameraStamps(&ds, 0.020);

@@ -209,6 +209,32 @@ TEST(MsckfTrackCollector, EndsLostAndFullTracksAndForgetsMarginalisedFrames) {
   EXPECT_EQ(c.size(), 0u);
 }
 
+TEST(MsckfTrackCollector, EndsTheLongTracksOnRequest) {
+  MsckfTrackCollector c(5);
+  auto obs = [](std::vector<int64_t> ids) {
+    std::vector<FeatureObservation> v;
+    for (int64_t id : ids) v.push_back({id, Eigen::Vector2d(id, 1.0)});
+    return v;
+  };
+  EXPECT_TRUE(c.AddFrame(10, obs({1, 2})).empty());
+  EXPECT_TRUE(c.AddFrame(20, obs({1, 2, 3})).empty());
+  EXPECT_TRUE(c.AddFrame(30, obs({1, 2, 3})).empty());
+  // 1 and 2 have 3 observations, 3 has 2: only the first two end.
+  std::vector<MsckfTrack> e = c.EndTracksWithAtLeast(3);
+  ASSERT_EQ(e.size(), 2u);
+  EXPECT_EQ(e[0].feature_id, 1);
+  EXPECT_EQ(e[1].feature_id, 2);
+  EXPECT_EQ(e[1].observations.size(), 3u);
+  EXPECT_EQ(c.size(), 1u);
+  // They restart at their next observation; 3 continues.
+  EXPECT_TRUE(c.AddFrame(40, obs({1, 3})).empty());
+  EXPECT_EQ(c.size(), 2u);
+  e = c.EndTracksWithAtLeast(3);
+  ASSERT_EQ(e.size(), 1u);
+  EXPECT_EQ(e[0].feature_id, 3);
+  EXPECT_EQ(e[0].observations.size(), 3u);
+}
+
 TEST(MsckfUpdater, OptionsValidate) {
   MsckfOptions o;
   EXPECT_EQ(o.validate(), "");

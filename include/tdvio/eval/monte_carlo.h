@@ -22,6 +22,9 @@ namespace tdvio {
 struct MonteCarloOptions {
   std::string scenario = "lm-map";
   int trials = 50;
+  /// Index of the first trial: trials first_trial .. first_trial + trials - 1 (each with its
+  /// own seed, so one trial of a run can be replayed alone).
+  int first_trial = 0;
   uint64_t seed = 1;
   int threads = 1;
 

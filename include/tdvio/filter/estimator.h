@@ -66,6 +66,9 @@ struct FrameResult {
   FrameStatus status = FrameStatus::kDropped;
   ObservationCounts observations;
   MsckfCounters msckf;         ///< MSCKF mode: the tracks that ended with this frame
+  /// MSCKF mode: linearisations of this frame's update (1: plain EKF; more: iterated, or the
+  /// linearity check of a large correction; 0: no update).
+  int linearisations = 0;
   /// Wall time of the mode's work on this frame (map: linearise + update; MSCKF: clone,
   /// tracks, update, marginalisation), excluding propagation. 0 when not processed.
   double update_wall_ms = 0.0;

@@ -93,7 +93,10 @@ struct InitOptions {
 /// MSCKF mode (Li & Mourikis 2014 sec. 5.2; docs/math/msckf.md): clone window, track
 /// gating, triangulation. YAML section `msckf:`.
 struct MsckfModeOptions {
-  int max_clones = 11;               ///< clone window N
+  /// Clone window N. 15 since session 5 (docs/RESULTS.md §8): with the gauge-keeping
+  /// re-anchoring, the step control and an 11-clone first update, the longer window is as
+  /// consistent as 11 and more accurate; 11 was OpenVINS' default and ours before.
+  int max_clones = 15;
   double pixel_sigma_px = 0.0;       ///< > 0: own pixel sigma; 0: update.pixel_sigma_px
   double gating_probability = 0.95;  ///< chi-square gate per track (dof 2M-3), in (0, 1)
   int min_track_length = 3;          ///< observations with a clone, >= 2
@@ -116,6 +119,12 @@ struct MsckfModeOptions {
   /// velocity, extrinsics), are far outside the linear regime (docs/math/msckf.md,
   /// "First window"); no clone is marginalised before, so nothing is lost.
   bool defer_first_update = true;
+  /// Clones the deferred first update waits for: min(first_update_clones, max_clones); 0 means
+  /// max_clones. The first update corrects prior-sized errors by Gauss-Newton; the longer
+  /// the window it spans, the larger and less linear those errors (0.5 m/s velocity prior:
+  /// 0.55 m over 11 clones at 10 Hz, 0.75 m over 15) and the less reliably it converges
+  /// (docs/math/msckf.md, "First window"). Later windows are longer (max_clones).
+  int first_update_clones = 11;
   /// Iterated EKF updates (re-triangulate and re-linearise at the updated clones, up to
   /// `update_iterations` linearisations; docs/math/msckf.md, "Iterated update"): the first
   /// update corrects prior-sized errors (velocity 0.5 m/s over a 1 s window = decimetres)
@@ -129,15 +138,27 @@ struct MsckfModeOptions {
   /// An update iterates only if re-linearising once moves its correction by at least this
   /// many prior sigmas (else the plain FEJ update; the corridor's first update is linear).
   double iterate_linear_tolerance_sigma = 0.2;
+  /// Step control of the iterated update (MsckfIterationOptions::max_step_halvings): an
+  /// iterate that leaves fewer than half the tracks usable is pulled half way back, up to
+  /// this many times in a row; 0: off.
+  int max_step_halvings = 4;
   /// Re-run the first window after the first update if that update moved td by more than
   /// relinearize_min_td_change_s: the initial state is rebuilt with td at the update's value
   /// and the clones are taken again, at nearly the right times (filter/first_window.h,
   /// docs/math/msckf.md "Re-linearising the first window"). Once per run.
+  /// When first estimates are re-anchored at the current values (msckf_mode.cpp: after the
+  /// warm-up's updates and after iterated updates), move the covariance with the gauge
+  /// (StateHelper::ReanchorFirstEstimates, docs/math/msckf.md "Re-anchoring the first
+  /// estimates"): 0 never, 1 after the warm-up only, 2 always.
+  int reanchor_keep_gauge = 1;
   bool relinearize_first_window = true;
   double relinearize_min_td_change_s = 0.001;
   /// Full positive-semi-definiteness check of P after each update (StateHelper's tolerant
   /// check accepts the exact singularity a fresh clone brings, docs/math/error_state.md).
   bool check_covariance_pd = true;
+  /// ... at every full_check_interval-th update (the cheap O(n^2) test runs at every one;
+  /// CovarianceCheckOptions). The full test costs ~10% of a 15-clone update.
+  int full_check_interval = 10;
   // Triangulation (update/triangulation.h). The reprojection threshold is in normalised
   // image units and looser than the standalone default: the gate does outliers.
   double min_parallax_deg = 0.29;

@@ -10,6 +10,7 @@ struct ModeUpdate {
   FrameStatus status = FrameStatus::kNoUpdate;  ///< kUpdated or kNoUpdate
   ObservationCounts observations;
   MsckfCounters msckf;  ///< MSCKF mode: tracks of this frame (zero in map mode)
+  int linearisations = 0;  ///< MSCKF: linearisations of this frame's update (0: none)
 };
 
 }  // namespace tdvio

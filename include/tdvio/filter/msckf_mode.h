@@ -43,11 +43,14 @@ class MsckfMode {
  private:
   int max_clones_;
   bool defer_first_update_;
+  int first_update_clones_;  ///< clones the deferred first update waits for
   bool first_update_done_ = false;
   int iterated_updates_;    ///< msckf.iterated_updates
   int update_iterations_;   ///< msckf.update_iterations
   double iterate_min_correction_sigma_;  ///< msckf.iterate_min_correction_sigma
   double iterate_linear_tolerance_sigma_;  ///< msckf.iterate_linear_tolerance_sigma
+  int reanchor_keep_gauge_;                ///< msckf.reanchor_keep_gauge
+  int max_step_halvings_;                  ///< msckf.max_step_halvings
   int updates_done_ = 0;    ///< MSCKF updates so far
   int last_update_iterations_ = 0;
   std::vector<MsckfTrack> deferred_;  ///< tracks ended before the window was first full

@@ -88,6 +88,15 @@ class StateHelper {
   static Eigen::Matrix<double, 6, 1> CloneTdJacobian(const ImuStateValue& imu,
                                                      const Eigen::Vector3d& w_I_rad_s);
 
+  /// Re-anchors first estimates (FEJ) at the current values: the IMU state's if `imu`, every
+  /// clone's if `clones`. The gauge the updates were constrained to (N at the old first
+  /// estimates, gauge.h) then moves to N at the new ones; with `keep_gauge` the covariance
+  /// goes with it, P <- T P T^T with T = GaugeTransport(N_old, N_new) over the IMU state and
+  /// the clones, so the information gathered orthogonal to the old gauge stays orthogonal
+  /// to the new one and no update learns global yaw from the switch (docs/math/msckf.md,
+  /// "Re-anchoring the first estimates"). Without it only the first estimates change.
+  static void ReanchorFirstEstimates(State* state, bool imu, bool clones, bool keep_gauge);
+
   /// Removes an estimated variable from the covariance (rows/cols) and, for a clone or
   /// the board gravity, from the state. The IMU state cannot be marginalised.
   static void Marginalize(State* state, Variable* var);

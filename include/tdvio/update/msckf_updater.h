@@ -133,6 +133,10 @@ struct MsckfIterationOptions {
   /// that when the first estimates are re-anchored to the result right after
   /// (msckf_mode.cpp: until the window has been full once).
   bool constrain_iterations = true;
+  /// Step control: when an iterate leaves fewer than half the tracks of the previous one
+  /// usable, the step is halved (towards the previous iterate) up to this many times in a
+  /// row, each a linearisation of its own (within max_iterations).
+  int max_step_halvings = 4;
   std::string validate() const;        ///< "" or the reason
 };
 
@@ -146,6 +150,9 @@ struct MsckfUpdateResult {
   /// Largest component of the last iterate step |dx_{i+1} - dx_i| / sigma_prior (0 if one
   /// iteration); small = the iterated update converged.
   double last_step = 0.0;
+  int step_halvings = 0;  ///< linearisations discarded by the step control (see Update)
+  /// Linearisations done in all (iterations, the linearity check, halved steps): the cost.
+  int linearisations = 0;
 };
 
 /// Observability constraint (docs/math/msckf.md, "Observability-constrained Jacobians";
@@ -245,6 +252,10 @@ class MsckfTrackCollector {
   std::vector<MsckfTrack> AddFrame(int64_t t_cam_ns,
                                    const std::vector<FeatureObservation>& features);
   void RemoveFrame(int64_t t_cam_ns);
+  /// Ends (removes and returns) the live tracks with at least min_observations observations,
+  /// as if they had reached max_track_length (the msckf mode's first update, when it spans
+  /// fewer clones than the window: msckf.first_update_clones).
+  std::vector<MsckfTrack> EndTracksWithAtLeast(int min_observations);
   /// Live tracks.
   size_t size() const { return tracks_.size(); }
   int max_track_length() const { return max_track_length_; }

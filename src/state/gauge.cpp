@@ -1,0 +1,53 @@
+#include "tdvio/state/gauge.h"
+
+#include <string>
+
+#include <Eigen/Cholesky>
+
+#include "tdvio/core/error.h"
+#include "tdvio/state/imu_state.h"
+
+namespace tdvio {
+
+Eigen::MatrixXd GaugeAtFirstEstimates(const std::vector<Variable*>& vars, const ImuState* imu) {
+  int n = 0;
+  for (const Variable* v : vars) n += v->size();
+  Eigen::MatrixXd N = Eigen::MatrixXd::Zero(n, 4);
+  const Eigen::Vector3d ez = Eigen::Vector3d::UnitZ();
+  int row = 0;
+  for (const Variable* v : vars) {
+    if (imu != nullptr && v == imu) {
+      const ImuStateValue& x = imu->fej();
+      N.block<3, 3>(row + ImuState::kP, 0).setIdentity();
+      N.block<3, 1>(row + ImuState::kTheta, 3) = ez;
+      N.block<3, 1>(row + ImuState::kP, 3) = ez.cross(x.p_G_I);
+      N.block<3, 1>(row + ImuState::kV, 3) = ez.cross(x.v_G_I);
+    } else if (const auto* c = dynamic_cast<const PoseVariable*>(v)) {
+      N.block<3, 3>(row + 3, 0).setIdentity();
+      N.block<3, 1>(row, 3) = ez;
+      N.block<3, 1>(row + 3, 3) = ez.cross(c->p_G_I_fej());
+    }
+    row += v->size();
+  }
+  return N;
+}
+
+Eigen::MatrixXd GaugeTransport(const Eigen::MatrixXd& N0, const Eigen::MatrixXd& N1) {
+  if (N0.rows() != N1.rows() || N0.cols() != N1.cols()) {
+    throw InputError("GaugeTransport: N0 is " + std::to_string(N0.rows()) + "x" +
+                     std::to_string(N0.cols()) + ", N1 " + std::to_string(N1.rows()) + "x" +
+                     std::to_string(N1.cols()));
+  }
+  const Eigen::MatrixXd NtN = N0.transpose() * N0;
+  const Eigen::LLT<Eigen::MatrixXd> llt(NtN);
+  if (llt.info() != Eigen::Success) {
+    throw InputError("GaugeTransport: N0 does not have full column rank");
+  }
+  // (N0^T N0)^-1 N0^T, then T = I + (N1 - N0) * that.
+  const Eigen::MatrixXd pinv = llt.solve(N0.transpose());
+  Eigen::MatrixXd T = Eigen::MatrixXd::Identity(N0.rows(), N0.rows());
+  T.noalias() += (N1 - N0) * pinv;
+  return T;
+}
+
+}  // namespace tdvio
