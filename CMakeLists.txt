@@ -5,6 +5,11 @@ project(tdvio VERSION 0.1.0 LANGUAGES CXX)
 option(TDVIO_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(TDVIO_BUILD_APPS "Build the command-line programs" ON)
 option(TDVIO_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
+# AVX2 + FMA for Eigen's kernels (the MSCKF update is ~40% faster: docs/RESULTS.md §8,
+# "Session 5"), used only if the compiler takes the flags and the building machine's CPU
+# has both. The flags are PUBLIC: code using tdvio::tdvio must compile Eigen with the same
+# vector width, or the alignment of fixed-size Eigen members in tdvio's structs differs.
+option(TDVIO_AVX2 "Compile with -mavx2 -mfma when the build machine supports them" ON)
 
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
@@ -30,6 +35,25 @@ add_library(tdvio::tdvio ALIAS tdvio)
 target_compile_features(tdvio PUBLIC cxx_std_17)
 set_target_properties(tdvio PROPERTIES CXX_EXTENSIONS OFF POSITION_INDEPENDENT_CODE ON)
 target_compile_options(tdvio PRIVATE -Wall -Wextra -Wpedantic)
+if(TDVIO_AVX2)
+  include(CheckCXXSourceRuns)
+  set(CMAKE_REQUIRED_FLAGS "-mavx2 -mfma")
+  check_cxx_source_runs("
+    int main() {
+      __builtin_cpu_init();
+      return __builtin_cpu_supports(\"avx2\") && __builtin_cpu_supports(\"fma\") ? 0 : 1;
+    }" TDVIO_CPU_HAS_AVX2_FMA)
+  unset(CMAKE_REQUIRED_FLAGS)
+  if(TDVIO_CPU_HAS_AVX2_FMA)
+    target_compile_options(tdvio PUBLIC -mavx2 -mfma)
+    # GCC 12 reports the _mm256_undefined_pd of its own avxintrin.h, used by Eigen's
+    # packet code, as "may be used uninitialized" in every file: a known false positive.
+    target_compile_options(tdvio PRIVATE -Wno-maybe-uninitialized)
+    message(STATUS "tdvio: AVX2 + FMA enabled")
+  else()
+    message(STATUS "tdvio: AVX2 + FMA not available on this machine; generic x86-64 build")
+  endif()
+endif()
 target_include_directories(tdvio PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
@@ -47,6 +71,9 @@ if(TDVIO_BUILD_APPS)
     add_executable(tdvio_${app_name} ${app_src})
     target_link_libraries(tdvio_${app_name} PRIVATE tdvio::tdvio)
     target_compile_options(tdvio_${app_name} PRIVATE -Wall -Wextra)
+    if(TDVIO_CPU_HAS_AVX2_FMA)
+      target_compile_options(tdvio_${app_name} PRIVATE -Wno-maybe-uninitialized)
+    endif()
     target_compile_definitions(tdvio_${app_name} PRIVATE
       TDVIO_TOOLS_DIR="${PROJECT_SOURCE_DIR}/tools")
     set_target_properties(tdvio_${app_name} PROPERTIES

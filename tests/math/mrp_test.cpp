@@ -1,6 +1,7 @@
 // Tests of tdvio::mrp against rotation matrices (Kelly & Sukhatme 2010, eq. 3-7, 11).
 #include "tdvio/math/mrp.h"
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 
@@ -22,7 +23,12 @@ TEST(Mrp, Eq4TanQuarterAngle) {
   const Eigen::Vector3d u = Eigen::Vector3d(1, -2, 3).normalized();
   for (double theta : {0.0, 1e-8, 0.3, 1.5, 3.0, M_PI}) {
     const Eigen::Vector3d rho = FromRotationMatrix(so3::Exp(theta * u));
-    EXPECT_LT((rho - std::tan(theta / 4.0) * u).norm(), 1e-8) << theta;
+    const Eigen::Vector3d expected = std::tan(theta / 4.0) * u;
+    // At theta = pi the rotation about u and about -u coincide: rho = u and its shadow -u
+    // (|rho| = 1) are both right, and rounding (e.g. FMA in an AVX2 build) picks either.
+    const double err = theta == M_PI ? std::min((rho - expected).norm(), (rho + expected).norm())
+                                     : (rho - expected).norm();
+    EXPECT_LT(err, 1e-8) << theta;
     EXPECT_LE(rho.norm(), 1.0 + 1e-12);
   }
   // Eq. 5: small angles linearise as u theta / 4.
