@@ -142,19 +142,19 @@ struct MsckfModeOptions {
   /// iterate that leaves fewer than half the tracks usable is pulled half way back, up to
   /// this many times in a row; 0: off.
   int max_step_halvings = 4;
+  /// When first estimates are re-anchored at the current values (msckf_mode.cpp: after the
+  /// warm-up's update and after iterated updates), move the covariance with the gauge
+  /// (StateHelper::ReanchorFirstEstimates, docs/math/msckf.md "Re-anchoring the first
+  /// estimates"): 0 never, 1 except after the warm-up (default), 2 always.
+  int reanchor_keep_gauge = 1;
   /// Re-run the first window after the first update if that update moved td by more than
   /// relinearize_min_td_change_s: the initial state is rebuilt with td at the update's value
   /// and the clones are taken again, at nearly the right times (filter/first_window.h,
   /// docs/math/msckf.md "Re-linearising the first window"). Once per run.
-  /// When first estimates are re-anchored at the current values (msckf_mode.cpp: after the
-  /// warm-up's updates and after iterated updates), move the covariance with the gauge
-  /// (StateHelper::ReanchorFirstEstimates, docs/math/msckf.md "Re-anchoring the first
-  /// estimates"): 0 never, 1 after the warm-up only, 2 always.
-  int reanchor_keep_gauge = 1;
   bool relinearize_first_window = true;
   double relinearize_min_td_change_s = 0.001;
-  /// Full positive-semi-definiteness check of P after each update (StateHelper's tolerant
-  /// check accepts the exact singularity a fresh clone brings, docs/math/error_state.md).
+  /// Full positive-semi-definiteness check of P after the updates (StateHelper's tolerant
+  /// check accepts the exact singularity a fresh clone brings, docs/math/error_state.md)...
   bool check_covariance_pd = true;
   /// ... at every full_check_interval-th update (the cheap O(n^2) test runs at every one;
   /// CovarianceCheckOptions). The full test costs ~10% of a 15-clone update.
