@@ -2,6 +2,7 @@
 
 #include "tdvio/core/time.h"
 #include "tdvio/math/so3.h"
+#include "tdvio/state/gauge.h"
 
 namespace tdvio {
 
@@ -39,14 +40,8 @@ void ApplyFirstEstimates(const ImuStateValue& x0_fej, const ImuStateValue& x1, d
     // depends on p), so the correction is the yaw column's mismatch u = Phi n0 - n1 times
     // the yaw row of N0's pseudo-inverse, n0_perp^T / |n0_perp|^2 (n0 without its
     // position part, which the translations span).
-    const Eigen::Vector3d ez = Eigen::Vector3d::UnitZ();
-    Eigen::Matrix<double, 15, 1> n0 = Eigen::Matrix<double, 15, 1>::Zero(), n1 = n0;
-    n0.segment<3>(ImuState::kTheta) = ez;
-    n0.segment<3>(ImuState::kP) = ez.cross(x0_fej.p_G_I);
-    n0.segment<3>(ImuState::kV) = ez.cross(x0_fej.v_G_I);
-    n1.segment<3>(ImuState::kTheta) = ez;
-    n1.segment<3>(ImuState::kP) = ez.cross(x1.p_G_I);
-    n1.segment<3>(ImuState::kV) = ez.cross(x1.v_G_I);
+    const Eigen::Matrix<double, 15, 1> n0 = ImuGaugeRows(x0_fej.p_G_I, x0_fej.v_G_I).col(3);
+    const Eigen::Matrix<double, 15, 1> n1 = ImuGaugeRows(x1.p_G_I, x1.v_G_I).col(3);
     Eigen::Matrix<double, 15, 1> n0_perp = n0;
     n0_perp.segment<3>(ImuState::kP).setZero();
     const Eigen::Matrix<double, 15, 1> u = (*Phi) * n0 - n1;

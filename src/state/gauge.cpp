@@ -9,23 +9,34 @@
 
 namespace tdvio {
 
+Eigen::Matrix<double, 6, 4> PoseGaugeRows(const Eigen::Vector3d& p_G_I) {
+  const Eigen::Vector3d ez = Eigen::Vector3d::UnitZ();
+  Eigen::Matrix<double, 6, 4> N = Eigen::Matrix<double, 6, 4>::Zero();
+  N.block<3, 3>(3, 0).setIdentity();  // translation: dp = t
+  N.block<3, 1>(0, 3) = ez;            // yaw: dθ = e_z
+  N.block<3, 1>(3, 3) = ez.cross(p_G_I);  //    dp = e_z x p
+  return N;
+}
+
+Eigen::Matrix<double, 15, 4> ImuGaugeRows(const Eigen::Vector3d& p_G_I,
+                                          const Eigen::Vector3d& v_G_I) {
+  static_assert(ImuState::kTheta == 0 && ImuState::kP == 3, "pose rows first");
+  Eigen::Matrix<double, 15, 4> N = Eigen::Matrix<double, 15, 4>::Zero();
+  N.topRows<6>() = PoseGaugeRows(p_G_I);
+  N.block<3, 1>(ImuState::kV, 3) = Eigen::Vector3d::UnitZ().cross(v_G_I);  // dv = e_z x v
+  return N;
+}
+
 Eigen::MatrixXd GaugeAtFirstEstimates(const std::vector<Variable*>& vars, const ImuState* imu) {
   int n = 0;
   for (const Variable* v : vars) n += v->size();
   Eigen::MatrixXd N = Eigen::MatrixXd::Zero(n, 4);
-  const Eigen::Vector3d ez = Eigen::Vector3d::UnitZ();
   int row = 0;
   for (const Variable* v : vars) {
     if (imu != nullptr && v == imu) {
-      const ImuStateValue& x = imu->fej();
-      N.block<3, 3>(row + ImuState::kP, 0).setIdentity();
-      N.block<3, 1>(row + ImuState::kTheta, 3) = ez;
-      N.block<3, 1>(row + ImuState::kP, 3) = ez.cross(x.p_G_I);
-      N.block<3, 1>(row + ImuState::kV, 3) = ez.cross(x.v_G_I);
+      N.middleRows<15>(row) = ImuGaugeRows(imu->fej().p_G_I, imu->fej().v_G_I);
     } else if (const auto* c = dynamic_cast<const PoseVariable*>(v)) {
-      N.block<3, 3>(row + 3, 0).setIdentity();
-      N.block<3, 1>(row, 3) = ez;
-      N.block<3, 1>(row + 3, 3) = ez.cross(c->p_G_I_fej());
+      N.middleRows<6>(row) = PoseGaugeRows(c->p_G_I_fej());
     }
     row += v->size();
   }

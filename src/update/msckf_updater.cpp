@@ -12,6 +12,7 @@
 
 #include "tdvio/core/error.h"
 #include "tdvio/math/so3.h"
+#include "tdvio/state/gauge.h"
 #include "tdvio/state/state_helper.h"
 #include "tdvio/update/chi2.h"
 #include "tdvio/update/measurement_compression.h"
@@ -52,11 +53,7 @@ void ApplyObservabilityConstraint(const std::vector<Eigen::Vector3d>& p_G_I_fej,
   }
   const Eigen::Vector3d ez = Eigen::Vector3d::UnitZ();
   Eigen::MatrixXd N_x = Eigen::MatrixXd::Zero(nx, 4);  // extrinsic rows stay 0
-  for (int k = 0; k < m; ++k) {
-    N_x.block<3, 3>(6 * k + 3, 0).setIdentity();           // translation: dp_k = t
-    N_x.block<3, 1>(6 * k, 3) = ez;                          // yaw: dθ_k = e_z
-    N_x.block<3, 1>(6 * k + 3, 3) = ez.cross(p_G_I_fej[k]);  //      dp_k = e_z x p_fej_k
-  }
+  for (int k = 0; k < m; ++k) N_x.middleRows<6>(6 * k) = PoseGaugeRows(p_G_I_fej[k]);
   Eigen::Matrix<double, 3, 4> N_f;
   N_f.leftCols<3>().setIdentity();  // dp_f = t
   N_f.col(3) = ez.cross(p_G_f);     // dp_f = e_z x p_f (current triangulation)

@@ -15,6 +15,16 @@ namespace tdvio {
 
 class ImuState;
 
+/// The rows of N (columns: translation x, y, z, yaw) for one IMU-pose error [dθ, dp] (a
+/// clone, or the pose part of the IMU state) at position p_G_I:
+///   dθ = ε e_z,  dp = t + ε e_z x p_G_I.
+Eigen::Matrix<double, 6, 4> PoseGaugeRows(const Eigen::Vector3d& p_G_I);
+
+/// The rows of N for the 15-dim IMU error (ImuState layout) at p_G_I, v_G_I: the pose rows
+/// above, dv = ε e_z x v_G_I, biases 0.
+Eigen::Matrix<double, 15, 4> ImuGaugeRows(const Eigen::Vector3d& p_G_I,
+                                          const Eigen::Vector3d& v_G_I);
+
 /// The gauge N (rows: the error components of `vars`, in that order; columns: translation
 /// x, y, z and yaw) at the variables' FIRST estimates, in the left-perturbation error
 /// convention of docs/math/error_state.md:
