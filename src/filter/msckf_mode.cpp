@@ -98,7 +98,6 @@ ModeUpdate MsckfMode::ProcessFrame(State* state, const CameraFrame& frame,
     iter.max_step_halvings = max_step_halvings_;
     const MsckfUpdateResult r = updater_.Update(state, ended, iter);
     if (r.updated) ++updates_done_;
-    last_update_iterations_ = r.iterations;
     out.linearisations = r.linearisations;
     out.msckf = r.counts;
     int64_t given = 0;

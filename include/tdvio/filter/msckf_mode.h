@@ -34,8 +34,6 @@ class MsckfMode {
   ModeUpdate ProcessFrame(State* state, const CameraFrame& frame, const Eigen::Vector3d& w_I_rad_s);
 
   const MsckfCounters& counters() const { return updater_.counters(); }
-  /// Linearisations of the last update (1: plain EKF, more: iterated, msckf.iterated_updates).
-  int last_update_iterations() const { return last_update_iterations_; }
   size_t live_tracks() const { return tracks_.size(); }
   /// MSCKF updates applied so far.
   int updates_done() const { return updates_done_; }
@@ -52,7 +50,6 @@ class MsckfMode {
   int reanchor_keep_gauge_;                ///< msckf.reanchor_keep_gauge
   int max_step_halvings_;                  ///< msckf.max_step_halvings
   int updates_done_ = 0;    ///< MSCKF updates so far
-  int last_update_iterations_ = 0;
   std::vector<MsckfTrack> deferred_;  ///< tracks ended before the window was first full
   MsckfUpdater updater_;
   MsckfTrackCollector tracks_;
