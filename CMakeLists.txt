@@ -18,7 +18,7 @@ endif()
 include(GNUInstallDirs)
 
 # Dependencies (all from Debian packages; see scripts/install_deps.sh) ------------
-find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)  # Eigen::all, Eigen::seq (3.4)
 find_package(yaml-cpp REQUIRED)
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs video calib3d features2d)
 find_package(PkgConfig REQUIRED)
@@ -54,9 +54,16 @@ if(TDVIO_AVX2)
     message(STATUS "tdvio: AVX2 + FMA not available on this machine; generic x86-64 build")
   endif()
 endif()
-target_include_directories(tdvio PUBLIC
-  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
-  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+# include/tdvio/ holds the public API (installed); src/<module>/ the internal headers beside
+# their sources (docs/DESIGN.md, "Public API"). The in-tree programs and tests also use the
+# internals, through tdvio::internal.
+target_include_directories(tdvio
+  PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
+  PRIVATE ${PROJECT_SOURCE_DIR}/src)
+add_library(tdvio_internal INTERFACE)
+add_library(tdvio::internal ALIAS tdvio_internal)
+target_include_directories(tdvio_internal INTERFACE ${PROJECT_SOURCE_DIR}/src)
+target_link_libraries(tdvio_internal INTERFACE tdvio yaml-cpp)
 target_link_libraries(tdvio
   PUBLIC Eigen3::Eigen ${OpenCV_LIBS} Threads::Threads
   PRIVATE yaml-cpp)
@@ -69,7 +76,7 @@ if(TDVIO_BUILD_APPS)
   foreach(app_src ${TDVIO_APPS})
     get_filename_component(app_name ${app_src} NAME_WE)
     add_executable(tdvio_${app_name} ${app_src})
-    target_link_libraries(tdvio_${app_name} PRIVATE tdvio::tdvio)
+    target_link_libraries(tdvio_${app_name} PRIVATE tdvio::internal)
     target_compile_options(tdvio_${app_name} PRIVATE -Wall -Wextra)
     if(TDVIO_CPU_HAS_AVX2_FMA)
       target_compile_options(tdvio_${app_name} PRIVATE -Wno-maybe-uninitialized)
@@ -89,7 +96,7 @@ if(TDVIO_BUILD_BENCHMARKS)
     foreach(bench_src ${TDVIO_BENCHES})
       get_filename_component(bench_name ${bench_src} NAME_WE)
       add_executable(tdvio_bench_${bench_name} ${bench_src})
-      target_link_libraries(tdvio_bench_${bench_name} PRIVATE tdvio::tdvio benchmark::benchmark)
+      target_link_libraries(tdvio_bench_${bench_name} PRIVATE tdvio::internal benchmark::benchmark)
       target_compile_definitions(tdvio_bench_${bench_name} PRIVATE
         TDVIO_SHARED_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data")
     endforeach()

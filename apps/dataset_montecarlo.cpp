@@ -10,12 +10,12 @@
 #include <iostream>
 #include <string>
 
-#include "tdvio/core/cli_args.h"
 #include "tdvio/core/error.h"
-#include "tdvio/eval/dataset_monte_carlo.h"
 #include "tdvio/io/dataset.h"
 #include "tdvio/io/kalibr.h"
 #include "tdvio/io/true_calibration.h"
+#include "core/cli_args.h"
+#include "eval/dataset_monte_carlo.h"
 
 namespace {
 

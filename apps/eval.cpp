@@ -8,17 +8,17 @@
 #include <memory>
 #include <sstream>
 
-#include "tdvio/core/cli_args.h"
 #include "tdvio/core/error.h"
 #include "tdvio/core/time.h"
 #include "tdvio/eval/calibration_error.h"
 #include "tdvio/eval/trajectory_error.h"
-#include "tdvio/io/csv.h"
 #include "tdvio/io/dataset.h"
-#include "tdvio/io/json_writer.h"
 #include "tdvio/io/kalibr.h"
 #include "tdvio/io/true_calibration.h"
 #include "tdvio/io/tum.h"
+#include "core/cli_args.h"
+#include "io/csv.h"
+#include "io/json_writer.h"
 
 namespace {
 

@@ -3,9 +3,9 @@
 #include <fstream>
 #include <iostream>
 
-#include "tdvio/core/cli_args.h"
 #include "tdvio/core/error.h"
-#include "tdvio/eval/monte_carlo.h"
+#include "core/cli_args.h"
+#include "eval/monte_carlo.h"
 
 namespace {
 

@@ -9,16 +9,16 @@
 #include <memory>
 #include <string>
 
-#include "tdvio/core/cli_args.h"
 #include "tdvio/core/error.h"
 #include "tdvio/core/time.h"
 #include "tdvio/filter/estimator.h"
 #include "tdvio/io/dataset.h"
 #include "tdvio/io/kalibr.h"
-#include "tdvio/io/run_output.h"
-#include "tdvio/pipeline/image_frontend.h"
-#include "tdvio/pipeline/progress.h"
-#include "tdvio/pipeline/replay.h"
+#include "core/cli_args.h"
+#include "pipeline/image_frontend.h"
+#include "pipeline/progress.h"
+#include "pipeline/replay.h"
+#include "pipeline/run_output.h"
 
 namespace {
 

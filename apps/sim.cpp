@@ -12,16 +12,16 @@
 #include <iostream>
 #include <string>
 
-#include "tdvio/core/cli_args.h"
 #include "tdvio/core/error.h"
-#include "tdvio/io/csv.h"
 #include "tdvio/io/kalibr.h"
-#include "tdvio/sim/landmark_layout.h"
-#include "tdvio/sim/render_scene.h"
-#include "tdvio/sim/scenarios.h"
-#include "tdvio/sim/sim_config_yaml.h"
-#include "tdvio/sim/sim_io.h"
-#include "tdvio/sim/simulator.h"
+#include "core/cli_args.h"
+#include "io/csv.h"
+#include "sim/landmark_layout.h"
+#include "sim/render_scene.h"
+#include "sim/scenarios.h"
+#include "sim/sim_config_yaml.h"
+#include "sim/sim_io.h"
+#include "sim/simulator.h"
 
 int main(int argc, char** argv) {
   std::string names;

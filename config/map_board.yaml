@@ -4,7 +4,6 @@
 mode: map
 estimate_td: true
 estimate_extrinsics: true
-td_model: constant
 prior:
   td_sigma_s: 0.03                    # a hand-set offset: tens of milliseconds
   extrinsic_rotation_sigma_deg: 5     # a hand-measured rotation: several degrees per axis
@@ -18,6 +17,7 @@ update:
   pixel_sigma_px: 2.0
   gating_probability: 0.99
 propagation:
+  td_model: constant
   # The IMU yaml's white-noise densities x3. A board calibration waves the rig at up to
   # 3 rad/s, where the IMU's unmodelled scale-factor and misalignment errors and vibration
   # exceed the at-rest (datasheet / Allan) densities. Measured on euroc_imu_april: with x1,

@@ -11,7 +11,7 @@ foreach(test_src ${TDVIO_TEST_SOURCES})
   string(REGEX REPLACE "_test$" "" test_stem ${test_name})
   set(target test_${test_module}_${test_stem})
   add_executable(${target} ${test_src})
-  target_link_libraries(${target} PRIVATE tdvio::tdvio GTest::gtest GTest::gtest_main yaml-cpp)
+  target_link_libraries(${target} PRIVATE tdvio::internal GTest::gtest GTest::gtest_main)
   target_include_directories(${target} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_definitions(${target} PRIVATE
     TDVIO_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
@@ -25,6 +25,17 @@ foreach(test_src ${TDVIO_TEST_SOURCES})
   endforeach()
   gtest_discover_tests(${target} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 endforeach()
+
+# The layering rule of docs/DESIGN.md ("Layers"): passes on the tree, and fails on a file
+# with an upward include (the check's own test).
+add_test(NAME layering
+  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -P ${PROJECT_SOURCE_DIR}/cmake/check_layering.cmake)
+add_test(NAME layering_rejects_upward_include
+  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
+    -DEXTRA_FILE=${CMAKE_CURRENT_SOURCE_DIR}/layering/wrong_include.cpp -DEXTRA_MODULE=state
+    -P ${PROJECT_SOURCE_DIR}/cmake/check_layering.cmake)
+set_tests_properties(layering_rejects_upward_include PROPERTIES
+  PASS_REGULAR_EXPRESSION "state \\(layer 1\\) includes \"filter/estimator_mode.h\" of filter \\(layer 4\\)")
 
 # The installed package works for a separate consumer project.
 add_test(NAME install_consumer

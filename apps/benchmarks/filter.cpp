@@ -7,13 +7,13 @@
 #include <cmath>
 #include <random>
 
-#include "tdvio/camera/camera_model.h"
-#include "tdvio/math/so3.h"
-#include "tdvio/propagation/imu_integrator.h"
-#include "tdvio/propagation/propagator.h"
-#include "tdvio/sim/sim_config.h"
-#include "tdvio/state/state_helper.h"
-#include "tdvio/update/map_updater.h"
+#include "camera/camera_model.h"
+#include "math/so3.h"
+#include "propagation/imu_integrator.h"
+#include "propagation/propagator.h"
+#include "sim/sim_config.h"
+#include "state/state_helper.h"
+#include "update/map_updater.h"
 
 namespace {
 

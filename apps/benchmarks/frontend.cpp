@@ -12,13 +12,13 @@
 #include <opencv2/core/utility.hpp>
 #include <opencv2/imgcodecs.hpp>
 
-#include "tdvio/frontend/aprilgrid_detector.h"
-#include "tdvio/frontend/klt_tracker.h"
-#include "tdvio/sim/landmark_layout.h"
-#include "tdvio/sim/render_scene.h"
-#include "tdvio/sim/scenarios.h"
-#include "tdvio/sim/sim_config.h"
-#include "tdvio/sim/simulator.h"
+#include "frontend/aprilgrid_detector.h"
+#include "frontend/klt_tracker.h"
+#include "sim/landmark_layout.h"
+#include "sim/render_scene.h"
+#include "sim/scenarios.h"
+#include "sim/sim_config.h"
+#include "sim/simulator.h"
 
 namespace {
 

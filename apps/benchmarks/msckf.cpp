@@ -22,15 +22,15 @@
 #include <random>
 #include <vector>
 
-#include "tdvio/camera/camera_model.h"
 #include "tdvio/core/time.h"
-#include "tdvio/math/so3.h"
-#include "tdvio/sim/sim_config.h"
-#include "tdvio/sim/trajectory.h"
-#include "tdvio/state/state.h"
-#include "tdvio/state/state_helper.h"
-#include "tdvio/update/msckf_updater.h"
-#include "tdvio/update/nullspace.h"
+#include "camera/camera_model.h"
+#include "math/so3.h"
+#include "sim/sim_config.h"
+#include "sim/trajectory.h"
+#include "state/state.h"
+#include "state/state_helper.h"
+#include "update/msckf_updater.h"
+#include "update/nullspace.h"
 
 namespace {
 

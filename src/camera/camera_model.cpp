@@ -1,5 +1,5 @@
 // Pinhole + {none, radtan, equidistant} camera (Kalibr conventions). docs/math/camera.md.
-#include "tdvio/camera/camera_model.h"
+#include "camera/camera_model.h"
 
 #include <cmath>
 

@@ -1,4 +1,4 @@
-#include "tdvio/core/cli_args.h"
+#include "core/cli_args.h"
 
 #include <cerrno>
 #include <cmath>

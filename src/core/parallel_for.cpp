@@ -1,4 +1,4 @@
-#include "tdvio/core/parallel_for.h"
+#include "core/parallel_for.h"
 
 #include <algorithm>
 #include <exception>

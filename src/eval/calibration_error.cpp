@@ -1,6 +1,6 @@
 #include "tdvio/eval/calibration_error.h"
 
-#include "tdvio/math/so3.h"
+#include "math/so3.h"
 
 namespace tdvio {
 namespace eval {

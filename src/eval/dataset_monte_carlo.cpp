@@ -1,5 +1,5 @@
 // Re-noised replays of one recorded dataset (eval/dataset_monte_carlo.h).
-#include "tdvio/eval/dataset_monte_carlo.h"
+#include "eval/dataset_monte_carlo.h"
 
 #include <algorithm>
 #include <chrono>
@@ -9,15 +9,15 @@
 #include <stdexcept>
 
 #include "tdvio/core/error.h"
-#include "tdvio/core/parallel_for.h"
+#include "tdvio/core/stamped_pose.h"
 #include "tdvio/core/time.h"
 #include "tdvio/eval/calibration_error.h"
-#include "tdvio/eval/stamped_pose.h"
 #include "tdvio/eval/trajectory_error.h"
 #include "tdvio/filter/estimator.h"
-#include "tdvio/io/json_writer.h"
-#include "tdvio/pipeline/replay.h"
-#include "tdvio/sim/random.h"
+#include "core/parallel_for.h"
+#include "io/json_writer.h"
+#include "pipeline/replay.h"
+#include "sim/random.h"
 
 namespace tdvio {
 namespace eval {
@@ -86,12 +86,12 @@ void RunOne(const Setup& s, const Dataset& ds, DatasetMonteCarloTrial* row) {
       est.td_s = e.td_s;
       const CalibrationError ce = CompareCalibration(est, s.o.truth);
       row->td_error_ms = 1e3 * ce.td_error_s;
-      row->td_sigma_ms = 1e3 * e.sigma_td_s;
+      row->td_sigma_ms = 1e3 * e.sigma_td_s();
       row->ext_rot_deg = kRadToDeg * ce.rotation_error_rad;
       row->ext_trans_mm = 1e3 * ce.translation_error_m.norm();
       row->ext_rot_vec_deg = kRadToDeg * ce.rotation_error_vec_rad;
       row->ext_trans_vec_mm = 1e3 * ce.translation_error_m;
-      row->yaw_sigma_deg = kRadToDeg * e.sigma_theta_G_rad.z();
+      row->yaw_sigma_deg = kRadToDeg * e.sigma_theta_G_rad().z();
       const Trajectory est_traj = EstimatedTrajectory(rr);
       TrajectoryErrorOptions to;
       to.alignment = AlignmentType::kNone;

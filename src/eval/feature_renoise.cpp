@@ -1,4 +1,4 @@
-#include "tdvio/eval/feature_renoise.h"
+#include "eval/feature_renoise.h"
 
 #include <algorithm>
 #include <cmath>
@@ -7,12 +7,12 @@
 #include <sstream>
 #include <unordered_map>
 
-#include "tdvio/camera/camera_model.h"
 #include "tdvio/core/error.h"
 #include "tdvio/core/time.h"
-#include "tdvio/math/so3.h"
-#include "tdvio/pipeline/replay.h"
-#include "tdvio/sim/random.h"
+#include "camera/camera_model.h"
+#include "math/so3.h"
+#include "pipeline/replay.h"
+#include "sim/random.h"
 
 namespace tdvio {
 namespace eval {

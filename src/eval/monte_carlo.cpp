@@ -1,4 +1,4 @@
-#include "tdvio/eval/monte_carlo.h"
+#include "eval/monte_carlo.h"
 
 #include <algorithm>
 #include <array>
@@ -9,15 +9,17 @@
 #include <sstream>
 
 #include "tdvio/core/error.h"
-#include "tdvio/core/parallel_for.h"
 #include "tdvio/core/time.h"
+#include "tdvio/eval/estimation_error.h"
 #include "tdvio/filter/estimator.h"
-#include "tdvio/io/json_writer.h"
-#include "tdvio/math/so3.h"
-#include "tdvio/pipeline/replay.h"
-#include "tdvio/sim/random.h"
-#include "tdvio/sim/scenarios.h"
-#include "tdvio/sim/simulator.h"
+#include "tdvio/io/dataset.h"
+#include "core/parallel_for.h"
+#include "io/json_writer.h"
+#include "math/so3.h"
+#include "pipeline/replay.h"
+#include "sim/random.h"
+#include "sim/scenarios.h"
+#include "sim/simulator.h"
 
 namespace tdvio {
 
@@ -92,20 +94,20 @@ MonteCarloOptions MonteCarloDefaults(const std::string& scenario) {
   if (scenario == "lm-drift") {
     // sec. 7.2.4: td follows its own (linear) model; the filter models it as a random walk.
     o.td_sigma_s = 0.0;
-    o.estimator.td_model = TdModel::kRandomWalk;
+    o.estimator.propagation.td_model = TdModel::kRandomWalk;
     // Swept over {1e-3, 3e-3, 1e-2} s/sqrt(s) on seed 1 (docs/RESULTS.md): 1e-3 lags the
     // 1 ms/s drift (td NEES 2.8), 1e-2 follows it with more noise; 3e-3 in between.
-    o.estimator.td_random_walk_sigma = 3e-3;
-    o.estimator.prior_td_sigma_s = 0.050;
+    o.estimator.propagation.td_random_walk_sigma = 3e-3;
+    o.estimator.prior.td_sigma_s = 0.050;
   } else if (scenario == "qs-vio") {
     o.fixed_td = true;
     o.fixed_td_s = 0.015;
     o.estimator.mode = FilterMode::kMsckf;
     o.extrinsic_rotation_sigma_rad = 1.0 * kDegToRad;
     o.extrinsic_translation_sigma_m = 0.02;
-    o.estimator.prior_td_sigma_s = 0.050;
+    o.estimator.prior.td_sigma_s = 0.050;
   } else {
-    o.estimator.prior_td_sigma_s = o.td_sigma_s;
+    o.estimator.prior.td_sigma_s = o.td_sigma_s;
   }
   return o;
 }
@@ -144,14 +146,14 @@ TrialResult RunMonteCarloTrial(const MonteCarloOptions& options, int index) {
   guess.td_s = options.initial_td_s;
 
   EstimatorOptions eo = options.estimator;
-  eo.pixel_sigma_px = std::max(cfg.camera.pixel_noise_px, 1e-3);
+  eo.update.pixel_sigma_px = std::max(cfg.camera.pixel_noise_px, 1e-3);
   if (options.extrinsic_rotation_sigma_rad > 0) {
-    eo.prior_extrinsic_rotation_sigma_rad = options.extrinsic_rotation_sigma_rad;
+    eo.prior.extrinsic_rotation_sigma_rad = options.extrinsic_rotation_sigma_rad;
   }
   if (options.extrinsic_translation_sigma_m > 0) {
-    eo.prior_extrinsic_translation_sigma_m = options.extrinsic_translation_sigma_m;
+    eo.prior.extrinsic_translation_sigma_m = options.extrinsic_translation_sigma_m;
   }
-  if (cfg.camera.timestamp_jitter_s > 0) eo.timestamp_jitter_sigma_s = cfg.camera.timestamp_jitter_s;
+  if (cfg.camera.timestamp_jitter_s > 0) eo.update.timestamp_jitter_sigma_s = cfg.camera.timestamp_jitter_s;
   eo.init.mode = InitMode::kGroundTruth;
 
   try {
@@ -193,7 +195,7 @@ TrialResult RunMonteCarloTrial(const MonteCarloOptions& options, int index) {
       truth_calib.td_s = run.truth.frame_td_s[k];
       GroundTruthSample gt;
       if (!InterpolateGroundTruth(ds.groundtruth, s.t_ns, &gt)) return;
-      const EstimationError err = e.ErrorAgainst(gt, truth_calib);
+      const EstimationError err = ErrorAgainst(s, gt, truth_calib);
       out.true_td_s = truth_calib.td_s;
       out.final_td_error_s = -err.td_s;  // err = truth - estimate
       out.final_td_sigma_s = std::sqrt(std::max(err.P_td, 0.0));

@@ -6,7 +6,7 @@
 
 #include "tdvio/core/error.h"
 #include "tdvio/eval/metrics.h"
-#include "tdvio/math/so3.h"
+#include "math/so3.h"
 
 namespace tdvio {
 namespace eval {

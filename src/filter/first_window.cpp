@@ -1,4 +1,4 @@
-#include "tdvio/filter/first_window.h"
+#include "filter/first_window.h"
 
 #include <cmath>
 #include <utility>

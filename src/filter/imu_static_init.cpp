@@ -1,4 +1,4 @@
-#include "tdvio/filter/imu_static_init.h"
+#include "filter/imu_static_init.h"
 
 #include <algorithm>
 #include <cmath>
@@ -8,7 +8,7 @@
 #include <Eigen/Geometry>
 
 #include "tdvio/core/time.h"
-#include "tdvio/filter/static_init.h"
+#include "filter/static_init.h"
 
 namespace tdvio {
 

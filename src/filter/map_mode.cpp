@@ -1,4 +1,4 @@
-#include "tdvio/filter/map_mode.h"
+#include "filter/map_mode.h"
 
 #include <algorithm>
 #include <cmath>
@@ -11,30 +11,22 @@
 #include <opencv2/core/eigen.hpp>
 
 #include "tdvio/core/time.h"
-#include "tdvio/state/state_helper.h"
-#include "tdvio/update/pnp_consistency.h"
+#include "state/state_helper.h"
+#include "update/pnp_consistency.h"
 
 namespace tdvio {
 
-namespace {
-MapUpdaterOptions ToMapOptions(const EstimatorOptions& o) {
-  MapUpdaterOptions m;
-  m.pixel_sigma_px = o.pixel_sigma_px;
-  m.timestamp_jitter_sigma_s = o.timestamp_jitter_sigma_s;
-  m.gating_probability = o.gating_probability;
-  m.min_depth_m = o.min_depth_m;
-  return m;
-}
-}  // namespace
-
 MapMode::MapMode(const EstimatorOptions& options, const CameraIntrinsics& intrinsics)
-    : init_(options.init),
-      check_covariance_pd_(options.check_covariance_pd),
-      map_(ToMapOptions(options), intrinsics) {
-  pnp_options_.pixel_sigma_px = options.pixel_sigma_px;
+    : init_(options.init), update_(options.update), map_(options.update, intrinsics) {}
+
+std::unique_ptr<EstimatorMode> MapMode::Fresh() const {
+  auto fresh = std::make_unique<MapMode>(*this);
+  fresh->updates_done_ = 0;
+  fresh->init_poses_.clear();
+  return fresh;
 }
 
-void MapMode::SetLandmarks(const std::vector<Landmark>& landmarks, LandmarkFrame frame) {
+void MapMode::SetMapLandmarks(const std::vector<Landmark>& landmarks, LandmarkFrame frame) {
   map_.SetLandmarks(landmarks, frame);
   has_landmarks_ = !landmarks.empty();
 }
@@ -111,7 +103,7 @@ bool MapMode::PnP(const CameraFrame& frame, Eigen::Matrix3d* R_M_C, Eigen::Vecto
   return true;
 }
 
-bool MapMode::StaticInit(const CameraFrame& frame, int64_t t_target, const ImuBuffer& imu,
+bool MapMode::StaticGuess(const CameraFrame& frame, int64_t t_target, const ImuBuffer& imu,
                          const CameraImuCalibration& calib, InitGuess* guess, std::string* why) {
   const InitOptions& io = init_;
   const bool board = map_.frame() == LandmarkFrame::kBoard;
@@ -221,7 +213,7 @@ CameraFrame MapMode::WithoutPnpOutliers(const CameraFrame& frame, int64_t* outli
   }
   const CameraIntrinsics& k = map_.camera().intrinsics();
   const PnpConsistencyResult check =
-      CheckPnpConsistency(p_M, xn, 0.5 * (k.fu_px + k.fv_px), pnp_options_);
+      CheckPnpConsistency(p_M, xn, 0.5 * (k.fu_px + k.fv_px), update_.pixel_sigma_px, update_.pnp);
   if (!check.checked || check.outliers == 0) return frame;
   std::vector<bool> drop(frame.features.size(), false);
   for (size_t j = 0; j < index.size(); ++j) drop[index[j]] = !check.inlier[j];
@@ -243,7 +235,7 @@ ModeUpdate MapMode::Update(State* state, const CameraFrame& frame, const Eigen::
   // and what is left is linearised again. Once the filter has converged the gate suffices
   // and the RANSAC is skipped.
   int64_t pnp_outliers = 0;
-  if (lin.max_state_sigma_px > pnp_options_.pixel_sigma_px) {
+  if (lin.max_state_sigma_px > update_.pixel_sigma_px) {
     const CameraFrame kept = WithoutPnpOutliers(frame, &pnp_outliers);
     if (pnp_outliers > 0) lin = map_.Linearize(state, kept, w_I_rad_s);
   }
@@ -254,7 +246,8 @@ ModeUpdate MapMode::Update(State* state, const CameraFrame& frame, const Eigen::
     return out;
   }
   map_.Compress(&lin);  // same update, fewer rows (e.g. 280 -> 22 with 140 corners)
-  StateHelper::EkfUpdate(state, lin.vars, lin.H, lin.r, lin.R, check_covariance_pd_);
+  StateHelper::EkfUpdate(state, lin.vars, lin.H, lin.r, lin.R, update_.check_covariance_pd);
+  ++updates_done_;
   out.status = FrameStatus::kUpdated;
   return out;
 }

@@ -1,49 +1,52 @@
-#include "tdvio/filter/msckf_mode.h"
+#include "filter/msckf_mode.h"
 
 #include <algorithm>
 #include <vector>
 
-#include "tdvio/state/state_helper.h"
+#include "filter/static_init.h"
+#include "state/state_helper.h"
 
 namespace tdvio {
 
-MsckfOptions ToMsckfOptions(const EstimatorOptions& o) {
-  const MsckfModeOptions& k = o.msckf;
-  MsckfOptions m;
-  m.pixel_sigma_px = k.pixel_sigma_px > 0 ? k.pixel_sigma_px : o.pixel_sigma_px;
-  m.gating_probability = k.gating_probability;
-  m.enable_gating = true;
-  m.min_track_length = k.min_track_length;
-  m.jacobians = k.jacobians;
-  m.min_depth_m = k.min_depth_m;
-  m.check_covariance_pd = k.check_covariance_pd;
-  m.triangulation.min_parallax_rad = k.min_parallax_deg * 3.14159265358979323846 / 180.0;
-  m.triangulation.max_reprojection_error = k.max_reprojection_error;
-  m.triangulation.min_depth_m = k.min_depth_m;
-  m.triangulation.max_depth_m = k.max_depth_m;
+namespace {
+// The updater's options: msckf's, with its own pixel sigma or the update's.
+MsckfOptions UpdaterOptions(const EstimatorOptions& o) {
+  MsckfOptions m = o.msckf.updater;
+  m.pixel_sigma_px = o.msckf.pixel_sigma_px > 0 ? o.msckf.pixel_sigma_px : o.update.pixel_sigma_px;
   return m;
 }
+}  // namespace
 
 MsckfMode::MsckfMode(const EstimatorOptions& options, const CameraIntrinsics& intrinsics)
-    : max_clones_(options.msckf.max_clones),
-      defer_first_update_(options.msckf.defer_first_update),
+    : options_(options),
       first_update_clones_(options.msckf.first_update_clones > 0
-                               ? std::min(options.msckf.first_update_clones, max_clones_)
-                               : max_clones_),
-      iterated_updates_(options.msckf.iterated_updates),
-      update_iterations_(options.msckf.update_iterations),
-      iterate_min_correction_sigma_(options.msckf.iterate_min_correction_sigma),
-      iterate_linear_tolerance_sigma_(options.msckf.iterate_linear_tolerance_sigma),
-      reanchor_keep_gauge_(options.msckf.reanchor_keep_gauge),
-      max_step_halvings_(options.msckf.max_step_halvings),
-      updater_(ToMsckfOptions(options), intrinsics),
+                               ? std::min(options.msckf.first_update_clones,
+                                          options.msckf.max_clones)
+                               : options.msckf.max_clones),
+      updater_(UpdaterOptions(options), intrinsics),
       // The update sees max_clones + 1 clones (the new one and the window); with
       // max_track_length = max_clones + 1 a track may span them all.
       tracks_(options.msckf.max_track_length > 0 ? options.msckf.max_track_length
                                                  : options.msckf.max_clones) {}
 
-ModeUpdate MsckfMode::ProcessFrame(State* state, const CameraFrame& frame,
-                                   const Eigen::Vector3d& w_I_rad_s) {
+std::unique_ptr<EstimatorMode> MsckfMode::Fresh() const {
+  return std::make_unique<MsckfMode>(options_, updater_.camera().intrinsics());
+}
+
+int MsckfMode::FirstWindowFrames() const {
+  const MsckfModeOptions& k = options_.msckf;
+  return k.relinearize_first_window && options_.estimate_td ? 4 * (k.max_clones + 1) : 0;
+}
+
+bool MsckfMode::StaticGuess(const CameraFrame& /*frame*/, int64_t t_ns, const ImuBuffer& imu,
+                            const CameraImuCalibration& /*calib*/, InitGuess* guess,
+                            std::string* why) {
+  return ImuStaticInit(imu, t_ns, options_.init, options_.propagation.gravity_mps2, guess, why);
+}
+
+ModeUpdate MsckfMode::Update(State* state, const CameraFrame& frame,
+                             const Eigen::Vector3d& w_I_rad_s) {
+  const MsckfModeOptions& k = options_.msckf;
   ModeUpdate out;
   std::vector<FeatureObservation> features;
   features.reserve(frame.features.size());
@@ -60,7 +63,7 @@ ModeUpdate MsckfMode::ProcessFrame(State* state, const CameraFrame& frame,
   // First window (docs/math/msckf.md, "First window"): keep the tracks that end before the
   // first window is full and use them all in the first update, at first_update_clones_
   // clones (msckf.first_update_clones, at most max_clones).
-  if (defer_first_update_ && !first_update_done_) {
+  if (k.defer_first_update && !first_update_done_) {
     if (static_cast<int>(state->clones().size()) < first_update_clones_) {
       for (MsckfTrack& t : ended) deferred_.push_back(std::move(t));
       ended.clear();
@@ -81,21 +84,21 @@ ModeUpdate MsckfMode::ProcessFrame(State* state, const CameraFrame& frame,
   if (!ended.empty()) {
     // Iterated EKF for the first updates (docs/math/msckf.md, "Iterated update").
     MsckfIterationOptions iter;
-    iter.max_iterations = updates_done_ < iterated_updates_ ? update_iterations_ : 1;
+    iter.max_iterations = updates_done_ < k.iterated_updates ? k.update_iterations : 1;
     // The first update always iterates; later ones only when their plain correction is
     // large (msckf.iterate_min_correction_sigma), else they keep the plain FEJ update.
-    iter.min_correction_sigma = updates_done_ == 0 ? 0.0 : iterate_min_correction_sigma_;
-    iter.linear_tolerance_sigma = iterate_linear_tolerance_sigma_;
+    iter.min_correction_sigma = updates_done_ == 0 ? 0.0 : k.iterate_min_correction_sigma;
+    iter.linear_tolerance_sigma = k.iterate_linear_tolerance_sigma;
     // Warm-up (below): the first estimates are re-anchored to this update's result, so its
     // iterations annihilate the gauge at the iterate (current Jacobians), not at the stale
     // first estimates. Afterwards the first estimates stay and so does the constraint.
     // The warm-up is the deferred first update (at first_update_clones); without deferral,
     // the updates until the window is first full.
-    const bool warm_up = defer_first_update_
+    const bool warm_up = k.defer_first_update
                              ? updates_done_ == 0
-                             : static_cast<int>(state->clones().size()) <= max_clones_;
+                             : static_cast<int>(state->clones().size()) <= k.max_clones;
     iter.constrain_iterations = !warm_up;
-    iter.max_step_halvings = max_step_halvings_;
+    iter.max_step_halvings = k.max_step_halvings;
     const MsckfUpdateResult r = updater_.Update(state, ended, iter);
     if (r.updated) ++updates_done_;
     out.linearisations = r.linearisations;
@@ -133,7 +136,7 @@ ModeUpdate MsckfMode::ProcessFrame(State* state, const CameraFrame& frame,
       // docs/math/msckf.md, "Re-anchoring the first estimates"), except after the warm-up,
       // whose unconstrained iterations already annihilate the gauge at the result.
       const bool keep_gauge =
-          reanchor_keep_gauge_ == 2 || (reanchor_keep_gauge_ == 1 && !warm_up);
+          k.reanchor_keep_gauge == 2 || (k.reanchor_keep_gauge == 1 && !warm_up);
       if (iterated || clones) {
         StateHelper::ReanchorFirstEstimates(state, iterated, clones, keep_gauge);
       }
@@ -142,7 +145,7 @@ ModeUpdate MsckfMode::ProcessFrame(State* state, const CameraFrame& frame,
   // Marginalise the oldest clones beyond the window and forget their observations (a
   // track as long as max_track_length <= max_clones + 1 ended above, so nothing observed
   // is lost).
-  while (static_cast<int>(state->clones().size()) > max_clones_) {
+  while (static_cast<int>(state->clones().size()) > k.max_clones) {
     const int64_t oldest = state->clones().begin()->first;
     StateHelper::Marginalize(state, state->clone(oldest));
     tracks_.RemoveFrame(oldest);

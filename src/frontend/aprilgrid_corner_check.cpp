@@ -5,8 +5,8 @@
 #include <cmath>
 #include <vector>
 
-#include "tdvio/frontend/aprilgrid_detector.h"
-#include "tdvio/frontend/aprilgrid_geometry.h"
+#include "frontend/aprilgrid_detector.h"
+#include "frontend/aprilgrid_geometry.h"
 
 namespace tdvio {
 

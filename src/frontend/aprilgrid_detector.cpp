@@ -1,4 +1,4 @@
-#include "tdvio/frontend/aprilgrid_detector.h"
+#include "frontend/aprilgrid_detector.h"
 
 #include <algorithm>
 #include <array>
@@ -13,7 +13,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "tdvio/core/error.h"
-#include "tdvio/frontend/aprilgrid_geometry.h"
+#include "frontend/aprilgrid_geometry.h"
 
 namespace tdvio {
 

@@ -1,4 +1,4 @@
-#include "tdvio/frontend/aprilgrid_geometry.h"
+#include "frontend/aprilgrid_geometry.h"
 
 #include <algorithm>
 #include <cmath>

@@ -6,8 +6,8 @@
 
 #include <opencv2/imgproc.hpp>
 
-#include "tdvio/frontend/aprilgrid_detector.h"
-#include "tdvio/frontend/aprilgrid_geometry.h"
+#include "frontend/aprilgrid_detector.h"
+#include "frontend/aprilgrid_geometry.h"
 
 namespace tdvio {
 

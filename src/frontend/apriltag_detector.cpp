@@ -1,4 +1,4 @@
-#include "tdvio/frontend/apriltag_detector.h"
+#include "frontend/apriltag_detector.h"
 
 #include <algorithm>
 #include <cmath>

@@ -1,4 +1,4 @@
-#include "tdvio/frontend/klt_tracker.h"
+#include "frontend/klt_tracker.h"
 
 #include <algorithm>
 #include <cmath>

@@ -1,4 +1,4 @@
-#include "tdvio/frontend/undistort.h"
+#include "frontend/undistort.h"
 
 #include <limits>
 

@@ -1,4 +1,4 @@
-#include "tdvio/io/csv.h"
+#include "io/csv.h"
 
 #include <sys/stat.h>
 

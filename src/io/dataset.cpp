@@ -12,7 +12,8 @@
 #include <unordered_set>
 
 #include "tdvio/core/error.h"
-#include "tdvio/io/csv.h"
+#include "tdvio/core/time.h"
+#include "io/csv.h"
 
 namespace tdvio {
 namespace {
@@ -390,22 +391,6 @@ std::string WhyNotWritable(const Dataset& d) {
 
 }  // namespace
 
-std::string DatasetReadReport::summary() const {
-  auto part = [](const char* what, int64_t read, int64_t skipped) {
-    return std::string(what) + " " + std::to_string(read) + " read, " +
-           std::to_string(skipped) + " skipped";
-  };
-  std::string s = part("imu", imu_read, imu_skipped) + "; " +
-                  part("frames", frames_read, frames_skipped) + "; " +
-                  part("features", features_read, features_skipped);
-  if (features_unmatched > 0) {
-    s += " (" + std::to_string(features_unmatched) + " of frames not in cam0/data.csv)";
-  }
-  s += "; " + part("landmarks", landmarks_read, landmarks_skipped) + "; " +
-       part("groundtruth", groundtruth_read, groundtruth_skipped);
-  return s;
-}
-
 std::string DatasetReadOptions::validate() const {
   if (camera.empty()) return "camera folder name must not be empty";
   if (imu.empty()) return "imu folder name must not be empty";
@@ -551,6 +536,47 @@ void WriteDataset(const std::string& dir, const Dataset& dataset) {
     }
     csv::WriteStringToFile(Join(dir, "landmarks.csv"), text);
   }
+}
+
+void ShiftCameraStamps(Dataset* dataset, double shift_s) {
+  const int64_t shift_ns = SecondsToNs(shift_s);
+  for (CameraFrame& f : dataset->frames) f.t_ns += shift_ns;
+}
+
+GroundTruthSample GroundTruthInitSample(const Dataset& dataset, double td_s,
+                                        const std::string& source) {
+  GroundTruthSample gt0;
+  for (const CameraFrame& f : dataset.frames) {
+    if (InterpolateGroundTruth(dataset.groundtruth, f.t_ns + SecondsToNs(td_s), &gt0)) return gt0;
+  }
+  throw InputError(source + ": --init groundtruth needs ground truth at the IMU time of a frame (" +
+                   std::to_string(dataset.frames.size()) + " frames, " +
+                   std::to_string(dataset.groundtruth.size()) + " ground-truth samples)");
+}
+
+bool InterpolateGroundTruth(const std::vector<GroundTruthSample>& gt, int64_t t_ns,
+                            GroundTruthSample* out) {
+  if (gt.empty() || t_ns < gt.front().t_ns || t_ns > gt.back().t_ns) return false;
+  auto it = std::lower_bound(gt.begin(), gt.end(), t_ns,
+                             [](const GroundTruthSample& s, int64_t t) { return s.t_ns < t; });
+  if (it->t_ns == t_ns) {
+    *out = *it;
+    return true;
+  }
+  const GroundTruthSample& b = *it;
+  const GroundTruthSample& a = *(it - 1);
+  const double u = static_cast<double>(t_ns - a.t_ns) / static_cast<double>(b.t_ns - a.t_ns);
+  GroundTruthSample s = a;
+  s.t_ns = t_ns;
+  s.p_G_I = (1 - u) * a.p_G_I + u * b.p_G_I;
+  s.q_G_I = a.q_G_I.slerp(u, b.q_G_I).normalized();
+  s.has_velocity = a.has_velocity && b.has_velocity;
+  s.v_G_I = (1 - u) * a.v_G_I + u * b.v_G_I;
+  s.has_biases = a.has_biases && b.has_biases;
+  s.bg_rad_s = (1 - u) * a.bg_rad_s + u * b.bg_rad_s;
+  s.ba_mps2 = (1 - u) * a.ba_mps2 + u * b.ba_mps2;
+  *out = s;
+  return true;
 }
 
 }  // namespace tdvio

@@ -2,7 +2,7 @@
 #include "tdvio/io/euroc_sensor.h"
 
 #include "tdvio/core/error.h"
-#include "tdvio/io/yaml_util.h"
+#include "io/yaml_util.h"
 
 namespace tdvio {
 namespace {

@@ -1,4 +1,4 @@
-#include "tdvio/io/json_writer.h"
+#include "io/json_writer.h"
 
 #include <cmath>
 #include <cstdio>

@@ -2,7 +2,7 @@
 
 #include "tdvio/core/error.h"
 #include "tdvio/io/kalibr.h"
-#include "tdvio/io/yaml_util.h"
+#include "io/yaml_util.h"
 
 namespace tdvio {
 

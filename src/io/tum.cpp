@@ -7,7 +7,7 @@
 
 #include "tdvio/core/error.h"
 #include "tdvio/core/time.h"
-#include "tdvio/io/csv.h"
+#include "io/csv.h"
 
 namespace tdvio {
 

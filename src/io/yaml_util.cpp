@@ -1,10 +1,10 @@
-#include "tdvio/io/yaml_util.h"
+#include "io/yaml_util.h"
 
 #include <cctype>
 #include <utility>
 
 #include "tdvio/core/error.h"
-#include "tdvio/io/csv.h"
+#include "io/csv.h"
 
 namespace tdvio {
 namespace {

@@ -1,10 +1,10 @@
 // Modified Rodrigues parameters, Kelly & Sukhatme 2010 eq. 3-7, 11 (docs/math/mrp.md).
-#include "tdvio/math/mrp.h"
+#include "math/mrp.h"
 
 #include <cmath>
 #include <limits>
 
-#include "tdvio/math/so3.h"
+#include "math/so3.h"
 
 namespace tdvio {
 namespace mrp {

@@ -1,9 +1,9 @@
 // Quaternion integration and JPL <-> Hamilton conversion (docs/math/quaternion.md).
-#include "tdvio/math/quaternion.h"
+#include "math/quaternion.h"
 
 #include <algorithm>
 
-#include "tdvio/math/so3.h"
+#include "math/so3.h"
 
 namespace tdvio {
 namespace quat {

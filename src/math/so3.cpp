@@ -1,4 +1,4 @@
-#include "tdvio/math/so3.h"
+#include "math/so3.h"
 
 #include <cmath>
 

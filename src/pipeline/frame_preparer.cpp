@@ -1,4 +1,4 @@
-#include "tdvio/pipeline/frame_preparer.h"
+#include "pipeline/frame_preparer.h"
 
 #include <algorithm>
 #include <utility>

@@ -1,4 +1,4 @@
-#include "tdvio/pipeline/image_frontend.h"
+#include "pipeline/image_frontend.h"
 
 #include <chrono>
 #include <utility>

@@ -1,4 +1,4 @@
-#include "tdvio/pipeline/progress.h"
+#include "pipeline/progress.h"
 
 #include <unistd.h>
 

@@ -1,4 +1,4 @@
-#include "tdvio/pipeline/replay.h"
+#include "pipeline/replay.h"
 
 #include <algorithm>
 #include <chrono>
@@ -9,7 +9,7 @@
 
 #include "tdvio/core/error.h"
 #include "tdvio/core/time.h"
-#include "tdvio/pipeline/frame_preparer.h"
+#include "pipeline/frame_preparer.h"
 
 namespace tdvio {
 
@@ -128,8 +128,8 @@ ReplayResult RunReplay(const Dataset& dataset, Estimator* estimator,
   drain();
 
   result.counters = estimator->counters();
-  result.gating_probability = estimator->options().gating_probability;
-  result.msckf_gating_probability = estimator->options().msckf.gating_probability;
+  result.gating_probability = estimator->options().update.gating_probability;
+  result.msckf_gating_probability = estimator->options().msckf.updater.gating_probability;
   result.stopped = estimator->stopped();
   result.stop_reason = estimator->stop_reason();
   result.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -213,45 +213,5 @@ std::vector<std::string> RunWarnings(const ReplayResult& result) {
   return out;
 }
 
-void ShiftCameraStamps(Dataset* dataset, double shift_s) {
-  const int64_t shift_ns = SecondsToNs(shift_s);
-  for (CameraFrame& f : dataset->frames) f.t_ns += shift_ns;
-}
-
-GroundTruthSample GroundTruthInitSample(const Dataset& dataset, double td_s,
-                                        const std::string& source) {
-  GroundTruthSample gt0;
-  for (const CameraFrame& f : dataset.frames) {
-    if (InterpolateGroundTruth(dataset.groundtruth, f.t_ns + SecondsToNs(td_s), &gt0)) return gt0;
-  }
-  throw InputError(source + ": --init groundtruth needs ground truth at the IMU time of a frame (" +
-                   std::to_string(dataset.frames.size()) + " frames, " +
-                   std::to_string(dataset.groundtruth.size()) + " ground-truth samples)");
-}
-
-bool InterpolateGroundTruth(const std::vector<GroundTruthSample>& gt, int64_t t_ns,
-                            GroundTruthSample* out) {
-  if (gt.empty() || t_ns < gt.front().t_ns || t_ns > gt.back().t_ns) return false;
-  auto it = std::lower_bound(gt.begin(), gt.end(), t_ns,
-                             [](const GroundTruthSample& s, int64_t t) { return s.t_ns < t; });
-  if (it->t_ns == t_ns) {
-    *out = *it;
-    return true;
-  }
-  const GroundTruthSample& b = *it;
-  const GroundTruthSample& a = *(it - 1);
-  const double u = static_cast<double>(t_ns - a.t_ns) / static_cast<double>(b.t_ns - a.t_ns);
-  GroundTruthSample s = a;
-  s.t_ns = t_ns;
-  s.p_G_I = (1 - u) * a.p_G_I + u * b.p_G_I;
-  s.q_G_I = a.q_G_I.slerp(u, b.q_G_I).normalized();
-  s.has_velocity = a.has_velocity && b.has_velocity;
-  s.v_G_I = (1 - u) * a.v_G_I + u * b.v_G_I;
-  s.has_biases = a.has_biases && b.has_biases;
-  s.bg_rad_s = (1 - u) * a.bg_rad_s + u * b.bg_rad_s;
-  s.ba_mps2 = (1 - u) * a.ba_mps2 + u * b.ba_mps2;
-  *out = s;
-  return true;
-}
 
 }  // namespace tdvio

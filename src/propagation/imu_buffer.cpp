@@ -1,4 +1,4 @@
-#include "tdvio/propagation/imu_buffer.h"
+#include "propagation/imu_buffer.h"
 
 #include <algorithm>
 #include <cassert>

@@ -1,8 +1,8 @@
-#include "tdvio/propagation/imu_integrator.h"
+#include "propagation/imu_integrator.h"
 
 #include "tdvio/core/time.h"
-#include "tdvio/math/so3.h"
-#include "tdvio/state/gauge.h"
+#include "math/so3.h"
+#include "state/gauge.h"
 
 namespace tdvio {
 

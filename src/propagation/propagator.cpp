@@ -1,11 +1,12 @@
-#include "tdvio/propagation/propagator.h"
+#include "propagation/propagator.h"
 
 #include <cmath>
 #include <sstream>
 
 #include "tdvio/core/error.h"
 #include "tdvio/core/time.h"
-#include "tdvio/state/state_helper.h"
+#include "core/option_check.h"
+#include "state/state_helper.h"
 
 namespace tdvio {
 
@@ -35,24 +36,15 @@ Matrix15d LeftMultiplyStepPhi(const Matrix15d& F, const Matrix15d& X) {
 
 }  // namespace
 
-std::string PropagatorOptions::validate() const {
-  std::ostringstream why;
-  if (!(std::isfinite(gravity_mps2) && gravity_mps2 > 0)) {
-    why << "gravity_mps2 must be finite and positive (got " << gravity_mps2 << ")";
-  } else if (!(std::isfinite(max_imu_gap_s) && max_imu_gap_s > 0)) {
-    why << "max_imu_gap_s must be finite and positive (got " << max_imu_gap_s << ")";
-  } else if (!(std::isfinite(td_random_walk_sigma) && td_random_walk_sigma >= 0)) {
-    why << "td_random_walk_sigma must be finite and >= 0 (got " << td_random_walk_sigma << ")";
-  } else if (td_model == TdModel::kRandomWalk && td_random_walk_sigma <= 0) {
-    why << "td_model random_walk needs td_random_walk_sigma > 0";
-  }
-  return why.str();
-}
+std::string PropagatorOptions::validate() const { return CheckOptions(*this); }
 
 Propagator::Propagator(const PropagatorOptions& options, const ImuNoise& noise)
     : options_(options), noise_(noise) {
   const std::string why = options_.validate();
   if (!why.empty()) throw InputError("PropagatorOptions: " + why);
+  // The white-noise densities times imu_noise_scale (not the bias random walks).
+  noise_.gyro_noise_density *= options_.imu_noise_scale;
+  noise_.accel_noise_density *= options_.imu_noise_scale;
 }
 
 PropagationResult Propagator::PredictValue(const ImuBuffer& buffer, const ImuStateValue& x0,

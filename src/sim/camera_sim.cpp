@@ -1,14 +1,14 @@
-#include "tdvio/sim/camera_sim.h"
+#include "sim/camera_sim.h"
 
 #include <algorithm>
 #include <cmath>
 
-#include "tdvio/camera/camera_model.h"
 #include "tdvio/core/error.h"
 #include "tdvio/core/time.h"
-#include "tdvio/sim/landmark_layout.h"
-#include "tdvio/sim/random.h"
-#include "tdvio/sim/simulator.h"
+#include "camera/camera_model.h"
+#include "sim/landmark_layout.h"
+#include "sim/random.h"
+#include "sim/simulator.h"
 
 namespace tdvio {
 namespace sim {

@@ -1,4 +1,4 @@
-#include "tdvio/sim/image_renderer.h"
+#include "sim/image_renderer.h"
 
 #include <algorithm>
 #include <cmath>
@@ -7,7 +7,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "tdvio/core/error.h"
-#include "tdvio/sim/random.h"
+#include "sim/random.h"
 
 namespace tdvio {
 namespace sim {

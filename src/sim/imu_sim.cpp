@@ -1,9 +1,9 @@
-#include "tdvio/sim/imu_sim.h"
+#include "sim/imu_sim.h"
 
 #include <cmath>
 
 #include "tdvio/core/time.h"
-#include "tdvio/sim/random.h"
+#include "sim/random.h"
 
 namespace tdvio {
 namespace sim {

@@ -1,9 +1,9 @@
-#include "tdvio/sim/landmark_layout.h"
+#include "sim/landmark_layout.h"
 
 #include <cmath>
 
-#include "tdvio/io/kalibr.h"
-#include "tdvio/sim/trajectory.h"
+#include "tdvio/frontend/aprilgrid_target.h"
+#include "sim/trajectory.h"
 
 namespace tdvio {
 namespace sim {

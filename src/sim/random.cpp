@@ -1,4 +1,4 @@
-#include "tdvio/sim/random.h"
+#include "sim/random.h"
 
 #include <cmath>
 

@@ -1,4 +1,4 @@
-#include "tdvio/sim/render_scene.h"
+#include "sim/render_scene.h"
 
 #include <chrono>
 #include <cmath>
@@ -8,9 +8,9 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "tdvio/core/error.h"
-#include "tdvio/io/kalibr.h"
-#include "tdvio/sim/landmark_layout.h"
-#include "tdvio/sim/random.h"
+#include "tdvio/frontend/aprilgrid_target.h"
+#include "sim/landmark_layout.h"
+#include "sim/random.h"
 
 namespace tdvio {
 namespace sim {

@@ -1,4 +1,4 @@
-#include "tdvio/sim/render_textures.h"
+#include "sim/render_textures.h"
 
 #include <algorithm>
 #include <cmath>
@@ -9,7 +9,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "tdvio/core/error.h"
-#include "tdvio/sim/random.h"
+#include "sim/random.h"
 
 namespace tdvio {
 namespace sim {

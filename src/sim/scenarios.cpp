@@ -1,4 +1,4 @@
-#include "tdvio/sim/scenarios.h"
+#include "sim/scenarios.h"
 
 #include <cmath>
 

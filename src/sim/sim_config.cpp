@@ -1,4 +1,4 @@
-#include "tdvio/sim/sim_config.h"
+#include "sim/sim_config.h"
 
 #include <cmath>
 #include <sstream>

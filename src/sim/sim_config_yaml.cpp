@@ -1,13 +1,13 @@
-#include "tdvio/sim/sim_config_yaml.h"
+#include "sim/sim_config_yaml.h"
 
 #include <set>
 
 #include <yaml-cpp/yaml.h>
 
 #include "tdvio/core/error.h"
-#include "tdvio/io/csv.h"
-#include "tdvio/io/yaml_util.h"
-#include "tdvio/sim/scenarios.h"
+#include "io/csv.h"
+#include "io/yaml_util.h"
+#include "sim/scenarios.h"
 
 namespace tdvio {
 namespace sim {

@@ -1,13 +1,13 @@
-#include "tdvio/sim/sim_io.h"
+#include "sim/sim_io.h"
 
 #include <filesystem>
 
 #include <yaml-cpp/yaml.h>
 
 #include "tdvio/core/error.h"
-#include "tdvio/io/csv.h"
 #include "tdvio/io/dataset.h"
-#include "tdvio/io/yaml_util.h"
+#include "io/csv.h"
+#include "io/yaml_util.h"
 
 namespace tdvio {
 namespace sim {

@@ -1,9 +1,9 @@
-#include "tdvio/sim/simulator.h"
+#include "sim/simulator.h"
 
 #include "tdvio/core/error.h"
-#include "tdvio/sim/camera_sim.h"
-#include "tdvio/sim/imu_sim.h"
-#include "tdvio/sim/trajectory.h"
+#include "sim/camera_sim.h"
+#include "sim/imu_sim.h"
+#include "sim/trajectory.h"
 
 namespace tdvio {
 namespace sim {

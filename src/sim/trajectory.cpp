@@ -1,4 +1,4 @@
-#include "tdvio/sim/trajectory.h"
+#include "sim/trajectory.h"
 
 #include <cmath>
 #include <sstream>

@@ -1,6 +1,6 @@
-#include "tdvio/state/calibration_variables.h"
+#include "state/calibration_variables.h"
 
-#include "tdvio/math/so3.h"
+#include "math/so3.h"
 
 namespace tdvio {
 

@@ -1,4 +1,4 @@
-#include "tdvio/state/covariance_check.h"
+#include "state/covariance_check.h"
 
 #include <algorithm>
 #include <cmath>

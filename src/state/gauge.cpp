@@ -1,11 +1,11 @@
-#include "tdvio/state/gauge.h"
+#include "state/gauge.h"
 
 #include <string>
 
 #include <Eigen/Cholesky>
 
 #include "tdvio/core/error.h"
-#include "tdvio/state/imu_state.h"
+#include "state/imu_state.h"
 
 namespace tdvio {
 

@@ -1,6 +1,6 @@
-#include "tdvio/state/imu_state.h"
+#include "state/imu_state.h"
 
-#include "tdvio/math/so3.h"
+#include "math/so3.h"
 
 namespace tdvio {
 

@@ -1,4 +1,4 @@
-#include "tdvio/state/state.h"
+#include "state/state.h"
 
 #include <cassert>
 #include <string>

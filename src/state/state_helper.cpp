@@ -1,4 +1,4 @@
-#include "tdvio/state/state_helper.h"
+#include "state/state_helper.h"
 
 #include <algorithm>
 #include <cmath>
@@ -8,8 +8,8 @@
 #include <Eigen/Cholesky>
 
 #include "tdvio/core/error.h"
-#include "tdvio/math/so3.h"
-#include "tdvio/state/gauge.h"
+#include "math/so3.h"
+#include "state/gauge.h"
 
 namespace tdvio {
 

@@ -1,6 +1,6 @@
-#include "tdvio/state/variable.h"
+#include "state/variable.h"
 
-#include "tdvio/math/so3.h"
+#include "math/so3.h"
 
 namespace tdvio {
 

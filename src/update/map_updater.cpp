@@ -1,4 +1,4 @@
-#include "tdvio/update/map_updater.h"
+#include "update/map_updater.h"
 
 #include <algorithm>
 
@@ -10,9 +10,10 @@
 #include <Eigen/LU>
 
 #include "tdvio/core/error.h"
-#include "tdvio/math/so3.h"
-#include "tdvio/update/chi2.h"
-#include "tdvio/update/measurement_compression.h"
+#include "core/option_check.h"
+#include "math/so3.h"
+#include "update/chi2.h"
+#include "update/measurement_compression.h"
 
 namespace tdvio {
 
@@ -49,20 +50,7 @@ bool PredictMapObservation(const MapPredictionInput& in, const Eigen::Vector3d& 
   return true;
 }
 
-std::string MapUpdaterOptions::validate() const {
-  std::ostringstream why;
-  if (!(std::isfinite(pixel_sigma_px) && pixel_sigma_px > 0)) {
-    why << "pixel_sigma_px must be finite and positive (got " << pixel_sigma_px << ")";
-  } else if (!(std::isfinite(timestamp_jitter_sigma_s) && timestamp_jitter_sigma_s >= 0)) {
-    why << "timestamp_jitter_sigma_s must be finite and >= 0 (got " << timestamp_jitter_sigma_s
-        << ")";
-  } else if (!(gating_probability > 0 && gating_probability <= 1)) {
-    why << "gating_probability must be in (0, 1] (got " << gating_probability << ")";
-  } else if (!(std::isfinite(min_depth_m) && min_depth_m > 0)) {
-    why << "min_depth_m must be finite and positive (got " << min_depth_m << ")";
-  }
-  return why.str();
-}
+std::string MapUpdaterOptions::validate() const { return CheckOptions(*this); }
 
 MapUpdater::MapUpdater(const MapUpdaterOptions& options, const CameraIntrinsics& intrinsics)
     : options_(options), camera_(intrinsics) {

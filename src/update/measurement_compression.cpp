@@ -1,4 +1,4 @@
-#include "tdvio/update/measurement_compression.h"
+#include "update/measurement_compression.h"
 
 #include <algorithm>
 #include <numeric>

@@ -1,4 +1,4 @@
-#include "tdvio/update/msckf_updater.h"
+#include "update/msckf_updater.h"
 
 #include <algorithm>
 #include <cmath>
@@ -11,132 +11,21 @@
 #include <Eigen/Cholesky>
 
 #include "tdvio/core/error.h"
-#include "tdvio/math/so3.h"
-#include "tdvio/state/gauge.h"
-#include "tdvio/state/state_helper.h"
-#include "tdvio/update/chi2.h"
-#include "tdvio/update/measurement_compression.h"
-#include "tdvio/update/nullspace.h"
+#include "core/option_check.h"
+#include "math/so3.h"
+#include "state/gauge.h"
+#include "state/state_helper.h"
+#include "update/chi2.h"
+#include "update/measurement_compression.h"
+#include "update/nullspace.h"
 
 namespace tdvio {
 
 std::string MsckfOptions::validate() const {
-  std::ostringstream os;
-  if (!(pixel_sigma_px > 0.0)) {
-    os << "pixel_sigma_px must be > 0 (got " << pixel_sigma_px << ")";
-  } else if (!(gating_probability > 0.0 && gating_probability < 1.0)) {
-    os << "gating_probability must be in (0, 1) (got " << gating_probability << ")";
-  } else if (min_track_length < 2) {
-    os << "min_track_length must be >= 2 (got " << min_track_length << ")";
-  } else if (!(min_depth_m > 0.0)) {
-    os << "min_depth_m must be > 0 (got " << min_depth_m << ")";
-  } else {
-    const std::string t = triangulation.validate();
-    if (!t.empty()) os << "triangulation." << t;
+  if (!(std::isfinite(pixel_sigma_px) && pixel_sigma_px > 0.0)) {
+    return "pixel_sigma_px must be finite and > 0 (got " + std::to_string(pixel_sigma_px) + ")";
   }
-  return os.str();
-}
-
-void ApplyObservabilityConstraint(const std::vector<Eigen::Vector3d>& p_G_I_fej,
-                                  bool with_extrinsics, const Eigen::Vector3d& p_G_f,
-                                  Eigen::MatrixXd* H_x, Eigen::MatrixXd* H_f) {
-  // docs/math/msckf.md, "Observability-constrained Jacobians" (Hesch et al. 2014; per
-  // track): the minimal (Frobenius) change of the whole row block [H_x | H_f] with
-  // [H_x | H_f] N = 0, i.e. H* = H (I - N (N^T N)^-1 N^T).
-  const int m = static_cast<int>(p_G_I_fej.size());
-  const int nx = 6 * m + (with_extrinsics ? 6 : 0);
-  if (H_x->cols() != nx || H_f->cols() != 3 || H_x->rows() != H_f->rows()) {
-    throw InputError("ApplyObservabilityConstraint: H_x must have " + std::to_string(nx) +
-                     " columns and H_f 3, with equal rows (got " + std::to_string(H_x->cols()) +
-                     ", " + std::to_string(H_f->cols()) + ", rows " +
-                     std::to_string(H_x->rows()) + "/" + std::to_string(H_f->rows()) + ")");
-  }
-  const Eigen::Vector3d ez = Eigen::Vector3d::UnitZ();
-  Eigen::MatrixXd N_x = Eigen::MatrixXd::Zero(nx, 4);  // extrinsic rows stay 0
-  for (int k = 0; k < m; ++k) N_x.middleRows<6>(6 * k) = PoseGaugeRows(p_G_I_fej[k]);
-  Eigen::Matrix<double, 3, 4> N_f;
-  N_f.leftCols<3>().setIdentity();  // dp_f = t
-  N_f.col(3) = ez.cross(p_G_f);     // dp_f = e_z x p_f (current triangulation)
-  const Eigen::MatrixXd HN = (*H_x) * N_x + (*H_f) * N_f;  // rows x 4
-  const Eigen::Matrix4d NtN = N_x.transpose() * N_x + N_f.transpose() * N_f;
-  const Eigen::MatrixXd C = NtN.ldlt().solve(HN.transpose()).transpose();  // H N (N^T N)^-1
-  H_x->noalias() -= C * N_x.transpose();
-  H_f->noalias() -= C * N_f.transpose();
-}
-
-const char* MsckfTrackStatusName(MsckfTrackStatus status) {
-  switch (status) {
-    case MsckfTrackStatus::kUsed: return "used";
-    case MsckfTrackStatus::kTooShort: return "too_short";
-    case MsckfTrackStatus::kTriangulationFailed: return "triangulation_failed";
-    case MsckfTrackStatus::kProjectionFailed: return "projection_failed";
-    case MsckfTrackStatus::kGated: return "gated";
-  }
-  return "unknown";
-}
-
-void MsckfCounters::Add(const MsckfCounters& o) {
-  tracks += o.tracks;
-  tracks_used += o.tracks_used;
-  too_short += o.too_short;
-  triangulation_failed += o.triangulation_failed;
-  for (int i = 0; i < kNumTriangulationStatus; ++i) triangulation[i] += o.triangulation[i];
-  projection_failed += o.projection_failed;
-  gated += o.gated;
-  observations_used += o.observations_used;
-  observations_without_clone += o.observations_without_clone;
-  observations_undistort_failed += o.observations_undistort_failed;
-  observations_duplicate += o.observations_duplicate;
-  updates += o.updates;
-  rows_before_compression += o.rows_before_compression;
-  rows_after_compression += o.rows_after_compression;
-}
-
-std::string MsckfCounters::Summary() const {
-  std::ostringstream os;
-  os << "tracks=" << tracks << " used=" << tracks_used << " too_short=" << too_short
-     << " triangulation{";
-  bool first = true;
-  for (int i = 1; i < kNumTriangulationStatus; ++i) {
-    if (triangulation[i] == 0) continue;
-    os << (first ? "" : " ") << TriangulationStatusName(static_cast<TriangulationStatus>(i))
-       << "=" << triangulation[i];
-    first = false;
-  }
-  os << "} projection_failed=" << projection_failed << " gated=" << gated
-     << " obs_used=" << observations_used << " obs_without_clone=" << observations_without_clone
-     << " obs_undistort_failed=" << observations_undistort_failed
-     << " obs_duplicate=" << observations_duplicate << " updates=" << updates
-     << " rows=" << rows_before_compression << "->" << rows_after_compression;
-  return os.str();
-}
-
-bool PredictPixel(const CameraModel& camera, const Eigen::Matrix3d& R_G_I,
-                  const Eigen::Vector3d& p_G_I, const Eigen::Matrix3d& R_C_I,
-                  const Eigen::Vector3d& p_C_I, const Eigen::Vector3d& p_G_f,
-                  Eigen::Vector2d* uv_px, Eigen::Matrix<double, 2, 6>* duv_dpose,
-                  Eigen::Matrix<double, 2, 6>* duv_dextrinsics,
-                  Eigen::Matrix<double, 2, 3>* duv_dpf, double min_depth_m) {
-  // Li & Mourikis eq. 23 for an IMU-pose clone; Jacobians: docs/math/msckf.md.
-  const Eigen::Vector3d d_G = p_G_f - p_G_I;
-  const Eigen::Matrix3d R_I_G = R_G_I.transpose();
-  const Eigen::Vector3d p_I = R_I_G * d_G;
-  const Eigen::Vector3d p_C = R_C_I * p_I + p_C_I;
-  const bool want_jac = duv_dpose || duv_dextrinsics || duv_dpf;
-  Eigen::Matrix<double, 2, 3> duv_dpc;
-  if (!camera.Project(p_C, uv_px, want_jac ? &duv_dpc : nullptr, min_depth_m)) return false;
-  if (!want_jac) return true;
-  const Eigen::Matrix<double, 2, 3> duv_dpG = duv_dpc * R_C_I * R_I_G;  // d uv / d p_G_f
-  if (duv_dpose) {
-    duv_dpose->leftCols<3>() = duv_dpG * so3::Skew(d_G);  // d p_C / d dθ_G
-    duv_dpose->rightCols<3>() = -duv_dpG;                 // d p_C / d dp_G_I
-  }
-  if (duv_dextrinsics) {
-    duv_dextrinsics->leftCols<3>() = -duv_dpc * so3::Skew(R_C_I * p_I);  // d p_C / d dφ_C
-    duv_dextrinsics->rightCols<3>() = duv_dpc;                          // d p_C / d dp_C_I
-  }
-  if (duv_dpf) *duv_dpf = duv_dpG;
-  return true;
+  return CheckOptions(*this);
 }
 
 MsckfUpdater::MsckfUpdater(const MsckfOptions& options, const CameraIntrinsics& intrinsics)
@@ -156,102 +45,8 @@ MsckfTrackStatus MsckfUpdater::Linearize(const State& state, const MsckfTrack& t
                                          MsckfFeatureSystem* system,
                                          TriangulationStatus* triangulation_status,
                                          MsckfCounters* counts) const {
-  return LinearizeImpl(state, track, options_.jacobians, system, triangulation_status, counts);
-}
-
-MsckfTrackStatus MsckfUpdater::LinearizeImpl(const State& state, const MsckfTrack& track,
-                                             MsckfJacobians jacobians,
-                                             MsckfFeatureSystem* system,
-                                             TriangulationStatus* triangulation_status,
-                                             MsckfCounters* counts) const {
-  if (triangulation_status) *triangulation_status = TriangulationStatus::kOk;
-  // Usable observations, ordered by frame stamp (= clone key).
-  std::map<int64_t, Eigen::Vector2d> obs;  // t_cam_ns -> uv_px
-  std::map<int64_t, Eigen::Vector2d> xn;
-  for (const MsckfObservation& o : track.observations) {
-    if (state.clone(o.t_cam_ns) == nullptr) {
-      if (counts) ++counts->observations_without_clone;
-      continue;
-    }
-    if (obs.count(o.t_cam_ns) != 0) {
-      if (counts) ++counts->observations_duplicate;
-      continue;
-    }
-    Eigen::Vector2d x;
-    if (!o.uv_px.allFinite() || !camera_.Undistort(o.uv_px, &x)) {
-      if (counts) ++counts->observations_undistort_failed;
-      continue;
-    }
-    obs.emplace(o.t_cam_ns, o.uv_px);
-    xn.emplace(o.t_cam_ns, x);
-  }
-  if (static_cast<int>(obs.size()) < options_.min_track_length) return MsckfTrackStatus::kTooShort;
-
-  // Camera poses from the current clones and extrinsics: T_G_C = T_G_I T_I_C.
-  const Extrinsics& ex = state.extrinsics();
-  const Eigen::Matrix3d R_C_I = ex.R_C_I();
-  const Eigen::Vector3d p_C_I = ex.p_C_I();
-  std::vector<Eigen::Isometry3d> T_G_C;
-  std::vector<Eigen::Vector2d> xs;
-  T_G_C.reserve(obs.size());
-  xs.reserve(obs.size());
-  for (const auto& [t, x] : xn) {
-    const PoseVariable* c = state.clone(t);
-    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-    T.linear() = c->R_G_I() * R_C_I.transpose();
-    T.translation() = c->p_G_I() - T.linear() * p_C_I;
-    T_G_C.push_back(T);
-    xs.push_back(x);
-  }
-  const TriangulationResult tri = TriangulatePoint(T_G_C, xs, options_.triangulation);
-  if (!tri.ok()) {
-    if (triangulation_status) *triangulation_status = tri.status;
-    return MsckfTrackStatus::kTriangulationFailed;
-  }
-
-  const int m = static_cast<int>(obs.size());
-  const bool with_ex = ex.estimated();
-  const int cols = 6 * m + (with_ex ? 6 : 0);
-  system->feature_id = track.feature_id;
-  system->clone_keys.clear();
-  system->with_extrinsics = with_ex;
-  system->p_G_f = tri.p_G_f;
-  system->H_x = Eigen::MatrixXd::Zero(2 * m, cols);
-  system->H_f.resize(2 * m, 3);
-  system->r.resize(2 * m);
-  int k = 0;
-  for (const auto& [t, uv] : obs) {
-    const PoseVariable* c = state.clone(t);
-    Eigen::Vector2d uv_hat;
-    if (!PredictPixel(camera_, c->R_G_I(), c->p_G_I(), R_C_I, p_C_I, tri.p_G_f, &uv_hat,
-                      nullptr, nullptr, nullptr, options_.min_depth_m)) {
-      return MsckfTrackStatus::kProjectionFailed;
-    }
-    // Jacobians at the clone's first estimate (FEJ) or at its current value (current, oc).
-    const bool use_fej = jacobians == MsckfJacobians::kFej;
-    const Eigen::Matrix3d R_G_I_lin = use_fej ? c->q_G_I_fej().toRotationMatrix() : c->R_G_I();
-    const Eigen::Vector3d p_G_I_lin = use_fej ? c->p_G_I_fej() : c->p_G_I();
-    Eigen::Vector2d uv_lin;
-    Eigen::Matrix<double, 2, 6> J_pose, J_ex;
-    Eigen::Matrix<double, 2, 3> J_f;
-    if (!PredictPixel(camera_, R_G_I_lin, p_G_I_lin, R_C_I, p_C_I, tri.p_G_f, &uv_lin, &J_pose,
-                      &J_ex, &J_f, options_.min_depth_m)) {
-      return MsckfTrackStatus::kProjectionFailed;
-    }
-    system->clone_keys.push_back(t);
-    system->r.segment<2>(2 * k) = uv - uv_hat;
-    system->H_x.block<2, 6>(2 * k, 6 * k) = J_pose;
-    if (with_ex) system->H_x.block<2, 6>(2 * k, 6 * m) = J_ex;
-    system->H_f.block<2, 3>(2 * k, 0) = J_f;
-    ++k;
-  }
-  if (jacobians == MsckfJacobians::kOc) {
-    std::vector<Eigen::Vector3d> p_fej;
-    p_fej.reserve(m);
-    for (int64_t t : system->clone_keys) p_fej.push_back(state.clone(t)->p_G_I_fej());
-    ApplyObservabilityConstraint(p_fej, with_ex, tri.p_G_f, &system->H_x, &system->H_f);
-  }
-  return MsckfTrackStatus::kUsed;
+  return LinearizeTrack(state, track, camera_, options_, options_.jacobians, system,
+                        triangulation_status, counts);
 }
 
 struct MsckfUpdater::Stacked {
@@ -316,7 +111,7 @@ void MsckfUpdater::BuildStacked(const State& state, const std::vector<MsckfTrack
   for (const MsckfTrack& track : tracks) {
     ++cnt.tracks;
     TriangulationStatus ts = TriangulationStatus::kOk;
-    const MsckfTrackStatus st = LinearizeImpl(state, track, jacobians, &sys, &ts, &cnt);
+    const MsckfTrackStatus st = LinearizeTrack(state, track, camera_, options_, jacobians, &sys, &ts, &cnt);
     if (st == MsckfTrackStatus::kTooShort) {
       ++cnt.too_short;
       continue;
@@ -527,59 +322,6 @@ MsckfUpdateResult MsckfUpdater::Update(State* state, const std::vector<MsckfTrac
   result.chi2 = info.chi2;
   total_.Add(cnt);
   return result;
-}
-
-MsckfTrackCollector::MsckfTrackCollector(int max_track_length)
-    : max_track_length_(max_track_length) {
-  if (max_track_length < 2) {
-    throw InputError("MsckfTrackCollector: max_track_length must be >= 2 (got " +
-                     std::to_string(max_track_length) + ")");
-  }
-}
-
-std::vector<MsckfTrack> MsckfTrackCollector::AddFrame(
-    int64_t t_cam_ns, const std::vector<FeatureObservation>& features) {
-  std::set<int64_t> seen;
-  for (const FeatureObservation& o : features) {
-    MsckfTrack& tr = tracks_[o.feature_id];
-    tr.feature_id = o.feature_id;
-    tr.observations.push_back({t_cam_ns, o.uv_px});
-    seen.insert(o.feature_id);
-  }
-  std::vector<MsckfTrack> ended;
-  for (auto it = tracks_.begin(); it != tracks_.end();) {
-    if (seen.count(it->first) == 0 ||
-        static_cast<int>(it->second.observations.size()) >= max_track_length_) {
-      ended.push_back(std::move(it->second));
-      it = tracks_.erase(it);
-    } else {
-      ++it;
-    }
-  }
-  return ended;
-}
-
-std::vector<MsckfTrack> MsckfTrackCollector::EndTracksWithAtLeast(int min_observations) {
-  std::vector<MsckfTrack> ended;
-  for (auto it = tracks_.begin(); it != tracks_.end();) {
-    if (static_cast<int>(it->second.observations.size()) >= min_observations) {
-      ended.push_back(std::move(it->second));
-      it = tracks_.erase(it);
-    } else {
-      ++it;
-    }
-  }
-  return ended;
-}
-
-void MsckfTrackCollector::RemoveFrame(int64_t t_cam_ns) {
-  for (auto it = tracks_.begin(); it != tracks_.end();) {
-    auto& obs = it->second.observations;
-    obs.erase(std::remove_if(obs.begin(), obs.end(),
-                             [&](const MsckfObservation& o) { return o.t_cam_ns == t_cam_ns; }),
-              obs.end());
-    it = obs.empty() ? tracks_.erase(it) : std::next(it);
-  }
 }
 
 }  // namespace tdvio

@@ -1,4 +1,4 @@
-#include "tdvio/update/nullspace.h"
+#include "update/nullspace.h"
 
 #include <cmath>
 #include <sstream>

@@ -1,4 +1,4 @@
-#include "tdvio/update/pnp_consistency.h"
+#include "update/pnp_consistency.h"
 
 #include <algorithm>
 #include <cmath>
@@ -10,25 +10,11 @@
 #include <opencv2/core.hpp>
 
 #include "tdvio/core/error.h"
+#include "core/option_check.h"
 
 namespace tdvio {
 
-std::string PnpConsistencyOptions::validate() const {
-  std::ostringstream s;
-  if (!(pixel_sigma_px > 0.0 && std::isfinite(pixel_sigma_px)))
-    s << "pixel_sigma_px must be > 0, got " << pixel_sigma_px;
-  else if (!(probability > 0.0 && probability < 1.0))
-    s << "probability must be in (0, 1), got " << probability;
-  else if (min_observations < 4)
-    s << "min_observations must be >= 4, got " << min_observations;
-  else if (!(confidence > 0.0 && confidence < 1.0))
-    s << "confidence must be in (0, 1), got " << confidence;
-  else if (max_iterations < 1)
-    s << "max_iterations must be >= 1, got " << max_iterations;
-  else if (!(min_inlier_fraction > 0.0 && min_inlier_fraction <= 1.0))
-    s << "min_inlier_fraction must be in (0, 1], got " << min_inlier_fraction;
-  return s.str();
-}
+std::string PnpConsistencyOptions::validate() const { return CheckOptions(*this); }
 
 bool IsPlanar(const std::vector<Eigen::Vector3d>& p) {
   if (p.size() < 3) return true;
@@ -41,7 +27,12 @@ bool IsPlanar(const std::vector<Eigen::Vector3d>& p) {
 
 PnpConsistencyResult CheckPnpConsistency(const std::vector<Eigen::Vector3d>& p_M,
                                          const std::vector<Eigen::Vector2d>& xn,
-                                         double focal_px, const PnpConsistencyOptions& options) {
+                                         double focal_px, double pixel_sigma_px,
+                                         const PnpConsistencyOptions& options) {
+  if (!(std::isfinite(pixel_sigma_px) && pixel_sigma_px > 0.0)) {
+    throw InputError("CheckPnpConsistency: pixel_sigma_px must be finite and > 0 (got " +
+                     std::to_string(pixel_sigma_px) + ")");
+  }
   if (p_M.size() != xn.size()) {
     throw InputError("CheckPnpConsistency: " + std::to_string(p_M.size()) + " landmarks but " +
                      std::to_string(xn.size()) + " observations");
@@ -60,7 +51,7 @@ PnpConsistencyResult CheckPnpConsistency(const std::vector<Eigen::Vector3d>& p_M
   }
   // RANSAC's inlier radius: the gate's radius for pixel noise alone.
   const double gate = -2.0 * std::log(1.0 - options.probability);  // chi2 quantile, 2 dof
-  const double threshold = options.pixel_sigma_px * std::sqrt(gate) / focal_px;
+  const double threshold = pixel_sigma_px * std::sqrt(gate) / focal_px;
   cv::Mat rvec, tvec;
   std::vector<int> inliers;
   bool ok = false;
@@ -106,7 +97,7 @@ PnpConsistencyResult CheckPnpConsistency(const std::vector<Eigen::Vector3d>& p_M
   const Eigen::LDLT<Eigen::Matrix<double, 6, 6>> ldlt(JtJ);
   if (ldlt.info() != Eigen::Success || !(ldlt.vectorD().minCoeff() > 0.0)) return out;
   const Eigen::Matrix<double, 6, 6> JtJ_inv = ldlt.solve(Eigen::Matrix<double, 6, 6>::Identity());
-  const double sigma = options.pixel_sigma_px / focal_px;
+  const double sigma = pixel_sigma_px / focal_px;
   cv::Mat R;
   cv::Rodrigues(rvec, R);
   int outliers = 0;

@@ -1,4 +1,4 @@
-#include "tdvio/update/triangulation.h"
+#include "update/triangulation.h"
 
 #include <algorithm>
 #include <cmath>
@@ -7,36 +7,11 @@
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 
+#include "core/option_check.h"
+
 namespace tdvio {
 
-const char* TriangulationStatusName(TriangulationStatus status) {
-  switch (status) {
-    case TriangulationStatus::kOk: return "ok";
-    case TriangulationStatus::kTooFewObservations: return "too_few_observations";
-    case TriangulationStatus::kInvalidInput: return "invalid_input";
-    case TriangulationStatus::kTooLittleParallax: return "too_little_parallax";
-    case TriangulationStatus::kBehindCamera: return "behind_camera";
-    case TriangulationStatus::kNotConverged: return "not_converged";
-    case TriangulationStatus::kLargeReprojectionError: return "large_reprojection_error";
-  }
-  return "unknown";
-}
-
-std::string TriangulationOptions::validate() const {
-  std::ostringstream os;
-  if (min_observations < 2) os << "min_observations must be >= 2 (got " << min_observations << ")";
-  else if (!(min_parallax_rad >= 0.0 && min_parallax_rad < M_PI))
-    os << "min_parallax_rad must be in [0, pi) (got " << min_parallax_rad << ")";
-  else if (!(min_depth_m > 0.0)) os << "min_depth_m must be > 0 (got " << min_depth_m << ")";
-  else if (!(max_depth_m > min_depth_m))
-    os << "max_depth_m must be > min_depth_m (got " << max_depth_m << ")";
-  else if (max_iterations < 1) os << "max_iterations must be >= 1 (got " << max_iterations << ")";
-  else if (!(step_tolerance > 0.0)) os << "step_tolerance must be > 0 (got " << step_tolerance << ")";
-  else if (!(max_reprojection_error > 0.0))
-    os << "max_reprojection_error must be > 0 (got " << max_reprojection_error << ")";
-  else if (!(initial_lambda >= 0.0)) os << "initial_lambda must be >= 0 (got " << initial_lambda << ")";
-  return os.str();
-}
+std::string TriangulationOptions::validate() const { return CheckOptions(*this); }
 
 namespace {
 

@@ -1,6 +1,6 @@
 // Tests of tdvio::CameraModel: Jacobians vs central differences, Undistort o Distort over
 // the whole image, agreement with OpenCV (cv::projectPoints / cv::fisheye::projectPoints).
-#include "tdvio/camera/camera_model.h"
+#include "camera/camera_model.h"
 
 #include <cmath>
 #include <filesystem>
@@ -14,7 +14,7 @@
 #include <opencv2/core.hpp>
 
 #include "tdvio/core/error.h"
-#include "tdvio/sim/sim_config.h"
+#include "sim/sim_config.h"
 
 namespace tdvio {
 namespace {

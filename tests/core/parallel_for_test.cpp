@@ -1,6 +1,6 @@
 // ParallelFor (core/parallel_for.h): every job runs exactly once whatever the thread count,
 // and a job's exception reaches the caller after the workers are joined.
-#include "tdvio/core/parallel_for.h"
+#include "core/parallel_for.h"
 
 #include <atomic>
 #include <stdexcept>

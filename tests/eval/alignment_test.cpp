@@ -6,7 +6,7 @@
 #include <gtest/gtest.h>
 
 #include "tdvio/core/error.h"
-#include "tdvio/math/so3.h"
+#include "math/so3.h"
 
 namespace tdvio {
 namespace eval {

@@ -2,7 +2,7 @@
 
 #include <gtest/gtest.h>
 
-#include "tdvio/math/so3.h"
+#include "math/so3.h"
 
 namespace tdvio {
 namespace eval {

@@ -1,6 +1,6 @@
 // The dataset Monte Carlo (eval/dataset_monte_carlo.h): its statistics on known samples, its
 // option checks, and short re-noised replays of the project's own simulator data.
-#include "tdvio/eval/dataset_monte_carlo.h"
+#include "eval/dataset_monte_carlo.h"
 
 #include <cmath>
 #include <limits>
@@ -11,8 +11,8 @@
 #include <gtest/gtest.h>
 
 #include "tdvio/core/error.h"
-#include "tdvio/sim/scenarios.h"
-#include "tdvio/sim/simulator.h"
+#include "sim/scenarios.h"
+#include "sim/simulator.h"
 
 namespace tdvio {
 namespace eval {
@@ -100,7 +100,7 @@ TEST(DatasetMonteCarloOptions, ValidateNamesTheField) {
   o.end_s = kInf;
   ExpectReason(o, "end_s");
   o = ValidOptions();
-  o.estimator.pixel_sigma_px = -1.0;
+  o.estimator.update.pixel_sigma_px = -1.0;
   ExpectReason(o, "estimator: ");
   ExpectReason(o, "update.pixel_sigma_px");
   o = ValidOptions();
@@ -127,7 +127,7 @@ SimulatedCase ShortQsVio() {
   DatasetMonteCarloOptions& o = k.options;
   o.estimator.mode = FilterMode::kMsckf;
   o.estimator.init.mode = InitMode::kGroundTruth;
-  o.estimator.pixel_sigma_px = k.run.truth.pixel_noise_px;
+  o.estimator.update.pixel_sigma_px = k.run.truth.pixel_noise_px;
   o.guess = k.run.truth.calib;
   o.truth = k.run.truth.calib;
   o.noise = k.run.truth.noise;

@@ -2,7 +2,7 @@
 // own simulator: the same measurement model (pose at t_cam + td, T_C_I, radtan projection),
 // so the check must find the simulator's pixel noise and sigma 0 must give back its
 // noise-free pixels.
-#include "tdvio/eval/feature_renoise.h"
+#include "eval/feature_renoise.h"
 
 #include <algorithm>
 #include <cmath>
@@ -11,10 +11,10 @@
 
 #include <gtest/gtest.h>
 
-#include "tdvio/camera/camera_model.h"
 #include "tdvio/core/error.h"
-#include "tdvio/sim/scenarios.h"
-#include "tdvio/sim/simulator.h"
+#include "camera/camera_model.h"
+#include "sim/scenarios.h"
+#include "sim/simulator.h"
 
 namespace tdvio {
 namespace eval {

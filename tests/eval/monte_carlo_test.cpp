@@ -2,7 +2,7 @@
 // initial IMU state is drawn from the estimator's init prior around the truth when
 // perturb_initial_state is on (so the NEES is a fair test from the first frame), and is the
 // truth otherwise; a short lm-map run stays consistent either way.
-#include "tdvio/eval/monte_carlo.h"
+#include "eval/monte_carlo.h"
 
 #include <cmath>
 

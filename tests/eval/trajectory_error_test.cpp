@@ -9,7 +9,7 @@
 
 #include "tdvio/core/error.h"
 #include "tdvio/io/tum.h"
-#include "tdvio/math/so3.h"
+#include "math/so3.h"
 
 namespace tdvio {
 namespace eval {

@@ -1,3 +1,4 @@
+#include "tdvio/eval/estimation_error.h"
 #include "tdvio/filter/estimator.h"
 
 #include <algorithm>
@@ -9,16 +10,16 @@
 #include <Eigen/LU>
 #include <gtest/gtest.h>
 
-#include "filter/synthetic_motion.h"
-#include "tdvio/camera/camera_model.h"
 #include "tdvio/core/error.h"
 #include "tdvio/io/dataset.h"
 #include "tdvio/io/kalibr.h"
-#include "tdvio/math/so3.h"
-#include "tdvio/sim/scenarios.h"
-#include "tdvio/sim/sim_config.h"
-#include "tdvio/sim/simulator.h"
-#include "tdvio/state/state.h"
+#include "camera/camera_model.h"
+#include "filter/synthetic_motion.h"
+#include "math/so3.h"
+#include "sim/scenarios.h"
+#include "sim/sim_config.h"
+#include "sim/simulator.h"
+#include "state/state.h"
 
 namespace tdvio {
 namespace {
@@ -32,20 +33,20 @@ ImuNoise Noise() { return sim::ImuSimConfig::XsensNoise(); }
 TEST(EstimatorOptions, DefaultsAreValidAndValidateNamesTheOption) {
   EstimatorOptions o;
   EXPECT_EQ(o.validate(), "");
-  EXPECT_NEAR(o.prior_td_sigma_s, 0.030, 1e-15);
-  EXPECT_NEAR(o.prior_extrinsic_rotation_sigma_rad, 5 * kDeg, 1e-12);
-  EXPECT_NEAR(o.prior_extrinsic_translation_sigma_m, 0.05, 1e-15);
-  o.pixel_sigma_px = -1;
+  EXPECT_NEAR(o.prior.td_sigma_s, 0.030, 1e-15);
+  EXPECT_NEAR(o.prior.extrinsic_rotation_sigma_rad, 5 * kDeg, 1e-12);
+  EXPECT_NEAR(o.prior.extrinsic_translation_sigma_m, 0.05, 1e-15);
+  o.update.pixel_sigma_px = -1;
   EXPECT_NE(o.validate().find("pixel_sigma_px"), std::string::npos);
   o = EstimatorOptions();
-  o.td_model = TdModel::kRandomWalk;
+  o.propagation.td_model = TdModel::kRandomWalk;
   EXPECT_NE(o.validate().find("td_random_walk_sigma"), std::string::npos);
   o = EstimatorOptions();
   o.init.sigma_velocity_mps = 0;
   EXPECT_NE(o.validate().find("init.sigma_velocity_mps"), std::string::npos);
   o = EstimatorOptions();
-  EXPECT_EQ(o.imu_noise_scale, 1.0);
-  o.imu_noise_scale = 0;
+  EXPECT_EQ(o.propagation.imu_noise_scale, 1.0);
+  o.propagation.imu_noise_scale = 0;
   EXPECT_NE(o.validate().find("propagation.imu_noise_scale"), std::string::npos);
 }
 
@@ -81,38 +82,38 @@ TEST(EstimatorOptions, GroundTruthPriorSigmas) {
 // Keys given override the base (a protocol's defaults); the others keep the base's values.
 TEST(EstimatorOptions, ParseOverridesOnlyTheKeysGiven) {
   EstimatorOptions base;
-  base.prior_td_sigma_s = 0.050;
+  base.prior.td_sigma_s = 0.050;
   base.msckf.max_clones = 7;
   const EstimatorOptions p =
       ParseEstimatorOptions("msckf:\n  max_clones: 9\n", "override", base);
-  EXPECT_EQ(p.prior_td_sigma_s, 0.050);
+  EXPECT_EQ(p.prior.td_sigma_s, 0.050);
   EXPECT_EQ(p.msckf.max_clones, 9);
-  EXPECT_EQ(ParseEstimatorOptions("mode: msckf\n").prior_td_sigma_s, EstimatorOptions().prior_td_sigma_s);
+  EXPECT_EQ(ParseEstimatorOptions("mode: msckf\n").prior.td_sigma_s, EstimatorOptions().prior.td_sigma_s);
 }
 
 TEST(EstimatorOptions, PrintThenParseRoundTrips) {
   EstimatorOptions o;
-  o.td_model = TdModel::kRandomWalk;
-  o.td_random_walk_sigma = 1e-4;
-  o.prior_td_sigma_s = 0.05;
-  o.pixel_sigma_px = 1.5;
+  o.propagation.td_model = TdModel::kRandomWalk;
+  o.propagation.td_random_walk_sigma = 1e-4;
+  o.prior.td_sigma_s = 0.05;
+  o.update.pixel_sigma_px = 1.5;
   o.init.mode = InitMode::kGroundTruth;
   o.init.sigma_yaw_rad = 3 * kDeg;
   o.init.groundtruth_sigma_velocity_mps = 0.02;
   o.estimate_extrinsics = false;
-  o.imu_noise_scale = 3.0;
+  o.propagation.imu_noise_scale = 3.0;
   std::ostringstream os;
   o.Print(os);
   const EstimatorOptions p = ParseEstimatorOptions(os.str(), "printed");
-  EXPECT_EQ(p.td_model, TdModel::kRandomWalk);
-  EXPECT_NEAR(p.td_random_walk_sigma, 1e-4, 1e-15);
-  EXPECT_NEAR(p.prior_td_sigma_s, 0.05, 1e-15);
-  EXPECT_NEAR(p.pixel_sigma_px, 1.5, 1e-15);
+  EXPECT_EQ(p.propagation.td_model, TdModel::kRandomWalk);
+  EXPECT_NEAR(p.propagation.td_random_walk_sigma, 1e-4, 1e-15);
+  EXPECT_NEAR(p.prior.td_sigma_s, 0.05, 1e-15);
+  EXPECT_NEAR(p.update.pixel_sigma_px, 1.5, 1e-15);
   EXPECT_EQ(p.init.mode, InitMode::kGroundTruth);
   EXPECT_NEAR(p.init.sigma_yaw_rad, 3 * kDeg, 1e-6);
   EXPECT_NEAR(p.init.groundtruth_sigma_velocity_mps, 0.02, 1e-12);
   EXPECT_FALSE(p.estimate_extrinsics);
-  EXPECT_EQ(p.imu_noise_scale, 3.0);
+  EXPECT_EQ(p.propagation.imu_noise_scale, 3.0);
   std::ostringstream os2;
   p.Print(os2);
   EXPECT_EQ(os.str(), os2.str());
@@ -136,7 +137,7 @@ TEST(EstimatorOptions, LoaderRejectsUnknownKeysBadTypesAndValues) {
   expect_error("init:\n  mode: magic\n", "init.mode");
   expect_error("prior:\n  td_sigma_s: -1\n", "prior.td_sigma_s");
   const EstimatorOptions o = ParseEstimatorOptions("update:\n  gating_probability: 0.95\n", "x");
-  EXPECT_NEAR(o.gating_probability, 0.95, 1e-15);
+  EXPECT_NEAR(o.update.gating_probability, 0.95, 1e-15);
   EXPECT_THROW(LoadEstimatorOptions("/nonexistent/estimator.yaml"), InputError);
 }
 
@@ -243,7 +244,7 @@ RunStats Feed(Estimator* est, const std::vector<ImuSample>& imu, const std::vect
   auto on_result = [&](const FrameResult& r) {
     if (r.status != FrameStatus::kUpdated) return;
     const EstimateSnapshot e = est->estimate();
-    const EstimationError err = est->ErrorAgainst(truth(e.t_ns), truth_calib);
+    const EstimationError err = ErrorAgainst(e, truth(e.t_ns), truth_calib);
     if (DtSeconds(e.t_ns, frames.front().t_ns) > nees_after_s) {
       st.nees_imu += err.imu.dot(err.P_imu.inverse() * err.imu);
       st.nees_ext += err.extrinsics.dot(err.P_extrinsics.inverse() * err.extrinsics);
@@ -300,8 +301,8 @@ TEST(Estimator, MapModeConvergesOnSyntheticRunGroundTruthInit) {
   EXPECT_LT(s.nees_td, 6.0);
   const EstimateSnapshot e = est.estimate();
   EXPECT_NEAR(e.td_s, 0.030, 2e-3);
-  EXPECT_GT(e.sigma_td_s, 0.0);
-  EXPECT_LT(e.sigma_td_s, 2e-3);
+  EXPECT_GT(e.sigma_td_s(), 0.0);
+  EXPECT_LT(e.sigma_td_s(), 2e-3);
 }
 
 // propagation.imu_noise_scale multiplies the white-noise densities: between updates the
@@ -313,7 +314,7 @@ TEST(Estimator, ImuNoiseScaleScalesThePropagatedCovariance) {
   for (int k = 0; k < 2; ++k) {
     EstimatorOptions o;
     o.init.mode = InitMode::kGroundTruth;
-    o.imu_noise_scale = k == 0 ? 1.0 : 3.0;
+    o.propagation.imu_noise_scale = k == 0 ? 1.0 : 3.0;
     // Tight priors so that the white noise, not the prior, drives the growth (a ground-truth
     // init takes the groundtruth_* sigmas).
     o.init.groundtruth_sigma_accel_bias_mps2 = 1e-7;
@@ -327,12 +328,12 @@ TEST(Estimator, ImuNoiseScaleScalesThePropagatedCovariance) {
     size_t i = 0;
     while (!est.initialized() && i < run.imu.size()) est.AddImu(run.imu[i++]);
     ASSERT_TRUE(est.initialized());
-    const double v0 = est.estimate().sigma_v_G_I_mps.squaredNorm();
+    const double v0 = est.estimate().sigma_v_G_I_mps().squaredNorm();
     // One frame without features, 0.5 s later: propagation only.
     const int64_t t1 = run.frames.front().t_ns + SecondsToNs(0.5);
     while (i < run.imu.size() && run.imu[i].t_ns < t1 + SecondsToNs(0.1)) est.AddImu(run.imu[i++]);
     est.AddFrame(CameraFrame{t1, "", {}});
-    growth[k] = est.estimate().sigma_v_G_I_mps.squaredNorm() - v0;
+    growth[k] = est.estimate().sigma_v_G_I_mps().squaredNorm() - v0;
     ASSERT_GT(growth[k], 0.0);
   }
   // Attitude uncertainty also leaks gravity into v, so the ratio is near, not exactly, 9.
@@ -405,7 +406,7 @@ TEST(Estimator, BadInputIsCountedAndNeverNan) {
   EXPECT_TRUE(gap_reported);
   const EstimateSnapshot e = est.estimate();
   EXPECT_TRUE(e.p_G_I.allFinite() && e.v_G_I.allFinite() && e.q_G_I.coeffs().allFinite());
-  EXPECT_TRUE(est.state().covariance().allFinite());
+  EXPECT_TRUE(e.P.allFinite());
   EXPECT_LT((e.p_G_I - run.Truth(e.t_ns).p_G_I).norm(), 0.2);
 }
 
@@ -470,7 +471,7 @@ TEST(Estimator, LmMapSimulationConvergesTd) {
   ASSERT_FALSE(run.dataset.groundtruth.empty());
   EstimatorOptions o;
   o.init.mode = InitMode::kGroundTruth;
-  o.pixel_sigma_px = run.truth.pixel_noise_px;
+  o.update.pixel_sigma_px = run.truth.pixel_noise_px;
   CameraImuCalibration guess = PerturbedGuess(run.truth.calib);
   Estimator est(o, guess, run.truth.noise);
   est.SetMapLandmarks(run.dataset.landmarks, LandmarkFrame::kWorld);
@@ -498,7 +499,7 @@ TEST(Estimator, BoardSimulationStaticInitConverges) {
     const sim::SimulatedRun run = sim::Simulate(sim::ScenarioConfig(name), 3);
     ASSERT_EQ(run.truth.landmark_frame, "board");
     EstimatorOptions o;
-    o.pixel_sigma_px = std::max(0.1, run.truth.pixel_noise_px);
+    o.update.pixel_sigma_px = std::max(0.1, run.truth.pixel_noise_px);
     CameraImuCalibration guess = run.truth.calib;
     guess.q_C_I = so3::ExpQuat(Eigen::Vector3d(2, -3, 2) * kDeg) * guess.q_C_I;
     guess.p_C_I += Eigen::Vector3d(0.03, -0.03, 0.02);
@@ -514,14 +515,14 @@ TEST(Estimator, BoardSimulationStaticInitConverges) {
     ASSERT_TRUE(est.initialized()) << name;
     ASSERT_FALSE(est.stopped()) << name << ": " << est.stop_reason();
     const EstimateSnapshot e = est.estimate();
-    EXPECT_NEAR(e.td_s, run.truth.calib.td_s, std::max(1e-3, 3 * e.sigma_td_s)) << name;
+    EXPECT_NEAR(e.td_s, run.truth.calib.td_s, std::max(1e-3, 3 * e.sigma_td_s())) << name;
     const Eigen::Vector3d dphi = so3::LogQuat(run.truth.calib.q_C_I * e.q_C_I.conjugate());
     const Eigen::Vector3d dp = run.truth.calib.p_C_I - e.p_C_I;
     // 4 sigma: from static init the board runs end slightly overconfident (ks-board3 rot z
     // at 3.3 sigma with seed 3) -- an open issue, see the ks-board1 note above.
     for (int k = 0; k < 3; ++k) {
-      EXPECT_LT(std::abs(dphi(k)), 4 * e.sigma_phi_C_rad(k)) << name << " rot " << k;
-      EXPECT_LT(std::abs(dp(k)), 4 * e.sigma_p_C_I_m(k)) << name << " pos " << k;
+      EXPECT_LT(std::abs(dphi(k)), 4 * e.sigma_phi_C_rad()(k)) << name << " rot " << k;
+      EXPECT_LT(std::abs(dp(k)), 4 * e.sigma_p_C_I_m()(k)) << name << " pos " << k;
     }
     EXPECT_LT(dphi.norm(), 0.3 * kDeg) << name;
     EXPECT_LT(dp.norm(), 0.01) << name;
@@ -552,7 +553,7 @@ double RunEurocImuApril(const std::string& dir, double shift_s, Estimator** keep
   EXPECT_FALSE(est.stopped()) << est.stop_reason();
   EXPECT_GT(est.counters().frames_used, 1000);
   const EstimateSnapshot e = est.estimate();
-  EXPECT_LT(e.sigma_td_s, 1e-4);
+  EXPECT_LT(e.sigma_td_s(), 1e-4);
   return e.td_s;
 }
 

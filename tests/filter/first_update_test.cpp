@@ -7,7 +7,7 @@
 
 #include <gtest/gtest.h>
 
-#include "tdvio/eval/monte_carlo.h"
+#include "eval/monte_carlo.h"
 
 namespace tdvio {
 namespace {

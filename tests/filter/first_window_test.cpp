@@ -2,13 +2,13 @@
 // and on short qs-vio Monte Carlo runs started 30 ms from the true td, that re-running the
 // first window at the first update's td removes the second-order td error the clones kept
 // (IMU NEES over 2.5-5 s: 45 without, 19 with, on 100 trials; 17 started at the true td).
-#include "tdvio/filter/first_window.h"
+#include "filter/first_window.h"
 
 #include <iostream>
 
 #include <gtest/gtest.h>
 
-#include "tdvio/eval/monte_carlo.h"
+#include "eval/monte_carlo.h"
 
 namespace tdvio {
 namespace {

@@ -16,9 +16,9 @@
 #include "tdvio/core/error.h"
 #include "tdvio/core/time.h"
 #include "tdvio/filter/estimator_options.h"
-#include "tdvio/filter/imu_static_init.h"
-#include "tdvio/filter/static_init.h"
-#include "tdvio/math/so3.h"
+#include "filter/imu_static_init.h"
+#include "filter/static_init.h"
+#include "math/so3.h"
 
 namespace tdvio {
 namespace {
@@ -200,7 +200,9 @@ TEST(ImuStaticInit, OptionsParseValidateAndPrint) {
   bad = InitOptions();
   bad.wait_for_motion = true;
   bad.motion_window_s = 2.0;  // >= static_window_s 1.0
-  EXPECT_NE(bad.validate().find("shorter than init.static_window_s"), std::string::npos);
+  EXPECT_NE(bad.validate().find("init.motion_window_s must be shorter than static_window_s"),
+            std::string::npos)
+      << bad.validate();
   EXPECT_THROW(ParseEstimatorOptions("init:\n  motion_gyro_threshold_rad_s: -1\n", "t"), InputError);
   EXPECT_THROW(ParseEstimatorOptions("init:\n  wait_for_motion: maybe\n", "t"), InputError);
 }

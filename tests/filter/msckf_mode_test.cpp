@@ -11,13 +11,14 @@
 
 #include "tdvio/core/error.h"
 #include "tdvio/core/time.h"
-#include "tdvio/eval/monte_carlo.h"
 #include "tdvio/filter/estimator.h"
-#include "tdvio/filter/static_init.h"
-#include "tdvio/math/so3.h"
-#include "tdvio/pipeline/replay.h"
-#include "tdvio/sim/scenarios.h"
-#include "tdvio/sim/simulator.h"
+#include "eval/monte_carlo.h"
+#include "filter/static_init.h"
+#include "math/so3.h"
+#include "pipeline/replay.h"
+#include "sim/scenarios.h"
+#include "sim/simulator.h"
+#include "update/msckf_tracks.h"
 
 namespace tdvio {
 namespace {
@@ -37,10 +38,10 @@ RunOutcome RunQsVio(const sim::SimulatedRun& run, const Dataset& ds) {
   EstimatorOptions o;
   o.mode = FilterMode::kMsckf;
   o.init.mode = InitMode::kGroundTruth;
-  o.pixel_sigma_px = truth.pixel_noise_px;
-  o.prior_td_sigma_s = 0.03;
-  o.prior_extrinsic_rotation_sigma_rad = 0.01;
-  o.prior_extrinsic_translation_sigma_m = 0.02;
+  o.update.pixel_sigma_px = truth.pixel_noise_px;
+  o.prior.td_sigma_s = 0.03;
+  o.prior.extrinsic_rotation_sigma_rad = 0.01;
+  o.prior.extrinsic_translation_sigma_m = 0.02;
   Estimator est(o, guess, truth.noise);
   GroundTruthSample g0;
   EXPECT_TRUE(InterpolateGroundTruth(ds.groundtruth, ds.frames.front().t_ns, &g0));
@@ -55,8 +56,8 @@ RunOutcome RunQsVio(const sim::SimulatedRun& run, const Dataset& ds) {
   };
   out.replay = RunReplay(ds, &est, ro);
   out.final_td_s = est.estimate().td_s;
-  out.final_sigma_td_s = est.estimate().sigma_td_s;
-  EXPECT_LE(est.state().clones().size(), static_cast<size_t>(o.msckf.max_clones));
+  out.final_sigma_td_s = est.estimate().sigma_td_s();
+  EXPECT_LE(est.estimate().clones, o.msckf.max_clones);
   return out;
 }
 
@@ -133,7 +134,7 @@ TEST(MsckfMode, FirstUpdateWaitsForAFullWindow) {
   EstimatorOptions o;
   o.mode = FilterMode::kMsckf;
   o.init.mode = InitMode::kGroundTruth;
-  o.pixel_sigma_px = run.truth.pixel_noise_px;
+  o.update.pixel_sigma_px = run.truth.pixel_noise_px;
   for (const bool defer : {true, false}) {
     o.msckf.defer_first_update = defer;
     Estimator est(o, run.truth.calib, run.truth.noise);
@@ -244,17 +245,17 @@ TEST(MsckfMode, ImuStaticInitAtRest) {
 TEST(MsckfMode, OptionsSectionParsesValidatesAndPrints) {
   EstimatorOptions o = ParseEstimatorOptions(
       "mode: msckf\nmsckf:\n  max_clones: 8\n  gating_probability: 0.9\n"
-      "  max_reprojection_error: 0.02\n  pixel_sigma_px: 0.5\n  defer_first_update: false\n"
-      "  max_track_length: 6\n",
+      "  triangulation:\n    max_reprojection_error: 0.02\n  pixel_sigma_px: 0.5\n"
+      "  defer_first_update: false\n  max_track_length: 6\n",
       "t");
   EXPECT_EQ(o.mode, FilterMode::kMsckf);
   EXPECT_EQ(o.msckf.max_clones, 8);
-  EXPECT_NEAR(o.msckf.gating_probability, 0.9, 1e-15);
+  EXPECT_NEAR(o.msckf.updater.gating_probability, 0.9, 1e-15);
   std::ostringstream os;
   o.Print(os);
   const EstimatorOptions p = ParseEstimatorOptions(os.str(), "printed");
   EXPECT_EQ(p.msckf.max_clones, 8);
-  EXPECT_NEAR(p.msckf.max_reprojection_error, 0.02, 1e-15);
+  EXPECT_NEAR(p.msckf.updater.triangulation.max_reprojection_error, 0.02, 1e-15);
   EXPECT_NEAR(p.msckf.pixel_sigma_px, 0.5, 1e-15);
   EXPECT_FALSE(o.msckf.defer_first_update);
   EXPECT_FALSE(p.msckf.defer_first_update);
@@ -273,6 +274,15 @@ TEST(MsckfMode, OptionsSectionParsesValidatesAndPrints) {
     ADD_FAILURE() << "unknown key accepted";
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("msckf.window"), std::string::npos) << e.what();
+  }
+  // A key of an earlier layout says where it went.
+  try {
+    ParseEstimatorOptions("msckf:\n  max_reprojection_error: 0.02\n", "z");
+    ADD_FAILURE() << "moved key accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("msckf.triangulation.max_reprojection_error"),
+              std::string::npos)
+        << e.what();
   }
   // SetMapLandmarks is a map-mode call.
   CameraImuCalibration c;

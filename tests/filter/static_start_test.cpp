@@ -16,7 +16,7 @@
 #include "tdvio/filter/estimator.h"
 #include "tdvio/io/dataset.h"
 #include "tdvio/io/kalibr.h"
-#include "tdvio/pipeline/replay.h"
+#include "pipeline/replay.h"
 
 namespace tdvio {
 namespace {
@@ -54,7 +54,7 @@ class EurocStaticStart : public ::testing::Test {
     out.diagnosis = DiagnoseRun(r);
     if (r.records.empty()) return out;
     out.td_s = r.records.back().estimate.td_s;
-    out.sigma_td_s = r.records.back().estimate.sigma_td_s;
+    out.sigma_td_s = r.records.back().estimate.sigma_td_s();
     out.init_after_s = NsToSeconds(r.records.front().estimate.t_ns - ds.imu.front().t_ns);
     out.tracks_gated = r.counters.msckf.gated;
     Trajectory e, g;
@@ -120,7 +120,7 @@ TEST_F(EurocStaticStart, EarlyStartNeedsTheWaitOrIteratedOrOcUpdates) {
     EstimatorOptions early = options_;
     early.init.wait_for_motion = false;
     early.init.max_static_accel_std_mps2 = 0.5;  // the old config value
-    early.msckf.jacobians = c.jacobians;
+    early.msckf.updater.jacobians = c.jacobians;
     // Measured at the 11-clone window of the time (at 15, the default since session 5, plain
     // FEJ updates end at td -20.15 ms).
     early.msckf.max_clones = 11;

@@ -14,7 +14,7 @@
 
 #include "tdvio/core/time.h"
 #include "tdvio/core/types.h"
-#include "tdvio/state/imu_state.h"
+#include "state/imu_state.h"
 
 namespace tdvio {
 namespace testing_motion {

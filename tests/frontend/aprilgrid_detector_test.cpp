@@ -1,6 +1,7 @@
 // AprilGridDetector: synthetic Kalibr-style tags (2-bit border, squares touching the
 // corners) and the three real EuRoC AprilGrid photos.
-#include "tdvio/frontend/aprilgrid_detector.h"
+#include "tdvio/io/kalibr.h"
+#include "frontend/aprilgrid_detector.h"
 
 #include <filesystem>
 #include <fstream>
@@ -15,13 +16,13 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
-#include "tdvio/camera/camera_model.h"
 #include "tdvio/core/error.h"
-#include "tdvio/sim/landmark_layout.h"
-#include "tdvio/sim/render_scene.h"
-#include "tdvio/sim/scenarios.h"
-#include "tdvio/sim/sim_config.h"
-#include "tdvio/sim/simulator.h"
+#include "camera/camera_model.h"
+#include "sim/landmark_layout.h"
+#include "sim/render_scene.h"
+#include "sim/scenarios.h"
+#include "sim/sim_config.h"
+#include "sim/simulator.h"
 
 namespace tdvio {
 namespace {

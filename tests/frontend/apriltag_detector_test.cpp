@@ -1,6 +1,6 @@
 // AprilTagDetector: pixel convention on synthetic tags rendered with known corners, and
 // real photographs (AprilTag's own test images, duckietown images with known poses).
-#include "tdvio/frontend/apriltag_detector.h"
+#include "frontend/apriltag_detector.h"
 
 #include <algorithm>
 #include <cmath>

@@ -1,6 +1,6 @@
 // KltTracker: option/input checks, a synthetic sub-pixel shift, and the real EuRoC
 // V1_01 micro sequence checked against the ground-truth motion.
-#include "tdvio/frontend/klt_tracker.h"
+#include "frontend/klt_tracker.h"
 
 #include <algorithm>
 #include <filesystem>
@@ -19,7 +19,7 @@
 
 #include "tdvio/core/error.h"
 #include "tdvio/core/time.h"
-#include "tdvio/sim/sim_config.h"
+#include "sim/sim_config.h"
 
 namespace tdvio {
 namespace {

@@ -1,11 +1,11 @@
 // Undistortion helpers: pixels through CameraModel, and image maps (OpenCV) that must agree
 // with CameraModel's distortion for radtan and equidistant.
-#include "tdvio/frontend/undistort.h"
+#include "frontend/undistort.h"
 
 #include <gtest/gtest.h>
 
 #include "tdvio/core/error.h"
-#include "tdvio/sim/sim_config.h"
+#include "sim/sim_config.h"
 
 namespace tdvio {
 namespace {

@@ -1,6 +1,6 @@
 // Tests of the csv helpers: exact number printing (bit-exact round trip over random bit
 // patterns), strict parsing, field splitting and line walking.
-#include "tdvio/io/csv.h"
+#include "io/csv.h"
 
 #include <gtest/gtest.h>
 

@@ -12,9 +12,9 @@
 #include <random>
 #include <string>
 
-#include "io/temp_dir.h"
 #include "tdvio/core/error.h"
-#include "tdvio/io/csv.h"
+#include "io/csv.h"
+#include "io/temp_dir.h"
 
 namespace tdvio {
 namespace {

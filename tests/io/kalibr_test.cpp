@@ -8,11 +8,11 @@
 #include <functional>
 #include <string>
 
-#include "io/temp_dir.h"
 #include "tdvio/core/error.h"
-#include "tdvio/io/csv.h"
 #include "tdvio/io/dataset.h"
 #include "tdvio/io/euroc_sensor.h"
+#include "io/csv.h"
+#include "io/temp_dir.h"
 
 namespace tdvio {
 namespace {

@@ -4,8 +4,8 @@
 
 #include <gtest/gtest.h>
 
-#include "io/temp_dir.h"
 #include "tdvio/core/error.h"
+#include "io/temp_dir.h"
 
 namespace tdvio {
 namespace {

@@ -6,9 +6,9 @@
 
 #include <gtest/gtest.h>
 
-#include "io/temp_dir.h"
 #include "tdvio/core/error.h"
-#include "tdvio/math/so3.h"
+#include "io/temp_dir.h"
+#include "math/so3.h"
 
 namespace tdvio {
 namespace {

@@ -1,14 +1,14 @@
 // Tests of the typed YAML getters: values, defaults, and the exact error messages for a
 // missing key, a wrong type, a non-finite number and a wrong sequence length.
-#include "tdvio/io/yaml_util.h"
+#include "io/yaml_util.h"
 
 #include <gtest/gtest.h>
 
 #include <functional>
 #include <string>
 
-#include "io/temp_dir.h"
 #include "tdvio/core/error.h"
+#include "io/temp_dir.h"
 
 namespace tdvio {
 namespace {

@@ -1,5 +1,5 @@
 // Tests of tdvio::mrp against rotation matrices (Kelly & Sukhatme 2010, eq. 3-7, 11).
-#include "tdvio/math/mrp.h"
+#include "math/mrp.h"
 
 #include <algorithm>
 #include <cmath>
@@ -7,7 +7,7 @@
 
 #include <gtest/gtest.h>
 
-#include "tdvio/math/so3.h"
+#include "math/so3.h"
 
 namespace tdvio {
 namespace mrp {

@@ -1,12 +1,12 @@
 // Tests of tdvio::quat: linear-gyro integration and the JPL <-> Hamilton convention.
-#include "tdvio/math/quaternion.h"
+#include "math/quaternion.h"
 
 #include <cmath>
 #include <random>
 
 #include <gtest/gtest.h>
 
-#include "tdvio/math/so3.h"
+#include "math/so3.h"
 
 namespace tdvio {
 namespace quat {

@@ -1,5 +1,5 @@
 // Property and Jacobian tests of tdvio::so3 (docs/math/so3.md).
-#include "tdvio/math/so3.h"
+#include "math/so3.h"
 
 #include <cmath>
 #include <random>

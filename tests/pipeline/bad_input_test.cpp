@@ -17,10 +17,10 @@
 
 #include "tdvio/core/time.h"
 #include "tdvio/filter/estimator.h"
-#include "tdvio/pipeline/replay.h"
-#include "tdvio/sim/scenarios.h"
-#include "tdvio/sim/simulator.h"
-#include "tdvio/state/state.h"
+#include "pipeline/replay.h"
+#include "sim/scenarios.h"
+#include "sim/simulator.h"
+#include "state/state.h"
 
 namespace tdvio {
 namespace {
@@ -57,8 +57,8 @@ Replayed Replay(const Dataset& dataset, const sim::SimTruth& truth) {
   EstimatorOptions o;
   o.mode = FilterMode::kMap;
   o.init.mode = InitMode::kGroundTruth;
-  o.pixel_sigma_px = truth.pixel_noise_px;
-  o.gravity_mps2 = truth.gravity_mps2;
+  o.update.pixel_sigma_px = truth.pixel_noise_px;
+  o.propagation.gravity_mps2 = truth.gravity_mps2;
   Replayed r;
   r.estimator = std::make_unique<Estimator>(o, Guess(truth.calib), truth.noise);
   r.estimator->SetMapLandmarks(dataset.landmarks, LandmarkFrame::kWorld);
@@ -72,10 +72,10 @@ Replayed Replay(const Dataset& dataset, const sim::SimTruth& truth) {
 bool Finite(const EstimateSnapshot& e) {
   return e.q_G_I.coeffs().allFinite() && e.p_G_I.allFinite() && e.v_G_I.allFinite() &&
          e.bg_rad_s.allFinite() && e.ba_mps2.allFinite() && e.q_C_I.coeffs().allFinite() &&
-         e.p_C_I.allFinite() && std::isfinite(e.td_s) && e.sigma_theta_G_rad.allFinite() &&
-         e.sigma_p_G_I_m.allFinite() && e.sigma_v_G_I_mps.allFinite() &&
-         e.sigma_phi_C_rad.allFinite() && e.sigma_p_C_I_m.allFinite() &&
-         std::isfinite(e.sigma_td_s);
+         e.p_C_I.allFinite() && std::isfinite(e.td_s) && e.sigma_theta_G_rad().allFinite() &&
+         e.sigma_p_G_I_m().allFinite() && e.sigma_v_G_I_mps().allFinite() &&
+         e.sigma_phi_C_rad().allFinite() && e.sigma_p_C_I_m().allFinite() &&
+         std::isfinite(e.sigma_td_s());
 }
 
 /// Every recorded estimate and the final covariance are finite.
@@ -85,7 +85,7 @@ void ExpectAllFinite(const Replayed& r) {
   EXPECT_EQ(bad, 0) << "non-finite estimates among " << r.result.records.size() << " records";
   ASSERT_TRUE(r.estimator->initialized());
   EXPECT_TRUE(Finite(r.estimator->estimate()));
-  EXPECT_TRUE(r.estimator->state().covariance().allFinite());
+  EXPECT_TRUE(r.estimator->estimate().covariance_finite);
 }
 
 /// Largest position error of the records with IMU time in [from_ns, to_ns].
@@ -104,7 +104,7 @@ double MaxPositionError(const Replayed& r, const std::vector<GroundTruthSample>&
 /// Final td error in sigmas of the filter.
 double TdErrorInSigmas(const Replayed& r, const sim::SimTruth& truth) {
   const EstimateSnapshot e = r.estimator->estimate();
-  return std::abs(e.td_s - truth.calib.td_s) / e.sigma_td_s;
+  return std::abs(e.td_s - truth.calib.td_s) / e.sigma_td_s();
 }
 
 int64_t CountStatus(const ReplayResult& r, FrameStatus s, int64_t after_t_cam_ns = 0) {
@@ -130,15 +130,15 @@ TEST(BadInput, CleanRunIsTheReference) {
   EXPECT_LT(TdErrorInSigmas(r, run.truth), 3.0);
   EXPECT_LT(MaxPositionError(r, run.dataset.groundtruth, 0), 0.2);
   std::cerr << "clean: td " << r.estimator->estimate().td_s * 1e3 << " ms (truth "
-            << run.truth.calib.td_s * 1e3 << ", sigma " << r.estimator->estimate().sigma_td_s * 1e3
+            << run.truth.calib.td_s * 1e3 << ", sigma " << r.estimator->estimate().sigma_td_s() * 1e3
             << "), max |dp| " << MaxPositionError(r, run.dataset.groundtruth, 0) << " m, gated "
             << c.observations.gated << " of " << c.observations.used + c.observations.gated
             << "\n";
   for (const ReplayRecord& rec : r.result.records) {
     if (rec.t_cam_ns < run.dataset.frames[20].t_ns) continue;
     std::cerr << "clean at frame 20: extrinsic rotation sigma "
-              << rec.estimate.sigma_phi_C_rad.transpose() * 180.0 / M_PI << " deg, td sigma "
-              << rec.estimate.sigma_td_s * 1e3 << " ms\n";
+              << rec.estimate.sigma_phi_C_rad().transpose() * 180.0 / M_PI << " deg, td sigma "
+              << rec.estimate.sigma_td_s() * 1e3 << " ms\n";
     break;
   }
 }

@@ -1,4 +1,4 @@
-#include "tdvio/pipeline/bounded_queue.h"
+#include "pipeline/bounded_queue.h"
 
 #include <atomic>
 #include <thread>

@@ -1,4 +1,4 @@
-#include "tdvio/pipeline/image_frontend.h"
+#include "pipeline/image_frontend.h"
 
 #include <filesystem>
 #include <fstream>
@@ -10,11 +10,11 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
-#include "tdvio/sim/landmark_layout.h"
-#include "tdvio/sim/render_scene.h"
-#include "tdvio/sim/scenarios.h"
-#include "tdvio/sim/sim_config.h"
-#include "tdvio/sim/simulator.h"
+#include "sim/landmark_layout.h"
+#include "sim/render_scene.h"
+#include "sim/scenarios.h"
+#include "sim/sim_config.h"
+#include "sim/simulator.h"
 
 namespace tdvio {
 namespace {

@@ -1,4 +1,4 @@
-#include "tdvio/pipeline/image_prefetcher.h"
+#include "pipeline/image_prefetcher.h"
 
 #include <string>
 #include <vector>

@@ -11,9 +11,9 @@
 #include <Eigen/Geometry>
 #include <gtest/gtest.h>
 
-#include "io/temp_dir.h"
 #include "tdvio/io/kalibr.h"
-#include "tdvio/sim/sim_io.h"
+#include "io/temp_dir.h"
+#include "sim/sim_io.h"
 #include "test_support/run_command.h"
 
 namespace tdvio {

@@ -13,11 +13,11 @@
 
 #include <gtest/gtest.h>
 
-#include "io/temp_dir.h"
 #include "tdvio/io/kalibr.h"
-#include "tdvio/sim/scenarios.h"
-#include "tdvio/sim/sim_io.h"
-#include "tdvio/sim/simulator.h"
+#include "io/temp_dir.h"
+#include "sim/scenarios.h"
+#include "sim/sim_io.h"
+#include "sim/simulator.h"
 #include "test_support/run_command.h"
 
 namespace tdvio {

@@ -1,4 +1,4 @@
-#include "tdvio/pipeline/replay.h"
+#include "pipeline/replay.h"
 
 #include <cmath>
 
@@ -7,8 +7,8 @@
 #include "tdvio/core/error.h"
 #include "tdvio/core/time.h"
 #include "tdvio/filter/estimator.h"
-#include "tdvio/sim/scenarios.h"
-#include "tdvio/sim/simulator.h"
+#include "sim/scenarios.h"
+#include "sim/simulator.h"
 
 namespace tdvio {
 namespace {
@@ -112,7 +112,7 @@ TEST(RunReplay, PreparingFramesAheadGivesTheSequentialResults) {
     EstimatorOptions o;
     o.mode = FilterMode::kMsckf;
     o.init.mode = InitMode::kGroundTruth;
-    o.pixel_sigma_px = run.truth.pixel_noise_px;
+    o.update.pixel_sigma_px = run.truth.pixel_noise_px;
     Estimator est(o, run.truth.calib, run.truth.noise);
     GroundTruthSample g0;
     EXPECT_TRUE(InterpolateGroundTruth(ds.groundtruth, ds.frames.front().t_ns, &g0));
@@ -149,7 +149,7 @@ TEST(RunReplay, PreparingFramesAheadGivesTheSequentialResults) {
     ASSERT_EQ(a.t_ns, b.t_ns) << i;
     EXPECT_EQ(a.td_s, b.td_s) << i;
     EXPECT_EQ(a.p_G_I, b.p_G_I) << i;
-    EXPECT_EQ(a.sigma_td_s, b.sigma_td_s) << i;
+    EXPECT_EQ(a.sigma_td_s(), b.sigma_td_s()) << i;
   }
   EXPECT_EQ(par.counters.msckf.tracks_used, seq.counters.msckf.tracks_used);
   EXPECT_GT(seq.counters.msckf.tracks_used, 100);

@@ -19,14 +19,14 @@
 #include <gtest/gtest.h>
 
 #include "tdvio/core/time.h"
-#include "tdvio/math/so3.h"
-#include "tdvio/propagation/imu_buffer.h"
-#include "tdvio/propagation/propagator.h"
-#include "tdvio/sim/scenarios.h"
-#include "tdvio/sim/simulator.h"
-#include "tdvio/state/state_helper.h"
-#include "tdvio/update/msckf_updater.h"
-#include "tdvio/update/nullspace.h"
+#include "math/so3.h"
+#include "propagation/imu_buffer.h"
+#include "propagation/propagator.h"
+#include "sim/scenarios.h"
+#include "sim/simulator.h"
+#include "state/state_helper.h"
+#include "update/msckf_updater.h"
+#include "update/nullspace.h"
 
 namespace tdvio {
 namespace {

@@ -1,4 +1,4 @@
-#include "tdvio/propagation/propagator.h"
+#include "propagation/propagator.h"
 
 #include <algorithm>
 #include <cmath>
@@ -8,8 +8,8 @@
 #include <gtest/gtest.h>
 
 #include "filter/synthetic_motion.h"
-#include "tdvio/math/so3.h"
-#include "tdvio/state/state_helper.h"
+#include "math/so3.h"
+#include "state/state_helper.h"
 
 namespace tdvio {
 namespace {

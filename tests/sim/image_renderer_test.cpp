@@ -11,16 +11,16 @@
 #include <gtest/gtest.h>
 #include <opencv2/imgproc.hpp>
 
-#include "tdvio/camera/camera_model.h"
 #include "tdvio/core/error.h"
-#include "tdvio/frontend/aprilgrid_detector.h"
-#include "tdvio/frontend/klt_tracker.h"
-#include "tdvio/sim/image_renderer.h"
-#include "tdvio/sim/landmark_layout.h"
-#include "tdvio/sim/render_scene.h"
-#include "tdvio/sim/render_textures.h"
-#include "tdvio/sim/scenarios.h"
-#include "tdvio/sim/simulator.h"
+#include "camera/camera_model.h"
+#include "frontend/aprilgrid_detector.h"
+#include "frontend/klt_tracker.h"
+#include "sim/image_renderer.h"
+#include "sim/landmark_layout.h"
+#include "sim/render_scene.h"
+#include "sim/render_textures.h"
+#include "sim/scenarios.h"
+#include "sim/simulator.h"
 
 namespace tdvio {
 namespace sim {

@@ -3,7 +3,7 @@
 
 #include <cmath>
 
-#include "tdvio/sim/random.h"
+#include "sim/random.h"
 
 namespace tdvio {
 namespace sim {

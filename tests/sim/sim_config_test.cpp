@@ -2,8 +2,8 @@
 #include <gtest/gtest.h>
 
 #include "tdvio/core/error.h"
-#include "tdvio/sim/scenarios.h"
-#include "tdvio/sim/sim_config_yaml.h"
+#include "sim/scenarios.h"
+#include "sim/sim_config_yaml.h"
 
 namespace tdvio {
 namespace sim {

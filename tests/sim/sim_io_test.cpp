@@ -5,9 +5,9 @@
 
 #include "tdvio/io/dataset.h"
 #include "tdvio/io/kalibr.h"
-#include "tdvio/sim/scenarios.h"
-#include "tdvio/sim/sim_io.h"
-#include "tdvio/sim/simulator.h"
+#include "sim/scenarios.h"
+#include "sim/sim_io.h"
+#include "sim/simulator.h"
 
 namespace tdvio {
 namespace sim {

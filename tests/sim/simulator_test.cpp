@@ -6,13 +6,13 @@
 #include <cmath>
 #include <map>
 
-#include "tdvio/camera/camera_model.h"
 #include "tdvio/core/error.h"
-#include "tdvio/math/so3.h"
-#include "tdvio/sim/imu_sim.h"
-#include "tdvio/sim/landmark_layout.h"
-#include "tdvio/sim/scenarios.h"
-#include "tdvio/sim/simulator.h"
+#include "camera/camera_model.h"
+#include "math/so3.h"
+#include "sim/imu_sim.h"
+#include "sim/landmark_layout.h"
+#include "sim/scenarios.h"
+#include "sim/simulator.h"
 
 namespace tdvio {
 namespace sim {

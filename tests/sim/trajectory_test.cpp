@@ -3,9 +3,9 @@
 
 #include <cmath>
 
-#include "tdvio/math/so3.h"
-#include "tdvio/sim/scenarios.h"
-#include "tdvio/sim/trajectory.h"
+#include "math/so3.h"
+#include "sim/scenarios.h"
+#include "sim/trajectory.h"
 
 namespace tdvio {
 namespace sim {

@@ -2,7 +2,7 @@
 // covariance passes, also through an EKF update with the full check; a genuinely indefinite
 // one (smallest eigenvalue -1e-3 of the largest) stops with a reason; the full-check
 // interval counts updates.
-#include "tdvio/state/covariance_check.h"
+#include "state/covariance_check.h"
 
 #include <random>
 #include <string>
@@ -12,10 +12,10 @@
 #include <Eigen/QR>
 #include <gtest/gtest.h>
 
-#include "state/state_fixture.h"
 #include "tdvio/core/error.h"
-#include "tdvio/math/so3.h"
-#include "tdvio/state/state_helper.h"
+#include "math/so3.h"
+#include "state/state_fixture.h"
+#include "state/state_helper.h"
 
 namespace tdvio {
 namespace {

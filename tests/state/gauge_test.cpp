@@ -1,15 +1,15 @@
 // Gauge of VIO (state/gauge.h) and the gauge-keeping re-anchoring of the first estimates
 // (StateHelper::ReanchorFirstEstimates; docs/math/msckf.md "Re-anchoring the first estimates").
-#include "tdvio/state/gauge.h"
+#include "state/gauge.h"
 
 #include <memory>
 #include <vector>
 
 #include <gtest/gtest.h>
 
-#include "state_fixture.h"
 #include "tdvio/core/error.h"
-#include "tdvio/math/so3.h"
+#include "math/so3.h"
+#include "state_fixture.h"
 
 namespace tdvio {
 namespace {

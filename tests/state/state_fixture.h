@@ -8,9 +8,9 @@
 
 #include <Eigen/Core>
 
-#include "tdvio/math/so3.h"
-#include "tdvio/state/state.h"
-#include "tdvio/state/state_helper.h"
+#include "math/so3.h"
+#include "state/state.h"
+#include "state/state_helper.h"
 
 namespace tdvio {
 namespace testing {

@@ -1,4 +1,4 @@
-#include "tdvio/state/state_helper.h"
+#include "state/state_helper.h"
 
 #include <random>
 
@@ -6,11 +6,11 @@
 #include <Eigen/LU>
 #include <gtest/gtest.h>
 
-#include "filter/synthetic_motion.h"
-#include "state/state_fixture.h"
 #include "tdvio/core/error.h"
-#include "tdvio/math/so3.h"
-#include "tdvio/propagation/propagator.h"
+#include "filter/synthetic_motion.h"
+#include "math/so3.h"
+#include "propagation/propagator.h"
+#include "state/state_fixture.h"
 
 namespace tdvio {
 namespace {

@@ -1,4 +1,4 @@
-#include "tdvio/update/chi2.h"
+#include "update/chi2.h"
 
 #include <cmath>
 

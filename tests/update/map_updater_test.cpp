@@ -1,15 +1,15 @@
-#include "tdvio/update/map_updater.h"
+#include "update/map_updater.h"
 
 #include <cmath>
 
 #include <gtest/gtest.h>
 
-#include "filter/synthetic_motion.h"
 #include "tdvio/core/error.h"
-#include "tdvio/math/so3.h"
-#include "tdvio/propagation/propagator.h"
-#include "tdvio/sim/sim_config.h"
-#include "tdvio/state/state_helper.h"
+#include "filter/synthetic_motion.h"
+#include "math/so3.h"
+#include "propagation/propagator.h"
+#include "sim/sim_config.h"
+#include "state/state_helper.h"
 
 namespace tdvio {
 namespace {

@@ -1,5 +1,5 @@
 // QR measurement compression keeps H^T H and H^T r, hence the Kalman update.
-#include "tdvio/update/measurement_compression.h"
+#include "update/measurement_compression.h"
 
 #include <random>
 #include <vector>

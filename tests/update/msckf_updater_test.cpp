@@ -1,7 +1,7 @@
 // MSCKF updater: Jacobians by central differences, FEJ observability (global position and
 // yaw in the null space), rejection counters, and Monte Carlo consistency of the update on a
 // seeded clone window (NEES and gate rate).
-#include "tdvio/update/msckf_updater.h"
+#include "update/msckf_updater.h"
 
 #include <cmath>
 #include <cstdio>
@@ -12,10 +12,10 @@
 #include <gtest/gtest.h>
 
 #include "tdvio/core/error.h"
-#include "tdvio/math/so3.h"
-#include "tdvio/sim/sim_config.h"
-#include "tdvio/state/state_helper.h"
-#include "tdvio/update/nullspace.h"
+#include "math/so3.h"
+#include "sim/sim_config.h"
+#include "state/state_helper.h"
+#include "update/nullspace.h"
 
 namespace tdvio {
 namespace {

@@ -1,5 +1,5 @@
 // Left null-space projection: Givens result against an explicit SVD null space.
-#include "tdvio/update/nullspace.h"
+#include "update/nullspace.h"
 
 #include <random>
 

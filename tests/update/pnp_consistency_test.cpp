@@ -2,7 +2,7 @@
 // planar board and of a general 3D map are found from the frame's own geometry, good points
 // are kept at about the false-alarm rate the quantile says (also with only 6 observations,
 // where a pose fitted to 5 is weak), and it abstains when it cannot decide.
-#include "tdvio/update/pnp_consistency.h"
+#include "update/pnp_consistency.h"
 
 #include <random>
 
@@ -54,12 +54,11 @@ struct Tally {
 
 Tally RunTrials(bool planar, int n, double outlier_fraction, int trials) {
   std::mt19937 rng(planar ? 11 : 12);
-  PnpConsistencyOptions o;
-  o.pixel_sigma_px = 1.0;
+  const PnpConsistencyOptions o;
   Tally t;
   for (int k = 0; k < trials; ++k) {
     const Frame f = MakeFrame(&rng, planar, n, 1.0, outlier_fraction);
-    const PnpConsistencyResult r = CheckPnpConsistency(f.p_M, f.xn, kFocalPx, o);
+    const PnpConsistencyResult r = CheckPnpConsistency(f.p_M, f.xn, kFocalPx, 1.0, o);
     EXPECT_EQ(r.inlier.size(), f.p_M.size());
     if (!r.checked) ++t.unchecked;
     int counted = 0;
@@ -108,19 +107,21 @@ TEST(PnpConsistency, AbstainsWhenItCannotDecide) {
   PnpConsistencyOptions o;
   // Too few observations.
   Frame f = MakeFrame(&rng, true, 5, 1.0, 0.2);
-  PnpConsistencyResult r = CheckPnpConsistency(f.p_M, f.xn, kFocalPx, o);
+  PnpConsistencyResult r = CheckPnpConsistency(f.p_M, f.xn, kFocalPx, 1.0, o);
   EXPECT_FALSE(r.checked);
   EXPECT_EQ(r.outliers, 0);
   for (bool in : r.inlier) EXPECT_TRUE(in);
   // Most observations wrong: no pose explains half of them.
   f = MakeFrame(&rng, false, 20, 1.0, 0.7);
-  r = CheckPnpConsistency(f.p_M, f.xn, kFocalPx, o);
+  r = CheckPnpConsistency(f.p_M, f.xn, kFocalPx, 1.0, o);
   EXPECT_FALSE(r.checked);
   EXPECT_EQ(r.outliers, 0);
   // Mismatched inputs and bad options.
   f.xn.pop_back();
-  EXPECT_THROW(CheckPnpConsistency(f.p_M, f.xn, kFocalPx, o), InputError);
-  o.pixel_sigma_px = 0.0;
+  EXPECT_THROW(CheckPnpConsistency(f.p_M, f.xn, kFocalPx, 1.0, o), InputError);
+  f.xn.push_back(f.xn.back());
+  EXPECT_THROW(CheckPnpConsistency(f.p_M, f.xn, kFocalPx, 0.0, o), InputError);
+  o.min_observations = 3;
   EXPECT_NE(o.validate(), "");
   o = PnpConsistencyOptions{};
   EXPECT_EQ(o.validate(), "");

@@ -1,13 +1,13 @@
 // Triangulation: exact from noiseless views, within noise from noisy ones, and each failure
 // reason on a case built to trigger it.
-#include "tdvio/update/triangulation.h"
+#include "update/triangulation.h"
 
 #include <random>
 #include <vector>
 
 #include <gtest/gtest.h>
 
-#include "tdvio/math/so3.h"
+#include "math/so3.h"
 
 namespace tdvio {
 namespace {

@@ -31,6 +31,10 @@ struct CameraFrame {
   std::vector<FeatureObservation> features;   ///< pre-tracked / simulated observations.
 };
 
+/// The frame known landmarks are given in: G, or a board frame B whose tilt to gravity the
+/// map mode estimates (R_G_B; board origin = G origin).
+enum class LandmarkFrame { kWorld, kBoard };
+
 /// A known landmark (map mode), in G or in a board frame B.
 struct Landmark {
   int64_t id = 0;

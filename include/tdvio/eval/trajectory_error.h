@@ -12,8 +12,8 @@
 #include <string>
 #include <vector>
 
+#include "tdvio/core/stamped_pose.h"
 #include "tdvio/eval/alignment.h"
-#include "tdvio/eval/stamped_pose.h"
 
 namespace tdvio {
 namespace eval {

@@ -20,29 +20,10 @@
 #include <string>
 #include <vector>
 
+#include "tdvio/core/dataset.h"
 #include "tdvio/core/types.h"
 
 namespace tdvio {
-
-/// What the reader skipped, and why (each message names file and line).
-struct DatasetReadReport {
-  int64_t imu_read = 0, imu_skipped = 0;
-  int64_t frames_read = 0, frames_skipped = 0;
-  int64_t features_read = 0, features_skipped = 0;
-  /// Of features_skipped: stamps not in cam0/data.csv (when that file exists).
-  int64_t features_unmatched = 0;
-  int64_t landmarks_read = 0, landmarks_skipped = 0;
-  int64_t groundtruth_read = 0, groundtruth_skipped = 0;
-  std::vector<std::string> messages;  ///< one per skipped line (capped, see max_messages)
-  int64_t messages_dropped = 0;       ///< messages beyond the cap (still counted above)
-
-  int64_t total_skipped() const {
-    return imu_skipped + frames_skipped + features_skipped + landmarks_skipped +
-           groundtruth_skipped;
-  }
-  /// One line: what was read and skipped per file kind.
-  std::string summary() const;
-};
 
 struct DatasetReadOptions {
   std::string camera = "cam0";
@@ -54,17 +35,6 @@ struct DatasetReadOptions {
 
   /// "" when valid, else the reason.
   std::string validate() const;
-};
-
-struct Dataset {
-  std::string root;                        ///< the dataset folder
-  std::vector<ImuSample> imu;              ///< strictly increasing t_ns
-  std::vector<CameraFrame> frames;         ///< strictly increasing t_ns; features attached
-  std::vector<Landmark> landmarks;         ///< map-mode landmarks (G or B frame)
-  std::vector<GroundTruthSample> groundtruth;  ///< strictly increasing t_ns; q as read
-  bool has_features = false;               ///< features.csv was present
-  bool has_images = false;                 ///< at least one frame's PNG exists
-  DatasetReadReport report;
 };
 
 /// Reads a dataset folder. Throws InputError when the options are invalid, when DIR or
@@ -82,5 +52,21 @@ Dataset ReadDataset(const std::string& dir, const DatasetReadOptions& options = 
 /// feature id in a frame or landmark id, non-finite number, ground-truth quaternion not
 /// unit within 1e-3), and when a file cannot be written.
 void WriteDataset(const std::string& dir, const Dataset& dataset);
+
+/// Adds shift_s to every camera stamp (features keep their frames): the injection test of
+/// an offset. With t_imu = t_cam + td, the estimated td must move by -shift_s.
+void ShiftCameraStamps(Dataset* dataset, double shift_s);
+
+/// The ground-truth sample at time t_ns (linear in p and v, slerp in q, biases linear);
+/// false when t_ns is outside the ground truth.
+bool InterpolateGroundTruth(const std::vector<GroundTruthSample>& gt, int64_t t_ns,
+                            GroundTruthSample* out);
+
+/// The ground truth a ground-truth initialisation starts from: at the IMU time t_cam + td_s
+/// of the first frame the ground truth covers (with td_s < 0 the first frames' IMU times may
+/// precede it; the filter then starts at that frame). Throws InputError naming `source` when
+/// no frame is covered.
+GroundTruthSample GroundTruthInitSample(const Dataset& dataset, double td_s,
+                                        const std::string& source);
 
 }  // namespace tdvio

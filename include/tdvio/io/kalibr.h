@@ -15,6 +15,7 @@
 
 #include "tdvio/core/calibration.h"
 #include "tdvio/core/types.h"
+#include "tdvio/frontend/aprilgrid_target.h"
 
 namespace tdvio {
 
@@ -60,28 +61,6 @@ void WriteKalibrCamchain(const std::string& path, const CameraImuCalibration& ca
 /// Reads a Kalibr imu.yaml (keys at the top level or under imu0:): accelerometer_/
 /// gyroscope_ noise_density and random_walk, update_rate. Validated (all > 0).
 ImuNoise LoadKalibrImu(const std::string& path);
-
-/// A Kalibr AprilGrid: tag_rows x tag_cols tags of edge tag_size_m, separated by
-/// tag_spacing_ratio * tag_size_m.
-struct AprilGridTarget {
-  int tag_rows = 0;
-  int tag_cols = 0;
-  double tag_size_m = 0;
-  double tag_spacing_ratio = 0;
-  std::string tag_family = "tag36h11";
-
-  /// "" when valid, else the reason.
-  std::string validate() const;
-
-  /// Position in the board frame B of corner c (0..3) of tag t: tag t sits at row
-  /// t / tag_cols, column t % tag_cols, its lower-left corner at
-  /// (col, row) * tag_size_m * (1 + tag_spacing_ratio), z = 0; corners go
-  /// 0 (0,0), 1 (s,0), 2 (s,s), 3 (0,s) counter-clockwise around the tag (x right,
-  /// y up on the board). This is the layout of euroc_imu_april/landmarks.csv.
-  Eigen::Vector3d Corner(int tag_id, int corner) const;
-  /// Every corner as a Landmark with id = 4 * tag_id + corner, in id order.
-  std::vector<Landmark> CornerLandmarks() const;
-};
 
 /// Reads a Kalibr aprilgrid target yaml (target_type 'aprilgrid', tagRows, tagCols,
 /// tagSize [m], tagSpacing [ratio]; optional tagFamily, default tag36h11). Validated.

@@ -8,7 +8,7 @@
 #include <string>
 #include <string_view>
 
-#include "tdvio/eval/stamped_pose.h"
+#include "tdvio/core/stamped_pose.h"
 
 namespace tdvio {
 

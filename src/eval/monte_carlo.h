@@ -1,0 +1,114 @@
+// Monte Carlo accuracy and consistency of the estimator on simulated scenarios, in the
+// protocol of Li & Mourikis sec. 7.2 (RMSE and NEES averaged over all trials and over the
+// second half of each trajectory, after the uncertainty has reached steady state).
+//
+// Each trial i simulates the scenario with seed (seed, i), draws the initial calibration
+// guess around the truth (extrinsic errors ~ N(0, sigma^2) per axis, td of the run), runs the
+// estimator from ground truth (the paper's simulations do) and compares every processed
+// frame's estimate with the truth at the state's IMU time.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <ostream>
+#include <string>
+#include <vector>
+
+#include "tdvio/filter/estimator_options.h"
+#include "sim/sim_config.h"
+
+namespace tdvio {
+
+struct MonteCarloOptions {
+  std::string scenario = "lm-map";
+  int trials = 50;
+  /// Index of the first trial: trials first_trial .. first_trial + trials - 1 (each with its
+  /// own seed, so one trial of a run can be replayed alone).
+  int first_trial = 0;
+  uint64_t seed = 1;
+  int threads = 1;
+
+  /// True td of each trial: fixed_td_s when set (>= -1 s), else ~ N(td_mean_s, td_sigma_s^2)
+  /// for a constant-td scenario; drift scenarios keep their td model.
+  bool fixed_td = false;
+  double fixed_td_s = 0.0;
+  double td_mean_s = 0.0;
+  double td_sigma_s = 0.050;
+  /// The estimator's initial td guess (the protocols start from 0; the true td is above).
+  double initial_td_s = 0.0;
+  /// Error of the initial extrinsic guess (per axis); the estimator's priors match them.
+  double extrinsic_rotation_sigma_rad = 1.0 * 3.14159265358979323846 / 180.0;
+  double extrinsic_translation_sigma_m = 0.10;
+  /// The initial IMU state (attitude about G x, y, z; position; velocity; biases) drawn
+  /// from the estimator's ground-truth init prior (estimator.init.groundtruth_sigma_*,
+  /// which MonteCarloDefaults sets to the initialiser's sigmas: set those keys in a config
+  /// to change the initial error) around the truth, so that the
+  /// NEES tests what the filter claims from the first frame on. Off: initialised exactly
+  /// at the truth while claiming the prior's sigmas, which biases the NEES low in the
+  /// directions that never become observable (VIO yaw and position).
+  bool perturb_initial_state = true;
+
+  sim::SimulationConfig sim;  ///< filled from the scenario (and a YAML override)
+  EstimatorOptions estimator;
+
+  std::string validate() const;
+};
+
+/// Protocol defaults of a named scenario (paper conditions): sim config, td draw,
+/// perturbations, estimator priors and td model. Throws InputError for an unknown name.
+MonteCarloOptions MonteCarloDefaults(const std::string& scenario);
+
+/// Blocks of the per-block NEES (each block's error against its marginal covariance):
+/// attitude about G's x-y (roll-pitch, 2), about G's z (yaw, 1), p_G_I, v_G_I, gyro bias,
+/// accel bias (3 each), then q_C_I and p_C_I (3 each).
+constexpr int kNeesBlocks = 8;
+/// Names and dimensions of the NEES blocks, in order.
+const char* NeesBlockName(int block);
+int NeesBlockDim(int block);
+
+/// Per-trial outcome.
+struct TrialResult {
+  int index = 0;
+  bool ok = false;
+  std::string failure;     ///< why, when !ok (estimator stopped, never initialised...)
+  double true_td_s = 0;    ///< true td at the last frame
+  double final_td_error_s = 0;  ///< estimate - truth at the last processed frame
+  double final_td_sigma_s = 0;
+  int frames_used = 0;
+  int64_t observations_rejected = 0;
+  // Sums over the second half (for RMSE / NEES averages over trials).
+  int samples = 0;
+  double sq_td_s2 = 0, sq_p_m2 = 0, sq_q_rad2 = 0, sq_v_mps2 = 0, sq_pci_m2 = 0, sq_qci_rad2 = 0;
+  double nees_imu = 0, nees_ext = 0, nees_td = 0;
+  std::array<double, kNeesBlocks> nees_block{};  ///< sums over the second half
+  double wall_s = 0;
+};
+
+struct MonteCarloSummary {
+  MonteCarloOptions options;
+  std::vector<TrialResult> trials;
+  int trials_ok = 0;
+  // RMSE over all good trials and their second halves.
+  double rmse_td_ms = 0, rmse_p_I_m = 0, rmse_q_I_deg = 0, rmse_v_I_mps = 0, rmse_p_CI_m = 0,
+         rmse_q_CI_deg = 0;
+  double nees_imu = 0, nees_extrinsics = 0, nees_td = 0;
+  /// Per-block NEES averages (kNeesBlocks; expected value: the block's dimension).
+  std::array<double, kNeesBlocks> nees_block{};
+  double final_td_rmse_ms = 0;
+  double wall_s = 0;
+};
+
+/// Runs one trial (deterministic in options and index).
+TrialResult RunMonteCarloTrial(const MonteCarloOptions& options, int index);
+
+/// Runs all trials on options.threads joined worker threads and averages.
+MonteCarloSummary RunMonteCarlo(const MonteCarloOptions& options);
+
+/// Table beside the paper's figures (where the paper has them for this scenario).
+void PrintMonteCarloTable(const MonteCarloSummary& summary, std::ostream& os);
+
+/// JSON with keys rmse.td_ms, rmse.p_I_m, rmse.q_I_deg, rmse.v_I_mps, rmse.p_CI_m,
+/// rmse.q_CI_deg, nees.imu, nees.extrinsics, nees.td, per-trial final td errors.
+void WriteMonteCarloJson(const MonteCarloSummary& summary, std::ostream& os);
+
+}  // namespace tdvio

@@ -1,0 +1,79 @@
+// One filter mode of the Estimator, behind one interface: a frame in at its IMU time
+// t_cam + td_hat, an update out. The Estimator (filter/estimator.cpp) owns what the modes
+// share: the IMU buffer, propagation, the deferral of frames until the IMU covers them, the
+// initial state and its covariance (filter/initial_state.h), the first-window re-run and
+// the stop on a FilterError. A mode builds residuals and Jacobians and updates the state
+// through StateHelper. Modes: map (known landmarks, Li & Mourikis 2014 sec. 4.3;
+// filter/map_mode.h) and MSCKF (sec. 5.2; filter/msckf_mode.h); MakeEstimatorMode picks one.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "tdvio/core/calibration.h"
+#include "tdvio/core/types.h"
+#include "tdvio/filter/estimator_options.h"
+#include "tdvio/filter/frame_result.h"
+#include "filter/static_init.h"
+#include "propagation/imu_buffer.h"
+#include "state/state.h"
+
+namespace tdvio {
+
+/// What one mode's update with one frame returns to the Estimator.
+struct ModeUpdate {
+  FrameStatus status = FrameStatus::kNoUpdate;  ///< kUpdated or kNoUpdate
+  ObservationCounts observations;
+  MsckfCounters msckf;  ///< MSCKF mode: tracks of this frame (zero in map mode)
+  int linearisations = 0;  ///< MSCKF: linearisations of this frame's update (0: none)
+};
+
+class EstimatorMode {
+ public:
+  virtual ~EstimatorMode() = default;
+
+  /// The initial guess of a static initialisation at the frame's IMU time t_ns (map: the
+  /// PnP poses of a window of frames; MSCKF: the IMU at rest). False with the reason while
+  /// collecting or on failure.
+  virtual bool StaticGuess(const CameraFrame& frame, int64_t t_ns, const ImuBuffer& imu,
+                           const CameraImuCalibration& calib, InitGuess* guess,
+                           std::string* why) = 0;
+  /// The frame that initialised the filter is also the first update (the MSCKF's clone
+  /// window starts with it; the map mode's initial pose came from that frame's PnP).
+  virtual bool UpdatesInitialFrame() const = 0;
+  /// Every frame needs a state time of its own (a clone per frame): a frame at the state's
+  /// time is dropped, not updated again.
+  virtual bool NeedsDistinctTimes() const = 0;
+  /// Known landmarks (map mode); other modes throw InputError.
+  virtual void SetMapLandmarks(const std::vector<Landmark>& landmarks, LandmarkFrame frame);
+  /// Landmarks in a board frame whose tilt is estimated (the state gets R_G_B).
+  virtual bool board() const { return false; }
+  /// The first estimates of the IMU are kept for propagation (FEJ / OC Phi).
+  virtual bool UsesFirstEstimates() const { return false; }
+  /// Frames of the first window to record for its re-run at the first update's td
+  /// (filter/first_window.h); 0: no re-run.
+  virtual int FirstWindowFrames() const { return 0; }
+  /// The full covariance test runs at every N-th update that asks for it.
+  virtual int full_check_interval() const { return 1; }
+
+  /// The update with one frame; the state is at the frame's IMU time, w_I_rad_s the
+  /// bias-corrected rate there. Throws FilterError (state unchanged by the failed update).
+  virtual ModeUpdate Update(State* state, const CameraFrame& frame,
+                            const Eigen::Vector3d& w_I_rad_s) = 0;
+  /// Updates applied so far.
+  virtual int updates_done() const = 0;
+  /// A mode as this one was before any frame (same options, intrinsics and landmarks), for
+  /// the first window's re-run.
+  virtual std::unique_ptr<EstimatorMode> Fresh() const = 0;
+};
+
+/// The mode of options.mode. Throws InputError if its options or the intrinsics are
+/// invalid, or if the mode is not implemented.
+std::unique_ptr<EstimatorMode> MakeEstimatorMode(const EstimatorOptions& options,
+                                                 const CameraIntrinsics& intrinsics);
+
+}  // namespace tdvio

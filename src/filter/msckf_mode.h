@@ -1,0 +1,65 @@
+// MSCKF mode of the Estimator (Li & Mourikis 2014 sec. 5.2; docs/math/msckf.md,
+// "Integration"): per frame, once the Estimator has propagated the state to the frame's
+// IMU time t_cam + td_hat, augment a clone there (eq. 36-37), extend the feature tracks,
+// update with the tracks that ended (lost, or msckf.max_track_length long), then
+// marginalise the oldest clones beyond msckf.max_clones. The first update waits for a full
+// window (msckf.defer_first_update; docs/math/msckf.md, "First window").
+#pragma once
+
+#include <cstddef>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "tdvio/core/calibration.h"
+#include "tdvio/core/types.h"
+#include "tdvio/filter/estimator_options.h"
+#include "filter/estimator_mode.h"
+#include "state/state.h"
+#include "update/msckf_updater.h"
+
+namespace tdvio {
+
+class MsckfMode : public EstimatorMode {
+ public:
+  /// Throws InputError if the msckf options or the intrinsics are invalid. The updater's
+  /// pixel sigma is msckf.pixel_sigma_px, or update.pixel_sigma_px when that is 0.
+  MsckfMode(const EstimatorOptions& options, const CameraIntrinsics& intrinsics);
+
+  /// The IMU at rest (filter/static_init.h, options.init).
+  bool StaticGuess(const CameraFrame& frame, int64_t t_ns, const ImuBuffer& imu,
+                   const CameraImuCalibration& calib, InitGuess* guess,
+                   std::string* why) override;
+  /// The clone window starts with the initialising frame.
+  bool UpdatesInitialFrame() const override { return true; }
+  /// A clone per frame.
+  bool NeedsDistinctTimes() const override { return true; }
+  bool UsesFirstEstimates() const override { return options_.msckf.use_fej; }
+  int FirstWindowFrames() const override;
+  int full_check_interval() const override { return options_.msckf.full_check_interval; }
+
+  /// The state must be at the frame's IMU time (w_I: bias-corrected rate there). Non-finite
+  /// pixels are dropped and counted. Throws FilterError from the update (the Estimator
+  /// stops); the clone is augmented by then.
+  ModeUpdate Update(State* state, const CameraFrame& frame,
+                    const Eigen::Vector3d& w_I_rad_s) override;
+  /// MSCKF updates applied so far.
+  int updates_done() const override { return updates_done_; }
+  std::unique_ptr<EstimatorMode> Fresh() const override;
+
+  const MsckfCounters& counters() const { return updater_.counters(); }
+  size_t live_tracks() const { return tracks_.size(); }
+
+ private:
+  EstimatorOptions options_;
+  int first_update_clones_;  ///< clones the deferred first update waits for
+  bool first_update_done_ = false;
+  int updates_done_ = 0;    ///< MSCKF updates so far
+  std::vector<MsckfTrack> deferred_;  ///< tracks ended before the window was first full
+  MsckfUpdater updater_;
+  MsckfTrackCollector tracks_;
+};
+
+}  // namespace tdvio

@@ -1,0 +1,69 @@
+// Turns a dataset frame's PNG into feature observations, before the filter sees it:
+// KLT point tracks (MSCKF / SLAM) or AprilGrid corners (map mode with a Kalibr target).
+// A missing or unreadable image, or one whose size differs from the calibration, is a
+// counted skip with the reason (the frame is then dropped, never a crash).
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "tdvio/core/calibration.h"
+#include "tdvio/core/types.h"
+#include "tdvio/frontend/aprilgrid_target.h"
+#include "frontend/aprilgrid_detector.h"
+#include "frontend/klt_tracker.h"
+#include "pipeline/image_prefetcher.h"
+
+namespace tdvio {
+
+struct ImageFrontendCounters {
+  int64_t images_processed = 0;
+  int64_t images_missing = 0;     ///< no file for the frame
+  int64_t images_unreadable = 0;  ///< cv::imread failed
+  int64_t images_wrong_size = 0;  ///< size differs from the calibration's resolution
+  int64_t observations = 0;       ///< features / corners produced
+  double wall_s = 0;  ///< time spent in Process (with prefetching: waiting, not decoding)
+  double read_s = 0;  ///< time spent decoding the image files (on the prefetch thread if any)
+  int64_t grid_hint_used = 0;     ///< AprilGrid frames detected with the previous frame's hint
+  int64_t grid_hint_fell_back = 0;  ///< ... of which the whole-image pass was needed
+};
+
+class ImageFrontend {
+ public:
+  /// KLT point tracks.
+  ImageFrontend(const CameraIntrinsics& intrinsics, const KltTrackerOptions& options);
+  /// AprilGrid corners (id = 4 * tag + corner, as in landmarks.csv).
+  ImageFrontend(const CameraIntrinsics& intrinsics, const AprilGridTarget& target,
+                const AprilGridDetectorOptions& options = {});
+  ~ImageFrontend();
+
+  /// Reads frame->image_path and replaces frame->features with the front end's output.
+  /// Returns false with *why set (and counts it) when the image cannot be used.
+  /// AprilGrid mode passes the previous frame's detection as a temporal hint
+  /// (AprilGridDetector::Detect(gray, previous)); a frame that cannot be used forgets it.
+  bool Process(CameraFrame* frame, std::string* why);
+
+  /// Decodes the images of `frames` (those with an image_path, in order) ahead of Process
+  /// on a thread of its own, keeping up to `depth` decoded images waiting
+  /// (image_prefetcher.h). Process then takes them from there; the output is unchanged.
+  void PrefetchImages(const std::vector<CameraFrame>& frames, std::size_t depth);
+
+  /// Forgets the AprilGrid hint (the next frame is detected as a single image), e.g.
+  /// after the caller dropped frames.
+  void ResetTracking() { previous_grid_.reset(); }
+
+  const ImageFrontendCounters& counters() const { return counters_; }
+
+ private:
+  CameraIntrinsics intrinsics_;
+  std::unique_ptr<KltTracker> klt_;
+  std::unique_ptr<AprilGridDetector> grid_;
+  std::optional<AprilGridDetection> previous_grid_;  ///< per-sequence hint state
+  std::unique_ptr<ImagePrefetcher> prefetcher_;
+  ImageFrontendCounters counters_;
+};
+
+}  // namespace tdvio

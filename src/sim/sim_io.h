@@ -1,0 +1,28 @@
+// Writing a simulated run to disk in the dataset layout of DESIGN.md, plus its truth:
+//   DIR/mav0/...               via tdvio::WriteDataset (imu, frames, features, groundtruth)
+//   DIR/landmarks.csv          (G or B frame: see truth.yaml landmark_frame)
+//   DIR/truth.yaml             timeshift_cam_imu, T_cam_imu (4x4), intrinsics, biases,
+//                              noise, landmark_frame, T_G_B, td model, frame_td_s, t0_ns
+//   DIR/camera-intrinsics.yaml Kalibr cam0 (no extrinsics)
+//   DIR/camchain-imucam.yaml   Kalibr cam0 with the TRUE T_cam_imu and timeshift_cam_imu
+//   DIR/imu.yaml               Kalibr IMU noise
+#pragma once
+
+#include <string>
+
+#include "sim/simulator.h"
+
+namespace tdvio {
+namespace sim {
+
+/// Writes everything above; creates DIR. Throws InputError when a file cannot be written.
+void WriteSimulatedRun(const std::string& dir, const SimulatedRun& run);
+
+/// truth.yaml as text (numbers in shortest round-trip form).
+std::string TruthToYaml(const SimTruth& truth);
+
+/// Reads a truth.yaml written by WriteSimulatedRun. Throws InputError naming file and key.
+SimTruth ReadTruthYaml(const std::string& path);
+
+}  // namespace sim
+}  // namespace tdvio

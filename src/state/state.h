@@ -1,0 +1,80 @@
+// The filter state: IMU state, camera-IMU extrinsics, time offset, optional board gravity,
+// IMU-pose clones keyed by the camera stamp of their frame, and the covariance of the
+// estimated variables (private; only StateHelper changes it). Li & Mourikis eq. 1, 35.
+// Error conventions: docs/math/error_state.md.
+#pragma once
+
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "state/calibration_variables.h"
+#include "state/covariance_check.h"
+#include "state/imu_state.h"
+#include "state/variable.h"
+
+namespace tdvio {
+
+class State {
+ public:
+  /// Creates the IMU state, extrinsics and td, none in the covariance yet
+  /// (StateHelper::AddToCovariance puts them in).
+  State(const ImuStateValue& imu, const Eigen::Quaterniond& q_C_I, const Eigen::Vector3d& p_C_I,
+        double td_s, int64_t t_ns);
+
+  /// IMU time of the IMU state.
+  int64_t t_ns() const { return t_ns_; }
+
+  ImuState& imu() { return *imu_; }
+  const ImuState& imu() const { return *imu_; }
+  Extrinsics& extrinsics() { return *extrinsics_; }
+  const Extrinsics& extrinsics() const { return *extrinsics_; }
+  TimeOffset& td() { return *td_; }
+  const TimeOffset& td() const { return *td_; }
+
+  /// Creates the board-gravity variable (not yet in the covariance). Replaces a previous one
+  /// only if that one is not estimated.
+  BoardGravity& CreateBoardGravity(const Eigen::Matrix3d& R_G_B);
+  BoardGravity* board_gravity() { return board_.get(); }
+  const BoardGravity* board_gravity() const { return board_.get(); }
+
+  /// Clones keyed by the camera stamp t_cam_ns of their frame (pose at t_cam + td_hat).
+  const std::map<int64_t, std::unique_ptr<PoseVariable>>& clones() const { return clones_; }
+  PoseVariable* clone(int64_t t_cam_ns);
+  const PoseVariable* clone(int64_t t_cam_ns) const;
+
+  /// Dimension of the covariance.
+  int dim() const { return static_cast<int>(P_.rows()); }
+  const Eigen::MatrixXd& covariance() const { return P_; }
+  /// Joint covariance of the listed variables, in that order (all must be estimated).
+  Eigen::MatrixXd Covariance(const std::vector<const Variable*>& vars) const;
+  /// Marginal covariance of one estimated variable.
+  Eigen::MatrixXd Covariance(const Variable& var) const;
+  /// Variables in the covariance, by increasing id.
+  const std::vector<Variable*>& estimated_variables() const { return order_; }
+
+  /// How StateHelper checks this covariance (tolerance, full-check interval); see
+  /// covariance_check.h. Throws InputError naming the option if `options` is invalid.
+  void set_covariance_check(const CovarianceCheckOptions& options);
+  const CovarianceCheckOptions& covariance_check() const { return check_options_; }
+  /// EkfUpdate calls with check_full_pd since the last full covariance test.
+  int updates_since_full_check() const { return updates_since_full_check_; }
+
+ private:
+  friend class StateHelper;
+  int64_t t_ns_;
+  std::unique_ptr<ImuState> imu_;
+  std::unique_ptr<Extrinsics> extrinsics_;
+  std::unique_ptr<TimeOffset> td_;
+  std::unique_ptr<BoardGravity> board_;
+  std::map<int64_t, std::unique_ptr<PoseVariable>> clones_;
+  std::vector<Variable*> order_;
+  Eigen::MatrixXd P_;
+  CovarianceCheckOptions check_options_;
+  int updates_since_full_check_ = 0;
+};
+
+}  // namespace tdvio

@@ -1,0 +1,113 @@
+// The only code that changes the state covariance (OpenVINS StateHelper-like):
+// adding variables, propagation (Li & Mourikis eq. 19), EKF update (eq. 28-31, Joseph
+// form), clone augmentation (eq. 36-37) and marginalisation. Derivations:
+// docs/math/error_state.md. Every function that can break the covariance throws
+// tdvio::FilterError with the reason (the Estimator turns it into a clean stop).
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "state/covariance_check.h"
+#include "state/state.h"
+
+namespace tdvio {
+
+struct UpdateInfo {
+  int rows = 0;          ///< measurement rows used
+  double chi2 = 0.0;     ///< r^T S^-1 r of the whole update
+};
+
+/// The parts of an EKF update that do not change the state (StateHelper::PrepareUpdate), so
+/// a caller that needs the correction before deciding to apply it (the iterated MSCKF update's
+/// first step) computes the products once. Valid only for the covariance it was computed from.
+struct EkfUpdateTerms {
+  int dim = 0;            ///< state dimension n it was computed for
+  int rows = 0;           ///< measurement rows k
+  double chi2 = 0.0;      ///< r^T S^-1 r
+  Eigen::VectorXd dx;     ///< K r over the whole error state (n), in covariance order
+  Eigen::MatrixXd W;      ///< L^-1 (P H^T)^T (k x n), S = L L^T: P+ = P - W^T W
+};
+
+class StateHelper {
+ public:
+  /// Puts a variable of the state into the covariance with the prior `cov` (size x size,
+  /// symmetric PD) and zero cross-covariance. Throws FilterError if it already is, or if
+  /// cov is not symmetric PD.
+  static void AddToCovariance(State* state, Variable* var, const Eigen::MatrixXd& cov);
+
+  /// Overwrites the joint covariance block of the listed (estimated) variables and sets
+  /// their cross-covariance with all others to zero.
+  static void SetInitialCovariance(State* state, const std::vector<Variable*>& vars,
+                                   const Eigen::MatrixXd& cov);
+
+  /// P[v,v] <- Phi P[v,v] Phi^T + Q and P[v,o] <- Phi P[v,o] for the listed variables v
+  /// (eq. 19-20; all other variables are constant). Sets the state's time to t_ns.
+  static void Propagate(State* state, const std::vector<Variable*>& vars,
+                        const Eigen::MatrixXd& Phi, const Eigen::MatrixXd& Q, int64_t t_ns);
+
+  /// EKF update with r = z - h(x_hat) ~= H dx + n, n ~ N(0, R), H over the listed variables
+  /// (in that order; all estimated). Joseph form P+ = (I-KH)P(I-KH)^T + K R K^T with the
+  /// optimal gain K = M S^-1, M = P H^T, which equals P - M S^-1 M^T: evaluated as
+  /// P - W^T W with W = L^-1 M^T, S = L L^T (one triangular solve and a symmetric rank-k
+  /// update, about a third of the flops of the expanded Joseph form; exactly symmetric).
+  /// Applies dx = K r to every
+  /// estimated variable. Throws FilterError (state unchanged) if S is not PD, or if the new
+  /// P fails the covariance test of covariance_check.h with state->covariance_check():
+  /// the cheap O(n^2) test (finite, diagonal > 0, 2x2 minors) at every update and, when
+  /// check_full_pd, the full tolerant test (lambda_min >= -tol lambda_max; shifted
+  /// Cholesky, eigenvalues if needed) at every full_check_interval-th such update. A singular P (just
+  /// after AugmentClone) passes.
+  static UpdateInfo EkfUpdate(State* state, const std::vector<Variable*>& vars,
+                              const Eigen::MatrixXd& H, const Eigen::VectorXd& r,
+                              const Eigen::MatrixXd& R, bool check_full_pd = true);
+
+  /// EkfUpdate in two halves: PrepareUpdate computes S, K r and W without touching the state
+  /// (throws FilterError as EkfUpdate for bad sizes, non-finite input or S not PD);
+  /// ApplyUpdate(state, terms) then does P <- P - W^T W, the covariance checks and dx, exactly
+  /// as EkfUpdate (which is ApplyUpdate(state, PrepareUpdate(*state, ...))). The state's
+  /// covariance must not change in between (its values may: dx is an increment from them);
+  /// ApplyUpdate throws FilterError if the dimension differs.
+  static EkfUpdateTerms PrepareUpdate(const State& state, const std::vector<Variable*>& vars,
+                                      const Eigen::MatrixXd& H, const Eigen::VectorXd& r,
+                                      const Eigen::MatrixXd& R);
+  static UpdateInfo ApplyUpdate(State* state, const EkfUpdateTerms& terms,
+                                bool check_full_pd = true);
+
+  /// Clones the current IMU pose as the pose of the frame stamped t_cam_ns (IMU time
+  /// t_cam + td_hat = state->t_ns()). Covariance augmented by eq. 36 with
+  /// J = d clone / d [imu, td]: I on (theta, p) and [R_G_I w_I; v_G_I] on td (eq. 37 for
+  /// the IMU pose; OpenVINS augment_clone). w_I_rad_s is the bias-corrected rate at
+  /// t_ns. Throws FilterError if a clone with that key exists.
+  static PoseVariable* AugmentClone(State* state, int64_t t_cam_ns,
+                                    const Eigen::Vector3d& w_I_rad_s);
+
+  /// d clone / d td of AugmentClone (6x1), in the error convention.
+  static Eigen::Matrix<double, 6, 1> CloneTdJacobian(const ImuStateValue& imu,
+                                                     const Eigen::Vector3d& w_I_rad_s);
+
+  /// Re-anchors first estimates (FEJ) at the current values: the IMU state's if `imu`, every
+  /// clone's if `clones`. The gauge the updates were constrained to (N at the old first
+  /// estimates, gauge.h) then moves to N at the new ones; with `keep_gauge` the covariance
+  /// goes with it, P <- T P T^T with T = GaugeTransport(N_old, N_new) over the IMU state and
+  /// the clones, so the information gathered orthogonal to the old gauge stays orthogonal
+  /// to the new one and no update learns global yaw from the switch (docs/math/msckf.md,
+  /// "Re-anchoring the first estimates"). Without it only the first estimates change.
+  static void ReanchorFirstEstimates(State* state, bool imu, bool clones, bool keep_gauge);
+
+  /// Removes an estimated variable from the covariance (rows/cols) and, for a clone or
+  /// the board gravity, from the state. The IMU state cannot be marginalised.
+  static void Marginalize(State* state, Variable* var);
+
+  /// The full tolerant test on request: throws FilterError("<where>: covariance not positive
+  /// semi-definite: <why>") unless P is finite, symmetric, with a positive diagonal and
+  /// lambda_min >= -tol lambda_max (tol = state.covariance_check().relative_tolerance).
+  /// A singular P (e.g. right after AugmentClone) passes.
+  static void CheckCovariance(const State& state, const char* where);
+  /// Same test, returning the result instead of throwing.
+  static CovarianceCheckResult TestCovariance(const State& state);
+};
+
+}  // namespace tdvio

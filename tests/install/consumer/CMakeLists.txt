@@ -1,5 +1,0 @@
-cmake_minimum_required(VERSION 3.16)
-project(tdvio_consumer LANGUAGES CXX)
-find_package(tdvio REQUIRED)
-add_executable(tdvio_consumer main.cpp)
-target_link_libraries(tdvio_consumer PRIVATE tdvio::tdvio)
