@@ -5,8 +5,8 @@ project(tdvio VERSION 0.1.0 LANGUAGES CXX)
 option(TDVIO_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(TDVIO_BUILD_APPS "Build the command-line programs" ON)
 option(TDVIO_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
-# AVX2 + FMA for Eigen's kernels (the MSCKF update is ~40% faster: docs/RESULTS.md §8,
-# "Session 5"), used only if the compiler takes the flags and the building machine's CPU
+# AVX2 + FMA for Eigen's kernels (the MSCKF update is ~40% faster: docs/RESULTS.md,
+# "Speed"), used only if the compiler takes the flags and the building machine's CPU
 # has both. The flags are PUBLIC: code using tdvio::tdvio must compile Eigen with the same
 # vector width, or the alignment of fixed-size Eigen members in tdvio's structs differs.
 option(TDVIO_AVX2 "Compile with -mavx2 -mfma when the build machine supports them" ON)

@@ -8,6 +8,7 @@
 #include <climits>
 #include <fstream>
 #include <iostream>
+#include <optional>
 #include <string>
 
 #include "tdvio/core/error.h"
@@ -39,15 +40,7 @@ int Run(int argc, char** argv) {
                                   "linear", "cubic")
       .Option("end-s", "stop each replay after this many seconds of data (0: all)", "0")
       .Option("out", "JSON output file (none when empty)", "");
-  const std::string why = args.Parse(argc, argv);
-  if (args.help_requested()) {
-    std::cout << args.Usage();
-    return 0;
-  }
-  if (!why.empty()) {
-    std::cerr << "tdvio_dataset_montecarlo: " << why << "\n" << args.Usage();
-    return 2;
-  }
+  if (const std::optional<int> exit_code = args.ParseForMain(argc, argv)) return *exit_code;
   auto get_int = [&args](const std::string& key) {
     const long long v = args.GetInt(key);
     if (v < INT_MIN || v > INT_MAX) throw tdvio::InputError("--" + key + ": out of range");
@@ -124,13 +117,5 @@ int Run(int argc, char** argv) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  try {
-    return Run(argc, argv);
-  } catch (const tdvio::InputError& e) {
-    std::cerr << "tdvio_dataset_montecarlo: input error: " << e.what() << "\n";
-    return 2;
-  } catch (const std::exception& e) {
-    std::cerr << "tdvio_dataset_montecarlo: error: " << e.what() << "\n";
-    return 1;
-  }
+  return tdvio::GuardedMain("tdvio_dataset_montecarlo", [&] { return Run(argc, argv); });
 }

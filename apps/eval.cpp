@@ -6,8 +6,10 @@
 #include <iomanip>
 #include <iostream>
 #include <memory>
+#include <optional>
 #include <sstream>
 
+#include "tdvio/core/constants.h"
 #include "tdvio/core/error.h"
 #include "tdvio/core/time.h"
 #include "tdvio/eval/calibration_error.h"
@@ -22,7 +24,6 @@
 
 namespace {
 
-constexpr double kRadToDeg = 180.0 / 3.14159265358979323846;
 
 tdvio::Trajectory LoadGroundTruth(const std::string& path) {
   if (tdvio::csv::IsDirectory(path)) {
@@ -48,15 +49,7 @@ int Run(int argc, char** argv) {
       .Option("calibration", "estimated calibration (Kalibr camchain)", "")
       .Option("truth", "truth.yaml of a simulated run, or a reference Kalibr camchain", "")
       .Option("out", "JSON output file", "");
-  const std::string why = args.Parse(argc, argv);
-  if (args.help_requested()) {
-    std::cout << args.Usage();
-    return 0;
-  }
-  if (!why.empty()) {
-    std::cerr << "tdvio_eval: " << why << "\n" << args.Usage();
-    return 2;
-  }
+  if (const std::optional<int> exit_code = args.ParseForMain(argc, argv)) return *exit_code;
   // JSON is built in memory and written only when every part succeeded.
   std::ostringstream json_text;
   std::unique_ptr<tdvio::JsonWriter> json;
@@ -82,21 +75,21 @@ int Run(int argc, char** argv) {
     const auto ate = tdvio::eval::ComputeAte(est, gt, o);
     const auto rpe = tdvio::eval::ComputeRpe(est, gt, o);
     std::cout << std::setprecision(4) << "ATE (" << args.Get("align") << ", " << ate.num_matched
-              << " poses): " << ate.trans_rmse_m << " m, " << kRadToDeg * ate.rot_rmse_rad
+              << " poses): " << ate.trans_rmse_m << " m, " << tdvio::kRadToDeg * ate.rot_rmse_rad
               << " deg\n";
     std::cout << "RPE (" << args.Get("rpe-delta-s") << " s, " << rpe.num_pairs
-              << " pairs): " << rpe.trans_rmse_m << " m, " << kRadToDeg * rpe.rot_rmse_rad
+              << " pairs): " << rpe.trans_rmse_m << " m, " << tdvio::kRadToDeg * rpe.rot_rmse_rad
               << " deg\n";
     if (json) {
       json->String("alignment", args.Get("align"));
       json->BeginObject("ate").Integer("matched", static_cast<long long>(ate.num_matched));
       json->Number("trans_rmse_m", ate.trans_rmse_m)
-          .Number("rot_rmse_deg", kRadToDeg * ate.rot_rmse_rad)
+          .Number("rot_rmse_deg", tdvio::kRadToDeg * ate.rot_rmse_rad)
           .EndObject();
       json->BeginObject("rpe").Integer("pairs", static_cast<long long>(rpe.num_pairs));
       json->Number("delta_s", args.GetDouble("rpe-delta-s"))
           .Number("trans_rmse_m", rpe.trans_rmse_m)
-          .Number("rot_rmse_deg", kRadToDeg * rpe.rot_rmse_rad)
+          .Number("rot_rmse_deg", tdvio::kRadToDeg * rpe.rot_rmse_rad)
           .EndObject();
     }
   }
@@ -106,12 +99,12 @@ int Run(int argc, char** argv) {
     const tdvio::CameraImuCalibration truth = tdvio::LoadTrueCalibration(args.Get("truth"));
     const auto e = tdvio::eval::CompareCalibration(est, truth);
     std::cout << std::setprecision(4) << "td error: " << 1e3 * e.td_error_s << " ms\n"
-              << "T_cam_imu rotation error: " << kRadToDeg * e.rotation_error_rad << " deg\n"
+              << "T_cam_imu rotation error: " << tdvio::kRadToDeg * e.rotation_error_rad << " deg\n"
               << "T_cam_imu translation error: " << 1e3 * e.translation_error_m.norm()
               << " mm (" << 1e3 * e.translation_error_m.transpose() << ")\n";
     if (json) {
       json->Number("td_error_ms", 1e3 * e.td_error_s)
-          .Number("rot_error_deg", kRadToDeg * e.rotation_error_rad)
+          .Number("rot_error_deg", tdvio::kRadToDeg * e.rotation_error_rad)
           .Number("trans_error_mm", 1e3 * e.translation_error_m.norm());
     }
   }
@@ -133,13 +126,5 @@ int Run(int argc, char** argv) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  try {
-    return Run(argc, argv);
-  } catch (const tdvio::InputError& e) {
-    std::cerr << "tdvio_eval: input error: " << e.what() << "\n";
-    return 2;
-  } catch (const std::exception& e) {
-    std::cerr << "tdvio_eval: error: " << e.what() << "\n";
-    return 1;
-  }
+  return tdvio::GuardedMain("tdvio_eval", [&] { return Run(argc, argv); });
 }

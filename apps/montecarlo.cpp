@@ -2,14 +2,15 @@
 // and NEES beside the paper's table; writes the same as JSON. Thin: library calls only.
 #include <fstream>
 #include <iostream>
+#include <optional>
 
+#include "tdvio/core/constants.h"
 #include "tdvio/core/error.h"
 #include "core/cli_args.h"
 #include "eval/monte_carlo.h"
 
 namespace {
 
-constexpr double kDegToRad = 3.14159265358979323846 / 180.0;
 
 int Run(int argc, char** argv) {
   tdvio::CliArgs args("tdvio_montecarlo");
@@ -31,15 +32,7 @@ int Run(int argc, char** argv) {
       .Option("estimate-extrinsics", "1 | 0 (0: extrinsics held at their initial guess)", "1")
       .Option("duration-s", "override the scenario duration [s]", "")
       .Option("initial-td-ms", "the estimator's initial td guess [ms]", "0");
-  const std::string why = args.Parse(argc, argv);
-  if (args.help_requested()) {
-    std::cout << args.Usage();
-    return 0;
-  }
-  if (!why.empty()) {
-    std::cerr << "tdvio_montecarlo: " << why << "\n" << args.Usage();
-    return 2;
-  }
+  if (const std::optional<int> exit_code = args.ParseForMain(argc, argv)) return *exit_code;
   tdvio::MonteCarloOptions o = tdvio::MonteCarloDefaults(args.Get("scenario"));
   if (!args.Get("config").empty()) {
     const tdvio::InitOptions init = o.estimator.init;
@@ -58,7 +51,7 @@ int Run(int argc, char** argv) {
     o.fixed_td_s = args.GetDouble("td-ms") * 1e-3;
   }
   if (args.Has("td-sigma-ms")) o.td_sigma_s = args.GetDouble("td-sigma-ms") * 1e-3;
-  if (args.Has("ext-rot-deg")) o.extrinsic_rotation_sigma_rad = args.GetDouble("ext-rot-deg") * kDegToRad;
+  if (args.Has("ext-rot-deg")) o.extrinsic_rotation_sigma_rad = args.GetDouble("ext-rot-deg") * tdvio::kDegToRad;
   if (args.Has("ext-trans-m")) o.extrinsic_translation_sigma_m = args.GetDouble("ext-trans-m");
   if (args.Has("duration-s")) o.sim.duration_s = args.GetDouble("duration-s");
   o.estimator.estimate_td = args.GetInt("estimate-td") != 0;
@@ -82,13 +75,5 @@ int Run(int argc, char** argv) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  try {
-    return Run(argc, argv);
-  } catch (const tdvio::InputError& e) {
-    std::cerr << "tdvio_montecarlo: input error: " << e.what() << "\n";
-    return 2;
-  } catch (const std::exception& e) {
-    std::cerr << "tdvio_montecarlo: error: " << e.what() << "\n";
-    return 1;
-  }
+  return tdvio::GuardedMain("tdvio_montecarlo", [&] { return Run(argc, argv); });
 }

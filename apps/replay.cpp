@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <iostream>
 #include <memory>
+#include <optional>
 #include <string>
 
 #include "tdvio/core/error.h"
@@ -62,15 +63,7 @@ int Run(int argc, char** argv) {
                           "the results are the same)", "4")
       .Flag("plots", "write PNG plots with tools/plot_run.py (Debian python3-matplotlib)")
       .Flag("quiet", "no progress output");
-  const std::string why = args.Parse(argc, argv);
-  if (args.help_requested()) {
-    std::cout << args.Usage();
-    return 0;
-  }
-  if (!why.empty()) {
-    std::cerr << "tdvio_replay: " << why << "\n" << args.Usage();
-    return 2;
-  }
+  if (const std::optional<int> exit_code = args.ParseForMain(argc, argv)) return *exit_code;
 
   tdvio::EstimatorOptions options;
   if (!args.Get("config").empty()) options = tdvio::LoadEstimatorOptions(args.Get("config"));
@@ -212,13 +205,5 @@ int Run(int argc, char** argv) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  try {
-    return Run(argc, argv);
-  } catch (const tdvio::InputError& e) {
-    std::cerr << "tdvio_replay: input error: " << e.what() << "\n";
-    return 2;
-  } catch (const std::exception& e) {
-    std::cerr << "tdvio_replay: error: " << e.what() << "\n";
-    return 1;
-  }
+  return tdvio::GuardedMain("tdvio_replay", [&] { return Run(argc, argv); });
 }

@@ -10,6 +10,7 @@
 #include <cstdint>
 #include <exception>
 #include <iostream>
+#include <optional>
 #include <string>
 
 #include "tdvio/core/error.h"
@@ -39,16 +40,8 @@ int main(int argc, char** argv) {
       .Option("supersample", "rendered images: samples per pixel and axis", "2")
       .Option("exposure-ms", "rendered images: motion blur over this exposure [ms]", "0")
       .Option("exposure-samples", "rendered images: poses averaged over the exposure", "5");
-  const std::string why = args.Parse(argc, argv);
-  if (args.help_requested()) {
-    std::cout << args.Usage();
-    return 0;
-  }
-  if (!why.empty()) {
-    std::cerr << "tdvio_sim: " << why << "\n" << args.Usage();
-    return 2;
-  }
-  try {
+  if (const std::optional<int> exit_code = args.ParseForMain(argc, argv)) return *exit_code;
+  return tdvio::GuardedMain(args.program(), [&] {
     tdvio::sim::SimulationConfig config;
     if (args.Has("scenario")) {
       config = tdvio::sim::ScenarioConfig(args.Get("scenario"));
@@ -117,9 +110,6 @@ int main(int argc, char** argv) {
                 << (r.seconds > 0 ? r.frames / r.seconds : 0.0) << " frames/s), PNG writing "
                 << r.write_seconds << " s\n";
     }
-  } catch (const std::exception& e) {
-    std::cerr << "tdvio_sim: " << e.what() << "\n";
-    return 1;
-  }
-  return 0;
+    return 0;
+  });
 }

@@ -4,7 +4,7 @@
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 "$here/scripts/install_deps.sh"
-"$here/scripts/build.sh"
+"$here/scripts/build.sh" tdvio_replay tdvio_eval
 build_dir="${TDVIO_BUILD_DIR:-$here/build}"
 data="$here/data/euroc_imu_april"
 out="${TDVIO_DEMO_OUT:-$here/out/demo}"

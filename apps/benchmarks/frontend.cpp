@@ -25,11 +25,8 @@ namespace {
 namespace fs = std::filesystem;
 
 fs::path DataDir() {
-  // The binary runs from the build tree: the shared data sits next to the source tree.
-  for (const fs::path& p : {fs::path("/work/shared/data"), fs::path("../shared/data"),
-                            fs::path("../../shared/data")})
-    if (fs::exists(p)) return p;
-  return {};
+  // The shared data sits next to the source tree (TDVIO_SHARED_DATA_DIR, set by CMake).
+  return fs::path(TDVIO_SHARED_DATA_DIR);
 }
 
 std::vector<cv::Mat> LoadMicroFrames() {

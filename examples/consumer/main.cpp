@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include <tdvio/core/constants.h>
 #include <tdvio/core/error.h>
 #include <tdvio/filter/estimator.h>
 #include <tdvio/filter/estimator_options.h>
@@ -85,15 +86,15 @@ int main(int argc, char** argv) {
       return 3;
     }
     const tdvio::EstimateSnapshot e = estimator.estimate();
-    const double kRadToDeg = 180.0 / 3.14159265358979323846;
     std::printf("frames updated: %d of %zu\n", updated, data.frames.size());
     std::printf("td = %.4f +- %.4f ms (t_imu = t_cam + td)\n", 1e3 * e.td_s,
                 1e3 * e.sigma_td_s());
     std::printf("p_C_I = [%.4f %.4f %.4f] m +- [%.2f %.2f %.2f] mm\n", e.p_C_I.x(), e.p_C_I.y(),
                 e.p_C_I.z(), 1e3 * e.sigma_p_C_I_m().x(), 1e3 * e.sigma_p_C_I_m().y(),
                 1e3 * e.sigma_p_C_I_m().z());
-    std::printf("rotation sigma [deg]: %.3f %.3f %.3f\n", kRadToDeg * e.sigma_phi_C_rad().x(),
-                kRadToDeg * e.sigma_phi_C_rad().y(), kRadToDeg * e.sigma_phi_C_rad().z());
+    const Eigen::Vector3d sigma_rot_deg = tdvio::kRadToDeg * e.sigma_phi_C_rad();
+    std::printf("rotation sigma [deg]: %.3f %.3f %.3f\n", sigma_rot_deg.x(), sigma_rot_deg.y(),
+                sigma_rot_deg.z());
     // The whole covariance is there for fusion: e.g. the td-extrinsics correlation.
     const double rho = e.P(tdvio::EstimateSnapshot::kTd, tdvio::EstimateSnapshot::kPCI) /
                        std::sqrt(e.P(tdvio::EstimateSnapshot::kTd, tdvio::EstimateSnapshot::kTd) *

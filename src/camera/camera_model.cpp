@@ -5,6 +5,7 @@
 
 #include <Eigen/LU>
 
+#include "tdvio/core/constants.h"
 #include "tdvio/core/error.h"
 
 namespace tdvio {
@@ -122,7 +123,7 @@ bool CameraModel::UndistortNormalized(const Eigen::Vector2d& xd, Eigen::Vector2d
         break;
       }
     }
-    if (!converged || !(th >= 0.0) || th >= 0.5 * M_PI - 1e-9) return false;
+    if (!converged || !(th >= 0.0) || th >= 0.5 * kPi - 1e-9) return false;
     *xn = std::tan(th) / thd * xd;
   } else {
     // Gauss-Newton (square system: Newton) on distort(xn) = xd, starting at xn = xd.

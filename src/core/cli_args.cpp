@@ -3,6 +3,7 @@
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
+#include <exception>
 #include <sstream>
 
 #include "tdvio/core/error.h"
@@ -56,6 +57,32 @@ std::string CliArgs::Parse(int argc, char** argv) {
     if (s.required && !values_.count(name)) return "missing required option '--" + name + "'";
   }
   return "";
+}
+
+std::optional<int> CliArgs::ParseForMain(int argc, char** argv, std::ostream& out,
+                                         std::ostream& err) {
+  const std::string why = Parse(argc, argv);
+  if (help_) {
+    out << Usage();
+    return 0;
+  }
+  if (!why.empty()) {
+    err << program_ << ": " << why << "\n" << Usage();
+    return 2;
+  }
+  return std::nullopt;
+}
+
+int GuardedMain(const std::string& program, const std::function<int()>& run, std::ostream& err) {
+  try {
+    return run();
+  } catch (const InputError& e) {
+    err << program << ": input error: " << e.what() << "\n";
+    return 2;
+  } catch (const std::exception& e) {
+    err << program << ": error: " << e.what() << "\n";
+    return 1;
+  }
 }
 
 std::string CliArgs::Usage() const {

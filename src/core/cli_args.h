@@ -2,7 +2,10 @@
 // declared up front so an unknown or missing option is an error naming it.
 #pragma once
 
+#include <functional>
+#include <iostream>
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -24,6 +27,12 @@ class CliArgs {
 
   bool help_requested() const { return help_; }
   std::string Usage() const;
+  /// Parse() for a main(): nothing when the program goes on; else the exit code it must
+  /// return, the usage printed: 0 after --help (to out), 2 for bad arguments (the reason
+  /// and the usage to err).
+  std::optional<int> ParseForMain(int argc, char** argv, std::ostream& out = std::cout,
+                                  std::ostream& err = std::cerr);
+  const std::string& program() const { return program_; }
 
   std::string Get(const std::string& name) const;
   bool Has(const std::string& name) const;  ///< given on the command line
@@ -43,5 +52,11 @@ class CliArgs {
   std::map<std::string, std::string> values_;
   bool help_ = false;
 };
+
+/// The body of a program's main() with the exit codes of docs/DESIGN.md ("Errors"): returns
+/// run()'s code; an InputError is printed as "<program>: input error: <what>" (code 2), any
+/// other exception as "<program>: error: <what>" (code 1).
+int GuardedMain(const std::string& program, const std::function<int()>& run,
+                std::ostream& err = std::cerr);
 
 }  // namespace tdvio

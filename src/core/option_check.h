@@ -8,6 +8,7 @@
 #include <string>
 #include <type_traits>
 
+#include "tdvio/core/constants.h"
 #include "tdvio/core/options_table.h"
 
 namespace tdvio {
@@ -21,14 +22,15 @@ class OptionCheck {
     if constexpr (!std::is_same_v<T, bool>) {
       if (why_.empty() && !range.Contains(static_cast<double>(value))) {
         std::ostringstream os;
-        os << Path(key) << " must be " << range.Describe() << " (got " << value << ")";
+        os << Path(key) << " must be " << range.Describe(std::is_integral_v<T>) << " (got "
+           << value << ")";
         why_ = os.str();
       }
     }
   }
   void Angle(const char* key_deg, const double& value_rad, const OptionRange& range_deg,
              const char* doc) {
-    Field(key_deg, value_rad * (180.0 / 3.14159265358979323846), range_deg, doc);
+    Field(key_deg, value_rad * kRadToDeg, range_deg, doc);
   }
   template <class E, class Choices>
   void Choice(const char* /*key*/, const E& /*value*/, const Choices& /*choices*/,

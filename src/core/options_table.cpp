@@ -4,15 +4,16 @@
 
 namespace tdvio {
 
-std::string OptionRange::Describe() const {
+std::string OptionRange::Describe(bool integer) const {
   std::ostringstream os;
   const bool lo_inf = std::isinf(lo), hi_inf = std::isinf(hi);
+  const char* finite_and = integer ? "" : "finite and ";
   if (lo_inf && hi_inf) {
-    os << "finite";
+    os << (integer ? "an integer" : "finite");
   } else if (hi_inf) {
-    os << "finite and " << (lo_open ? "> " : ">= ") << lo;
+    os << finite_and << (lo_open ? "> " : ">= ") << lo;
   } else if (lo_inf) {
-    os << "finite and " << (hi_open ? "< " : "<= ") << hi;
+    os << finite_and << (hi_open ? "< " : "<= ") << hi;
   } else {
     os << "in " << (lo_open ? "(" : "[") << lo << ", " << hi << (hi_open ? ")" : "]");
   }

@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include <Eigen/Geometry>
 #include <Eigen/SVD>
 
 #include "tdvio/core/error.h"
@@ -59,30 +60,27 @@ Alignment AlignUmeyama(const std::vector<Eigen::Vector3d>& p_est,
                        const std::vector<Eigen::Vector3d>& p_gt, bool with_scale) {
   const char* what = with_scale ? "AlignUmeyama(sim3)" : "AlignUmeyama(se3)";
   CheckSizes(p_est, p_gt, 3, what);
-  const double n = static_cast<double>(p_est.size());
-  const Eigen::Vector3d me = Mean(p_est), mg = Mean(p_gt);
-  // Umeyama 1991: Sigma = 1/n sum (g - mg)(e - me)^T = U D V^T, R = U S V^T.
-  Eigen::Matrix3d Sigma = Eigen::Matrix3d::Zero();
-  double var_e = 0.0;
-  for (size_t i = 0; i < p_est.size(); ++i) {
-    const Eigen::Vector3d de = p_est[i] - me, dg = p_gt[i] - mg;
-    Sigma += dg * de.transpose();
-    var_e += de.squaredNorm();
+  const Eigen::Index n = static_cast<Eigen::Index>(p_est.size());
+  Eigen::MatrixXd E(3, n), G(3, n);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    E.col(i) = p_est[i];
+    G.col(i) = p_gt[i];
   }
-  Sigma /= n;
-  var_e /= n;
-  Eigen::JacobiSVD<Eigen::Matrix3d> svd(Sigma, Eigen::ComputeFullU | Eigen::ComputeFullV);
-  const Eigen::Vector3d d = svd.singularValues();
-  // Rank >= 2 needed for a unique rotation (points not all collinear).
+  // A unique rotation needs the cross-covariance of the centred points to have rank >= 2
+  // (points not all collinear or coincident).
+  const Eigen::Matrix3d Sigma = (G.colwise() - G.rowwise().mean()) *
+                                (E.colwise() - E.rowwise().mean()).transpose() /
+                                static_cast<double>(n);
+  const Eigen::Vector3d d = Eigen::JacobiSVD<Eigen::Matrix3d>(Sigma).singularValues();
   if (!(d(1) > 1e-12 * std::max(d(0), 1e-300)) || !(d(0) > 0.0)) {
     throw InputError(std::string(what) + ": positions are degenerate (collinear or coincident)");
   }
-  Eigen::Matrix3d S = Eigen::Matrix3d::Identity();
-  if ((svd.matrixU() * svd.matrixV().transpose()).determinant() < 0.0) S(2, 2) = -1.0;
+  // Umeyama 1991: the similarity (or rigid motion) taking E onto G in least squares.
+  const Eigen::Matrix4d T = Eigen::umeyama(E, G, with_scale);
   Alignment a;
-  a.R = svd.matrixU() * S * svd.matrixV().transpose();
-  a.scale = with_scale ? (d.asDiagonal() * S).trace() / var_e : 1.0;
-  a.t = mg - a.scale * a.R * me;
+  a.scale = with_scale ? T.topLeftCorner<3, 3>().col(0).norm() : 1.0;
+  a.R = T.topLeftCorner<3, 3>() / a.scale;
+  a.t = T.topRightCorner<3, 1>();
   return a;
 }
 

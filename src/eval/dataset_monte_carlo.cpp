@@ -8,6 +8,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "tdvio/core/constants.h"
 #include "tdvio/core/error.h"
 #include "tdvio/core/stamped_pose.h"
 #include "tdvio/core/time.h"
@@ -23,7 +24,6 @@ namespace tdvio {
 namespace eval {
 namespace {
 
-constexpr double kRadToDeg = 180.0 / 3.14159265358979323846;
 constexpr double kNan = kNotComputed;
 
 // The per-run scalars summarised over the trials, in table and JSON order.

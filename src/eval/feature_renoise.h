@@ -2,7 +2,7 @@
 // measurement-noise draws on one fixed trajectory and IMU record.
 //
 // The true pixel of an observation of landmark l in the frame stamped t_cam (camera clock):
-//   the image was taken at IMU time t = t_cam + td (DESIGN.md; Li & Mourikis 2014, eq. 1:
+//   the image was taken at IMU time t = t_cam + td (docs/DESIGN.md; Li & Mourikis 2014, eq. 1:
 //   t_imu = t_cam + t_d), the ground-truth IMU pose T_G_I(t) is interpolated (cubic by
 //   default: 4-point Lagrange through the two samples on either side, in p and in the
 //   rotation vectors Log(q_a^-1 q_k) about the sample a before t; or linear/slerp as

@@ -8,6 +8,7 @@
 #include <iomanip>
 #include <sstream>
 
+#include "tdvio/core/constants.h"
 #include "tdvio/core/error.h"
 #include "tdvio/core/time.h"
 #include "tdvio/eval/estimation_error.h"
@@ -25,8 +26,6 @@ namespace tdvio {
 
 namespace {
 
-constexpr double kRadToDeg = 180.0 / 3.14159265358979323846;
-constexpr double kDegToRad = 1.0 / kRadToDeg;
 // Our own stream of the simulator's seeded generator for the initial-guess perturbations.
 constexpr auto kPerturbationStream = static_cast<sim::RngStream>(100);
 

@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "tdvio/core/constants.h"
 #include "tdvio/filter/estimator_options.h"
 #include "sim/sim_config.h"
 
@@ -37,7 +38,7 @@ struct MonteCarloOptions {
   /// The estimator's initial td guess (the protocols start from 0; the true td is above).
   double initial_td_s = 0.0;
   /// Error of the initial extrinsic guess (per axis); the estimator's priors match them.
-  double extrinsic_rotation_sigma_rad = 1.0 * 3.14159265358979323846 / 180.0;
+  double extrinsic_rotation_sigma_rad = 1.0 * kPi / 180.0;
   double extrinsic_translation_sigma_m = 0.10;
   /// The initial IMU state (attitude about G x, y, z; position; velocity; biases) drawn
   /// from the estimator's ground-truth init prior (estimator.init.groundtruth_sigma_*,

@@ -1,5 +1,6 @@
 #include "tdvio/filter/estimator_options.h"
 
+#include <cmath>
 #include <cstdio>
 #include <limits>
 #include <sstream>
@@ -15,7 +16,7 @@ namespace tdvio {
 
 namespace {
 
-constexpr double kDeg = kPi / 180.0;
+constexpr double kDeg = kDegToRad;
 
 // Keys of earlier versions, and where they are now: a file that still has one gets an error
 // that says so, not a silent default.
@@ -108,7 +109,7 @@ class YamlWriter {
     if constexpr (std::is_same_v<T, bool>) {
       Line(key, value ? "true" : "false", doc, "true | false");
     } else if constexpr (std::is_integral_v<T>) {
-      Line(key, std::to_string(value), doc, Allowed(range));
+      Line(key, std::to_string(value), doc, Allowed(range, true));
     } else {
       Line(key, YamlNumber(value), doc, Allowed(range));
     }
@@ -132,9 +133,8 @@ class YamlWriter {
   void Require(bool, const char*, const std::string&) {}
 
  private:
-  static std::string Allowed(const OptionRange& r) {
-    const std::string d = r.Describe();
-    return d == "finite" ? "" : d;
+  static std::string Allowed(const OptionRange& r, bool integer = false) {
+    return std::isinf(r.lo) && std::isinf(r.hi) ? "" : r.Describe(integer);
   }
   void Line(const char* key, const std::string& value, const char* doc,
             const std::string& allowed) {

@@ -1,12 +1,11 @@
 #include "io/csv.h"
 
-#include <sys/stat.h>
-
-#include <charconv>
 #include <cerrno>
+#include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
 #include <memory>
 
 #include "tdvio/core/error.h"
@@ -63,13 +62,13 @@ void WriteStringToFile(const std::string& path, const std::string& text) {
 }
 
 bool IsRegularFile(const std::string& path) {
-  struct stat st;
-  return ::stat(path.c_str(), &st) == 0 && S_ISREG(st.st_mode);
+  std::error_code ec;
+  return std::filesystem::is_regular_file(path, ec);
 }
 
 bool IsDirectory(const std::string& path) {
-  struct stat st;
-  return ::stat(path.c_str(), &st) == 0 && S_ISDIR(st.st_mode);
+  std::error_code ec;
+  return std::filesystem::is_directory(path, ec);
 }
 
 bool DataLines::Next(std::string_view* line, int64_t* line_number) {

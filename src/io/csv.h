@@ -1,4 +1,4 @@
-// Small, fast helpers for the comma-separated files of the dataset layout (DESIGN.md,
+// Small, fast helpers for the comma-separated files of the dataset layout (docs/DESIGN.md,
 // "Formats"): read a whole file at once, walk its data lines, split fields and parse them
 // with std::from_chars (no iostreams per field), and print numbers so that they read back
 // bit-exactly (std::to_chars, shortest round-trip form).

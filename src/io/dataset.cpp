@@ -1,13 +1,9 @@
 // Reader and writer of the EuRoC-style dataset layout (see tdvio/io/dataset.h).
 #include "tdvio/io/dataset.h"
 
-#include <sys/stat.h>
-#include <sys/types.h>
-
 #include <algorithm>
-#include <cerrno>
 #include <cmath>
-#include <cstring>
+#include <filesystem>
 #include <string_view>
 #include <unordered_set>
 
@@ -21,8 +17,7 @@ namespace {
 using csv::ParseResult;
 
 std::string Join(const std::string& a, const std::string& b) {
-  if (a.empty()) return b;
-  return a.back() == '/' ? a + b : a + "/" + b;
+  return (std::filesystem::path(a) / b).string();
 }
 
 /// Collects skip messages under the cap of DatasetReadOptions::max_messages.
@@ -321,16 +316,9 @@ std::string MavRoot(const std::string& dir) {
 }
 
 void MakeDirs(const std::string& path) {
-  std::string partial;
-  size_t pos = 0;
-  while (pos != std::string::npos) {
-    pos = path.find('/', pos + 1);
-    partial = path.substr(0, pos);
-    if (partial.empty() || csv::IsDirectory(partial)) continue;
-    if (::mkdir(partial.c_str(), 0755) != 0 && errno != EEXIST) {
-      throw InputError(partial + ": cannot create directory (" + std::strerror(errno) + ")");
-    }
-  }
+  std::error_code ec;
+  std::filesystem::create_directories(path, ec);
+  if (ec) throw InputError(path + ": cannot create directory (" + ec.message() + ")");
 }
 
 void AppendVec(const Eigen::Ref<const Eigen::VectorXd>& v, std::string* out) {
@@ -341,8 +329,7 @@ void AppendVec(const Eigen::Ref<const Eigen::VectorXd>& v, std::string* out) {
 }
 
 std::string BaseName(const std::string& path) {
-  const size_t slash = path.find_last_of('/');
-  return slash == std::string::npos ? path : path.substr(slash + 1);
+  return std::filesystem::path(path).filename().string();
 }
 
 /// Why `d` would not read back as written ("" when it would): stamps strictly

@@ -3,6 +3,8 @@
 #include <cmath>
 #include <cstdio>
 
+#include "io/csv.h"
+
 namespace tdvio {
 
 void JsonWriter::Prefix(const std::string& key) {
@@ -19,9 +21,10 @@ void JsonWriter::WriteNumber(double value) {
     *os_ << "null";
     return;
   }
-  char buf[32];
-  std::snprintf(buf, sizeof(buf), "%.10g", value);
-  *os_ << buf;
+  // The shortest form that reads back exactly (std::to_chars), as the CSV and YAML writers.
+  std::string s;
+  csv::AppendDouble(value, &s);
+  *os_ << s;
 }
 
 std::string JsonWriter::Escape(const std::string& s) {

@@ -3,7 +3,7 @@
 // conversion to/from the JPL quaternions used in the papers. Derivation:
 // docs/math/quaternion.md.
 //
-// Conventions (DESIGN.md): Eigen, Hamilton, q_G_I rotates vectors I -> G and evolves as
+// Conventions (docs/DESIGN.md): Eigen, Hamilton, q_G_I rotates vectors I -> G and evolves as
 //   d/dt q_G_I = 1/2 q_G_I (x) [0, w_I]           (w_I: body rate of I wrt G, in I).
 // Li & Mourikis write the same motion with the JPL quaternion ^I_G q (rotates G -> I):
 //   d/dt ^I_G q = 1/2 Omega(w_I) ^I_G q            (eq. 7, 13, 14).

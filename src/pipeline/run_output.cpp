@@ -6,6 +6,7 @@
 #include <iomanip>
 #include <ostream>
 
+#include "tdvio/core/constants.h"
 #include "tdvio/core/error.h"
 #include "tdvio/core/time.h"
 #include "tdvio/io/kalibr.h"
@@ -16,7 +17,6 @@ namespace tdvio {
 
 namespace {
 
-constexpr double kRadToDeg = 180.0 / 3.14159265358979323846;
 
 std::ofstream OpenOrThrow(const std::string& path) {
   std::ofstream f(path);

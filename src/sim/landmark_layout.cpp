@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "tdvio/core/constants.h"
 #include "tdvio/frontend/aprilgrid_target.h"
 #include "sim/trajectory.h"
 
@@ -9,7 +10,6 @@ namespace tdvio {
 namespace sim {
 
 namespace {
-constexpr double kDegToRad = 3.14159265358979323846 / 180.0;
 }  // namespace
 
 AprilGridTarget BoardTarget(const LandmarkConfig& c) {

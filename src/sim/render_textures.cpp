@@ -8,6 +8,7 @@
 #include <apriltag/tag36h11.h>
 #include <opencv2/imgproc.hpp>
 
+#include "tdvio/core/constants.h"
 #include "tdvio/core/error.h"
 #include "sim/random.h"
 
@@ -16,7 +17,6 @@ namespace sim {
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 constexpr uint64_t kTextureStream = 102;
 constexpr double kMaxTexels = 268435456.0;  // 2^28
 

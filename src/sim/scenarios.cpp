@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "tdvio/core/constants.h"
 #include "tdvio/core/error.h"
 
 namespace tdvio {
@@ -9,7 +10,6 @@ namespace sim {
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 
 MotionAxis Axis(double offset, std::vector<SinusoidTerm> terms, double rate = 0.0) {
   MotionAxis a;

@@ -1,4 +1,4 @@
-// Writing a simulated run to disk in the dataset layout of DESIGN.md, plus its truth:
+// Writing a simulated run to disk in the dataset layout of docs/DESIGN.md, plus its truth:
 //   DIR/mav0/...               via tdvio::WriteDataset (imu, frames, features, groundtruth)
 //   DIR/landmarks.csv          (G or B frame: see truth.yaml landmark_frame)
 //   DIR/truth.yaml             timeshift_cam_imu, T_cam_imu (4x4), intrinsics, biases,

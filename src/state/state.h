@@ -5,6 +5,7 @@
 #pragma once
 
 #include <cstdint>
+#include <experimental/propagate_const>
 #include <map>
 #include <memory>
 #include <vector>
@@ -42,7 +43,11 @@ class State {
   const BoardGravity* board_gravity() const { return board_.get(); }
 
   /// Clones keyed by the camera stamp t_cam_ns of their frame (pose at t_cam + td_hat).
-  const std::map<int64_t, std::unique_ptr<PoseVariable>>& clones() const { return clones_; }
+  /// A clone pointer propagates constness: a const State hands out const clones only.
+  using ClonePtr = std::experimental::propagate_const<std::unique_ptr<PoseVariable>>;
+  using Clones = std::map<int64_t, ClonePtr>;
+  const Clones& clones() const { return clones_; }
+  Clones& clones() { return clones_; }
   PoseVariable* clone(int64_t t_cam_ns);
   const PoseVariable* clone(int64_t t_cam_ns) const;
 
@@ -54,7 +59,10 @@ class State {
   /// Marginal covariance of one estimated variable.
   Eigen::MatrixXd Covariance(const Variable& var) const;
   /// Variables in the covariance, by increasing id.
-  const std::vector<Variable*>& estimated_variables() const { return order_; }
+  const std::vector<Variable*>& estimated_variables() { return order_; }
+  std::vector<const Variable*> estimated_variables() const {
+    return std::vector<const Variable*>(order_.begin(), order_.end());
+  }
 
   /// How StateHelper checks this covariance (tolerance, full-check interval); see
   /// covariance_check.h. Throws InputError naming the option if `options` is invalid.
@@ -70,7 +78,7 @@ class State {
   std::unique_ptr<Extrinsics> extrinsics_;
   std::unique_ptr<TimeOffset> td_;
   std::unique_ptr<BoardGravity> board_;
-  std::map<int64_t, std::unique_ptr<PoseVariable>> clones_;
+  Clones clones_;
   std::vector<Variable*> order_;
   Eigen::MatrixXd P_;
   CovarianceCheckOptions check_options_;

@@ -253,7 +253,7 @@ PoseVariable* StateHelper::AugmentClone(State* state, int64_t t_cam_ns,
 void StateHelper::ReanchorFirstEstimates(State* state, bool imu, bool clones, bool keep_gauge) {
   std::vector<Variable*> vars;
   if (state->imu().estimated()) vars.push_back(&state->imu());
-  for (const auto& kv : state->clones()) {
+  for (auto& kv : state->clones()) {
     if (kv.second->estimated()) vars.push_back(kv.second.get());
   }
   const bool transport = keep_gauge && !vars.empty();
@@ -261,7 +261,7 @@ void StateHelper::ReanchorFirstEstimates(State* state, bool imu, bool clones, bo
   if (transport) N0 = GaugeAtFirstEstimates(vars, &state->imu());
   if (imu) state->imu().SaveFirstEstimate();
   if (clones) {
-    for (const auto& kv : state->clones()) kv.second->SaveFirstEstimate();
+    for (auto& kv : state->clones()) kv.second->SaveFirstEstimate();
   }
   if (!transport) return;
   const Eigen::MatrixXd N1 = GaugeAtFirstEstimates(vars, &state->imu());

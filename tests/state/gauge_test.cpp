@@ -31,7 +31,7 @@ std::unique_ptr<State> MakeStateWithMovedClones() {
   }
   // "Updated" values: clones and IMU moved away from their first estimates.
   int k = 0;
-  for (const auto& kv : st->clones()) {
+  for (auto& kv : st->clones()) {
     PoseVariable* c = kv.second.get();
     c->set(so3::ExpQuat(Eigen::Vector3d(0.01, -0.02, 0.03 * (k + 1))) * c->q_G_I(),
            c->p_G_I() + Eigen::Vector3d(0.3 * (k + 1), -0.2, 0.1 * k));
@@ -48,7 +48,7 @@ std::unique_ptr<State> MakeStateWithMovedClones() {
 
 std::vector<Variable*> ImuAndClones(State* st) {
   std::vector<Variable*> v{&st->imu()};
-  for (const auto& kv : st->clones()) v.push_back(kv.second.get());
+  for (auto& kv : st->clones()) v.push_back(kv.second.get());
   return v;
 }
 

@@ -1,4 +1,4 @@
-// Error tiers of tdvio (DESIGN.md, "Errors"):
+// Error tiers of tdvio (docs/DESIGN.md, "Errors"):
 //  - invariants: assert() (compiled out in Release);
 //  - bad input (files, configs, messages, sensor values): tdvio::InputError, whose message
 //    names the source (file, line, key) and what was expected; the library never exits;

@@ -43,8 +43,9 @@ struct OptionRange {
     if (hi_open ? !(v < hi) : !(v <= hi)) return false;
     return true;
   }
-  /// "finite and > 0", "in (0, 1)", "in [1, 20]", ... as in "<key> must be <Describe()>".
-  std::string Describe() const;
+  /// "finite and > 0", "in (0, 1)", "in [1, 20]", ... as in "<key> must be <Describe()>";
+  /// for an integer option ">= 1" rather than "finite and >= 1".
+  std::string Describe(bool integer = false) const;
 
  private:
   static double Inf() { return std::numeric_limits<double>::infinity(); }

@@ -53,7 +53,8 @@ struct EstimatorOptions {
 
   template <class Self, class Table>
   static void Fields(Self& s, Table& t) {
-    t.Choice("mode", s.mode, kFilterModeChoices, "map (known landmarks) | msckf (VIO)");
+    t.Choice("mode", s.mode, kFilterModeChoices,
+             "map: known landmarks (a board); msckf: visual-inertial odometry; slam: not yet");
     t.Require(s.mode != FilterMode::kSlam, "mode", "be map or msckf (slam is not implemented)");
     t.Field("estimate_td", s.estimate_td, OptionRange::Any(), "estimate the time offset td");
     t.Field("estimate_extrinsics", s.estimate_extrinsics, OptionRange::Any(),

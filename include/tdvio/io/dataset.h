@@ -1,4 +1,4 @@
-// Reader and writer of the dataset layout of DESIGN.md (EuRoC ASL folders):
+// Reader and writer of the dataset layout of docs/DESIGN.md (EuRoC ASL folders):
 //   DIR/mav0/imu0/data.csv                      t_ns, w_xyz [rad/s], a_xyz [m/s^2]
 //   DIR/mav0/cam0/data.csv (+ data/*.png)       t_ns, filename
 //   DIR/mav0/cam0/features.csv                  t_ns, feature_id, u_px, v_px  (optional)

@@ -1,4 +1,4 @@
-// Kalibr calibration files (DESIGN.md, "Formats"):
+// Kalibr calibration files (docs/DESIGN.md, "Formats"):
 //  - camchain(-imucam).yaml: camN: camera_model, intrinsics, distortion_model,
 //    distortion_coeffs, resolution, T_cam_imu (4x4, maps IMU points into the camera:
 //    our T_C_I), timeshift_cam_imu (t_imu = t_cam + timeshift: our td_s);
