@@ -18,6 +18,7 @@ int Run(int argc, char** argv) {
       .Option("mode", "map | msckf | slam (default: the scenario's)", "")
       .Option("trials", "number of trials", "50")
       .Option("first-trial", "index of the first trial (replays trials K.. of a run)", "0")
+      .Option("trace-dir", "write each trial's per-frame trace to DIR/trial_<i>.csv", "")
       .Option("seed", "seed of trial 0 (trial i uses a seed derived from it)", "1")
       .Option("threads", "worker threads (joined)", "1")
       .Option("out", "JSON output file", "")
@@ -44,6 +45,7 @@ int Run(int argc, char** argv) {
   }
   o.trials = static_cast<int>(args.GetInt("trials"));
   o.first_trial = static_cast<int>(args.GetInt("first-trial"));
+  o.trace_dir = args.Get("trace-dir");
   o.seed = static_cast<uint64_t>(args.GetInt("seed"));
   o.threads = static_cast<int>(args.GetInt("threads"));
   if (args.Has("td-ms")) {

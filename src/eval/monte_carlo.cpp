@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <fstream>
 #include <iomanip>
 #include <sstream>
 
@@ -185,6 +186,13 @@ TrialResult RunMonteCarloTrial(const MonteCarloOptions& options, int index) {
 
     const int64_t t_mid_ns =
         ds.frames.front().t_ns + (ds.frames.back().t_ns - ds.frames.front().t_ns) / 2;
+    std::ofstream trace;
+    if (!options.trace_dir.empty()) {
+      const std::string path = options.trace_dir + "/trial_" + std::to_string(index) + ".csv";
+      trace.open(path);
+      if (!trace) throw InputError(path + ": cannot open for writing");
+      trace << "t_s,status,td_ms,td_sigma_ms,td_true_ms,p_err_m,q_err_deg,nees_imu,used,gated\n";
+    }
     ReplayOptions ro;
     ro.on_processed = [&](const FrameResult& fr, const Estimator& e) {
       const EstimateSnapshot s = e.estimate();
@@ -198,6 +206,14 @@ TrialResult RunMonteCarloTrial(const MonteCarloOptions& options, int index) {
       out.true_td_s = truth_calib.td_s;
       out.final_td_error_s = -err.td_s;  // err = truth - estimate
       out.final_td_sigma_s = std::sqrt(std::max(err.P_td, 0.0));
+      if (trace.is_open()) {
+        trace << DtSeconds(fr.t_cam_ns, ds.frames.front().t_ns) << ","
+              << FrameStatusName(fr.status) << "," << 1e3 * s.td_s << ","
+              << 1e3 * s.sigma_td_s() << "," << 1e3 * truth_calib.td_s << ","
+              << err.imu.segment<3>(3).norm() << ","
+              << kRadToDeg * err.imu.head<3>().norm() << "," << NeesOf(err.imu, err.P_imu)
+              << "," << fr.observations.used << "," << fr.observations.gated << "\n";
+      }
       if (fr.t_cam_ns < t_mid_ns) return;
       ++out.samples;
       out.sq_td_s2 += err.td_s * err.td_s;

@@ -52,6 +52,11 @@ struct MonteCarloOptions {
   sim::SimulationConfig sim;  ///< filled from the scenario (and a YAML override)
   EstimatorOptions estimator;
 
+  /// When not empty: every trial writes its per-frame trace, trace_dir/trial_<index>.csv
+  /// (t_s from the first frame, status, td estimate, sigma and truth, position and attitude
+  /// error, IMU NEES, observations used and gated), for the diagnosis of one trial.
+  std::string trace_dir;
+
   std::string validate() const;
 };
 
