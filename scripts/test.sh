@@ -6,4 +6,7 @@ here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 "$here/scripts/build.sh"
 build_dir="${TDVIO_BUILD_DIR:-$here/build}"
 cd "$build_dir"
+# A test whose ../shared/data is missing fails here instead of skipping
+# (tests/test_support/shared_data.h).
+export TDVIO_REQUIRE_DATA=1
 ctest --output-on-failure -j "$(nproc)" --timeout 900

@@ -3,7 +3,6 @@
 #include "camera/camera_model.h"
 
 #include <cmath>
-#include <filesystem>
 #include <fstream>
 #include <random>
 #include <string>
@@ -15,6 +14,7 @@
 
 #include "tdvio/core/error.h"
 #include "sim/sim_config.h"
+#include "test_support/shared_data.h"
 
 namespace tdvio {
 namespace {
@@ -248,10 +248,9 @@ TEST(CameraModel, AgreesWithOpenCvUndistortPoints) {
 
 TEST(CameraModel, UndistortsEveryRealEurocDetection) {
   // Real AprilGrid corner detections of the EuRoC imu_april run (raw distorted pixels).
-  const std::string path =
-      std::string(TDVIO_SHARED_DATA_DIR) + "/euroc_imu_april/mav0/cam0/features.csv";
-  if (!std::filesystem::exists(path)) GTEST_SKIP() << "shared data absent: " << path;
+  const std::string path = testing::RepoDataPath("euroc_imu_april/mav0/cam0/features.csv");
   std::ifstream in(path);
+  ASSERT_TRUE(in.good()) << path;
   std::string line;
   const CameraModel cam(sim::CameraSimConfig::EurocIntrinsics());
   size_t n = 0;

@@ -1,7 +1,6 @@
 #include "tdvio/eval/trajectory_error.h"
 
 #include <cmath>
-#include <filesystem>
 #include <random>
 #include <string>
 
@@ -10,6 +9,7 @@
 #include "tdvio/core/error.h"
 #include "tdvio/io/tum.h"
 #include "math/so3.h"
+#include "test_support/shared_data.h"
 
 namespace tdvio {
 namespace eval {
@@ -136,9 +136,7 @@ TEST(TrajectoryError, RpeOfTransformedSelfIsZeroAndDetectsDrift) {
 }
 
 TEST(TrajectoryError, RealEurocGroundTruthAgainstItselfTransformed) {
-  const std::string path =
-      std::string(TDVIO_SHARED_DATA_DIR) + "/euroc_v1_01_micro/groundtruth_tum.txt";
-  if (!std::filesystem::exists(path)) GTEST_SKIP() << "shared data absent: " << path;
+  TDVIO_SHARED_DATA_OR_RETURN(path, "euroc_v1_01_micro/groundtruth_tum.txt");
   const Trajectory gt = ReadTumTrajectory(path);
   // A 20 Hz "estimate": every 10th pose, shifted by 1 ms, in a yawed and offset frame.
   Trajectory est;

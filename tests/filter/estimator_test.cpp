@@ -3,7 +3,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <fstream>
 #include <random>
 #include <sstream>
 
@@ -20,6 +19,7 @@
 #include "sim/sim_config.h"
 #include "sim/simulator.h"
 #include "state/state.h"
+#include "test_support/shared_data.h"
 
 namespace tdvio {
 namespace {
@@ -537,8 +537,7 @@ double RunEurocImuApril(const std::string& dir, double shift_s, Estimator** keep
   Dataset ds = ReadDataset(dir);
   bool has_T = false;
   const CameraImuCalibration guess =
-      LoadKalibrCamchain(std::string(TDVIO_SOURCE_DIR) + "/data/euroc_imu_april/initial-camchain-imucam.yaml",
-                         "cam0", &has_T);
+      LoadKalibrCamchain(dir + "/initial-camchain-imucam.yaml", "cam0", &has_T);
   EXPECT_TRUE(has_T);
   const ImuNoise noise = LoadKalibrImu(dir + "/imu.yaml");
   Estimator est(EstimatorOptions(), guess, noise);
@@ -558,9 +557,8 @@ double RunEurocImuApril(const std::string& dir, double shift_s, Estimator** keep
 }
 
 TEST(Estimator, EurocImuAprilTdNearZeroAndInjectedShiftRecovered) {
-  const std::string dir = std::string(TDVIO_SHARED_DATA_DIR) + "/euroc_imu_april";
-  std::ifstream probe(dir + "/mav0/imu0/data.csv");
-  if (!probe.good()) GTEST_SKIP() << "shared data not found at " << dir;
+  // The repository's own copy (data/euroc_imu_april): always present, never skipped.
+  const std::string dir = testing::RepoDataPath("euroc_imu_april");
   const double td0 = RunEurocImuApril(dir, 0.0);
   EXPECT_LT(std::abs(td0), 1e-3) << "td " << td0;
   const double td20 = RunEurocImuApril(dir, 0.020);

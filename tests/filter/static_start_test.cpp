@@ -3,7 +3,7 @@
 // config/msckf_euroc.yaml the filter waits for the take-off (init.wait_for_motion) and
 // starts from the rest before it. Oracle: hardware-synchronised data (td ~ 0), so a shift
 // added to every camera stamp must move td by minus the shift; ground-truth poses for ATE.
-// Skipped when the shared data is absent.
+// Needs the shared data (test_support/shared_data.h).
 #include <cmath>
 #include <cstdio>
 #include <string>
@@ -17,6 +17,7 @@
 #include "tdvio/io/dataset.h"
 #include "tdvio/io/kalibr.h"
 #include "pipeline/replay.h"
+#include "test_support/shared_data.h"
 
 namespace tdvio {
 namespace {
@@ -31,12 +32,9 @@ struct StartRun {
 class EurocStaticStart : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = std::string(TDVIO_SHARED_DATA_DIR) + "/euroc_v1_01_tracks";
-    try {
-      data_ = ReadDataset(dir_);
-    } catch (const InputError& e) {
-      GTEST_SKIP() << "shared data not available (" << dir_ << "): " << e.what();
-    }
+    dir_ = testing::SharedDataPath("euroc_v1_01_tracks");
+    if (dir_.empty()) return;  // skipped, or failed under TDVIO_REQUIRE_DATA (shared_data.h)
+    data_ = ReadDataset(dir_);
     options_ = LoadEstimatorOptions(std::string(TDVIO_SOURCE_DIR) + "/config/msckf_euroc.yaml");
     bool has_T = false;
     calib_ = LoadKalibrCamchain(

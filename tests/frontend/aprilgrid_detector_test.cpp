@@ -23,12 +23,12 @@
 #include "sim/scenarios.h"
 #include "sim/sim_config.h"
 #include "sim/simulator.h"
+#include "test_support/shared_data.h"
 
 namespace tdvio {
 namespace {
 
 namespace fs = std::filesystem;
-const std::string kData = TDVIO_SHARED_DATA_DIR;
 
 AprilGridTarget EurocGrid() {
   AprilGridTarget g;
@@ -49,9 +49,9 @@ Eigen::Vector2d BoardCorner(const AprilGridTarget& g, int tag, int k) {
 }
 
 TEST(AprilGridDetector, BoardLayoutMatchesLandmarksCsv) {
-  const fs::path csv = fs::path(kData) / "euroc_imu_april" / "landmarks.csv";
-  if (!fs::exists(csv)) GTEST_SKIP() << "shared data absent: " << csv;
+  const fs::path csv = testing::RepoDataPath("euroc_imu_april/landmarks.csv");
   std::ifstream in(csv);
+  ASSERT_TRUE(in.good()) << csv;
   std::string line;
   int n = 0;
   while (std::getline(in, line)) {
@@ -76,8 +76,7 @@ TEST(AprilGridDetector, BoardLayoutMatchesLandmarksCsv) {
 // io's loader reads the same grid from the Kalibr yaml, and its CornerLandmarks() is the
 // layout the detector's ids refer to.
 TEST(AprilGridDetector, KalibrYamlGridHasTheDetectorsLayout) {
-  const fs::path yaml = fs::path(kData) / "euroc_imu_april" / "aprilgrid.yaml";
-  if (!fs::exists(yaml)) GTEST_SKIP() << "shared data absent: " << yaml;
+  const fs::path yaml = testing::RepoDataPath("euroc_imu_april/aprilgrid.yaml");
   const AprilGridTarget g = LoadAprilGrid(yaml.string());
   EXPECT_EQ(g.tag_rows, 6);
   EXPECT_EQ(g.tag_cols, 6);
@@ -174,8 +173,7 @@ const std::vector<double> kEurocD = {-0.28340811, 0.07395907, 0.00019359, 1.7618
 // undistorted, fit one board homography to within 1 px, which fails for a wrong corner
 // order or tag id mapping.
 TEST(AprilGridDetector, EurocPhotosFindAtLeast29TagsWithConsistentCorners) {
-  const fs::path dir = fs::path(kData) / "apriltag_images" / "euroc_aprilgrid";
-  if (!fs::exists(dir)) GTEST_SKIP() << "shared data absent: " << dir;
+  TDVIO_SHARED_DATA_OR_RETURN(dir, "apriltag_images/euroc_aprilgrid");
   AprilGridDetector det(EurocGrid());
   int files = 0;
   for (const auto& entry : fs::directory_iterator(dir)) {

@@ -19,13 +19,12 @@
 #include <yaml-cpp/yaml.h>
 
 #include "tdvio/core/error.h"
+#include "test_support/shared_data.h"
 
 namespace tdvio {
 namespace {
 
 namespace fs = std::filesystem;
-
-const std::string kData = TDVIO_SHARED_DATA_DIR;
 
 // Homography mapping tag coordinates [-1,1]^2 to the four given pixel corners (OpenCV
 // convention) in libapriltag's corner order (-1,1), (1,1), (1,-1), (-1,-1).
@@ -208,8 +207,8 @@ TEST(AprilTagDetector, RefinePointConvergesToXJunction) {
 }
 
 TEST(AprilTagDetector, NasaFlickrPhotosMatchExpectedCorners) {
-  const fs::path dir = fs::path(kData) / "apriltag_images" / "apriltag_nasa_flickr";
-  if (!fs::exists(dir)) GTEST_SKIP() << "shared data absent: " << dir;
+  TDVIO_SHARED_DATA_OR_RETURN(nasa_dir, "apriltag_images/apriltag_nasa_flickr");
+  const fs::path dir(nasa_dir);
   AprilTagDetector det;  // defaults: 1-bit border, no decimation, libapriltag corners
   int total_expected = 0, total_matched = 0;
   int files = 0;
@@ -270,8 +269,8 @@ TEST(AprilTagDetector, NasaFlickrPhotosMatchExpectedCorners) {
 // from the detected corners (IPPE) must keep the same distance, and its yaw about the
 // vertical must follow the recorded rotz (file name, degrees; up to a constant offset).
 TEST(AprilTagDetector, DuckietownRotationImagesGiveRecordedPoses) {
-  const fs::path dir = fs::path(kData) / "apriltag_images" / "duckietown";
-  if (!fs::exists(dir / "test_info.yaml")) GTEST_SKIP() << "shared data absent: " << dir;
+  TDVIO_SHARED_DATA_OR_RETURN(duckietown_dir, "apriltag_images/duckietown");
+  const fs::path dir(duckietown_dir);
   const YAML::Node info = YAML::LoadFile((dir / "test_info.yaml").string());
   const YAML::Node rot = info["rotation_test"];
   const auto K = rot["K"].as<std::vector<double>>();
@@ -329,8 +328,8 @@ TEST(AprilTagDetector, DuckietownRotationImagesGiveRecordedPoses) {
 // Multiple-tag duckietown images: every image has tags, and each tag's pose is a
 // plausible one (in front of the camera, within 2 m, consistent reprojection).
 TEST(AprilTagDetector, DuckietownMultipleTagImagesHavePlausiblePoses) {
-  const fs::path dir = fs::path(kData) / "apriltag_images" / "duckietown";
-  if (!fs::exists(dir / "test_info.yaml")) GTEST_SKIP() << "shared data absent: " << dir;
+  TDVIO_SHARED_DATA_OR_RETURN(duckietown_dir, "apriltag_images/duckietown");
+  const fs::path dir(duckietown_dir);
   const YAML::Node info = YAML::LoadFile((dir / "test_info.yaml").string());
   const YAML::Node mt = info["multiple_tags_test"];
   const auto K = mt["K"].as<std::vector<double>>();

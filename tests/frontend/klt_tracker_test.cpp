@@ -20,12 +20,12 @@
 #include "tdvio/core/error.h"
 #include "tdvio/core/time.h"
 #include "sim/sim_config.h"
+#include "test_support/shared_data.h"
 
 namespace tdvio {
 namespace {
 
 namespace fs = std::filesystem;
-const fs::path kMicro = fs::path(TDVIO_SHARED_DATA_DIR) / "euroc_v1_01_micro";
 
 cv::Mat Texture(int w, int h, unsigned seed) {
   cv::Mat noise(h, w, CV_8UC1);
@@ -90,8 +90,7 @@ TEST(KltTracker, SyntheticShiftIsTrackedToATenthOfAPixel) {
 // block too. A block merely translated is not caught at all: F = [e]x with e along the
 // translation fits both. Measured: 14 -> 7 block features kept.)
 TEST(KltTracker, RansacRejectsAnIndependentlyMovingBlock) {
-  const fs::path dir = kMicro / "mav0" / "cam0" / "data";
-  if (!fs::exists(dir)) GTEST_SKIP() << "shared data absent: " << dir;
+  TDVIO_SHARED_DATA_OR_RETURN(dir, "euroc_v1_01_micro/mav0/cam0/data");
   std::vector<fs::path> files;
   for (const auto& e : fs::directory_iterator(dir)) files.push_back(e.path());
   std::sort(files.begin(), files.end());
@@ -175,12 +174,12 @@ bool Interp(const std::vector<Pose>& gt, double t_s, Eigen::Isometry3d* T) {
 }
 
 TEST(KltTracker, EurocMicroTracksSurviveAndAgreeWithGroundTruth) {
-  if (!fs::exists(kMicro / "mav0" / "cam0" / "data.csv"))
-    GTEST_SKIP() << "shared data absent: " << kMicro;
+  TDVIO_SHARED_DATA_OR_RETURN(micro_dir, "euroc_v1_01_micro");
+  const fs::path micro(micro_dir);
   // Frames.
   std::vector<std::pair<int64_t, std::string>> frames;
   {
-    std::ifstream in(kMicro / "mav0" / "cam0" / "data.csv");
+    std::ifstream in(micro / "mav0" / "cam0" / "data.csv");
     std::string line;
     while (std::getline(in, line)) {
       if (line.empty() || line[0] == '#') continue;
@@ -194,7 +193,7 @@ TEST(KltTracker, EurocMicroTracksSurviveAndAgreeWithGroundTruth) {
   // Ground truth (TUM: t_s tx ty tz qx qy qz qw, IMU in G) and T_I_C (= T_BS of cam0).
   std::vector<Pose> gt;
   {
-    std::ifstream in(kMicro / "groundtruth_tum.txt");
+    std::ifstream in(micro / "groundtruth_tum.txt");
     std::string line;
     while (std::getline(in, line)) {
       if (line.empty() || line[0] == '#') continue;
@@ -206,7 +205,7 @@ TEST(KltTracker, EurocMicroTracksSurviveAndAgreeWithGroundTruth) {
       gt.push_back(p);
     }
   }
-  cv::FileStorage fsy((kMicro / "mav0" / "cam0" / "sensor.yaml").string(),
+  cv::FileStorage fsy((micro / "mav0" / "cam0" / "sensor.yaml").string(),
                       cv::FileStorage::READ);
   ASSERT_TRUE(fsy.isOpened());
   std::vector<double> tbs;
@@ -221,7 +220,7 @@ TEST(KltTracker, EurocMicroTracksSurviveAndAgreeWithGroundTruth) {
   std::vector<int> per_frame;
   int lost_ransac = 0, lost_fb = 0;
   for (size_t i = 0; i < frames.size(); ++i) {
-    const cv::Mat img = cv::imread((kMicro / "mav0" / "cam0" / "data" / frames[i].second).string(),
+    const cv::Mat img = cv::imread((micro / "mav0" / "cam0" / "data" / frames[i].second).string(),
                                    cv::IMREAD_GRAYSCALE);
     ASSERT_FALSE(img.empty()) << frames[i].second;
     const auto obs = tracker.Track(img, frames[i].first);

@@ -1,6 +1,6 @@
-// Tests of the dataset reader/writer: every shared dataset (counts checked against the
-// line counts of the files), bit-exact write/read round trips, and bad input written to
-// a temporary folder.
+// Tests of the dataset reader/writer: every real dataset, data/euroc_imu_april and the
+// shared ones (counts checked against the line counts of the files), bit-exact write/read
+// round trips, and bad input written to a temporary folder.
 #include "tdvio/io/dataset.h"
 
 #include <gtest/gtest.h>
@@ -15,18 +15,15 @@
 #include "tdvio/core/error.h"
 #include "io/csv.h"
 #include "io/temp_dir.h"
+#include "test_support/shared_data.h"
 
 namespace tdvio {
 namespace {
 
 using testing::TempDir;
 
-std::string SharedDataset(const std::string& name) {
-  return std::string(TDVIO_SHARED_DATA_DIR) + "/" + name;
-}
-
-#define TDVIO_REQUIRE_DATASET(dir)                                                   \
-  if (!csv::IsDirectory(dir)) GTEST_SKIP() << "shared data not found: " << (dir)
+/// data/euroc_imu_april ships with the repository (never skipped); the others are shared data.
+bool InRepository(const std::string& name) { return name == "euroc_imu_april"; }
 
 int64_t FramesWithoutFeatures(const Dataset& d) {
   int64_t n = 0;
@@ -95,11 +92,10 @@ std::string AllMessages(const DatasetReadReport& r) {
   return s;
 }
 
-// ---- the shared datasets (expected counts: `grep -vc '^#'` of each file) ----------
+// ---- the real datasets (expected counts: `grep -vc '^#'` of each file) ----------
 
 TEST(ReadDataset, EurocImuApril) {
-  const std::string dir = SharedDataset("euroc_imu_april");
-  TDVIO_REQUIRE_DATASET(dir);
+  const std::string dir = testing::RepoDataPath("euroc_imu_april");
   const auto t0 = std::chrono::steady_clock::now();
   const Dataset d = ReadDataset(dir);
   const double seconds =
@@ -129,8 +125,7 @@ TEST(ReadDataset, EurocImuApril) {
 }
 
 TEST(ReadDataset, EurocV101MicroWithImages) {
-  const std::string dir = SharedDataset("euroc_v1_01_micro");
-  TDVIO_REQUIRE_DATASET(dir);
+  TDVIO_SHARED_DATA_OR_RETURN(dir, "euroc_v1_01_micro");
   const Dataset d = ReadDataset(dir);
   EXPECT_EQ(d.imu.size(), 29120u);
   EXPECT_EQ(d.frames.size(), 95u);
@@ -146,8 +141,7 @@ TEST(ReadDataset, EurocV101MicroWithImages) {
 }
 
 TEST(ReadDataset, EurocV101TracksPoseOnlyGroundTruth) {
-  const std::string dir = SharedDataset("euroc_v1_01_tracks");
-  TDVIO_REQUIRE_DATASET(dir);
+  TDVIO_SHARED_DATA_OR_RETURN(dir, "euroc_v1_01_tracks");
   const Dataset d = ReadDataset(dir);
   EXPECT_EQ(d.imu.size(), 6001u);
   EXPECT_EQ(d.frames.size(), 601u);
@@ -166,8 +160,7 @@ TEST(ReadDataset, EurocV101TracksPoseOnlyGroundTruth) {
 }
 
 TEST(ReadDataset, OpenVinsSimFullGroundTruth) {
-  const std::string dir = SharedDataset("openvins_sim_corridor_td25");
-  TDVIO_REQUIRE_DATASET(dir);
+  TDVIO_SHARED_DATA_OR_RETURN(dir, "openvins_sim_corridor_td25");
   const Dataset d = ReadDataset(dir);
   EXPECT_EQ(d.imu.size(), 116881u);
   EXPECT_EQ(d.frames.size(), 2922u);
@@ -184,8 +177,7 @@ TEST(ReadDataset, OpenVinsSimFullGroundTruth) {
 }
 
 TEST(ReadDataset, OptionsTurnOffOptionalFiles) {
-  const std::string dir = SharedDataset("openvins_sim_corridor_td25");
-  TDVIO_REQUIRE_DATASET(dir);
+  TDVIO_SHARED_DATA_OR_RETURN(dir, "openvins_sim_corridor_td25");
   DatasetReadOptions o;
   o.read_features = false;
   o.read_groundtruth = false;
@@ -198,8 +190,7 @@ TEST(ReadDataset, OptionsTurnOffOptionalFiles) {
 }
 
 TEST(ReadDataset, AcceptsTheMav0FolderItself) {
-  const std::string dir = SharedDataset("euroc_v1_01_tracks");
-  TDVIO_REQUIRE_DATASET(dir);
+  TDVIO_SHARED_DATA_OR_RETURN(dir, "euroc_v1_01_tracks");
   const Dataset d = ReadDataset(dir + "/mav0");
   EXPECT_EQ(d.imu.size(), 6001u);
   EXPECT_EQ(d.frames.size(), 601u);
@@ -210,8 +201,12 @@ TEST(ReadDataset, AcceptsTheMav0FolderItself) {
 class RoundTrip : public ::testing::TestWithParam<const char*> {};
 
 TEST_P(RoundTrip, SharedDatasetReadsBackBitExactly) {
-  const std::string dir = SharedDataset(GetParam());
-  TDVIO_REQUIRE_DATASET(dir);
+  const std::string name = GetParam();
+  std::string dir = testing::RepoDataPath(name);
+  if (!InRepository(name)) {
+    dir = testing::SharedDataPath(name);
+    if (dir.empty()) return;  // skipped, or failed under TDVIO_REQUIRE_DATA (shared_data.h)
+  }
   const Dataset original = ReadDataset(dir);
   TempDir tmp;
   ASSERT_FALSE(tmp.path().empty());

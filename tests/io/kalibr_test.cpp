@@ -1,6 +1,7 @@
-// Tests of the Kalibr (camchain, imu, aprilgrid) and EuRoC sensor.yaml loaders: the shared
-// files, a camchain write/read round trip with sigmas, the AprilGrid corner layout against
-// euroc_imu_april/landmarks.csv, and bad files written to a temporary folder.
+// Tests of the Kalibr (camchain, imu, aprilgrid) and EuRoC sensor.yaml loaders: the real
+// files (data/euroc_imu_april and the shared data), a camchain write/read round trip with
+// sigmas, the AprilGrid corner layout against euroc_imu_april/landmarks.csv, and bad files
+// written to a temporary folder.
 #include "tdvio/io/kalibr.h"
 
 #include <gtest/gtest.h>
@@ -13,18 +14,12 @@
 #include "tdvio/io/euroc_sensor.h"
 #include "io/csv.h"
 #include "io/temp_dir.h"
+#include "test_support/shared_data.h"
 
 namespace tdvio {
 namespace {
 
 using testing::TempDir;
-
-std::string Shared(const std::string& relative) {
-  return std::string(TDVIO_SHARED_DATA_DIR) + "/" + relative;
-}
-
-#define TDVIO_REQUIRE_FILE(path) \
-  if (!csv::IsRegularFile(path)) GTEST_SKIP() << "shared data not found: " << (path)
 
 std::string ErrorOf(const std::function<void()>& f) {
   try {
@@ -71,11 +66,10 @@ std::string Replace(std::string s, const std::string& from, const std::string& t
   return s;
 }
 
-// ---- shared files -------------------------------------------------------------------
+// ---- real files: data/euroc_imu_april and the shared data ---------------------------
 
 TEST(KalibrCamchain, ReferenceCamchainOfEurocImuApril) {
-  const std::string path = Shared("euroc_imu_april/reference-camchain-imucam.yaml");
-  TDVIO_REQUIRE_FILE(path);
+  const std::string path = testing::RepoDataPath("euroc_imu_april/reference-camchain-imucam.yaml");
   bool has_T = false;
   const CameraImuCalibration c = LoadKalibrCamchain(path, "cam0", &has_T);
   EXPECT_TRUE(has_T);
@@ -92,30 +86,30 @@ TEST(KalibrCamchain, ReferenceCamchainOfEurocImuApril) {
 }
 
 TEST(KalibrCamchain, IntrinsicsOnlyFilesHaveNoExtrinsics) {
-  for (const char* d : {"euroc_imu_april", "euroc_v1_01_tracks", "openvins_sim_corridor_td25"}) {
-    const std::string path = Shared(std::string(d) + "/camera-intrinsics.yaml");
-    TDVIO_REQUIRE_FILE(path);
+  auto expect_intrinsics_only = [](const std::string& path) {
     const KalibrCamchainEntry e = ReadKalibrCamchainEntry(path);
-    EXPECT_FALSE(e.has_T_cam_imu) << d;
-    EXPECT_FALSE(e.has_timeshift) << d;
-    EXPECT_FALSE(e.sigmas.has_value()) << d;
-    EXPECT_TRUE(e.calib.T_C_I().isApprox(Eigen::Isometry3d::Identity())) << d;
-    EXPECT_EQ(e.calib.intrinsics.fu_px, 458.654) << d;
-    EXPECT_EQ(e.calib.intrinsics.distortion_coeffs[0], -0.28340811) << d;
+    EXPECT_FALSE(e.has_T_cam_imu) << path;
+    EXPECT_FALSE(e.has_timeshift) << path;
+    EXPECT_FALSE(e.sigmas.has_value()) << path;
+    EXPECT_TRUE(e.calib.T_C_I().isApprox(Eigen::Isometry3d::Identity())) << path;
+    EXPECT_EQ(e.calib.intrinsics.fu_px, 458.654) << path;
+    EXPECT_EQ(e.calib.intrinsics.distortion_coeffs[0], -0.28340811) << path;
+  };
+  expect_intrinsics_only(testing::RepoDataPath("euroc_imu_april/camera-intrinsics.yaml"));
+  for (const char* d : {"euroc_v1_01_tracks", "openvins_sim_corridor_td25"}) {
+    TDVIO_SHARED_DATA_OR_RETURN(path, std::string(d) + "/camera-intrinsics.yaml");
+    expect_intrinsics_only(path);
   }
 }
 
 TEST(KalibrImu, SharedImuFiles) {
-  const std::string april = Shared("euroc_imu_april/imu.yaml");
-  const std::string sim = Shared("openvins_sim_corridor_td25/imu.yaml");
-  TDVIO_REQUIRE_FILE(april);
-  TDVIO_REQUIRE_FILE(sim);
-  const ImuNoise a = LoadKalibrImu(april);
+  const ImuNoise a = LoadKalibrImu(testing::RepoDataPath("euroc_imu_april/imu.yaml"));
   EXPECT_EQ(a.accel_noise_density, 2.0e-3);
   EXPECT_EQ(a.accel_random_walk, 3.0e-3);
   EXPECT_EQ(a.gyro_noise_density, 1.6968e-04);
   EXPECT_EQ(a.gyro_random_walk, 1.9393e-05);
   EXPECT_EQ(a.rate_hz, 200.0);
+  TDVIO_SHARED_DATA_OR_RETURN(sim, "openvins_sim_corridor_td25/imu.yaml");
   const ImuNoise s = LoadKalibrImu(sim);
   EXPECT_EQ(s.rate_hz, 400.0);
   EXPECT_EQ(s.gyro_noise_density, 0.00016968);
@@ -152,8 +146,7 @@ TEST(AprilGrid, WriteReadRoundTrip) {
 }
 
 TEST(AprilGrid, CornersMatchLandmarksCsvOfEurocImuApril) {
-  const std::string grid_path = Shared("euroc_imu_april/aprilgrid.yaml");
-  TDVIO_REQUIRE_FILE(grid_path);
+  const std::string grid_path = testing::RepoDataPath("euroc_imu_april/aprilgrid.yaml");
   const AprilGridTarget g = LoadAprilGrid(grid_path);
   EXPECT_EQ(g.tag_rows, 6);
   EXPECT_EQ(g.tag_cols, 6);
@@ -161,7 +154,7 @@ TEST(AprilGrid, CornersMatchLandmarksCsvOfEurocImuApril) {
   EXPECT_EQ(g.tag_spacing_ratio, 0.3);
   EXPECT_EQ(g.tag_family, "tag36h11");
   const std::vector<Landmark> corners = g.CornerLandmarks();
-  const Dataset d = ReadDataset(Shared("euroc_imu_april"));
+  const Dataset d = ReadDataset(testing::RepoDataPath("euroc_imu_april"));
   ASSERT_EQ(corners.size(), d.landmarks.size());
   ASSERT_EQ(corners.size(), 144u);
   for (size_t i = 0; i < corners.size(); ++i) {
@@ -177,10 +170,8 @@ TEST(AprilGrid, CornersMatchLandmarksCsvOfEurocImuApril) {
 }
 
 TEST(EurocSensor, CameraSensorYamlIsTheInverseOfTheReferenceCamchain) {
-  const std::string cam = Shared("euroc_v1_01_micro/mav0/cam0/sensor.yaml");
-  const std::string imu = Shared("euroc_v1_01_micro/mav0/imu0/sensor.yaml");
-  TDVIO_REQUIRE_FILE(cam);
-  TDVIO_REQUIRE_FILE(imu);
+  TDVIO_SHARED_DATA_OR_RETURN(cam, "euroc_v1_01_micro/mav0/cam0/sensor.yaml");
+  TDVIO_SHARED_DATA_OR_RETURN(imu, "euroc_v1_01_micro/mav0/imu0/sensor.yaml");
   for (const std::string& imu_path : {std::string(), imu}) {
     const CameraImuCalibration c = LoadEurocCameraSensor(cam, imu_path);
     EXPECT_EQ(c.intrinsics.distortion, DistortionModel::kRadtan);

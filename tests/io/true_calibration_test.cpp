@@ -1,11 +1,10 @@
 #include "tdvio/io/true_calibration.h"
 
-#include <fstream>
-
 #include <gtest/gtest.h>
 
 #include "tdvio/core/error.h"
 #include "io/temp_dir.h"
+#include "test_support/shared_data.h"
 
 namespace tdvio {
 namespace {
@@ -58,8 +57,7 @@ TEST(LoadTrueCalibration, MissingKeyNamesFileAndKey) {
 }
 
 TEST(LoadTrueCalibration, SharedOpenVinsTruth) {
-  const std::string p = std::string(TDVIO_SHARED_DATA_DIR) + "/openvins_sim_corridor_td25/truth.yaml";
-  if (!std::ifstream(p)) GTEST_SKIP() << "shared data not found: " << p;
+  TDVIO_SHARED_DATA_OR_RETURN(p, "openvins_sim_corridor_td25/truth.yaml");
   const CameraImuCalibration c = LoadTrueCalibration(p);
   EXPECT_DOUBLE_EQ(c.td_s, 0.025);
 }

@@ -9,6 +9,7 @@
 #include "tdvio/core/error.h"
 #include "io/temp_dir.h"
 #include "math/so3.h"
+#include "test_support/shared_data.h"
 
 namespace tdvio {
 namespace {
@@ -107,9 +108,7 @@ TEST(Tum, MissingFileNamesPath) {
 }
 
 TEST(Tum, ReadsEurocGroundTruth) {
-  const std::string path =
-      std::string(TDVIO_SHARED_DATA_DIR) + "/euroc_v1_01_micro/groundtruth_tum.txt";
-  if (!std::filesystem::exists(path)) GTEST_SKIP() << "shared data absent: " << path;
+  TDVIO_SHARED_DATA_OR_RETURN(path, "euroc_v1_01_micro/groundtruth_tum.txt");
   const Trajectory t = ReadTumTrajectory(path);
   ASSERT_GT(t.size(), 1000u);
   EXPECT_EQ(t.front().t_ns, 1403715274302140000LL);

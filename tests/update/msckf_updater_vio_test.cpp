@@ -28,6 +28,7 @@
 #include "state/state.h"
 #include "state/state_helper.h"
 #include "update/msckf_updater.h"
+#include "test_support/shared_data.h"
 
 namespace tdvio {
 namespace {
@@ -198,13 +199,8 @@ TEST(MsckfVio, SimulatedQsVioRecoversTimeOffset) {
 }
 
 TEST(MsckfVio, OpenVinsCorridorRecoversTimeOffset) {
-  const std::string dir = std::string(TDVIO_SHARED_DATA_DIR) + "/openvins_sim_corridor_td25";
-  Dataset ds;
-  try {
-    ds = ReadDataset(dir);
-  } catch (const InputError& e) {
-    GTEST_SKIP() << "shared data not available (" << dir << "): " << e.what();
-  }
+  TDVIO_SHARED_DATA_OR_RETURN(dir, "openvins_sim_corridor_td25");
+  const Dataset ds = ReadDataset(dir);
   ASSERT_FALSE(ds.frames.empty());
   // EuRoC cam0 intrinsics and extrinsics, as in truth.yaml (read by hand for this test).
   const CameraIntrinsics intr = sim::CameraSimConfig::EurocIntrinsics();
@@ -276,13 +272,8 @@ Dataset ShiftCameraStamps(Dataset ds, int64_t shift_ns) {
 }
 
 TEST(MsckfVio, EurocV101TracksInjectedShift) {
-  const std::string dir = std::string(TDVIO_SHARED_DATA_DIR) + "/euroc_v1_01_tracks";
-  Dataset ds;
-  try {
-    ds = ReadDataset(dir);
-  } catch (const InputError& e) {
-    GTEST_SKIP() << "shared data not available (" << dir << "): " << e.what();
-  }
+  TDVIO_SHARED_DATA_OR_RETURN(dir, "euroc_v1_01_tracks");
+  const Dataset ds = ReadDataset(dir);
   // camera-intrinsics.yaml
   const CameraIntrinsics intr = sim::CameraSimConfig::EurocIntrinsics();
   ImuNoise noise;  // imu.yaml
