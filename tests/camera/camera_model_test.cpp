@@ -14,6 +14,7 @@
 
 #include "tdvio/core/error.h"
 #include "sim/sim_config.h"
+#include "test_support/numeric_diff.h"
 #include "test_support/shared_data.h"
 
 namespace tdvio {
@@ -77,14 +78,12 @@ TEST(CameraModel, DuvDxnMatchesCentralDifferences) {
     for (const auto& xn : pts) {
       Eigen::Matrix2d J;
       cam.DistortAndProject(xn, &J);
-      Eigen::Matrix2d num;
-      for (int i = 0; i < 2; ++i) {
-        const Eigen::Vector2d d = h * Eigen::Vector2d::Unit(i);
-        num.col(i) = (cam.DistortAndProject(xn + d) - cam.DistortAndProject(xn - d)) / (2 * h);
-      }
+      const Eigen::Matrix2d num = testing::NumericJacobian(
+          [&](const Eigen::Vector2d& x) { return cam.DistortAndProject(x); }, xn, h);
       // J entries are ~f (hundreds of px per unit): relative 1e-7.
       EXPECT_LT((J - num).norm(), 1e-7 * intr.fu_px)
-          << DistortionModelName(intr.distortion) << " xn=" << xn.transpose();
+          << DistortionModelName(intr.distortion) << " xn=" << xn.transpose() << ": "
+          << testing::CompareJacobians(J, num);
     }
   }
 }
@@ -101,17 +100,15 @@ TEST(CameraModel, DuvDpcMatchesCentralDifferences) {
       Eigen::Vector2d uv;
       Eigen::Matrix<double, 2, 3> J;
       ASSERT_TRUE(cam.Project(p, &uv, &J));
-      Eigen::Matrix<double, 2, 3> num;
-      const double h = 1e-6 * z;
-      for (int i = 0; i < 3; ++i) {
-        const Eigen::Vector3d d = h * Eigen::Vector3d::Unit(i);
-        Eigen::Vector2d up, um;
-        ASSERT_TRUE(cam.Project(p + d, &up));
-        ASSERT_TRUE(cam.Project(p - d, &um));
-        num.col(i) = (up - um) / (2 * h);
-      }
+      auto project = [&](const Eigen::Vector3d& x) {
+        Eigen::Vector2d u;
+        EXPECT_TRUE(cam.Project(x, &u)) << x.transpose();
+        return u;
+      };
+      const Eigen::Matrix<double, 2, 3> num = testing::NumericJacobian(project, p, 1e-6 * z);
       EXPECT_LT((J - num).norm(), 1e-6 * intr.fu_px / z)
-          << DistortionModelName(intr.distortion) << " p=" << p.transpose();
+          << DistortionModelName(intr.distortion) << " p=" << p.transpose() << ": "
+          << testing::CompareJacobians(J, num);
     }
   }
 }

@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include "math/so3.h"
+#include "test_support/numeric_diff.h"
 
 namespace tdvio {
 namespace quat {
@@ -133,7 +134,7 @@ TEST(JplHamilton, KinematicsEq7MatchHamilton) {
   const Eigen::Vector3d w(0.7, -1.3, 0.4);
   const double t = 0.3, h = 1e-6;
   auto jpl_at = [&](double s) { return HamiltonToJpl(q0 * so3::ExpQuat(w * s)); };
-  const Eigen::Vector4d numeric = (jpl_at(t + h) - jpl_at(t - h)) / (2 * h);
+  const Eigen::Vector4d numeric = testing::NumericDerivative(jpl_at, t, h);
   const Eigen::Vector4d analytic = 0.5 * JplOmega(w) * jpl_at(t);
   EXPECT_LT((numeric - analytic).norm(), 1e-9);
   // The sign of [w x] matters: the other sign gives a clearly wrong derivative.

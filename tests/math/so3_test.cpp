@@ -7,6 +7,8 @@
 
 #include <gtest/gtest.h>
 
+#include "test_support/numeric_diff.h"
+
 namespace tdvio {
 namespace so3 {
 namespace {
@@ -158,48 +160,30 @@ TEST(So3, CompositionMatchesRotationMatrices) {
 
 // ---- Jacobians by central differences --------------------------------------------------
 
-// Numerical right Jacobian: column i = Log(Exp(phi)^T Exp(phi + h e_i)) / h, central.
+// Numerical right Jacobian: d/dphi Log(Exp(phi)^T Exp(phi)), central.
 Eigen::Matrix3d NumericRightJacobian(const Eigen::Vector3d& phi, double h) {
-  Eigen::Matrix3d J;
   const Eigen::Matrix3d Rt = Exp(phi).transpose();
-  for (int i = 0; i < 3; ++i) {
-    const Eigen::Vector3d d = h * Eigen::Vector3d::Unit(i);
-    J.col(i) = (Log(Rt * Exp(phi + d)) - Log(Rt * Exp(phi - d))) / (2.0 * h);
-  }
-  return J;
+  return testing::NumericJacobian([&](const Eigen::Vector3d& p) { return Log(Rt * Exp(p)); }, phi, h);
 }
 
-// Numerical left Jacobian: column i = Log(Exp(phi + h e_i) Exp(phi)^T) / h, central.
+// Numerical left Jacobian: d/dphi Log(Exp(phi) Exp(phi)^T), central.
 Eigen::Matrix3d NumericLeftJacobian(const Eigen::Vector3d& phi, double h) {
-  Eigen::Matrix3d J;
   const Eigen::Matrix3d Rt = Exp(phi).transpose();
-  for (int i = 0; i < 3; ++i) {
-    const Eigen::Vector3d d = h * Eigen::Vector3d::Unit(i);
-    J.col(i) = (Log(Exp(phi + d) * Rt) - Log(Exp(phi - d) * Rt)) / (2.0 * h);
-  }
-  return J;
+  return testing::NumericJacobian([&](const Eigen::Vector3d& p) { return Log(Exp(p) * Rt); }, phi, h);
 }
 
-// Numerical right-Jacobian inverse: d Log(Exp(phi) Exp(h e_i)) / dh.
+// Numerical right-Jacobian inverse: d Log(Exp(phi) Exp(d)) / dd at d = 0.
 Eigen::Matrix3d NumericRightJacobianInverse(const Eigen::Vector3d& phi, double h) {
-  Eigen::Matrix3d J;
   const Eigen::Matrix3d R = Exp(phi);
-  for (int i = 0; i < 3; ++i) {
-    const Eigen::Vector3d d = h * Eigen::Vector3d::Unit(i);
-    J.col(i) = (Log(R * Exp(d)) - Log(R * Exp(-d))) / (2.0 * h);
-  }
-  return J;
+  return testing::NumericJacobian([&](const Eigen::Vector3d& d) { return Log(R * Exp(d)); },
+                                  Eigen::Vector3d::Zero(), h);
 }
 
-// Numerical left-Jacobian inverse: d Log(Exp(h e_i) Exp(phi)) / dh.
+// Numerical left-Jacobian inverse: d Log(Exp(d) Exp(phi)) / dd at d = 0.
 Eigen::Matrix3d NumericLeftJacobianInverse(const Eigen::Vector3d& phi, double h) {
-  Eigen::Matrix3d J;
   const Eigen::Matrix3d R = Exp(phi);
-  for (int i = 0; i < 3; ++i) {
-    const Eigen::Vector3d d = h * Eigen::Vector3d::Unit(i);
-    J.col(i) = (Log(Exp(d) * R) - Log(Exp(-d) * R)) / (2.0 * h);
-  }
-  return J;
+  return testing::NumericJacobian([&](const Eigen::Vector3d& d) { return Log(Exp(d) * R); },
+                                  Eigen::Vector3d::Zero(), h);
 }
 
 std::vector<Eigen::Vector3d> JacobianTestPoints() {
@@ -216,21 +200,24 @@ std::vector<Eigen::Vector3d> JacobianTestPoints() {
 TEST(So3Jacobians, RightJacobianMatchesCentralDifferences) {
   for (const auto& phi : JacobianTestPoints()) {
     const Eigen::Matrix3d num = NumericRightJacobian(phi, 1e-6);
-    EXPECT_LT((RightJacobian(phi) - num).norm(), 1e-8) << phi.transpose();
+    EXPECT_LT((RightJacobian(phi) - num).norm(), 1e-8) << phi.transpose()
+        << " " << testing::CompareJacobians(RightJacobian(phi), num);
   }
 }
 
 TEST(So3Jacobians, LeftJacobianMatchesCentralDifferences) {
   for (const auto& phi : JacobianTestPoints()) {
     const Eigen::Matrix3d num = NumericLeftJacobian(phi, 1e-6);
-    EXPECT_LT((LeftJacobian(phi) - num).norm(), 1e-8) << phi.transpose();
+    EXPECT_LT((LeftJacobian(phi) - num).norm(), 1e-8) << phi.transpose()
+        << " " << testing::CompareJacobians(LeftJacobian(phi), num);
   }
 }
 
 TEST(So3Jacobians, RightJacobianInverseMatchesCentralDifferences) {
   for (const auto& phi : JacobianTestPoints()) {
     const Eigen::Matrix3d num = NumericRightJacobianInverse(phi, 1e-6);
-    EXPECT_LT((RightJacobianInverse(phi) - num).norm(), 1e-7) << phi.transpose();
+    EXPECT_LT((RightJacobianInverse(phi) - num).norm(), 1e-7) << phi.transpose()
+        << " " << testing::CompareJacobians(RightJacobianInverse(phi), num);
     EXPECT_LT((RightJacobianInverse(phi) * RightJacobian(phi) - Eigen::Matrix3d::Identity()).norm(),
               1e-12);
   }
@@ -239,7 +226,8 @@ TEST(So3Jacobians, RightJacobianInverseMatchesCentralDifferences) {
 TEST(So3Jacobians, LeftJacobianInverseMatchesCentralDifferences) {
   for (const auto& phi : JacobianTestPoints()) {
     const Eigen::Matrix3d num = NumericLeftJacobianInverse(phi, 1e-6);
-    EXPECT_LT((LeftJacobianInverse(phi) - num).norm(), 1e-7) << phi.transpose();
+    EXPECT_LT((LeftJacobianInverse(phi) - num).norm(), 1e-7) << phi.transpose()
+        << " " << testing::CompareJacobians(LeftJacobianInverse(phi), num);
     EXPECT_LT((LeftJacobianInverse(phi) * LeftJacobian(phi) - Eigen::Matrix3d::Identity()).norm(),
               1e-12);
   }

@@ -10,6 +10,7 @@
 #include "filter/synthetic_motion.h"
 #include "math/so3.h"
 #include "state/state_helper.h"
+#include "test_support/numeric_diff.h"
 
 namespace tdvio {
 namespace {
@@ -147,25 +148,21 @@ void CheckPhi(int64_t t0, int64_t t1) {
   ImuStateValue x1;
   Matrix15d Phi;
   ASSERT_TRUE(prop.PredictValue(b, x0, t0, t1, &x1, &Phi).ok);
-  const double eps = 1e-6;
-  Matrix15d num;
-  for (int i = 0; i < 15; ++i) {
-    Eigen::Matrix<double, 15, 1> d = Eigen::Matrix<double, 15, 1>::Zero();
-    d(i) = eps;
-    ImuStateValue xp, xm;
-    ASSERT_TRUE(prop.PredictValue(b, x0.BoxPlus(d), t0, t1, &xp).ok);
-    ASSERT_TRUE(prop.PredictValue(b, x0.BoxPlus(-d), t0, t1, &xm).ok);
-    num.col(i) = (ImuStateValue::BoxMinus(xp, x1) - ImuStateValue::BoxMinus(xm, x1)) / (2 * eps);
-  }
+  // The propagated error x(t1) ⊟ x1 as a function of the start x0 ⊞ dx.
+  auto propagated_error = [&](const ImuStateValue& x) {
+    ImuStateValue x_end;
+    EXPECT_TRUE(prop.PredictValue(b, x, t0, t1, &x_end).ok);
+    return ImuStateValue::BoxMinus(x_end, x1);
+  };
+  const Eigen::MatrixXd num = testing::NumericJacobian(
+      propagated_error, x0, 15,
+      [](const ImuStateValue& x, const Eigen::VectorXd& dx) {
+        return x.BoxPlus(Eigen::Matrix<double, 15, 1>(dx));
+      },
+      1e-6);
   const double dt = NsToSeconds(t1 - t0);
   // Phi is a quadrature of the exact transition: allow O(dt^3) in the bias blocks.
-  const double tol = 1e-6;
-  for (int r = 0; r < 15; ++r) {
-    for (int c = 0; c < 15; ++c) {
-      EXPECT_NEAR(Phi(r, c), num(r, c), tol + 1e-4 * std::abs(num(r, c)))
-          << "Phi(" << r << "," << c << ") over dt=" << dt;
-    }
-  }
+  EXPECT_TRUE(testing::JacobianNear(Phi, num, 1e-6, 1e-4)) << "Phi over dt=" << dt;
 }
 
 TEST(Propagator, PhiMatchesPerturbedPropagationOneStep) { CheckPhi(1000000000, 1005000000); }

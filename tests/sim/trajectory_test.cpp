@@ -6,6 +6,7 @@
 #include "math/so3.h"
 #include "sim/scenarios.h"
 #include "sim/trajectory.h"
+#include "test_support/numeric_diff.h"
 
 namespace tdvio {
 namespace sim {
@@ -18,10 +19,12 @@ TEST(MotionAxisTest, DerivativesMatchCentralDifferences) {
   a.terms = {{1.5, 0.3, 0.2}, {0.2, 1.7, -1.0}};
   const double h = 1e-4;
   for (double t : {0.0, 0.37, 2.5, 11.0}) {
+    // Evaluate(t) is f and its first three derivatives: each against the difference of the
+    // one below it.
     const Eigen::Vector4d f = a.Evaluate(t);
-    const Eigen::Vector4d fp = a.Evaluate(t + h), fm = a.Evaluate(t - h);
+    const Eigen::VectorXd df = testing::NumericDerivative([&](double s) { return a.Evaluate(s); }, t, h);
     for (int order = 1; order <= 3; ++order) {
-      const double numeric = (fp(order - 1) - fm(order - 1)) / (2 * h);
+      const double numeric = df(order - 1);
       EXPECT_NEAR(f(order), numeric, 1e-6 * (1.0 + std::abs(numeric))) << "order " << order;
     }
   }
@@ -33,15 +36,21 @@ void CheckTrajectory(const TrajectoryConfig& config, double duration_s) {
   const double h = 1e-5;
   for (double t = 0.1; t < duration_s; t += duration_s / 37.0) {
     const TrajectoryState s = traj.Evaluate(t);
-    const TrajectoryState sp = traj.Evaluate(t + h), sm = traj.Evaluate(t - h);
-    const Eigen::Vector3d v_num = (sp.p_G_I - sm.p_G_I) / (2 * h);
-    const Eigen::Vector3d a_num = (sp.v_G_I - sm.v_G_I) / (2 * h);
+    // p, v, the rotation as Log(R(t)^T R(t')) and w, differentiated at t' = t. Body rate:
+    // Log(R(t)^T R(t +- h)) = +-h w(t) + h^2/2 dw(t) + O(h^3), so the central difference is
+    // w(t) + O(h^2).
+    auto stacked = [&](double tt) {
+      const TrajectoryState x = traj.Evaluate(tt);
+      Eigen::Matrix<double, 12, 1> y;
+      y << x.p_G_I, x.v_G_I, so3::Log(s.R_G_I.transpose() * x.R_G_I), x.w_I;
+      return y;
+    };
+    const Eigen::VectorXd d = testing::NumericDerivative(stacked, t, h);
+    const Eigen::Vector3d v_num = d.segment<3>(0), a_num = d.segment<3>(3);
+    const Eigen::Vector3d w_num = d.segment<3>(6), dw_num = d.segment<3>(9);
     EXPECT_LT((s.v_G_I - v_num).norm(), 1e-6 * (1.0 + v_num.norm())) << "t=" << t;
     EXPECT_LT((s.a_G_I - a_num).norm(), 1e-6 * (1.0 + a_num.norm())) << "t=" << t;
-    // Body rate: R(t+h) = R(t-h) Exp(2h w(t)) + O(h^3).
-    const Eigen::Vector3d w_num = so3::Log(sm.R_G_I.transpose() * sp.R_G_I) / (2 * h);
     EXPECT_LT((s.w_I - w_num).norm(), 1e-7 * (1.0 + w_num.norm())) << "t=" << t;
-    const Eigen::Vector3d dw_num = (sp.w_I - sm.w_I) / (2 * h);
     EXPECT_LT((s.dw_I - dw_num).norm(), 1e-5 * (1.0 + dw_num.norm())) << "t=" << t;
     EXPECT_LT((s.R_G_I.transpose() * s.R_G_I - Eigen::Matrix3d::Identity()).norm(), 1e-12);
   }

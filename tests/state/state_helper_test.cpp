@@ -11,6 +11,7 @@
 #include "math/so3.h"
 #include "propagation/propagator.h"
 #include "state/state_fixture.h"
+#include "test_support/numeric_diff.h"
 
 namespace tdvio {
 namespace {
@@ -252,13 +253,15 @@ TEST(StateHelper, CloneTdJacobianMatchesPropagatedPose) {
   const PropagationResult r = prop.PredictValue(b, x0, t_state, t_cam + SecondsToNs(td), &xc);
   ASSERT_TRUE(r.ok);
   const Eigen::Matrix<double, 6, 1> J = StateHelper::CloneTdJacobian(xc, r.w_I_rad_s);
-  const double eps = 1e-4;
-  ImuStateValue xp, xm;
-  ASSERT_TRUE(prop.PredictValue(b, x0, t_state, t_cam + SecondsToNs(td + eps), &xp).ok);
-  ASSERT_TRUE(prop.PredictValue(b, x0, t_state, t_cam + SecondsToNs(td - eps), &xm).ok);
-  Eigen::Matrix<double, 6, 1> num;
-  num.head<3>() = so3::LogQuat(xp.q_G_I * xm.q_G_I.conjugate()) / (2 * eps);
-  num.tail<3>() = (xp.p_G_I - xm.p_G_I) / (2 * eps);
+  // The pose at t_cam + td' as (rotation error in G from xc, position), differentiated at td.
+  auto pose_at = [&](double tdv) {
+    ImuStateValue x;
+    EXPECT_TRUE(prop.PredictValue(b, x0, t_state, t_cam + SecondsToNs(tdv), &x).ok);
+    Eigen::Matrix<double, 6, 1> y;
+    y << so3::LogQuat(x.q_G_I * xc.q_G_I.conjugate()), x.p_G_I;
+    return y;
+  };
+  const Eigen::Matrix<double, 6, 1> num = testing::NumericDerivative(pose_at, td, 1e-4);
   EXPECT_LT((J - num).norm(), 1e-5 * (1 + num.norm())) << J.transpose() << "\n" << num.transpose();
 }
 

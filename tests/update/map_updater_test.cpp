@@ -10,6 +10,7 @@
 #include "propagation/propagator.h"
 #include "sim/sim_config.h"
 #include "state/state_helper.h"
+#include "test_support/numeric_diff.h"
 
 namespace tdvio {
 namespace {
@@ -47,29 +48,43 @@ void CheckJacobians(bool board) {
     EXPECT_TRUE(PredictMapObservation(x, p_m, cam, 0.05, &zz));
     return zz;
   };
+  // Each block: the input with one member perturbed (left perturbations for rotations).
+  auto numeric = [&](void (*perturb)(MapPredictionInput*, const Eigen::Vector3d&), int n) {
+    return testing::NumericJacobian(
+        zof, in, n,
+        [perturb](MapPredictionInput x, const Eigen::VectorXd& d) {
+          Eigen::Vector3d e = Eigen::Vector3d::Zero();
+          e.head(d.size()) = d;
+          perturb(&x, e);
+          return x;
+        },
+        eps);
+  };
+  const Eigen::MatrixXd n_theta = numeric(
+      [](MapPredictionInput* x, const Eigen::Vector3d& e) { x->q_G_I = LeftPerturb(x->q_G_I, e); }, 3);
+  const Eigen::MatrixXd n_p =
+      numeric([](MapPredictionInput* x, const Eigen::Vector3d& e) { x->p_G_I += e; }, 3);
+  const Eigen::MatrixXd n_phi = numeric(
+      [](MapPredictionInput* x, const Eigen::Vector3d& e) { x->q_C_I = LeftPerturb(x->q_C_I, e); }, 3);
+  const Eigen::MatrixXd n_pc =
+      numeric([](MapPredictionInput* x, const Eigen::Vector3d& e) { x->p_C_I += e; }, 3);
   for (int i = 0; i < 3; ++i) {
-    const Eigen::Vector3d e = eps * Eigen::Vector3d::Unit(i);
-    MapPredictionInput a = in, b = in;
-    a.q_G_I = LeftPerturb(in.q_G_I, e);
-    b.q_G_I = LeftPerturb(in.q_G_I, -e);
-    EXPECT_LT((J.dz_dtheta_G.col(i) - (zof(a) - zof(b)) / (2 * eps)).norm(), 1e-5) << "theta " << i;
-    a = in, b = in;
-    a.p_G_I += e;
-    b.p_G_I -= e;
-    EXPECT_LT((J.dz_dp_G_I.col(i) - (zof(a) - zof(b)) / (2 * eps)).norm(), 1e-5) << "p " << i;
-    a = in, b = in;
-    a.q_C_I = LeftPerturb(in.q_C_I, e);
-    b.q_C_I = LeftPerturb(in.q_C_I, -e);
-    EXPECT_LT((J.dz_dphi_C.col(i) - (zof(a) - zof(b)) / (2 * eps)).norm(), 1e-5) << "phi " << i;
-    a = in, b = in;
-    a.p_C_I += e;
-    b.p_C_I -= e;
-    EXPECT_LT((J.dz_dp_C_I.col(i) - (zof(a) - zof(b)) / (2 * eps)).norm(), 1e-5) << "pc " << i;
-    if (board && i < 2) {
-      a = in, b = in;
-      a.R_G_B = so3::Exp(e) * in.R_G_B;
-      b.R_G_B = so3::Exp(-e) * in.R_G_B;
-      EXPECT_LT((J.dz_dboard.col(i) - (zof(a) - zof(b)) / (2 * eps)).norm(), 1e-5) << "board " << i;
+    EXPECT_LT((J.dz_dtheta_G.col(i) - n_theta.col(i)).norm(), 1e-5)
+        << "theta " << i << ": " << testing::CompareJacobians(J.dz_dtheta_G, n_theta);
+    EXPECT_LT((J.dz_dp_G_I.col(i) - n_p.col(i)).norm(), 1e-5)
+        << "p " << i << ": " << testing::CompareJacobians(J.dz_dp_G_I, n_p);
+    EXPECT_LT((J.dz_dphi_C.col(i) - n_phi.col(i)).norm(), 1e-5)
+        << "phi " << i << ": " << testing::CompareJacobians(J.dz_dphi_C, n_phi);
+    EXPECT_LT((J.dz_dp_C_I.col(i) - n_pc.col(i)).norm(), 1e-5)
+        << "pc " << i << ": " << testing::CompareJacobians(J.dz_dp_C_I, n_pc);
+  }
+  if (board) {
+    // R_G_B's error about G's x and y (the two columns of dz_dboard).
+    const Eigen::MatrixXd n_board = numeric(
+        [](MapPredictionInput* x, const Eigen::Vector3d& e) { x->R_G_B = so3::Exp(e) * x->R_G_B; }, 2);
+    for (int i = 0; i < 2; ++i) {
+      EXPECT_LT((J.dz_dboard.col(i) - n_board.col(i)).norm(), 1e-5)
+          << "board " << i << ": " << testing::CompareJacobians(J.dz_dboard, n_board);
     }
   }
   EXPECT_GT(J.dz_dtheta_G.norm(), 1.0);  // the checks above are not vacuous
@@ -116,8 +131,8 @@ TEST(MapUpdater, TdJacobianMatchesPropagatedMeasurement) {
     const Eigen::Vector3d p_m = LandmarkFromCamera(in0, p_C);
     MapPointJacobians J;
     predict(td, &J, p_m);
-    const double eps = 1e-4;
-    const Eigen::Vector2d num = (predict(td + eps, nullptr, p_m) - predict(td - eps, nullptr, p_m)) / (2 * eps);
+    const Eigen::Vector2d num =
+        testing::NumericDerivative([&](double tdv) { return predict(tdv, nullptr, p_m); }, td, 1e-4);
     EXPECT_GT(num.norm(), 10.0);  // pixels per second: td matters here
     EXPECT_LT((J.dz_dtd - num).norm(), 2e-3 * num.norm()) << J.dz_dtd.transpose() << " vs " << num.transpose();
   }

@@ -16,6 +16,7 @@
 #include "sim/sim_config.h"
 #include "state/state_helper.h"
 #include "update/nullspace.h"
+#include "test_support/numeric_diff.h"
 
 namespace tdvio {
 namespace {
@@ -277,25 +278,32 @@ TEST(MsckfUpdater, PredictPixelJacobiansMatchCentralDifferences) {
       EXPECT_TRUE(PredictPixel(cam, Rgi, pgi, Rci, pci, pf, &z));
       return z;
     };
+    // Left perturbations (error in G for the pose, in C for the extrinsics): R ⊞ d = Exp(d) R.
+    auto left = [](const Eigen::Matrix3d& R, const Eigen::VectorXd& d) {
+      return Eigen::Matrix3d(so3::Exp(Eigen::Vector3d(d)) * R);
+    };
+    const Eigen::MatrixXd n_th = testing::NumericJacobian(
+        [&](const Eigen::Matrix3d& R) { return eval(R, p_G_I, R_C_I, p_C_I, p_f); }, R_G_I, 3, left, h);
+    const Eigen::MatrixXd n_p = testing::NumericJacobian(
+        [&](const Eigen::Vector3d& p) { return eval(R_G_I, p, R_C_I, p_C_I, p_f); }, p_G_I, h);
+    const Eigen::MatrixXd n_phi = testing::NumericJacobian(
+        [&](const Eigen::Matrix3d& R) { return eval(R_G_I, p_G_I, R, p_C_I, p_f); }, R_C_I, 3, left, h);
+    const Eigen::MatrixXd n_pc = testing::NumericJacobian(
+        [&](const Eigen::Vector3d& p) { return eval(R_G_I, p_G_I, R_C_I, p, p_f); }, p_C_I, h);
+    const Eigen::MatrixXd n_f = testing::NumericJacobian(
+        [&](const Eigen::Vector3d& p) { return eval(R_G_I, p_G_I, R_C_I, p_C_I, p); }, p_f, h);
+    const double tol = 1e-5 * (1.0 + J_pose.norm());
     for (int i = 0; i < 3; ++i) {
-      const Eigen::Vector3d d = h * Eigen::Vector3d::Unit(i);
-      // Left perturbations (error in G for the pose, in C for the extrinsics).
-      const Eigen::Vector2d n_th = (eval(so3::Exp(d) * R_G_I, p_G_I, R_C_I, p_C_I, p_f) -
-                                    eval(so3::Exp(-d) * R_G_I, p_G_I, R_C_I, p_C_I, p_f)) / (2 * h);
-      const Eigen::Vector2d n_p = (eval(R_G_I, p_G_I + d, R_C_I, p_C_I, p_f) -
-                                   eval(R_G_I, p_G_I - d, R_C_I, p_C_I, p_f)) / (2 * h);
-      const Eigen::Vector2d n_phi = (eval(R_G_I, p_G_I, so3::Exp(d) * R_C_I, p_C_I, p_f) -
-                                     eval(R_G_I, p_G_I, so3::Exp(-d) * R_C_I, p_C_I, p_f)) / (2 * h);
-      const Eigen::Vector2d n_pc = (eval(R_G_I, p_G_I, R_C_I, p_C_I + d, p_f) -
-                                    eval(R_G_I, p_G_I, R_C_I, p_C_I - d, p_f)) / (2 * h);
-      const Eigen::Vector2d n_f = (eval(R_G_I, p_G_I, R_C_I, p_C_I, p_f + d) -
-                                   eval(R_G_I, p_G_I, R_C_I, p_C_I, p_f - d)) / (2 * h);
-      const double tol = 1e-5 * (1.0 + J_pose.norm());
-      EXPECT_LT((J_pose.col(i) - n_th).norm(), tol) << "dθ_G " << i;
-      EXPECT_LT((J_pose.col(3 + i) - n_p).norm(), tol) << "dp_G_I " << i;
-      EXPECT_LT((J_ex.col(i) - n_phi).norm(), tol) << "dφ_C " << i;
-      EXPECT_LT((J_ex.col(3 + i) - n_pc).norm(), tol) << "dp_C_I " << i;
-      EXPECT_LT((J_f.col(i) - n_f).norm(), tol) << "dp_f " << i;
+      EXPECT_LT((J_pose.col(i) - n_th.col(i)).norm(), tol)
+          << "dθ_G " << i << ": " << testing::CompareJacobians(J_pose.leftCols<3>(), n_th);
+      EXPECT_LT((J_pose.col(3 + i) - n_p.col(i)).norm(), tol)
+          << "dp_G_I " << i << ": " << testing::CompareJacobians(J_pose.rightCols<3>(), n_p);
+      EXPECT_LT((J_ex.col(i) - n_phi.col(i)).norm(), tol)
+          << "dφ_C " << i << ": " << testing::CompareJacobians(J_ex.leftCols<3>(), n_phi);
+      EXPECT_LT((J_ex.col(3 + i) - n_pc.col(i)).norm(), tol)
+          << "dp_C_I " << i << ": " << testing::CompareJacobians(J_ex.rightCols<3>(), n_pc);
+      EXPECT_LT((J_f.col(i) - n_f.col(i)).norm(), tol)
+          << "dp_f " << i << ": " << testing::CompareJacobians(J_f, n_f);
     }
   }
 }
@@ -338,17 +346,19 @@ TEST(MsckfUpdater, FeatureSystemMatchesCentralDifferencesThroughState) {
     vars.push_back(&st.extrinsics());
     int col = 0;
     for (Variable* v : vars) {
+      // -dr/ddx of the variable's own box-plus, applied in place and undone.
+      auto residual_at = [&](const Eigen::VectorXd& dx) {
+        v->BoxPlus(dx);
+        const Eigen::VectorXd r = residual();
+        v->BoxPlus(-dx);
+        return Eigen::VectorXd(-r);
+      };
+      const Eigen::MatrixXd num =
+          testing::NumericJacobian(residual_at, Eigen::VectorXd::Zero(v->size()), h);
       for (int i = 0; i < v->size(); ++i, ++col) {
-        Eigen::VectorXd d = Eigen::VectorXd::Zero(v->size());
-        d(i) = h;
-        v->BoxPlus(d);
-        const Eigen::VectorXd rp = residual();
-        v->BoxPlus(-2 * d);
-        const Eigen::VectorXd rm = residual();
-        v->BoxPlus(d);
-        const Eigen::VectorXd num = -(rp - rm) / (2 * h);
-        EXPECT_LT((sys.H_x.col(col) - num).norm(), 1e-4 * (1.0 + num.norm()))
-            << v->name() << " component " << i;
+        EXPECT_LT((sys.H_x.col(col) - num.col(i)).norm(), 1e-4 * (1.0 + num.col(i).norm()))
+            << v->name() << " component " << i << ": "
+            << testing::CompareJacobians(sys.H_x.middleCols(col - i, v->size()), num);
       }
     }
     // A clone not observed by the track has no column; td has none at all (eq. 37).
