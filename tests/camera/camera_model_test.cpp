@@ -4,7 +4,6 @@
 
 #include <cmath>
 #include <fstream>
-#include <random>
 #include <string>
 #include <vector>
 
@@ -16,6 +15,7 @@
 #include "sim/sim_config.h"
 #include "test_support/numeric_diff.h"
 #include "test_support/shared_data.h"
+#include "test_support/test_rng.h"
 
 namespace tdvio {
 namespace {
@@ -89,13 +89,12 @@ TEST(CameraModel, DuvDxnMatchesCentralDifferences) {
 }
 
 TEST(CameraModel, DuvDpcMatchesCentralDifferences) {
-  std::mt19937 rng(31);
-  std::uniform_real_distribution<double> depth(0.3, 10.0);
+  sim::SimRng rng = testing::TestRng(31);
   for (const auto& intr : AllModels()) {
     const CameraModel cam(intr);
     const auto pts = SampleNormalisedPoints(cam);
     for (size_t k = 0; k < pts.size(); k += 3) {
-      const double z = depth(rng);
+      const double z = rng.Uniform(0.3, 10.0);
       const Eigen::Vector3d p(pts[k].x() * z, pts[k].y() * z, z);
       Eigen::Vector2d uv;
       Eigen::Matrix<double, 2, 3> J;

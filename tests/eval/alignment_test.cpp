@@ -1,22 +1,26 @@
 #include "tdvio/eval/alignment.h"
 
 #include <cmath>
-#include <random>
 
 #include <gtest/gtest.h>
 
 #include "tdvio/core/error.h"
 #include "math/so3.h"
+#include "test_support/test_rng.h"
 
 namespace tdvio {
 namespace eval {
 namespace {
 
 std::vector<Eigen::Vector3d> RandomPoints(int n, unsigned seed) {
-  std::mt19937 rng(seed);
-  std::uniform_real_distribution<double> u(-5.0, 5.0);
+  sim::SimRng rng = testing::TestRng(seed);
   std::vector<Eigen::Vector3d> p;
-  for (int i = 0; i < n; ++i) p.emplace_back(u(rng), u(rng), 0.3 * u(rng));
+  for (int i = 0; i < n; ++i) {
+    Eigen::Vector3d x;
+    for (int k = 0; k < 3; ++k) x(k) = rng.Uniform(-5.0, 5.0);
+    x.z() *= 0.3;
+    p.push_back(x);
+  }
   return p;
 }
 
@@ -73,9 +77,8 @@ TEST(Alignment, NoisyPointsGiveCloseTransform) {
   const Eigen::Matrix3d R = so3::Exp(Eigen::Vector3d(0.1, 0.2, 0.3));
   const Eigen::Vector3d t(1, 2, 3);
   auto pg = Transform(pe, 1.0, R, t);
-  std::mt19937 rng(55);
-  std::normal_distribution<double> n(0.0, 0.01);
-  for (auto& p : pg) p += Eigen::Vector3d(n(rng), n(rng), n(rng));
+  sim::SimRng rng = testing::TestRng(55);
+  for (auto& p : pg) p += 0.01 * rng.Normal3();
   const Alignment a = AlignPositions(pe, pg, AlignmentType::kSe3);
   EXPECT_LT(so3::Log(a.R.transpose() * R).norm(), 2e-3);
   EXPECT_LT((a.t - t).norm(), 5e-3);

@@ -1,12 +1,12 @@
 #include "tdvio/eval/metrics.h"
 
 #include <cmath>
-#include <random>
 
 #include <Eigen/LU>
 #include <gtest/gtest.h>
 
 #include "tdvio/core/error.h"
+#include "test_support/test_rng.h"
 
 namespace tdvio {
 namespace eval {
@@ -41,14 +41,13 @@ TEST(Metrics, NeesKnownValue) {
 }
 
 TEST(Metrics, NeesAveragesToDimensionForConsistentErrors) {
-  std::mt19937 rng(41);
-  std::normal_distribution<double> n(0.0, 1.0);
+  sim::SimRng rng = testing::TestRng(41);
   Eigen::Matrix3d A;
   A << 1.0, 0.0, 0.0, 0.5, 2.0, 0.0, -0.3, 0.4, 0.7;
   const Eigen::Matrix3d P = A * A.transpose();
   double sum = 0.0;
   const int N = 20000;
-  for (int i = 0; i < N; ++i) sum += Nees(A * Eigen::Vector3d(n(rng), n(rng), n(rng)), P);
+  for (int i = 0; i < N; ++i) sum += Nees(A * rng.Normal3(), P);
   EXPECT_NEAR(sum / N, 3.0, 0.1);
 }
 

@@ -1,7 +1,6 @@
 #include "tdvio/eval/trajectory_error.h"
 
 #include <cmath>
-#include <random>
 #include <string>
 
 #include <gtest/gtest.h>

@@ -3,7 +3,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <random>
 #include <sstream>
 
 #include <Eigen/LU>
@@ -20,6 +19,7 @@
 #include "sim/simulator.h"
 #include "state/state.h"
 #include "test_support/shared_data.h"
+#include "test_support/test_rng.h"
 
 namespace tdvio {
 namespace {
@@ -194,9 +194,7 @@ SyntheticRun MakeRun(double duration_s, double td_s, uint64_t seed) {
   run.truth.p_C_I = Eigen::Vector3d(0.02, -0.05, 0.1);
   run.truth.td_s = td_s;
   const CameraModel cam(run.truth.intrinsics);
-  std::mt19937_64 rng(seed + 100);
-  std::uniform_real_distribution<double> u(0, 1);
-  std::normal_distribution<double> px(0, 1.0);
+  sim::SimRng rng = testing::TestRng(seed + 100);
   int64_t id = 0;
   for (double c = 0.5; c < duration_s - 0.5; c += 0.1) {
     const int64_t c_ns = SecondsToNs(c);  // capture time in IMU time
@@ -204,14 +202,15 @@ SyntheticRun MakeRun(double duration_s, double td_s, uint64_t seed) {
     CameraFrame f;
     f.t_ns = c_ns - SecondsToNs(td_s);  // stamped in camera time
     for (int k = 0; k < 6; ++k) {
-      const double depth = 5 + 15 * u(rng);
-      const Eigen::Vector2d uv(40 + 672 * u(rng), 40 + 400 * u(rng));
+      const double depth = 5 + 15 * rng.Uniform();
+      const double u_px = 40 + 672 * rng.Uniform();
+      const Eigen::Vector2d uv(u_px, 40 + 400 * rng.Uniform());
       Eigen::Vector2d xn;
       if (!cam.Undistort(uv, &xn)) continue;
       const Eigen::Vector3d p_C = depth * Eigen::Vector3d(xn.x(), xn.y(), 1.0);
       const Eigen::Vector3d p_I = run.truth.q_C_I.conjugate() * (p_C - run.truth.p_C_I);
       run.landmarks.push_back({id, x.q_G_I * p_I + x.p_G_I});
-      f.features.push_back({id, uv + Eigen::Vector2d(px(rng), px(rng))});
+      f.features.push_back({id, uv + testing::NormalVector<2>(&rng)});
       ++id;
     }
     run.frames.push_back(f);

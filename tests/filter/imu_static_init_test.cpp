@@ -5,7 +5,6 @@
 // and larger than the motion thresholds applied to 0.2 s means)
 // and then a known start of motion.
 #include <cmath>
-#include <random>
 #include <sstream>
 #include <string>
 
@@ -19,6 +18,7 @@
 #include "filter/imu_static_init.h"
 #include "filter/static_init.h"
 #include "math/so3.h"
+#include "test_support/test_rng.h"
 
 namespace tdvio {
 namespace {
@@ -41,17 +41,15 @@ struct StreamSpec {
 
 ImuBuffer MakeStream(const StreamSpec& sp, uint64_t seed) {
   ImuBuffer imu;
-  std::mt19937_64 rng(seed);
-  std::normal_distribution<double> n(0.0, 1.0);
+  sim::SimRng rng = testing::TestRng(seed);
   const int count = static_cast<int>(std::lround(sp.t_end_s * 200.0));
   for (int i = 0; i <= count; ++i) {
     ImuSample s;
     s.t_ns = SecondsToNs(0.005 * i);
     const bool moving = 0.005 * i >= sp.t_move_s;
-    s.w_I_rad_s = sp.bg + 0.005 * Eigen::Vector3d(n(rng), n(rng), n(rng)) +
-                  (moving ? sp.w_move_I : Eigen::Vector3d::Zero());
+    s.w_I_rad_s = sp.bg + 0.005 * rng.Normal3() + (moving ? sp.w_move_I : Eigen::Vector3d::Zero());
     s.a_I_mps2 = sp.q_true.conjugate() * Eigen::Vector3d(0, 0, kG) + sp.ba +
-                 sp.vibration_sigma * Eigen::Vector3d(n(rng), n(rng), n(rng)) +
+                 sp.vibration_sigma * rng.Normal3() +
                  (moving ? sp.a_move_I : Eigen::Vector3d::Zero());
     imu.Add(s);
   }

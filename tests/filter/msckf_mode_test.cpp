@@ -4,7 +4,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <random>
 #include <sstream>
 
 #include <gtest/gtest.h>
@@ -19,6 +18,7 @@
 #include "sim/scenarios.h"
 #include "sim/simulator.h"
 #include "update/msckf_tracks.h"
+#include "test_support/test_rng.h"
 
 namespace tdvio {
 namespace {
@@ -93,13 +93,12 @@ TEST(MsckfMode, GrossOutliersAreRejectedAndCounted) {
   const RunOutcome clean = RunQsVio(run, run.dataset);
   // 5% of the observations moved by 30-60 px in a random direction (fixed seed).
   Dataset bad = run.dataset;
-  std::mt19937_64 rng(5);
-  std::uniform_real_distribution<double> u(0.0, 1.0);
+  sim::SimRng rng = testing::TestRng(5);
   int64_t outliers = 0;
   for (CameraFrame& f : bad.frames) {
     for (FeatureObservation& ob : f.features) {
-      if (u(rng) >= 0.05) continue;
-      const double a = 2 * M_PI * u(rng), m = 30 + 30 * u(rng);
+      if (rng.Uniform() >= 0.05) continue;
+      const double a = 2 * M_PI * rng.Uniform(), m = 30 + 30 * rng.Uniform();
       ob.uv_px += m * Eigen::Vector2d(std::cos(a), std::sin(a));
       ++outliers;
     }
@@ -205,14 +204,12 @@ TEST(MsckfMode, ImuStaticInitAtRest) {
   const Eigen::Quaterniond q_true(so3::Exp(Eigen::Vector3d(0.1, -0.2, 0.7)));
   const Eigen::Vector3d bg(0.01, -0.02, 0.005);
   ImuBuffer imu;
-  std::mt19937_64 rng(3);
-  std::normal_distribution<double> n(0.0, 1.0);
+  sim::SimRng rng = testing::TestRng(3);
   for (int i = 0; i <= 400; ++i) {
     ImuSample s;
     s.t_ns = SecondsToNs(0.005 * i);
-    s.w_I_rad_s = bg + 1e-3 * Eigen::Vector3d(n(rng), n(rng), n(rng));
-    s.a_I_mps2 = q_true.conjugate() * Eigen::Vector3d(0, 0, 9.81) +
-                 0.02 * Eigen::Vector3d(n(rng), n(rng), n(rng));
+    s.w_I_rad_s = bg + 1e-3 * rng.Normal3();
+    s.a_I_mps2 = q_true.conjugate() * Eigen::Vector3d(0, 0, 9.81) + 0.02 * rng.Normal3();
     imu.Add(s);
   }
   InitOptions io;

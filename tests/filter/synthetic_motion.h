@@ -6,7 +6,6 @@
 
 #include <cmath>
 #include <cstdint>
-#include <random>
 #include <vector>
 
 #include <Eigen/Core>
@@ -15,6 +14,7 @@
 #include "tdvio/core/time.h"
 #include "tdvio/core/types.h"
 #include "state/imu_state.h"
+#include "test_support/test_rng.h"
 
 namespace tdvio {
 namespace testing_motion {
@@ -84,15 +84,14 @@ inline std::vector<ImuSample> MakeImu(const Motion& m, int64_t t0_ns, int64_t t1
                                       const Eigen::Vector3d& bg = Eigen::Vector3d::Zero(),
                                       const Eigen::Vector3d& ba = Eigen::Vector3d::Zero(),
                                       uint64_t seed = 1) {
-  std::mt19937_64 rng(seed);
-  std::normal_distribution<double> n01(0.0, 1.0);
+  sim::SimRng rng = testing::TestRng(seed);
   const double rate = 1e9 / static_cast<double>(dt_ns);
   std::vector<ImuSample> out;
   for (int64_t t = t0_ns; t <= t1_ns; t += dt_ns) {
     ImuSample s = m.Imu(t);
     for (int i = 0; i < 3; ++i) {
-      s.w_I_rad_s(i) += bg(i) + gyro_density * std::sqrt(rate) * n01(rng);
-      s.a_I_mps2(i) += ba(i) + accel_density * std::sqrt(rate) * n01(rng);
+      s.w_I_rad_s(i) += bg(i) + gyro_density * std::sqrt(rate) * rng.Normal();
+      s.a_I_mps2(i) += ba(i) + accel_density * std::sqrt(rate) * rng.Normal();
     }
     out.push_back(s);
   }

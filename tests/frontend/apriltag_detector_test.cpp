@@ -7,7 +7,6 @@
 #include <iostream>
 #include <filesystem>
 #include <fstream>
-#include <random>
 #include <set>
 #include <sstream>
 
@@ -20,6 +19,7 @@
 
 #include "tdvio/core/error.h"
 #include "test_support/shared_data.h"
+#include "test_support/test_rng.h"
 
 namespace tdvio {
 namespace {
@@ -46,8 +46,7 @@ struct SyntheticCase {
 
 std::vector<SyntheticCase> SyntheticCases() {
   std::vector<SyntheticCase> cases;
-  std::mt19937 rng(7);
-  std::uniform_real_distribution<double> jitter(-6.0, 6.0);
+  sim::SimRng rng = testing::TestRng(7);
   for (int border : {1, 2}) {
     for (int trial = 0; trial < 4; ++trial) {
       // A rotated, perspective-distorted quad of about 120 px with non-integer corners.
@@ -58,7 +57,8 @@ std::vector<SyntheticCase> SyntheticCases() {
       for (int k = 0; k < 4; ++k) {
         const Eigen::Vector2d p(tx[k] * 60, ty[k] * 60);
         const Eigen::Rotation2Dd R(ang);
-        c[k] = centre + R * p + Eigen::Vector2d(jitter(rng), jitter(rng));
+        const double jx = rng.Uniform(-6.0, 6.0), jy = rng.Uniform(-6.0, 6.0);
+        c[k] = centre + R * p + Eigen::Vector2d(jx, jy);
       }
       cases.push_back({border, 3 + 17 * trial, c});
     }
@@ -90,13 +90,21 @@ TEST(AprilTagDetector, RejectsBadImages) {
 }
 
 // libapriltag's raw corners are OpenCV's + 0.5; after our shift they agree with the
-// rendered corners (isolated tag, L-shaped corners) to 0.25 px each and 0.12 px on average
-// with libapriltag's own edge fit, and to 0.1 px each after our edge refinement.
+// rendered corners (isolated tag, L-shaped corners) to 0.45 px each and 0.12 px on average
+// over the 32 corners with libapriltag's own edge fit, and to 0.1 px each after our edge
+// refinement. A half-pixel convention error puts every corner >= 0.51 px off.
+// The bounds without edge refinement come from 480 quads drawn like these (the shape
+// jitter is random): worst corner per tag median 0.10, 99th percentile 0.23, largest 0.38 px;
+// mean per tag 0.067 px (sd ~0.03), so the mean over the 8 tags is ~0.067 +- 0.011 px.
+// (They were 0.25 px per corner and 0.12 px mean per tag, which 2 and 18 of the 480 tags
+// exceed: the 8 quads of the former std::uniform_real_distribution draws passed both with
+// probability ~0.7.)
 // (Corners refined at X-junctions, the AprilGrid case, are checked in
 // aprilgrid_detector_test.)
 TEST(AprilTagDetector, SyntheticCornersMatchRendered) {
   for (bool edge_refine : {false, true}) {
-    double worst = 0;
+    double worst = 0, sum_err = 0;
+    int corners = 0;
     for (const SyntheticCase& c : SyntheticCases()) {
       AprilTagDetectorOptions o;
       o.black_border_bits = c.border_bits;
@@ -109,23 +117,23 @@ TEST(AprilTagDetector, SyntheticCornersMatchRendered) {
       EXPECT_EQ(tags[0].tag_id, c.tag_id);
       EXPECT_EQ(tags[0].hamming, 0);
       EXPECT_EQ(tags[0].edges_refined, edge_refine);
-      double max_err = 0, mean_err = 0;
+      double max_err = 0;
       for (int k = 0; k < 4; ++k) {
         const double e = (tags[0].corners_px[k] - c.corners[k]).norm();
         max_err = std::max(max_err, e);
-        mean_err += e / 4;
+        sum_err += e;
+        ++corners;
       }
       worst = std::max(worst, max_err);
       const std::string what = "edge_refine " + std::to_string(edge_refine) + " border " +
                                std::to_string(c.border_bits) + " id " + std::to_string(c.tag_id);
-      if (edge_refine) {
-        EXPECT_LT(max_err, 0.1) << what;
-      } else {
-        EXPECT_LT(max_err, 0.25) << what;
-        EXPECT_LT(mean_err, 0.12) << what;
-      }
+      EXPECT_LT(max_err, edge_refine ? 0.1 : 0.45) << what;
     }
-    std::cout << "edge_refine " << edge_refine << ": worst corner error " << worst << " px\n";
+    ASSERT_EQ(corners, 32);
+    const double mean_err = sum_err / corners;
+    if (!edge_refine) EXPECT_LT(mean_err, 0.12);
+    std::cout << "edge_refine " << edge_refine << ": worst corner error " << worst
+              << " px, mean " << mean_err << " px\n";
   }
 }
 

@@ -9,13 +9,13 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
-#include <random>
 #include <string>
 
 #include "tdvio/core/error.h"
 #include "io/csv.h"
 #include "io/temp_dir.h"
 #include "test_support/shared_data.h"
+#include "test_support/test_rng.h"
 
 namespace tdvio {
 namespace {
@@ -221,16 +221,25 @@ INSTANTIATE_TEST_SUITE_P(Shared, RoundTrip,
                                            "openvins_sim_corridor_td25"));
 
 TEST(RoundTripSynthetic, HardDoublesReadBackBitExactly) {
-  std::mt19937_64 rng(42);
-  std::uniform_real_distribution<double> mantissa(-1.0, 1.0);
-  std::uniform_int_distribution<int> exponent(-300, 300);
-  auto value = [&]() { return std::ldexp(mantissa(rng), exponent(rng) / 10 * 3); };
+  sim::SimRng rng = testing::TestRng(42);
+  auto mantissa = [&]() { return rng.Uniform(-1.0, 1.0); };
+  auto value = [&]() {
+    const double m = mantissa();
+    const int exponent = static_cast<int>(testing::UniformInt(&rng, -300, 300));
+    return std::ldexp(m, exponent / 10 * 3);
+  };
+  // Three values, drawn in order (the order of constructor arguments is unspecified).
+  auto value3 = [&]() {
+    Eigen::Vector3d v;
+    for (int k = 0; k < 3; ++k) v(k) = value();
+    return v;
+  };
   Dataset d;
   int64_t t = -5000;  // negative stamps are legal int64s
   for (int i = 0; i < 500; ++i) {
     ImuSample s;
-    s.t_ns = (t += 1 + static_cast<int64_t>(rng() % 1000));
-    s.w_I_rad_s = Eigen::Vector3d(value(), value(), value());
+    s.t_ns = (t += 1 + testing::UniformInt(&rng, 0, 999));
+    s.w_I_rad_s = value3();
     s.a_I_mps2 = Eigen::Vector3d(value(), std::numeric_limits<double>::denorm_min(),
                                  -std::numeric_limits<double>::max());
     d.imu.push_back(s);
@@ -249,19 +258,20 @@ TEST(RoundTripSynthetic, HardDoublesReadBackBitExactly) {
   for (int i = 0; i < 20; ++i) {
     GroundTruthSample g;
     g.t_ns = 100 * i;
-    g.p_G_I = Eigen::Vector3d(value(), value(), value());
-    g.q_G_I = Eigen::Quaterniond(mantissa(rng), mantissa(rng), mantissa(rng), mantissa(rng))
-                  .normalized();
+    g.p_G_I = value3();
+    Eigen::Vector4d q;
+    for (int k = 0; k < 4; ++k) q(k) = mantissa();
+    g.q_G_I = Eigen::Quaterniond(q(0), q(1), q(2), q(3)).normalized();
     g.has_velocity = g.has_biases = true;
-    g.v_G_I = Eigen::Vector3d(value(), value(), value());
-    g.bg_rad_s = Eigen::Vector3d(value(), value(), value());
-    g.ba_mps2 = Eigen::Vector3d(value(), value(), value());
+    g.v_G_I = value3();
+    g.bg_rad_s = value3();
+    g.ba_mps2 = value3();
     d.groundtruth.push_back(g);
   }
   for (int i = 0; i < 10; ++i) {
     Landmark lm;
     lm.id = 1000 - 3 * i;  // not sorted: file order is kept
-    lm.p_m = Eigen::Vector3d(value(), value(), value());
+    lm.p_m = value3();
     d.landmarks.push_back(lm);
   }
   TempDir tmp;

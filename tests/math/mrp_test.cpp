@@ -3,20 +3,19 @@
 
 #include <algorithm>
 #include <cmath>
-#include <random>
 
 #include <gtest/gtest.h>
 
 #include "math/so3.h"
+#include "test_support/test_rng.h"
 
 namespace tdvio {
 namespace mrp {
 namespace {
 
-Eigen::Vector3d RandomRotVec(std::mt19937* rng, double max_angle) {
-  std::normal_distribution<double> n(0.0, 1.0);
-  std::uniform_real_distribution<double> a(0.0, max_angle);
-  return Eigen::Vector3d(n(*rng), n(*rng), n(*rng)).normalized() * a(*rng);
+Eigen::Vector3d RandomRotVec(sim::SimRng* rng, double max_angle) {
+  const Eigen::Vector3d u = testing::RandomUnitVector(rng);
+  return u * rng->Uniform(0.0, max_angle);
 }
 
 TEST(Mrp, Eq4TanQuarterAngle) {
@@ -36,7 +35,7 @@ TEST(Mrp, Eq4TanQuarterAngle) {
 }
 
 TEST(Mrp, ConversionsRoundTrip) {
-  std::mt19937 rng(21);
+  sim::SimRng rng = testing::TestRng(21);
   for (int i = 0; i < 300; ++i) {
     const Eigen::Vector3d phi = RandomRotVec(&rng, M_PI);
     const Eigen::Matrix3d R = so3::Exp(phi);
@@ -53,7 +52,7 @@ TEST(Mrp, ConversionsRoundTrip) {
 }
 
 TEST(Mrp, ShadowSetIsSameRotation) {
-  std::mt19937 rng(22);
+  sim::SimRng rng = testing::TestRng(22);
   for (int i = 0; i < 200; ++i) {
     const Eigen::Vector3d rho = FromRotationMatrix(so3::Exp(RandomRotVec(&rng, M_PI)));
     if (rho.norm() < 1e-3) continue;
@@ -69,7 +68,7 @@ TEST(Mrp, ShadowSetIsSameRotation) {
 }
 
 TEST(Mrp, InverseEq7) {
-  std::mt19937 rng(23);
+  sim::SimRng rng = testing::TestRng(23);
   for (int i = 0; i < 100; ++i) {
     const Eigen::Vector3d rho = FromRotationMatrix(so3::Exp(RandomRotVec(&rng, M_PI)));
     EXPECT_LT((ToRotationMatrix(rho).transpose() - ToRotationMatrix(Inverse(rho))).norm(), 1e-14);
@@ -77,7 +76,7 @@ TEST(Mrp, InverseEq7) {
 }
 
 TEST(Mrp, CompositionEq6MatchesRotationMatrices) {
-  std::mt19937 rng(24);
+  sim::SimRng rng = testing::TestRng(24);
   for (int i = 0; i < 1000; ++i) {
     const Eigen::Matrix3d A = so3::Exp(RandomRotVec(&rng, M_PI));
     const Eigen::Matrix3d B = so3::Exp(RandomRotVec(&rng, M_PI));

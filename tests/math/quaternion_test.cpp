@@ -2,12 +2,12 @@
 #include "math/quaternion.h"
 
 #include <cmath>
-#include <random>
 
 #include <gtest/gtest.h>
 
 #include "math/so3.h"
 #include "test_support/numeric_diff.h"
+#include "test_support/test_rng.h"
 
 namespace tdvio {
 namespace quat {
@@ -28,15 +28,15 @@ TEST(QuaternionIntegration, FixedAxisIsExact) {
 }
 
 TEST(QuaternionIntegration, MatchesFineRk4AndCommutatorHelps) {
-  std::mt19937 rng(11);
-  std::normal_distribution<double> n(0.0, 2.0);
+  sim::SimRng rng = testing::TestRng(11);
   const double dt = 0.005;  // 200 Hz, as the EuRoC ADIS16448
   double max_err = 0.0, max_err_no_comm = 0.0;
   for (int i = 0; i < 200; ++i) {
-    const Eigen::Quaterniond q0 = so3::ExpQuat(Eigen::Vector3d(n(rng), n(rng), n(rng)) * 0.5);
-    const Eigen::Vector3d w0(n(rng), n(rng), n(rng));
+    // Normals of sigma 2.
+    const Eigen::Quaterniond q0 = so3::ExpQuat(2.0 * rng.Normal3() * 0.5);
+    const Eigen::Vector3d w0 = 2.0 * rng.Normal3();
     // Strong but physical: up to ~|w| 6 rad/s and ~100 rad/s^2 angular acceleration.
-    const Eigen::Vector3d w1 = w0 + 0.25 * Eigen::Vector3d(n(rng), n(rng), n(rng));
+    const Eigen::Vector3d w1 = w0 + 0.25 * 2.0 * rng.Normal3();
     const Eigen::Quaterniond ref = IntegrateLinearGyroRk4(q0, w0, w1, dt, 200);
     const Eigen::Quaterniond magnus = IntegrateLinearGyro(q0, w0, w1, dt);
     const Eigen::Quaterniond no_comm = q0 * so3::ExpQuat(0.5 * (w0 + w1) * dt);
@@ -85,10 +85,9 @@ TEST(QuaternionIntegration, Rk4ConvergesToMagnusForSmallSteps) {
 // ---- JPL <-> Hamilton ---------------------------------------------------------------
 
 TEST(JplHamilton, SameComponentsTransposedMatrix) {
-  std::mt19937 rng(12);
-  std::normal_distribution<double> n(0.0, 1.0);
+  sim::SimRng rng = testing::TestRng(12);
   for (int i = 0; i < 100; ++i) {
-    const Eigen::Quaterniond q = Eigen::Quaterniond(n(rng), n(rng), n(rng), n(rng)).normalized();
+    const Eigen::Quaterniond q = testing::RandomQuaternion(&rng);
     const JplQuaternion j = HamiltonToJpl(q);
     EXPECT_EQ(j(0), q.x());
     EXPECT_EQ(j(3), q.w());
@@ -113,11 +112,10 @@ TEST(JplHamilton, PinnedExampleIGqIsHamiltonqGI) {
 }
 
 TEST(JplHamilton, ProductOrderReverses) {
-  std::mt19937 rng(13);
-  std::normal_distribution<double> n(0.0, 1.0);
+  sim::SimRng rng = testing::TestRng(13);
   for (int i = 0; i < 100; ++i) {
-    const Eigen::Quaterniond a = Eigen::Quaterniond(n(rng), n(rng), n(rng), n(rng)).normalized();
-    const Eigen::Quaterniond b = Eigen::Quaterniond(n(rng), n(rng), n(rng), n(rng)).normalized();
+    const Eigen::Quaterniond a = testing::RandomQuaternion(&rng);
+    const Eigen::Quaterniond b = testing::RandomQuaternion(&rng);
     const JplQuaternion ja = HamiltonToJpl(a), jb = HamiltonToJpl(b);
     // JPL p (x) q == Hamilton q (x) p, component-wise.
     EXPECT_LT((JplMultiply(ja, jb) - HamiltonToJpl(b * a)).norm(), 1e-15);

@@ -2,12 +2,12 @@
 #include "math/so3.h"
 
 #include <cmath>
-#include <random>
 #include <vector>
 
 #include <gtest/gtest.h>
 
 #include "test_support/numeric_diff.h"
+#include "test_support/test_rng.h"
 
 namespace tdvio {
 namespace so3 {
@@ -15,11 +15,7 @@ namespace {
 
 constexpr double kPi = 3.14159265358979323846;
 
-Eigen::Vector3d RandomUnit(std::mt19937* rng) {
-  std::normal_distribution<double> n(0.0, 1.0);
-  Eigen::Vector3d v(n(*rng), n(*rng), n(*rng));
-  return v.normalized();
-}
+Eigen::Vector3d RandomUnit(sim::SimRng* rng) { return testing::RandomUnitVector(rng); }
 
 // Angles covering the singular cases: 0, ~1e-9, the Taylor switch, generic, pi - 1e-7, pi.
 std::vector<double> TestAngles() {
@@ -37,7 +33,7 @@ double RotationDistance(const Eigen::Matrix3d& A, const Eigen::Matrix3d& B) {
 }
 
 TEST(So3, SkewIsCrossProduct) {
-  std::mt19937 rng(1);
+  sim::SimRng rng = testing::TestRng(1);
   for (int i = 0; i < 20; ++i) {
     const Eigen::Vector3d a = 3.0 * RandomUnit(&rng), b = 2.0 * RandomUnit(&rng);
     EXPECT_LT((Skew(a) * b - a.cross(b)).norm(), 1e-14);
@@ -46,7 +42,7 @@ TEST(So3, SkewIsCrossProduct) {
 }
 
 TEST(So3, ExpMatchesAngleAxisAndIsOrthonormal) {
-  std::mt19937 rng(2);
+  sim::SimRng rng = testing::TestRng(2);
   for (double theta : TestAngles()) {
     for (int i = 0; i < 10; ++i) {
       const Eigen::Vector3d u = RandomUnit(&rng);
@@ -59,7 +55,7 @@ TEST(So3, ExpMatchesAngleAxisAndIsOrthonormal) {
 }
 
 TEST(So3, ExpQuatMatchesExp) {
-  std::mt19937 rng(3);
+  sim::SimRng rng = testing::TestRng(3);
   for (double theta : TestAngles()) {
     for (int i = 0; i < 10; ++i) {
       const Eigen::Vector3d phi = theta * RandomUnit(&rng);
@@ -73,7 +69,7 @@ TEST(So3, ExpQuatMatchesExp) {
 }
 
 TEST(So3, LogOfExpRoundTrip) {
-  std::mt19937 rng(4);
+  sim::SimRng rng = testing::TestRng(4);
   for (double theta : TestAngles()) {
     for (int i = 0; i < 20; ++i) {
       const Eigen::Vector3d u = RandomUnit(&rng);
@@ -103,10 +99,10 @@ TEST(So3, LogOfExpRoundTrip) {
 }
 
 TEST(So3, ExpOfLogRoundTripOnRandomRotations) {
-  std::mt19937 rng(5);
-  std::uniform_real_distribution<double> ang(0.0, kPi);
+  sim::SimRng rng = testing::TestRng(5);
   for (int i = 0; i < 500; ++i) {
-    const Eigen::Matrix3d R = AngleAxisMatrix(ang(rng), RandomUnit(&rng));
+    const double angle = rng.Uniform(0.0, kPi);
+    const Eigen::Matrix3d R = AngleAxisMatrix(angle, RandomUnit(&rng));
     EXPECT_LT((Exp(Log(R)) - R).norm(), 1e-13);
   }
   // Exactly pi about the coordinate axes and a diagonal (trace = -1).
@@ -123,7 +119,7 @@ TEST(So3, ExpOfLogRoundTripOnRandomRotations) {
 
 TEST(So3, LogQuatTakesShortestRotation) {
   // -q and q are the same rotation: Log must return |phi| <= pi for both.
-  std::mt19937 rng(6);
+  sim::SimRng rng = testing::TestRng(6);
   for (int i = 0; i < 50; ++i) {
     const Eigen::Vector3d phi = 2.5 * RandomUnit(&rng);
     Eigen::Quaterniond q = ExpQuat(phi);
@@ -136,10 +132,9 @@ TEST(So3, LogQuatTakesShortestRotation) {
 }
 
 TEST(So3, CompositionMatchesRotationMatrices) {
-  std::mt19937 rng(7);
-  std::uniform_real_distribution<double> ang(0.0, 3.0);
+  sim::SimRng rng = testing::TestRng(7);
   for (int i = 0; i < 200; ++i) {
-    const double a = ang(rng), b = ang(rng);
+    const double a = rng.Uniform(0.0, 3.0), b = rng.Uniform(0.0, 3.0);
     const Eigen::Vector3d ua = RandomUnit(&rng), ub = RandomUnit(&rng);
     const Eigen::Matrix3d Ra = AngleAxisMatrix(a, ua), Rb = AngleAxisMatrix(b, ub);
     EXPECT_LT((Exp(a * ua) * Exp(b * ub) - Ra * Rb).norm(), 1e-13);
@@ -187,7 +182,7 @@ Eigen::Matrix3d NumericLeftJacobianInverse(const Eigen::Vector3d& phi, double h)
 }
 
 std::vector<Eigen::Vector3d> JacobianTestPoints() {
-  std::mt19937 rng(8);
+  sim::SimRng rng = testing::TestRng(8);
   std::vector<Eigen::Vector3d> pts;
   // Includes both sides of the 1e-4 Taylor switch, but stays below pi - 0.1 where the
   // inverse Jacobians blow up (Log is discontinuous at pi).
@@ -256,12 +251,11 @@ TEST(So3Jacobians, FirstOrderPropertyOfExp) {
 }
 
 TEST(So3, OrthonormalizeProjectsOntoSo3) {
-  std::mt19937 rng(9);
-  std::normal_distribution<double> n(0.0, 1e-3);
+  sim::SimRng rng = testing::TestRng(9);
   for (int i = 0; i < 50; ++i) {
     const Eigen::Matrix3d R = Exp(2.0 * RandomUnit(&rng));
     Eigen::Matrix3d noisy = R;
-    for (int k = 0; k < 9; ++k) noisy.data()[k] += n(rng);
+    for (int k = 0; k < 9; ++k) noisy.data()[k] += 1e-3 * rng.Normal();
     const Eigen::Matrix3d P = Orthonormalize(noisy);
     EXPECT_LT((P.transpose() * P - Eigen::Matrix3d::Identity()).norm(), 1e-14);
     EXPECT_NEAR(P.determinant(), 1.0, 1e-14);

@@ -9,7 +9,6 @@
 #include <cstdint>
 #include <limits>
 #include <memory>
-#include <random>
 #include <string>
 #include <vector>
 
@@ -21,6 +20,7 @@
 #include "sim/scenarios.h"
 #include "sim/simulator.h"
 #include "state/state.h"
+#include "test_support/test_rng.h"
 
 namespace tdvio {
 namespace {
@@ -293,25 +293,36 @@ TEST(BadInput, FrameStampedBeforeThePreviousIsDroppedWithAMessage) {
 }
 
 /// Moves `fraction` of the observations of frames [first_frame, end) by 50 px in a random
-/// direction (fixed seed). Returns the number moved and their total; *frames_hit gets the
-/// indices of the frames with an outlier.
+/// direction (fixed seed), one of them in first_frame itself when `hit_first_frame`.
+/// Returns the number moved and their total; *frames_hit gets the indices of the frames
+/// with an outlier.
 struct Outliers {
   int64_t moved = 0, total = 0;
   std::vector<size_t> frames_hit;
 };
-Outliers AddOutliers(Dataset* ds, size_t first_frame, double fraction) {
+Outliers AddOutliers(Dataset* ds, size_t first_frame, double fraction,
+                     bool hit_first_frame = false) {
   std::vector<std::pair<size_t, FeatureObservation*>> all;
   for (size_t k = first_frame; k < ds->frames.size(); ++k) {
     for (FeatureObservation& o : ds->frames[k].features) all.emplace_back(k, &o);
   }
-  std::mt19937 rng(2024);
-  std::shuffle(all.begin(), all.end(), rng);
+  sim::SimRng rng = testing::TestRng(2024);
+  testing::Shuffle(&all, &rng);
   Outliers out;
   out.total = static_cast<int64_t>(all.size());
   out.moved = static_cast<int64_t>(std::llround(fraction * static_cast<double>(all.size())));
-  std::uniform_real_distribution<double> angle(0.0, 2.0 * M_PI);
+  if (hit_first_frame && out.moved > 0) {
+    // Unless the draw already put one there, swap the first shuffled observation of
+    // first_frame into the moved part (a frame of n observations is hit by a 5% draw only
+    // with probability 1 - 0.95^n).
+    auto in_first = [&](const auto& e) { return e.first == first_frame; };
+    if (std::none_of(all.begin(), all.begin() + out.moved, in_first)) {
+      const auto it = std::find_if(all.begin(), all.end(), in_first);
+      if (it != all.end()) std::iter_swap(all.begin(), it);
+    }
+  }
   for (int64_t i = 0; i < out.moved; ++i) {
-    const double a = angle(rng);
+    const double a = rng.Uniform(0.0, 2.0 * M_PI);
     all[i].second->uv_px += 50.0 * Eigen::Vector2d(std::cos(a), std::sin(a));
     out.frames_hit.push_back(all[i].first);
   }
@@ -360,7 +371,9 @@ TEST(BadInput, GrossOutliersAfterConvergenceAreGated) {
 TEST(BadInput, GrossOutliersFromTheFirstUpdateAreRejected) {
   const sim::SimulatedRun run = MakeRun();
   Dataset ds = run.dataset;
-  const Outliers o = AddOutliers(&ds, 1, 0.05);
+  // Frame 1 holds 6 of the 1140 observations: a plain 5% draw hits it with probability
+  // ~0.26 (the std::shuffle draw of the former version did), so it is hit on purpose.
+  const Outliers o = AddOutliers(&ds, 1, 0.05, /*hit_first_frame=*/true);
   ASSERT_EQ(o.frames_hit.front(), 1u);  // the case that breaks the filter
   ExpectOutliersRejected(run, ds, o);
 }

@@ -2,7 +2,6 @@
 
 #include <filesystem>
 #include <fstream>
-#include <random>
 
 #include <unistd.h>
 
@@ -15,6 +14,7 @@
 #include "sim/scenarios.h"
 #include "sim/sim_config.h"
 #include "sim/simulator.h"
+#include "test_support/test_rng.h"
 
 namespace tdvio {
 namespace {
@@ -38,10 +38,13 @@ std::string TempDir() {
 
 cv::Mat Texture(int w, int h) {
   cv::Mat img(h, w, CV_8UC1, cv::Scalar(128));
-  std::mt19937 rng(3);
+  sim::SimRng rng = testing::TestRng(3);
   for (int i = 0; i < 200; ++i) {
-    cv::rectangle(img, cv::Rect(rng() % (w - 20), rng() % (h - 20), 6 + rng() % 14, 6 + rng() % 14),
-                  cv::Scalar(rng() % 2 ? 20 : 235), cv::FILLED);
+    // One draw per statement: the order of function arguments is unspecified.
+    const int x = static_cast<int>(rng.Index(w - 20)), y = static_cast<int>(rng.Index(h - 20));
+    const int rw = 6 + static_cast<int>(rng.Index(14)), rh = 6 + static_cast<int>(rng.Index(14));
+    const bool dark = rng.Index(2) == 1;
+    cv::rectangle(img, cv::Rect(x, y, rw, rh), cv::Scalar(dark ? 20 : 235), cv::FILLED);
   }
   return img;
 }

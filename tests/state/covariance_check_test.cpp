@@ -4,7 +4,6 @@
 // interval counts updates.
 #include "state/covariance_check.h"
 
-#include <random>
 #include <string>
 
 #include <Eigen/Cholesky>
@@ -16,6 +15,7 @@
 #include "math/so3.h"
 #include "state/state_fixture.h"
 #include "state/state_helper.h"
+#include "test_support/test_rng.h"
 
 namespace tdvio {
 namespace {
@@ -32,11 +32,10 @@ double RelativeMinEigenvalue(const Eigen::MatrixXd& P) {
 // a mixture of all eigenvalues).
 Eigen::MatrixXd WithEigenvalues(const Eigen::VectorXd& lambda, uint64_t seed) {
   const int n = static_cast<int>(lambda.size());
-  std::mt19937_64 rng(seed);
-  std::normal_distribution<double> d;
+  sim::SimRng rng = testing::TestRng(seed);
   Eigen::MatrixXd A(n, n);
   for (int i = 0; i < n; ++i)
-    for (int j = 0; j < n; ++j) A(i, j) = d(rng);
+    for (int j = 0; j < n; ++j) A(i, j) = rng.Normal();
   const Eigen::MatrixXd Q = Eigen::HouseholderQR<Eigen::MatrixXd>(A).householderQ();
   const Eigen::MatrixXd P = Q * lambda.asDiagonal() * Q.transpose();
   return 0.5 * (P + Eigen::MatrixXd(P.transpose()));
@@ -70,8 +69,7 @@ TEST(CovarianceCheck, JustAugmentedCovariancePassesAlsoThroughAFullCheckedUpdate
 
   // An update over the clones right after the augmentation, with the full check on (what
   // threw "not positive definite" on every MSCKF update with the strict Cholesky check).
-  std::mt19937_64 rng(4);
-  std::normal_distribution<double> d;
+  sim::SimRng rng = testing::TestRng(4);
   std::vector<Variable*> vars;
   for (auto& c : st->clones()) vars.push_back(c.second.get());
   vars.push_back(&st->extrinsics());
@@ -79,7 +77,7 @@ TEST(CovarianceCheck, JustAugmentedCovariancePassesAlsoThroughAFullCheckedUpdate
   for (int it = 0; it < 20; ++it) {
     Eigen::MatrixXd H(5, m);
     for (int i = 0; i < 5; ++i)
-      for (int j = 0; j < m; ++j) H(i, j) = d(rng) * 300.0;
+      for (int j = 0; j < m; ++j) H(i, j) = rng.Normal() * 300.0;
     EXPECT_NO_THROW(StateHelper::EkfUpdate(st.get(), vars, H, Eigen::VectorXd::Zero(5),
                                            Eigen::MatrixXd::Identity(5, 5), true))
         << "update " << it;

@@ -4,24 +4,23 @@
 
 #include <cstdint>
 #include <memory>
-#include <random>
 
 #include <Eigen/Core>
 
 #include "math/so3.h"
 #include "state/state.h"
 #include "state/state_helper.h"
+#include "test_support/test_rng.h"
 
 namespace tdvio {
 namespace testing {
 
 /// scale * (A A^T / n + 0.1 I) with A n x n standard normal (seeded): well conditioned SPD.
 inline Eigen::MatrixXd RandomSpd(int n, uint64_t seed, double scale = 1e-2) {
-  std::mt19937_64 rng(seed);
-  std::normal_distribution<double> d;
+  sim::SimRng rng = testing::TestRng(seed);
   Eigen::MatrixXd A(n, n);
   for (int i = 0; i < n; ++i)
-    for (int j = 0; j < n; ++j) A(i, j) = d(rng);
+    for (int j = 0; j < n; ++j) A(i, j) = rng.Normal();
   return scale * (A * A.transpose() / n + 0.1 * Eigen::MatrixXd::Identity(n, n));
 }
 

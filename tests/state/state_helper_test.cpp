@@ -1,6 +1,5 @@
 #include "state/state_helper.h"
 
-#include <random>
 
 #include <Eigen/Cholesky>
 #include <Eigen/LU>
@@ -12,6 +11,7 @@
 #include "propagation/propagator.h"
 #include "state/state_fixture.h"
 #include "test_support/numeric_diff.h"
+#include "test_support/test_rng.h"
 
 namespace tdvio {
 namespace {
@@ -49,14 +49,13 @@ TEST(StateHelper, EkfUpdateIsJosephAndKeepsPsymmetricPd) {
   const ImuStateValue x0 = st->imu().value();
   const double td0 = st->td().td_s();
   // A measurement over [td, imu] (order differs from covariance order on purpose).
-  std::mt19937_64 rng(5);
-  std::normal_distribution<double> d;
+  sim::SimRng rng = testing::TestRng(5);
   const int k = 4;
   Eigen::MatrixXd H(k, 16);
   for (int i = 0; i < k; ++i)
-    for (int j = 0; j < 16; ++j) H(i, j) = d(rng);
+    for (int j = 0; j < 16; ++j) H(i, j) = rng.Normal();
   Eigen::VectorXd r(k);
-  for (int i = 0; i < k; ++i) r(i) = 0.01 * d(rng);
+  for (int i = 0; i < k; ++i) r(i) = 0.01 * rng.Normal();
   const Eigen::MatrixXd R = 1e-4 * Eigen::MatrixXd::Identity(k, k);
   const UpdateInfo info = StateHelper::EkfUpdate(st.get(), {&st->td(), &st->imu()}, H, r, R);
   EXPECT_EQ(info.rows, k);
@@ -105,13 +104,12 @@ TEST(StateHelper, EkfUpdateEqualsJosephOnAnMsckfSizedCase) {
     for (const Variable* v : vars)
       for (int i = 0; i < v->size(); ++i) cols.push_back(v->id() + i);
     const int m = static_cast<int>(cols.size()), k = triangular ? m : 40, n = st->dim();
-    std::mt19937_64 rng(8 + variant);
-    std::normal_distribution<double> d;
+    sim::SimRng rng = testing::TestRng(8 + variant);
     Eigen::MatrixXd H(k, m);
     for (int i = 0; i < k; ++i)
-      for (int j = 0; j < m; ++j) H(i, j) = (triangular && i > j) ? 0.0 : 300.0 * d(rng);
+      for (int j = 0; j < m; ++j) H(i, j) = (triangular && i > j) ? 0.0 : 300.0 * rng.Normal();
     Eigen::VectorXd r(k);
-    for (int i = 0; i < k; ++i) r(i) = d(rng);
+    for (int i = 0; i < k; ++i) r(i) = rng.Normal();
     const Eigen::MatrixXd R = Eigen::MatrixXd::Identity(k, k);
     const Eigen::MatrixXd P0 = st->covariance();
     const PoseVariable* c0 = st->clones().begin()->second.get();
@@ -139,11 +137,10 @@ TEST(StateHelper, EkfUpdateEqualsJosephOnAnMsckfSizedCase) {
 TEST(StateHelper, PrepareThenApplyIsEkfUpdate) {
   auto a = MakeState(12);
   auto b = MakeState(12);
-  std::mt19937_64 rng(13);
-  std::normal_distribution<double> d;
+  sim::SimRng rng = testing::TestRng(13);
   Eigen::MatrixXd H(3, 7);
   for (int i = 0; i < 3; ++i)
-    for (int j = 0; j < 7; ++j) H(i, j) = d(rng);
+    for (int j = 0; j < 7; ++j) H(i, j) = rng.Normal();
   const Eigen::VectorXd r = Eigen::Vector3d(0.01, -0.02, 0.005);
   const Eigen::MatrixXd R = 1e-3 * Eigen::MatrixXd::Identity(3, 3);
   const Eigen::MatrixXd P0 = b->covariance();
@@ -164,12 +161,11 @@ TEST(StateHelper, PrepareThenApplyIsEkfUpdate) {
 
 TEST(StateHelper, ManyTightUpdatesStayPd) {
   auto st = MakeState(9);
-  std::mt19937_64 rng(11);
-  std::normal_distribution<double> d;
+  sim::SimRng rng = testing::TestRng(11);
   for (int it = 0; it < 300; ++it) {
     Eigen::MatrixXd H(2, 22);
     for (int i = 0; i < 2; ++i)
-      for (int j = 0; j < 22; ++j) H(i, j) = d(rng) * (j % 5 == 0 ? 1e3 : 1.0);
+      for (int j = 0; j < 22; ++j) H(i, j) = rng.Normal() * (j % 5 == 0 ? 1e3 : 1.0);
     StateHelper::EkfUpdate(st.get(), {&st->imu(), &st->extrinsics(), &st->td()}, H,
                            Eigen::Vector2d::Zero(), 1e-8 * Eigen::Matrix2d::Identity());
     const Eigen::MatrixXd Phi = Eigen::MatrixXd::Identity(15, 15) + 0.01 * RandomSpd(15, it, 1.0);

@@ -1,7 +1,6 @@
 // QR measurement compression keeps H^T H and H^T r, hence the Kalman update.
 #include "update/measurement_compression.h"
 
-#include <random>
 #include <vector>
 
 #include <Eigen/Cholesky>
@@ -9,6 +8,7 @@
 #include <gtest/gtest.h>
 
 #include "tdvio/core/error.h"
+#include "test_support/test_rng.h"
 #include "update/random_matrix.h"
 
 namespace tdvio {
@@ -17,7 +17,7 @@ namespace {
 using testing::RandomMatrix;
 
 TEST(MeasurementCompression, KeepsInformationAndProjectedResidual) {
-  std::mt19937 rng(4);
+  sim::SimRng rng = testing::TestRng(4);
   // 1000 x 12 takes the dense blocked QR (more than 8 rows per column, no zeros).
   for (auto [rows, cols] :
        {std::pair<int, int>{40, 12}, {301, 60}, {13, 12}, {1000, 12}}) {
@@ -40,7 +40,7 @@ TEST(MeasurementCompression, KeepsInformationAndProjectedResidual) {
 }
 
 TEST(MeasurementCompression, KalmanUpdateUnchanged) {
-  std::mt19937 rng(5);
+  sim::SimRng rng = testing::TestRng(5);
   const int rows = 80, n = 15;
   const double sigma2 = 0.3;
   const Eigen::MatrixXd A = RandomMatrix(n, n, &rng);
@@ -73,7 +73,7 @@ TEST(MeasurementCompression, KalmanUpdateUnchanged) {
 // H^T H and H^T r still kept (Q1 then spans more than range(H), so the split of |r|^2 is
 // not unique).
 TEST(MeasurementCompression, StaircaseRowsMatchDenseQr) {
-  std::mt19937 rng(7);
+  sim::SimRng rng = testing::TestRng(7);
   const int cols = 4 * 6 + 6;  // 4 clones, extrinsics last
   std::vector<Eigen::MatrixXd> blocks;
   for (int len : {2, 4, 1, 3, 4, 2, 0, 3, 1, 4}) {
@@ -122,7 +122,7 @@ TEST(MeasurementCompression, StaircaseRowsMatchDenseQr) {
 }
 
 TEST(MeasurementCompression, WideOrSquareUnchanged) {
-  std::mt19937 rng(6);
+  sim::SimRng rng = testing::TestRng(6);
   const Eigen::MatrixXd H0 = RandomMatrix(5, 9, &rng);
   const Eigen::VectorXd r0 = RandomMatrix(5, 1, &rng);
   Eigen::MatrixXd H = H0;

@@ -5,7 +5,6 @@
 
 #include <cmath>
 #include <cstdio>
-#include <random>
 #include <vector>
 
 #include <Eigen/Cholesky>
@@ -17,6 +16,7 @@
 #include "state/state_helper.h"
 #include "update/nullspace.h"
 #include "test_support/numeric_diff.h"
+#include "test_support/test_rng.h"
 
 namespace tdvio {
 namespace {
@@ -52,9 +52,7 @@ struct Scene {
   std::unique_ptr<State> state;
 };
 
-Scene MakeScene(int n_clones, int n_landmarks, std::mt19937* rng) {
-  std::normal_distribution<double> nd(0.0, 1.0);
-  std::uniform_real_distribution<double> ud(-1.0, 1.0);
+Scene MakeScene(int n_clones, int n_landmarks, sim::SimRng* rng) {
   Scene s;
   EurocExtrinsics(&s.q_C_I, &s.p_C_I);
   // Cameras look along +y of G (camera z = G y, camera x = G x, camera y = -G z).
@@ -78,8 +76,9 @@ Scene MakeScene(int n_clones, int n_landmarks, std::mt19937* rng) {
   const Eigen::Matrix3d R_G_Cm = mid.q_G_I.toRotationMatrix() * s.q_C_I.toRotationMatrix().transpose();
   const Eigen::Vector3d p_G_Cm = mid.p_G_I - R_G_Cm * s.p_C_I;
   for (int j = 0; j < n_landmarks; ++j) {
-    const double depth = 3.0 + 3.5 * (ud(*rng) + 1.0);
-    const Eigen::Vector3d pc(0.5 * ud(*rng) * depth, 0.35 * ud(*rng) * depth, depth);
+    const double depth = 3.0 + 3.5 * (rng->Uniform(-1.0, 1.0) + 1.0);
+    const double ux = rng->Uniform(-1.0, 1.0), uy = rng->Uniform(-1.0, 1.0);
+    const Eigen::Vector3d pc(0.5 * ux * depth, 0.35 * uy * depth, depth);
     s.landmarks.push_back(R_G_Cm * pc + p_G_Cm);
   }
 
@@ -127,10 +126,8 @@ Scene MakeScene(int n_clones, int n_landmarks, std::mt19937* rng) {
 
 // Perturbs the estimate by -e with e ~ N(0, P), so that truth [-] estimate = e, and makes
 // the perturbed values the first estimates.
-Eigen::VectorXd PerturbEstimate(State* st, std::mt19937* rng) {
-  std::normal_distribution<double> nd(0.0, 1.0);
-  Eigen::VectorXd w(st->dim());
-  for (int i = 0; i < w.size(); ++i) w(i) = nd(*rng);
+Eigen::VectorXd PerturbEstimate(State* st, sim::SimRng* rng) {
+  const Eigen::VectorXd w = testing::NormalVector(rng, st->dim());
   Eigen::LLT<Eigen::MatrixXd> llt(st->covariance());
   const Eigen::VectorXd e = llt.matrixL() * w;
   for (Variable* v : st->estimated_variables()) {
@@ -158,8 +155,7 @@ Eigen::VectorXd ErrorVector(const Scene& s) {
   return e;
 }
 
-std::vector<MsckfTrack> Observe(const Scene& s, double sigma_px, std::mt19937* rng) {
-  std::normal_distribution<double> nd(0.0, 1.0);
+std::vector<MsckfTrack> Observe(const Scene& s, double sigma_px, sim::SimRng* rng) {
   std::vector<MsckfTrack> tracks;
   const Eigen::Matrix3d R_C_I = s.q_C_I.toRotationMatrix();
   for (size_t j = 0; j < s.landmarks.size(); ++j) {
@@ -172,7 +168,7 @@ std::vector<MsckfTrack> Observe(const Scene& s, double sigma_px, std::mt19937* r
         continue;
       }
       if (!s.camera.InImage(uv)) continue;
-      tr.observations.push_back({s.keys[k], uv + sigma_px * Eigen::Vector2d(nd(*rng), nd(*rng))});
+      tr.observations.push_back({s.keys[k], uv + sigma_px * testing::NormalVector<2>(rng)});
     }
     tracks.push_back(tr);
   }
@@ -253,18 +249,18 @@ TEST(MsckfUpdater, OptionsValidate) {
 }
 
 TEST(MsckfUpdater, PredictPixelJacobiansMatchCentralDifferences) {
-  std::mt19937 rng(21);
-  std::normal_distribution<double> nd(0.0, 1.0);
+  sim::SimRng rng = testing::TestRng(21);
   const CameraModel cam(sim::CameraSimConfig::EurocIntrinsics());
   for (int trial = 0; trial < 20; ++trial) {
-    const Eigen::Matrix3d R_G_I = so3::Exp(Eigen::Vector3d(nd(rng), nd(rng), nd(rng)));
-    const Eigen::Vector3d p_G_I(nd(rng), nd(rng), nd(rng));
-    const Eigen::Matrix3d R_C_I = so3::Exp(0.5 * Eigen::Vector3d(nd(rng), nd(rng), nd(rng)));
-    const Eigen::Vector3d p_C_I = 0.1 * Eigen::Vector3d(nd(rng), nd(rng), nd(rng));
+    const Eigen::Matrix3d R_G_I = so3::Exp(rng.Normal3());
+    const Eigen::Vector3d p_G_I = rng.Normal3();
+    const Eigen::Matrix3d R_C_I = so3::Exp(0.5 * rng.Normal3());
+    const Eigen::Vector3d p_C_I = 0.1 * rng.Normal3();
     // A point in front of the camera.
     const Eigen::Matrix3d R_G_C = R_G_I * R_C_I.transpose();
     const Eigen::Vector3d p_G_C = p_G_I - R_G_C * p_C_I;
-    const Eigen::Vector3d pc(0.4 * nd(rng), 0.3 * nd(rng), 2.0 + std::abs(4.0 * nd(rng)));
+    const Eigen::Vector3d n = rng.Normal3();
+    const Eigen::Vector3d pc(0.4 * n.x(), 0.3 * n.y(), 2.0 + std::abs(4.0 * n.z()));
     const Eigen::Vector3d p_f = R_G_C * pc + p_G_C;
     Eigen::Vector2d uv;
     Eigen::Matrix<double, 2, 6> J_pose, J_ex;
@@ -309,7 +305,7 @@ TEST(MsckfUpdater, PredictPixelJacobiansMatchCentralDifferences) {
 }
 
 TEST(MsckfUpdater, FeatureSystemMatchesCentralDifferencesThroughState) {
-  std::mt19937 rng(22);
+  sim::SimRng rng = testing::TestRng(22);
   Scene s = MakeScene(6, 5, &rng);
   PerturbEstimate(s.state.get(), &rng);
   const std::vector<MsckfTrack> tracks = Observe(s, 0.5, &rng);
@@ -382,15 +378,14 @@ Eigen::MatrixXd GaugeDirections(const State& st, const MsckfFeatureSystem& sys, 
 }
 
 TEST(MsckfUpdater, FejKeepsGlobalPositionAndYawUnobservable) {
-  std::mt19937 rng(23);
+  sim::SimRng rng = testing::TestRng(23);
   Scene s = MakeScene(8, 6, &rng);
   PerturbEstimate(s.state.get(), &rng);  // first estimates = these values
   const std::vector<MsckfTrack> tracks = Observe(s, 0.5, &rng);
   // Move the clones' current values away from their first estimates, as an update would.
-  std::normal_distribution<double> nd(0.0, 1.0);
   for (int64_t t : s.keys) {
     Eigen::Matrix<double, 6, 1> d;
-    for (int i = 0; i < 6; ++i) d(i) = (i < 3 ? 0.01 : 0.05) * nd(rng);
+    for (int i = 0; i < 6; ++i) d(i) = (i < 3 ? 0.01 : 0.05) * rng.Normal();
     s.state->clone(t)->BoxPlus(d);
   }
   for (bool fej : {true, false}) {
@@ -426,7 +421,7 @@ TEST(MsckfUpdater, FejKeepsGlobalPositionAndYawUnobservable) {
 // null-space projection, whereas the current-estimate H violates it; when the first
 // estimates equal the current values H* is the current-estimate H up to rounding.
 TEST(MsckfUpdater, OcJacobianAnnihilatesTheFirstEstimateGaugeAndIsCurrentWhenFejIsCurrent) {
-  std::mt19937 rng(31);
+  sim::SimRng rng = testing::TestRng(31);
   Scene s = MakeScene(8, 6, &rng);
   PerturbEstimate(s.state.get(), &rng);  // first estimates = these values
   const std::vector<MsckfTrack> tracks = Observe(s, 0.5, &rng);
@@ -462,10 +457,9 @@ TEST(MsckfUpdater, OcJacobianAnnihilatesTheFirstEstimateGaugeAndIsCurrentWhenFej
   }
   // 2. Move the clones away from their first estimates, as updates do (yaw and position
   // errors of an update along the track: 0.5 deg, 10 cm).
-  std::normal_distribution<double> nd(0.0, 1.0);
   for (int64_t t : s.keys) {
     Eigen::Matrix<double, 6, 1> d;
-    for (int i = 0; i < 6; ++i) d(i) = (i < 3 ? 0.01 : 0.1) * nd(rng);
+    for (int i = 0; i < 6; ++i) d(i) = (i < 3 ? 0.01 : 0.1) * rng.Normal();
     s.state->clone(t)->BoxPlus(d);
   }
   double worst_oc = 0.0, worst_oc_projected = 0.0, worst_cur = 0.0, max_change = 0.0;
@@ -506,7 +500,7 @@ TEST(MsckfUpdater, ObservabilityConstraintRejectsSizeMismatch) {
 }
 
 TEST(MsckfUpdater, RejectionCounters) {
-  std::mt19937 rng(24);
+  sim::SimRng rng = testing::TestRng(24);
   Scene s = MakeScene(6, 4, &rng);
   std::vector<MsckfTrack> tracks = Observe(s, 0.5, &rng);
   ASSERT_EQ(tracks.size(), 4u);
@@ -535,7 +529,7 @@ TEST(MsckfUpdater, RejectionCounters) {
 }
 
 TEST(MsckfUpdater, ChiSquareGateRejectsOutlier) {
-  std::mt19937 rng(25);
+  sim::SimRng rng = testing::TestRng(25);
   Scene s = MakeScene(8, 3, &rng);
   std::vector<MsckfTrack> tracks = Observe(s, 0.5, &rng);
   tracks[1].observations[4].uv_px += Eigen::Vector2d(8, 6);  // 10 px: passes triangulation
@@ -567,7 +561,7 @@ TEST(MsckfUpdater, UpdateIsConsistentMonteCarlo) {
   // NEES of the whole state (IMU 15 + extrinsics 6 + td 1 + clones 6N) must stay ~dim, the
   // per-feature gate must reject ~5% of the (inlier) tracks, and td's variance must shrink
   // although no Jacobian has a td column (it is updated through the clones, eq. 37).
-  std::mt19937 rng(26);
+  sim::SimRng rng = testing::TestRng(26);
   const int trials = 40, n_clones = 8;
   double nees_before = 0.0, nees_after = 0.0;
   int64_t tracks_total = 0, gated = 0;
@@ -646,19 +640,17 @@ TEST(MsckfUpdater, IteratedUpdateFixesLinearisationErrorOfLargePriorErrors) {
   // gate, so the result is dominated by the linearisation. The plain EKF update, linearised
   // at the wrong poses and triangulated features, leaves a large error; the iterated update
   // (Gauss-Newton on prior + tracks) converges and leaves a smaller one (measured -30%).
-  std::mt19937 rng(31);
+  sim::SimRng rng = testing::TestRng(31);
   const int trials = 8;
   double plain = 0.0, iterated = 0.0;
   for (int trial = 0; trial < trials; ++trial) {
-    const uint32_t seed = rng();
+    const uint64_t seed = rng.Index(uint64_t{1} << 32);
     double err[2];
     for (int pass = 0; pass < 2; ++pass) {
-      std::mt19937 r(seed);
+      sim::SimRng r = testing::TestRng(seed);
       Scene s = MakeScene(8, 30, &r);
       State& st = *s.state;
-      std::normal_distribution<double> nd(0.0, 1.0);
-      Eigen::VectorXd w(st.dim());
-      for (int i = 0; i < w.size(); ++i) w(i) = nd(r);
+      const Eigen::VectorXd w = testing::NormalVector(&r, st.dim());
       const Eigen::LLT<Eigen::MatrixXd> llt(st.covariance());
       Eigen::VectorXd e = llt.matrixL() * w;
       e *= 4.0;
@@ -689,13 +681,13 @@ TEST(MsckfUpdater, IteratedUpdateFixesLinearisationErrorOfLargePriorErrors) {
   }
   std::printf("relative clone error after the update (mean of %d): plain %.3g, iterated %.3g\n",
               trials, plain, iterated);
-  EXPECT_LT(iterated, 0.8 * plain);  // measured 0.0092 vs 0.0133
+  EXPECT_LT(iterated, 0.8 * plain);  // measured 0.0048 vs 0.0069
 }
 
 TEST(MsckfUpdater, OneIterationIsThePlainUpdateAndSmallCorrectionsStayPlain) {
-  std::mt19937 rng(32);
+  sim::SimRng rng = testing::TestRng(32);
   Scene a = MakeScene(6, 20, &rng);
-  std::mt19937 rng2(32);
+  sim::SimRng rng2 = testing::TestRng(32);
   Scene b = MakeScene(6, 20, &rng2);
   PerturbEstimate(a.state.get(), &rng);
   PerturbEstimate(b.state.get(), &rng2);

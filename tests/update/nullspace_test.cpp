@@ -1,12 +1,12 @@
 // Left null-space projection: Givens result against an explicit SVD null space.
 #include "update/nullspace.h"
 
-#include <random>
 
 #include <Eigen/SVD>
 #include <gtest/gtest.h>
 
 #include "tdvio/core/error.h"
+#include "test_support/test_rng.h"
 #include "update/random_matrix.h"
 
 namespace tdvio {
@@ -21,7 +21,7 @@ Eigen::MatrixXd SvdLeftNullspace(const Eigen::MatrixXd& A, int rank) {
 }
 
 TEST(Nullspace, ProjectedRowsAnnihilateHfAndAreOrthonormal) {
-  std::mt19937 rng(1);
+  sim::SimRng rng = testing::TestRng(1);
   for (int m : {2, 3, 7, 15}) {
     const int rows = 2 * m;
     Eigen::MatrixXd H_f = RandomMatrix(rows, 3, &rng);
@@ -38,7 +38,7 @@ TEST(Nullspace, ProjectedRowsAnnihilateHfAndAreOrthonormal) {
 }
 
 TEST(Nullspace, InformationMatchesExplicitSvdNullspace) {
-  std::mt19937 rng(2);
+  sim::SimRng rng = testing::TestRng(2);
   for (int m : {2, 5, 11}) {
     const int rows = 2 * m;
     const int cols = 21;
@@ -69,7 +69,7 @@ TEST(Nullspace, InformationMatchesExplicitSvdNullspace) {
 }
 
 TEST(Nullspace, RankDeficientHfStillAnnihilated) {
-  std::mt19937 rng(3);
+  sim::SimRng rng = testing::TestRng(3);
   const int rows = 10;
   Eigen::MatrixXd H_f = RandomMatrix(rows, 3, &rng);
   H_f.col(2) = 0.5 * H_f.col(0) - 2.0 * H_f.col(1);  // rank 2

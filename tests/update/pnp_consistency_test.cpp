@@ -4,12 +4,12 @@
 // where a pose fitted to 5 is weak), and it abstains when it cannot decide.
 #include "update/pnp_consistency.h"
 
-#include <random>
 
 #include <Eigen/Geometry>
 #include <gtest/gtest.h>
 
 #include "tdvio/core/error.h"
+#include "test_support/test_rng.h"
 
 namespace tdvio {
 namespace {
@@ -24,21 +24,30 @@ struct Frame {
 
 // A camera 1.5-3 m in front of the points, looking at them, with pixel noise sigma_px and
 // a fraction of outliers moved by 20-60 px.
-Frame MakeFrame(std::mt19937* rng, bool planar, int n, double sigma_px, double outlier_fraction) {
-  std::uniform_real_distribution<double> u(-1.0, 1.0);
-  std::normal_distribution<double> g(0.0, 1.0);
+Frame MakeFrame(sim::SimRng* rng, bool planar, int n, double sigma_px, double outlier_fraction) {
+  auto u = [rng]() { return rng->Uniform(-1.0, 1.0); };
+  // Drawn in order: a vector's coordinates x, y, z.
+  auto u3 = [&u](double sx, double sy, double sz) {
+    Eigen::Vector3d v;
+    v.x() = sx * u();
+    v.y() = sy * u();
+    v.z() = sz * u();
+    return v;
+  };
+  const double angle = 0.4 * u();
   const Eigen::Matrix3d R_C_M =
-      Eigen::AngleAxisd(0.4 * u(*rng), Eigen::Vector3d(u(*rng), u(*rng), u(*rng)).normalized())
-          .toRotationMatrix();
-  const Eigen::Vector3d t_C_M(0.2 * u(*rng), 0.2 * u(*rng), 2.25 + 0.75 * u(*rng));
+      Eigen::AngleAxisd(angle, u3(1.0, 1.0, 1.0).normalized()).toRotationMatrix();
+  const Eigen::Vector3d t_C_M = Eigen::Vector3d(0.0, 0.0, 2.25) + u3(0.2, 0.2, 0.75);
   Frame f;
   for (int i = 0; i < n; ++i) {
-    const Eigen::Vector3d p(0.5 * u(*rng), 0.4 * u(*rng), planar ? 0.0 : 0.5 * u(*rng));
+    Eigen::Vector3d p = u3(0.5, 0.4, 0.5);
+    if (planar) p.z() = 0.0;
     const Eigen::Vector3d c = R_C_M * p + t_C_M;
-    Eigen::Vector2d x = c.head<2>() / c.z() + sigma_px / kFocalPx * Eigen::Vector2d(g(*rng), g(*rng));
+    Eigen::Vector2d x =
+        c.head<2>() / c.z() + sigma_px / kFocalPx * testing::NormalVector<2>(rng);
     const bool bad = (i + 0.5) / n < outlier_fraction;  // the first ones
     if (bad) {
-      const double a = 3.14159265358979 * u(*rng), d = (40.0 + 20.0 * u(*rng)) / kFocalPx;
+      const double a = 3.14159265358979 * u(), d = (40.0 + 20.0 * u()) / kFocalPx;
       x += d * Eigen::Vector2d(std::cos(a), std::sin(a));
     }
     f.p_M.push_back(p);
@@ -53,7 +62,7 @@ struct Tally {
 };
 
 Tally RunTrials(bool planar, int n, double outlier_fraction, int trials) {
-  std::mt19937 rng(planar ? 11 : 12);
+  sim::SimRng rng = testing::TestRng(planar ? 11 : 12);
   const PnpConsistencyOptions o;
   Tally t;
   for (int k = 0; k < trials; ++k) {
@@ -103,7 +112,7 @@ TEST(PnpConsistency, FewObservationsKeepTheGoodOnes) {
 }
 
 TEST(PnpConsistency, AbstainsWhenItCannotDecide) {
-  std::mt19937 rng(3);
+  sim::SimRng rng = testing::TestRng(3);
   PnpConsistencyOptions o;
   // Too few observations.
   Frame f = MakeFrame(&rng, true, 5, 1.0, 0.2);

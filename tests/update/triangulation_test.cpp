@@ -2,12 +2,12 @@
 // reason on a case built to trigger it.
 #include "update/triangulation.h"
 
-#include <random>
 #include <vector>
 
 #include <gtest/gtest.h>
 
 #include "math/so3.h"
+#include "test_support/test_rng.h"
 
 namespace tdvio {
 namespace {
@@ -20,17 +20,17 @@ struct Views {
 // n cameras spread along a baseline of baseline_m in x, each looking roughly at +z with a
 // small random rotation, observing p_G_f (noise sigma in normalised units).
 Views MakeViews(const Eigen::Vector3d& p_G_f, int n, double baseline_m, double sigma,
-                std::mt19937* rng) {
-  std::normal_distribution<double> nd(0.0, 1.0);
+                sim::SimRng* rng) {
   Views v;
   for (int k = 0; k < n; ++k) {
     Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-    T.linear() = so3::Exp(0.1 * Eigen::Vector3d(nd(*rng), nd(*rng), nd(*rng)));
+    T.linear() = so3::Exp(0.1 * rng->Normal3());
     const double s = n > 1 ? static_cast<double>(k) / (n - 1) - 0.5 : 0.0;
-    T.translation() = Eigen::Vector3d(baseline_m * s, 0.1 * nd(*rng), 0.1 * nd(*rng));
+    const Eigen::Vector2d yz = 0.1 * testing::NormalVector<2>(rng);
+    T.translation() = Eigen::Vector3d(baseline_m * s, yz(0), yz(1));
     const Eigen::Vector3d p_C = T.inverse() * p_G_f;
     v.T_G_C.push_back(T);
-    v.xn.push_back(p_C.head<2>() / p_C.z() + sigma * Eigen::Vector2d(nd(*rng), nd(*rng)));
+    v.xn.push_back(p_C.head<2>() / p_C.z() + sigma * testing::NormalVector<2>(rng));
   }
   return v;
 }
@@ -49,10 +49,11 @@ TEST(Triangulation, OptionsValidate) {
 }
 
 TEST(Triangulation, ExactFromNoiselessViews) {
-  std::mt19937 rng(42);
-  std::uniform_real_distribution<double> ud(-2.0, 2.0);
+  sim::SimRng rng = testing::TestRng(42);
   for (int trial = 0; trial < 50; ++trial) {
-    const Eigen::Vector3d p(ud(rng), ud(rng), 3.0 + 2.0 * (ud(rng) + 2.0));
+    Eigen::Vector3d p;
+    for (int i = 0; i < 3; ++i) p(i) = rng.Uniform(-2.0, 2.0);
+    p.z() = 3.0 + 2.0 * (p.z() + 2.0);
     const Views v = MakeViews(p, 2 + trial % 9, 1.0, 0.0, &rng);
     const TriangulationResult res = TriangulatePoint(v.T_G_C, v.xn);
     ASSERT_TRUE(res.ok()) << res.message;
@@ -81,13 +82,14 @@ TEST(Triangulation, WithinNoiseFromNoisyViews) {
   // 1 px at f = 460 px; 10 views over 1 m, point at ~5 m. The estimator is (nearly)
   // efficient: the NEES of the error against the Cramer-Rao bound averages ~3 (chi2, 3 dof),
   // and no trial exceeds the 99.99% quantile (21.1).
-  std::mt19937 rng(7);
+  sim::SimRng rng = testing::TestRng(7);
   const double sigma = 1.0 / 460.0;
-  std::uniform_real_distribution<double> ud(-1.0, 1.0);
   double nees_sum = 0.0;
   const int trials = 200;
   for (int trial = 0; trial < trials; ++trial) {
-    const Eigen::Vector3d p(ud(rng), ud(rng), 5.0 + ud(rng));
+    Eigen::Vector3d p;
+    for (int i = 0; i < 3; ++i) p(i) = rng.Uniform(-1.0, 1.0);
+    p.z() += 5.0;
     const Views v = MakeViews(p, 10, 1.0, sigma, &rng);
     const TriangulationResult res = TriangulatePoint(v.T_G_C, v.xn);
     ASSERT_TRUE(res.ok()) << res.message;
@@ -107,7 +109,7 @@ TEST(Triangulation, WithinNoiseFromNoisyViews) {
 TEST(Triangulation, ResultIsMinimumOfReprojectionError) {
   // At the optimum the reprojection gradient vanishes: perturbing the returned point in any
   // direction must not reduce the summed squared reprojection error.
-  std::mt19937 rng(3);
+  sim::SimRng rng = testing::TestRng(3);
   const Eigen::Vector3d p(0.3, -0.2, 4.0);
   const Views v = MakeViews(p, 8, 0.8, 1.0 / 460.0, &rng);
   const TriangulationResult res = TriangulatePoint(v.T_G_C, v.xn);
@@ -131,7 +133,7 @@ TEST(Triangulation, ResultIsMinimumOfReprojectionError) {
 }
 
 TEST(Triangulation, TooFewObservations) {
-  std::mt19937 rng(1);
+  sim::SimRng rng = testing::TestRng(1);
   Views v = MakeViews(Eigen::Vector3d(0, 0, 5), 1, 0.0, 0.0, &rng);
   TriangulationResult res = TriangulatePoint(v.T_G_C, v.xn);
   EXPECT_EQ(res.status, TriangulationStatus::kTooFewObservations);
@@ -147,14 +149,14 @@ TEST(Triangulation, TooFewObservations) {
 }
 
 TEST(Triangulation, InvalidInput) {
-  std::mt19937 rng(1);
+  sim::SimRng rng = testing::TestRng(1);
   Views v = MakeViews(Eigen::Vector3d(0, 0, 5), 3, 1.0, 0.0, &rng);
   v.xn[1].x() = std::numeric_limits<double>::quiet_NaN();
   EXPECT_EQ(TriangulatePoint(v.T_G_C, v.xn).status, TriangulationStatus::kInvalidInput);
 }
 
 TEST(Triangulation, PureRotationHasTooLittleParallax) {
-  std::mt19937 rng(5);
+  sim::SimRng rng = testing::TestRng(5);
   Views v = MakeViews(Eigen::Vector3d(0.5, 0.2, 5.0), 6, 0.0, 1.0 / 460.0, &rng);
   for (auto& T : v.T_G_C) T.translation().setZero();
   // Recompute the (noiseless) observations for zero translation.
@@ -167,7 +169,7 @@ TEST(Triangulation, PureRotationHasTooLittleParallax) {
 }
 
 TEST(Triangulation, TinyBaselineFarPointHasTooLittleParallax) {
-  std::mt19937 rng(6);
+  sim::SimRng rng = testing::TestRng(6);
   const Views v = MakeViews(Eigen::Vector3d(0.0, 0.0, 20.0), 5, 0.01, 0.0, &rng);
   // The 0.1 m random lateral offsets of MakeViews give ~0.2/20 rad; use a point far enough.
   const Views far = MakeViews(Eigen::Vector3d(0.0, 0.0, 300.0), 5, 0.01, 0.0, &rng);
@@ -188,7 +190,7 @@ TEST(Triangulation, ParallelRaysHaveTooLittleParallax) {
 }
 
 TEST(Triangulation, PointBehindCameras) {
-  std::mt19937 rng(8);
+  sim::SimRng rng = testing::TestRng(8);
   // Observations of a point behind the cameras: the rays (as lines) meet at z < 0.
   const Views v = MakeViews(Eigen::Vector3d(0.2, 0.1, -4.0), 5, 1.0, 0.0, &rng);
   const TriangulationResult res = TriangulatePoint(v.T_G_C, v.xn);
@@ -196,7 +198,7 @@ TEST(Triangulation, PointBehindCameras) {
 }
 
 TEST(Triangulation, TooCloseIsBehindCamera) {
-  std::mt19937 rng(9);
+  sim::SimRng rng = testing::TestRng(9);
   const Views v = MakeViews(Eigen::Vector3d(0.0, 0.0, 1.0), 4, 0.5, 0.0, &rng);
   TriangulationOptions o;
   o.min_depth_m = 2.0;
@@ -204,7 +206,7 @@ TEST(Triangulation, TooCloseIsBehindCamera) {
 }
 
 TEST(Triangulation, OutlierGivesLargeReprojectionError) {
-  std::mt19937 rng(10);
+  sim::SimRng rng = testing::TestRng(10);
   Views v = MakeViews(Eigen::Vector3d(0.3, 0.1, 5.0), 6, 1.0, 0.0, &rng);
   v.xn[3] += Eigen::Vector2d(0.08, -0.05);  // ~40 px at f = 460 px
   const TriangulationResult res = TriangulatePoint(v.T_G_C, v.xn);
@@ -213,9 +215,16 @@ TEST(Triangulation, OutlierGivesLargeReprojectionError) {
 }
 
 TEST(Triangulation, IterationLimitGivesNotConverged) {
-  std::mt19937 rng(11);
-  const Views v = MakeViews(Eigen::Vector3d(0.3, 0.1, 5.0), 6, 1.0, 3.0 / 460.0, &rng);
+  sim::SimRng rng = testing::TestRng(11);
+  const double sigma = 3.0 / 460.0;  // 3 px: the linear init is far from the optimum
+  const Views v = MakeViews(Eigen::Vector3d(0.3, 0.1, 5.0), 6, 1.0, sigma, &rng);
   TriangulationOptions o;
+  // The reprojection gate is not under test here: at the default (0.01, 4.6 px, 1.5 sigma of
+  // this noise) the converged result passed it for 593 of 2000 seeds (the draw of the former
+  // std::normal_distribution version was one of them). At 6 sigma a view's error exceeds it
+  // with probability exp(-18) ~ 1.5e-8 (all 2000 seeds pass; the 1-iteration result is
+  // kNotConverged for all of them).
+  o.max_reprojection_error = 6.0 * sigma;
   o.max_iterations = 1;
   const TriangulationResult res = TriangulatePoint(v.T_G_C, v.xn, o);
   EXPECT_EQ(res.status, TriangulationStatus::kNotConverged) << res.message;
