@@ -20,6 +20,7 @@
 #include <Eigen/Geometry>
 #include <gtest/gtest.h>
 
+#include "tdvio/core/constants.h"
 #include "io/temp_dir.h"
 #include "test_support/run_command.h"
 
@@ -34,7 +35,6 @@ using testing::RunCommand;
 std::string Q(const std::string& s) { return testing::ShellQuote(s); }
 
 const std::string kEval = std::string(TDVIO_BINARY_DIR) + "/tdvio_eval";
-constexpr double kPi = 3.14159265358979323846;
 constexpr double kRadToDeg = 180.0 / kPi;
 
 struct Pose {

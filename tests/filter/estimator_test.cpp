@@ -8,6 +8,7 @@
 #include <Eigen/LU>
 #include <gtest/gtest.h>
 
+#include "tdvio/core/constants.h"
 #include "tdvio/core/error.h"
 #include "tdvio/io/dataset.h"
 #include "tdvio/io/kalibr.h"
@@ -24,7 +25,7 @@
 namespace tdvio {
 namespace {
 
-constexpr double kDeg = 3.14159265358979323846 / 180.0;
+constexpr double kDeg = kPi / 180.0;
 
 // The simulator's Xsens-class IMU noise (Li & Mourikis sec. 7.2.1), 100 Hz.
 ImuNoise Noise() { return sim::ImuSimConfig::XsensNoise(); }

@@ -8,6 +8,7 @@
 
 #include <gtest/gtest.h>
 
+#include "tdvio/core/constants.h"
 #include "tdvio/core/error.h"
 #include "tdvio/core/time.h"
 #include "tdvio/filter/estimator.h"
@@ -98,7 +99,7 @@ TEST(MsckfMode, GrossOutliersAreRejectedAndCounted) {
   for (CameraFrame& f : bad.frames) {
     for (FeatureObservation& ob : f.features) {
       if (rng.Uniform() >= 0.05) continue;
-      const double a = 2 * M_PI * rng.Uniform(), m = 30 + 30 * rng.Uniform();
+      const double a = 2 * kPi * rng.Uniform(), m = 30 + 30 * rng.Uniform();
       ob.uv_px += m * Eigen::Vector2d(std::cos(a), std::sin(a));
       ++outliers;
     }

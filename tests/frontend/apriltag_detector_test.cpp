@@ -17,6 +17,7 @@
 #include <Eigen/Geometry>
 #include <yaml-cpp/yaml.h>
 
+#include "tdvio/core/constants.h"
 #include "tdvio/core/error.h"
 #include "test_support/shared_data.h"
 #include "test_support/test_rng.h"
@@ -310,7 +311,7 @@ TEST(AprilTagDetector, DuckietownRotationImagesGiveRecordedPoses) {
     // normal in the camera frame, atan2(n_x, n_z).
     cv::Matx33d R;
     cv::Rodrigues(rvec, R);
-    const double measured = std::atan2(R(0, 2), R(2, 2)) * 180.0 / M_PI;
+    const double measured = std::atan2(R(0, 2), R(2, 2)) * 180.0 / kPi;
     const std::string stem = fs::path(name).stem().string();
     const double recorded = std::stod(stem.substr(stem.rfind('_') + 1));
     angle_pairs.emplace_back(recorded, measured);

@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 
+#include "tdvio/core/constants.h"
 #include "math/so3.h"
 #include "test_support/test_rng.h"
 
@@ -20,12 +21,12 @@ Eigen::Vector3d RandomRotVec(sim::SimRng* rng, double max_angle) {
 
 TEST(Mrp, Eq4TanQuarterAngle) {
   const Eigen::Vector3d u = Eigen::Vector3d(1, -2, 3).normalized();
-  for (double theta : {0.0, 1e-8, 0.3, 1.5, 3.0, M_PI}) {
+  for (double theta : {0.0, 1e-8, 0.3, 1.5, 3.0, kPi}) {
     const Eigen::Vector3d rho = FromRotationMatrix(so3::Exp(theta * u));
     const Eigen::Vector3d expected = std::tan(theta / 4.0) * u;
     // At theta = pi the rotation about u and about -u coincide: rho = u and its shadow -u
     // (|rho| = 1) are both right, and rounding (e.g. FMA in an AVX2 build) picks either.
-    const double err = theta == M_PI ? std::min((rho - expected).norm(), (rho + expected).norm())
+    const double err = theta == kPi ? std::min((rho - expected).norm(), (rho + expected).norm())
                                      : (rho - expected).norm();
     EXPECT_LT(err, 1e-8) << theta;
     EXPECT_LE(rho.norm(), 1.0 + 1e-12);
@@ -37,7 +38,7 @@ TEST(Mrp, Eq4TanQuarterAngle) {
 TEST(Mrp, ConversionsRoundTrip) {
   sim::SimRng rng = testing::TestRng(21);
   for (int i = 0; i < 300; ++i) {
-    const Eigen::Vector3d phi = RandomRotVec(&rng, M_PI);
+    const Eigen::Vector3d phi = RandomRotVec(&rng, kPi);
     const Eigen::Matrix3d R = so3::Exp(phi);
     const Eigen::Quaterniond q = so3::ExpQuat(phi);
     const Eigen::Vector3d rho = FromQuaternion(q);
@@ -54,7 +55,7 @@ TEST(Mrp, ConversionsRoundTrip) {
 TEST(Mrp, ShadowSetIsSameRotation) {
   sim::SimRng rng = testing::TestRng(22);
   for (int i = 0; i < 200; ++i) {
-    const Eigen::Vector3d rho = FromRotationMatrix(so3::Exp(RandomRotVec(&rng, M_PI)));
+    const Eigen::Vector3d rho = FromRotationMatrix(so3::Exp(RandomRotVec(&rng, kPi)));
     if (rho.norm() < 1e-3) continue;
     const Eigen::Vector3d s = Shadow(rho);
     EXPECT_NEAR(s.norm() * rho.norm(), 1.0, 1e-12);
@@ -70,7 +71,7 @@ TEST(Mrp, ShadowSetIsSameRotation) {
 TEST(Mrp, InverseEq7) {
   sim::SimRng rng = testing::TestRng(23);
   for (int i = 0; i < 100; ++i) {
-    const Eigen::Vector3d rho = FromRotationMatrix(so3::Exp(RandomRotVec(&rng, M_PI)));
+    const Eigen::Vector3d rho = FromRotationMatrix(so3::Exp(RandomRotVec(&rng, kPi)));
     EXPECT_LT((ToRotationMatrix(rho).transpose() - ToRotationMatrix(Inverse(rho))).norm(), 1e-14);
   }
 }
@@ -78,8 +79,8 @@ TEST(Mrp, InverseEq7) {
 TEST(Mrp, CompositionEq6MatchesRotationMatrices) {
   sim::SimRng rng = testing::TestRng(24);
   for (int i = 0; i < 1000; ++i) {
-    const Eigen::Matrix3d A = so3::Exp(RandomRotVec(&rng, M_PI));
-    const Eigen::Matrix3d B = so3::Exp(RandomRotVec(&rng, M_PI));
+    const Eigen::Matrix3d A = so3::Exp(RandomRotVec(&rng, kPi));
+    const Eigen::Matrix3d B = so3::Exp(RandomRotVec(&rng, kPi));
     const Eigen::Vector3d rho = FromRotationMatrix(A), zeta = FromRotationMatrix(B);
     const Eigen::Vector3d c = Compose(rho, zeta);
     EXPECT_LT((ToRotationMatrix(c) - A * B).norm(), 1e-11);
@@ -146,7 +147,7 @@ TEST(Mrp, KinematicsIntegrationWithShadowSwitch) {
   const Eigen::Vector3d w = 2.0 * Eigen::Vector3d(0.6, -0.0, 0.8);
   Eigen::Vector3d rho = Eigen::Vector3d::Zero();
   const double dt = 1e-3;
-  const int steps = static_cast<int>(std::round(1.5 * 2 * M_PI / w.norm() / dt));
+  const int steps = static_cast<int>(std::round(1.5 * 2 * kPi / w.norm() / dt));
   int switches = 0;
   for (int i = 0; i < steps; ++i) {
     const Eigen::Vector3d k1 = Rate(rho, w);

@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include "tdvio/core/constants.h"
 #include "math/so3.h"
 #include "test_support/numeric_diff.h"
 #include "test_support/test_rng.h"
@@ -99,7 +100,7 @@ TEST(JplHamilton, SameComponentsTransposedMatrix) {
 TEST(JplHamilton, PinnedExampleIGqIsHamiltonqGI) {
   // The IMU is yawed +90 deg in G: its x axis points along G's y axis.
   // Hamilton q_G_I maps I coordinates to G: R_G_I * e_x = e_y.
-  const Eigen::Quaterniond q_G_I(Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitZ()));
+  const Eigen::Quaterniond q_G_I(Eigen::AngleAxisd(kPi / 2, Eigen::Vector3d::UnitZ()));
   EXPECT_LT((q_G_I * Eigen::Vector3d::UnitX() - Eigen::Vector3d::UnitY()).norm(), 1e-15);
   // Li & Mourikis' ^I_G q (JPL): C(^I_G q) = ^I_G R maps G coordinates to I: G's y axis
   // is the IMU's x axis.

@@ -6,14 +6,13 @@
 
 #include <gtest/gtest.h>
 
+#include "tdvio/core/constants.h"
 #include "test_support/numeric_diff.h"
 #include "test_support/test_rng.h"
 
 namespace tdvio {
 namespace so3 {
 namespace {
-
-constexpr double kPi = 3.14159265358979323846;
 
 Eigen::Vector3d RandomUnit(sim::SimRng* rng) { return testing::RandomUnitVector(rng); }
 

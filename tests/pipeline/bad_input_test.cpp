@@ -14,6 +14,7 @@
 
 #include <gtest/gtest.h>
 
+#include "tdvio/core/constants.h"
 #include "tdvio/core/time.h"
 #include "tdvio/filter/estimator.h"
 #include "pipeline/replay.h"
@@ -39,7 +40,7 @@ CameraImuCalibration Guess(const CameraImuCalibration& truth) {
   CameraImuCalibration g = truth;
   g.td_s = truth.td_s - 0.010;
   g.q_C_I = (Eigen::Quaterniond(Eigen::AngleAxisd(
-                 1.0 * M_PI / 180.0, Eigen::Vector3d(1, -1, 0.5).normalized())) *
+                 1.0 * kPi / 180.0, Eigen::Vector3d(1, -1, 0.5).normalized())) *
              truth.q_C_I)
                 .normalized();
   g.p_C_I = truth.p_C_I + Eigen::Vector3d(0.01, -0.01, 0.005);
@@ -137,7 +138,7 @@ TEST(BadInput, CleanRunIsTheReference) {
   for (const ReplayRecord& rec : r.result.records) {
     if (rec.t_cam_ns < run.dataset.frames[20].t_ns) continue;
     std::cerr << "clean at frame 20: extrinsic rotation sigma "
-              << rec.estimate.sigma_phi_C_rad().transpose() * 180.0 / M_PI << " deg, td sigma "
+              << rec.estimate.sigma_phi_C_rad().transpose() * 180.0 / kPi << " deg, td sigma "
               << rec.estimate.sigma_td_s() * 1e3 << " ms\n";
     break;
   }
@@ -322,7 +323,7 @@ Outliers AddOutliers(Dataset* ds, size_t first_frame, double fraction,
     }
   }
   for (int64_t i = 0; i < out.moved; ++i) {
-    const double a = rng.Uniform(0.0, 2.0 * M_PI);
+    const double a = rng.Uniform(0.0, 2.0 * kPi);
     all[i].second->uv_px += 50.0 * Eigen::Vector2d(std::cos(a), std::sin(a));
     out.frames_hit.push_back(all[i].first);
   }

@@ -11,6 +11,7 @@
 #include <Eigen/Geometry>
 #include <gtest/gtest.h>
 
+#include "tdvio/core/constants.h"
 #include "tdvio/io/kalibr.h"
 #include "io/temp_dir.h"
 #include "sim/sim_io.h"
@@ -33,7 +34,7 @@ const std::string kReplay = std::string(TDVIO_BINARY_DIR) + "/tdvio_replay";
 std::string WriteGuessCamchain(const std::string& dataset, const std::string& path) {
   CameraImuCalibration c = sim::ReadTruthYaml(dataset + "/truth.yaml").calib;
   c.td_s = 0.0;
-  c.q_C_I = (Eigen::Quaterniond(Eigen::AngleAxisd(M_PI / 180.0,
+  c.q_C_I = (Eigen::Quaterniond(Eigen::AngleAxisd(kPi / 180.0,
                                                   Eigen::Vector3d(1, -1, 1).normalized())) *
              c.q_C_I)
                 .normalized();

@@ -16,6 +16,7 @@
 
 #include <gtest/gtest.h>
 
+#include "tdvio/core/constants.h"
 #include "tdvio/core/error.h"
 #include "tdvio/core/time.h"
 #include "tdvio/io/dataset.h"
@@ -40,7 +41,7 @@ struct VioConfig {
   Eigen::Vector3d p_C_I;
   bool estimate_td = true;         ///< false: td held at td0_s (not in the covariance)
   double sigma_td_s = 0.03;
-  double sigma_ex_rot_rad = 1.0 * M_PI / 180.0;
+  double sigma_ex_rot_rad = 1.0 * kPi / 180.0;
   double sigma_ex_pos_m = 0.02;
   MsckfOptions msckf;
   // IMU prior (1 sigma): the defaults suit a truth initialisation with velocity and biases.
@@ -189,7 +190,7 @@ TEST(MsckfVio, SimulatedQsVioRecoversTimeOffset) {
               "extrinsic rotation error %.3f deg, %d frames, %d updates, %.2f ms/update\n  %s\n",
               r.final_td_s * 1e3, truth.calib.td_s * 1e3, r.final_sigma_td_s * 1e3,
               r.final_position_error_m, r.max_position_error_m,
-              r.final_ex_rot_error_rad * 180 / M_PI, r.frames, r.updates, r.mean_update_ms,
+              r.final_ex_rot_error_rad * 180 / kPi, r.frames, r.updates, r.mean_update_ms,
               r.counters.Summary().c_str());
   EXPECT_GT(r.updates, r.frames / 2);
   EXPECT_NEAR(r.final_td_s, truth.calib.td_s, 0.002);
@@ -292,7 +293,7 @@ TEST(MsckfVio, EurocV101TracksInjectedShift) {
   VioConfig cfg;
   cfg.q_C_I = Eigen::Quaterniond(so3::Exp(Eigen::Vector3d(0.01, -0.008, 0.012)) * R_C_I);
   cfg.p_C_I = p_C_I + Eigen::Vector3d(0.015, -0.01, 0.01);
-  cfg.sigma_ex_rot_rad = 2.0 * M_PI / 180.0;
+  cfg.sigma_ex_rot_rad = 2.0 * kPi / 180.0;
   cfg.sigma_ex_pos_m = 0.03;
   cfg.msckf.pixel_sigma_px = 1.0;
   // Ground truth is pose only; the platform rests at the start.
@@ -307,7 +308,7 @@ TEST(MsckfVio, EurocV101TracksInjectedShift) {
   std::printf("euroc v1_01 tracks: td %.3f ms (sigma %.3f), position error final %.3f max %.3f m, "
               "extrinsic rotation error %.3f deg, %d frames, %d updates, %.2f ms/update\n  %s\n",
               r0.final_td_s * 1e3, r0.final_sigma_td_s * 1e3, r0.final_position_error_m,
-              r0.max_position_error_m, r0.final_ex_rot_error_rad * 180 / M_PI, r0.frames,
+              r0.max_position_error_m, r0.final_ex_rot_error_rad * 180 / kPi, r0.frames,
               r0.updates, r0.mean_update_ms, r0.counters.Summary().c_str());
   const int64_t shift_ns = SecondsToNs(0.020);
   const VioResult r1 = RunMsckfVio(ShiftCameraStamps(ds, shift_ns), intr, noise, cfg,

@@ -8,6 +8,7 @@
 #include <Eigen/Geometry>
 #include <gtest/gtest.h>
 
+#include "tdvio/core/constants.h"
 #include "tdvio/core/error.h"
 #include "test_support/test_rng.h"
 
@@ -47,7 +48,7 @@ Frame MakeFrame(sim::SimRng* rng, bool planar, int n, double sigma_px, double ou
         c.head<2>() / c.z() + sigma_px / kFocalPx * testing::NormalVector<2>(rng);
     const bool bad = (i + 0.5) / n < outlier_fraction;  // the first ones
     if (bad) {
-      const double a = 3.14159265358979 * u(), d = (40.0 + 20.0 * u()) / kFocalPx;
+      const double a = kPi * u(), d = (40.0 + 20.0 * u()) / kFocalPx;
       x += d * Eigen::Vector2d(std::cos(a), std::sin(a));
     }
     f.p_M.push_back(p);
