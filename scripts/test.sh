@@ -9,4 +9,6 @@ cd "$build_dir"
 # A test whose ../shared/data is missing fails here instead of skipping
 # (tests/test_support/shared_data.h).
 export TDVIO_REQUIRE_DATA=1
-ctest --output-on-failure -j "$(nproc)" --timeout 900
+# The whole suite (every label: unit, integration, slow); each test's TIMEOUT is that of its
+# label (tests/CMakeLists.txt, "Labels and timeouts").
+ctest --output-on-failure -j "$(nproc)"
