@@ -6,4 +6,9 @@ here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 "$here/scripts/build.sh"
 build_dir="${TDVIO_BUILD_DIR:-$here/build}"
 cd "$build_dir"
-ctest --output-on-failure -j "$(nproc)" --timeout 900
+# A test whose ../shared/data is missing fails here instead of skipping
+# (tests/test_support/shared_data.h).
+export TDVIO_REQUIRE_DATA=1
+# The whole suite (every label: unit, integration, slow); each test's TIMEOUT is that of its
+# label (tests/CMakeLists.txt, "Labels and timeouts").
+ctest --output-on-failure -j "$(nproc)"

@@ -3,9 +3,7 @@
 #include "camera/camera_model.h"
 
 #include <cmath>
-#include <filesystem>
 #include <fstream>
-#include <random>
 #include <string>
 #include <vector>
 
@@ -15,6 +13,9 @@
 
 #include "tdvio/core/error.h"
 #include "sim/sim_config.h"
+#include "test_support/numeric_diff.h"
+#include "test_support/shared_data.h"
+#include "test_support/test_rng.h"
 
 namespace tdvio {
 namespace {
@@ -77,41 +78,36 @@ TEST(CameraModel, DuvDxnMatchesCentralDifferences) {
     for (const auto& xn : pts) {
       Eigen::Matrix2d J;
       cam.DistortAndProject(xn, &J);
-      Eigen::Matrix2d num;
-      for (int i = 0; i < 2; ++i) {
-        const Eigen::Vector2d d = h * Eigen::Vector2d::Unit(i);
-        num.col(i) = (cam.DistortAndProject(xn + d) - cam.DistortAndProject(xn - d)) / (2 * h);
-      }
+      const Eigen::Matrix2d num = testing::NumericJacobian(
+          [&](const Eigen::Vector2d& x) { return cam.DistortAndProject(x); }, xn, h);
       // J entries are ~f (hundreds of px per unit): relative 1e-7.
       EXPECT_LT((J - num).norm(), 1e-7 * intr.fu_px)
-          << DistortionModelName(intr.distortion) << " xn=" << xn.transpose();
+          << DistortionModelName(intr.distortion) << " xn=" << xn.transpose() << ": "
+          << testing::CompareJacobians(J, num);
     }
   }
 }
 
 TEST(CameraModel, DuvDpcMatchesCentralDifferences) {
-  std::mt19937 rng(31);
-  std::uniform_real_distribution<double> depth(0.3, 10.0);
+  sim::SimRng rng = testing::TestRng(31);
   for (const auto& intr : AllModels()) {
     const CameraModel cam(intr);
     const auto pts = SampleNormalisedPoints(cam);
     for (size_t k = 0; k < pts.size(); k += 3) {
-      const double z = depth(rng);
+      const double z = rng.Uniform(0.3, 10.0);
       const Eigen::Vector3d p(pts[k].x() * z, pts[k].y() * z, z);
       Eigen::Vector2d uv;
       Eigen::Matrix<double, 2, 3> J;
       ASSERT_TRUE(cam.Project(p, &uv, &J));
-      Eigen::Matrix<double, 2, 3> num;
-      const double h = 1e-6 * z;
-      for (int i = 0; i < 3; ++i) {
-        const Eigen::Vector3d d = h * Eigen::Vector3d::Unit(i);
-        Eigen::Vector2d up, um;
-        ASSERT_TRUE(cam.Project(p + d, &up));
-        ASSERT_TRUE(cam.Project(p - d, &um));
-        num.col(i) = (up - um) / (2 * h);
-      }
+      auto project = [&](const Eigen::Vector3d& x) {
+        Eigen::Vector2d u;
+        EXPECT_TRUE(cam.Project(x, &u)) << x.transpose();
+        return u;
+      };
+      const Eigen::Matrix<double, 2, 3> num = testing::NumericJacobian(project, p, 1e-6 * z);
       EXPECT_LT((J - num).norm(), 1e-6 * intr.fu_px / z)
-          << DistortionModelName(intr.distortion) << " p=" << p.transpose();
+          << DistortionModelName(intr.distortion) << " p=" << p.transpose() << ": "
+          << testing::CompareJacobians(J, num);
     }
   }
 }
@@ -248,10 +244,9 @@ TEST(CameraModel, AgreesWithOpenCvUndistortPoints) {
 
 TEST(CameraModel, UndistortsEveryRealEurocDetection) {
   // Real AprilGrid corner detections of the EuRoC imu_april run (raw distorted pixels).
-  const std::string path =
-      std::string(TDVIO_SHARED_DATA_DIR) + "/euroc_imu_april/mav0/cam0/features.csv";
-  if (!std::filesystem::exists(path)) GTEST_SKIP() << "shared data absent: " << path;
+  const std::string path = testing::RepoDataPath("euroc_imu_april/mav0/cam0/features.csv");
   std::ifstream in(path);
+  ASSERT_TRUE(in.good()) << path;
   std::string line;
   const CameraModel cam(sim::CameraSimConfig::EurocIntrinsics());
   size_t n = 0;

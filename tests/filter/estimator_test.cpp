@@ -3,13 +3,12 @@
 
 #include <algorithm>
 #include <cmath>
-#include <fstream>
-#include <random>
 #include <sstream>
 
 #include <Eigen/LU>
 #include <gtest/gtest.h>
 
+#include "tdvio/core/constants.h"
 #include "tdvio/core/error.h"
 #include "tdvio/io/dataset.h"
 #include "tdvio/io/kalibr.h"
@@ -20,11 +19,13 @@
 #include "sim/sim_config.h"
 #include "sim/simulator.h"
 #include "state/state.h"
+#include "test_support/shared_data.h"
+#include "test_support/test_rng.h"
 
 namespace tdvio {
 namespace {
 
-constexpr double kDeg = 3.14159265358979323846 / 180.0;
+constexpr double kDeg = kPi / 180.0;
 
 // The simulator's Xsens-class IMU noise (Li & Mourikis sec. 7.2.1), 100 Hz.
 ImuNoise Noise() { return sim::ImuSimConfig::XsensNoise(); }
@@ -194,9 +195,7 @@ SyntheticRun MakeRun(double duration_s, double td_s, uint64_t seed) {
   run.truth.p_C_I = Eigen::Vector3d(0.02, -0.05, 0.1);
   run.truth.td_s = td_s;
   const CameraModel cam(run.truth.intrinsics);
-  std::mt19937_64 rng(seed + 100);
-  std::uniform_real_distribution<double> u(0, 1);
-  std::normal_distribution<double> px(0, 1.0);
+  sim::SimRng rng = testing::TestRng(seed + 100);
   int64_t id = 0;
   for (double c = 0.5; c < duration_s - 0.5; c += 0.1) {
     const int64_t c_ns = SecondsToNs(c);  // capture time in IMU time
@@ -204,14 +203,15 @@ SyntheticRun MakeRun(double duration_s, double td_s, uint64_t seed) {
     CameraFrame f;
     f.t_ns = c_ns - SecondsToNs(td_s);  // stamped in camera time
     for (int k = 0; k < 6; ++k) {
-      const double depth = 5 + 15 * u(rng);
-      const Eigen::Vector2d uv(40 + 672 * u(rng), 40 + 400 * u(rng));
+      const double depth = 5 + 15 * rng.Uniform();
+      const double u_px = 40 + 672 * rng.Uniform();
+      const Eigen::Vector2d uv(u_px, 40 + 400 * rng.Uniform());
       Eigen::Vector2d xn;
       if (!cam.Undistort(uv, &xn)) continue;
       const Eigen::Vector3d p_C = depth * Eigen::Vector3d(xn.x(), xn.y(), 1.0);
       const Eigen::Vector3d p_I = run.truth.q_C_I.conjugate() * (p_C - run.truth.p_C_I);
       run.landmarks.push_back({id, x.q_G_I * p_I + x.p_G_I});
-      f.features.push_back({id, uv + Eigen::Vector2d(px(rng), px(rng))});
+      f.features.push_back({id, uv + testing::NormalVector<2>(&rng)});
       ++id;
     }
     run.frames.push_back(f);
@@ -537,8 +537,7 @@ double RunEurocImuApril(const std::string& dir, double shift_s, Estimator** keep
   Dataset ds = ReadDataset(dir);
   bool has_T = false;
   const CameraImuCalibration guess =
-      LoadKalibrCamchain(std::string(TDVIO_SOURCE_DIR) + "/data/euroc_imu_april/initial-camchain-imucam.yaml",
-                         "cam0", &has_T);
+      LoadKalibrCamchain(dir + "/initial-camchain-imucam.yaml", "cam0", &has_T);
   EXPECT_TRUE(has_T);
   const ImuNoise noise = LoadKalibrImu(dir + "/imu.yaml");
   Estimator est(EstimatorOptions(), guess, noise);
@@ -558,9 +557,8 @@ double RunEurocImuApril(const std::string& dir, double shift_s, Estimator** keep
 }
 
 TEST(Estimator, EurocImuAprilTdNearZeroAndInjectedShiftRecovered) {
-  const std::string dir = std::string(TDVIO_SHARED_DATA_DIR) + "/euroc_imu_april";
-  std::ifstream probe(dir + "/mav0/imu0/data.csv");
-  if (!probe.good()) GTEST_SKIP() << "shared data not found at " << dir;
+  // The repository's own copy (data/euroc_imu_april): always present, never skipped.
+  const std::string dir = testing::RepoDataPath("euroc_imu_april");
   const double td0 = RunEurocImuApril(dir, 0.0);
   EXPECT_LT(std::abs(td0), 1e-3) << "td " << td0;
   const double td20 = RunEurocImuApril(dir, 0.020);

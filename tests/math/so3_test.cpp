@@ -2,22 +2,19 @@
 #include "math/so3.h"
 
 #include <cmath>
-#include <random>
 #include <vector>
 
 #include <gtest/gtest.h>
+
+#include "tdvio/core/constants.h"
+#include "test_support/numeric_diff.h"
+#include "test_support/test_rng.h"
 
 namespace tdvio {
 namespace so3 {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
-
-Eigen::Vector3d RandomUnit(std::mt19937* rng) {
-  std::normal_distribution<double> n(0.0, 1.0);
-  Eigen::Vector3d v(n(*rng), n(*rng), n(*rng));
-  return v.normalized();
-}
+Eigen::Vector3d RandomUnit(sim::SimRng* rng) { return testing::RandomUnitVector(rng); }
 
 // Angles covering the singular cases: 0, ~1e-9, the Taylor switch, generic, pi - 1e-7, pi.
 std::vector<double> TestAngles() {
@@ -35,7 +32,7 @@ double RotationDistance(const Eigen::Matrix3d& A, const Eigen::Matrix3d& B) {
 }
 
 TEST(So3, SkewIsCrossProduct) {
-  std::mt19937 rng(1);
+  sim::SimRng rng = testing::TestRng(1);
   for (int i = 0; i < 20; ++i) {
     const Eigen::Vector3d a = 3.0 * RandomUnit(&rng), b = 2.0 * RandomUnit(&rng);
     EXPECT_LT((Skew(a) * b - a.cross(b)).norm(), 1e-14);
@@ -44,7 +41,7 @@ TEST(So3, SkewIsCrossProduct) {
 }
 
 TEST(So3, ExpMatchesAngleAxisAndIsOrthonormal) {
-  std::mt19937 rng(2);
+  sim::SimRng rng = testing::TestRng(2);
   for (double theta : TestAngles()) {
     for (int i = 0; i < 10; ++i) {
       const Eigen::Vector3d u = RandomUnit(&rng);
@@ -57,7 +54,7 @@ TEST(So3, ExpMatchesAngleAxisAndIsOrthonormal) {
 }
 
 TEST(So3, ExpQuatMatchesExp) {
-  std::mt19937 rng(3);
+  sim::SimRng rng = testing::TestRng(3);
   for (double theta : TestAngles()) {
     for (int i = 0; i < 10; ++i) {
       const Eigen::Vector3d phi = theta * RandomUnit(&rng);
@@ -71,7 +68,7 @@ TEST(So3, ExpQuatMatchesExp) {
 }
 
 TEST(So3, LogOfExpRoundTrip) {
-  std::mt19937 rng(4);
+  sim::SimRng rng = testing::TestRng(4);
   for (double theta : TestAngles()) {
     for (int i = 0; i < 20; ++i) {
       const Eigen::Vector3d u = RandomUnit(&rng);
@@ -101,10 +98,10 @@ TEST(So3, LogOfExpRoundTrip) {
 }
 
 TEST(So3, ExpOfLogRoundTripOnRandomRotations) {
-  std::mt19937 rng(5);
-  std::uniform_real_distribution<double> ang(0.0, kPi);
+  sim::SimRng rng = testing::TestRng(5);
   for (int i = 0; i < 500; ++i) {
-    const Eigen::Matrix3d R = AngleAxisMatrix(ang(rng), RandomUnit(&rng));
+    const double angle = rng.Uniform(0.0, kPi);
+    const Eigen::Matrix3d R = AngleAxisMatrix(angle, RandomUnit(&rng));
     EXPECT_LT((Exp(Log(R)) - R).norm(), 1e-13);
   }
   // Exactly pi about the coordinate axes and a diagonal (trace = -1).
@@ -121,7 +118,7 @@ TEST(So3, ExpOfLogRoundTripOnRandomRotations) {
 
 TEST(So3, LogQuatTakesShortestRotation) {
   // -q and q are the same rotation: Log must return |phi| <= pi for both.
-  std::mt19937 rng(6);
+  sim::SimRng rng = testing::TestRng(6);
   for (int i = 0; i < 50; ++i) {
     const Eigen::Vector3d phi = 2.5 * RandomUnit(&rng);
     Eigen::Quaterniond q = ExpQuat(phi);
@@ -134,10 +131,9 @@ TEST(So3, LogQuatTakesShortestRotation) {
 }
 
 TEST(So3, CompositionMatchesRotationMatrices) {
-  std::mt19937 rng(7);
-  std::uniform_real_distribution<double> ang(0.0, 3.0);
+  sim::SimRng rng = testing::TestRng(7);
   for (int i = 0; i < 200; ++i) {
-    const double a = ang(rng), b = ang(rng);
+    const double a = rng.Uniform(0.0, 3.0), b = rng.Uniform(0.0, 3.0);
     const Eigen::Vector3d ua = RandomUnit(&rng), ub = RandomUnit(&rng);
     const Eigen::Matrix3d Ra = AngleAxisMatrix(a, ua), Rb = AngleAxisMatrix(b, ub);
     EXPECT_LT((Exp(a * ua) * Exp(b * ub) - Ra * Rb).norm(), 1e-13);
@@ -158,52 +154,34 @@ TEST(So3, CompositionMatchesRotationMatrices) {
 
 // ---- Jacobians by central differences --------------------------------------------------
 
-// Numerical right Jacobian: column i = Log(Exp(phi)^T Exp(phi + h e_i)) / h, central.
+// Numerical right Jacobian: d/dphi Log(Exp(phi)^T Exp(phi)), central.
 Eigen::Matrix3d NumericRightJacobian(const Eigen::Vector3d& phi, double h) {
-  Eigen::Matrix3d J;
   const Eigen::Matrix3d Rt = Exp(phi).transpose();
-  for (int i = 0; i < 3; ++i) {
-    const Eigen::Vector3d d = h * Eigen::Vector3d::Unit(i);
-    J.col(i) = (Log(Rt * Exp(phi + d)) - Log(Rt * Exp(phi - d))) / (2.0 * h);
-  }
-  return J;
+  return testing::NumericJacobian([&](const Eigen::Vector3d& p) { return Log(Rt * Exp(p)); }, phi, h);
 }
 
-// Numerical left Jacobian: column i = Log(Exp(phi + h e_i) Exp(phi)^T) / h, central.
+// Numerical left Jacobian: d/dphi Log(Exp(phi) Exp(phi)^T), central.
 Eigen::Matrix3d NumericLeftJacobian(const Eigen::Vector3d& phi, double h) {
-  Eigen::Matrix3d J;
   const Eigen::Matrix3d Rt = Exp(phi).transpose();
-  for (int i = 0; i < 3; ++i) {
-    const Eigen::Vector3d d = h * Eigen::Vector3d::Unit(i);
-    J.col(i) = (Log(Exp(phi + d) * Rt) - Log(Exp(phi - d) * Rt)) / (2.0 * h);
-  }
-  return J;
+  return testing::NumericJacobian([&](const Eigen::Vector3d& p) { return Log(Exp(p) * Rt); }, phi, h);
 }
 
-// Numerical right-Jacobian inverse: d Log(Exp(phi) Exp(h e_i)) / dh.
+// Numerical right-Jacobian inverse: d Log(Exp(phi) Exp(d)) / dd at d = 0.
 Eigen::Matrix3d NumericRightJacobianInverse(const Eigen::Vector3d& phi, double h) {
-  Eigen::Matrix3d J;
   const Eigen::Matrix3d R = Exp(phi);
-  for (int i = 0; i < 3; ++i) {
-    const Eigen::Vector3d d = h * Eigen::Vector3d::Unit(i);
-    J.col(i) = (Log(R * Exp(d)) - Log(R * Exp(-d))) / (2.0 * h);
-  }
-  return J;
+  return testing::NumericJacobian([&](const Eigen::Vector3d& d) { return Log(R * Exp(d)); },
+                                  Eigen::Vector3d::Zero(), h);
 }
 
-// Numerical left-Jacobian inverse: d Log(Exp(h e_i) Exp(phi)) / dh.
+// Numerical left-Jacobian inverse: d Log(Exp(d) Exp(phi)) / dd at d = 0.
 Eigen::Matrix3d NumericLeftJacobianInverse(const Eigen::Vector3d& phi, double h) {
-  Eigen::Matrix3d J;
   const Eigen::Matrix3d R = Exp(phi);
-  for (int i = 0; i < 3; ++i) {
-    const Eigen::Vector3d d = h * Eigen::Vector3d::Unit(i);
-    J.col(i) = (Log(Exp(d) * R) - Log(Exp(-d) * R)) / (2.0 * h);
-  }
-  return J;
+  return testing::NumericJacobian([&](const Eigen::Vector3d& d) { return Log(Exp(d) * R); },
+                                  Eigen::Vector3d::Zero(), h);
 }
 
 std::vector<Eigen::Vector3d> JacobianTestPoints() {
-  std::mt19937 rng(8);
+  sim::SimRng rng = testing::TestRng(8);
   std::vector<Eigen::Vector3d> pts;
   // Includes both sides of the 1e-4 Taylor switch, but stays below pi - 0.1 where the
   // inverse Jacobians blow up (Log is discontinuous at pi).
@@ -216,21 +194,24 @@ std::vector<Eigen::Vector3d> JacobianTestPoints() {
 TEST(So3Jacobians, RightJacobianMatchesCentralDifferences) {
   for (const auto& phi : JacobianTestPoints()) {
     const Eigen::Matrix3d num = NumericRightJacobian(phi, 1e-6);
-    EXPECT_LT((RightJacobian(phi) - num).norm(), 1e-8) << phi.transpose();
+    EXPECT_LT((RightJacobian(phi) - num).norm(), 1e-8) << phi.transpose()
+        << " " << testing::CompareJacobians(RightJacobian(phi), num);
   }
 }
 
 TEST(So3Jacobians, LeftJacobianMatchesCentralDifferences) {
   for (const auto& phi : JacobianTestPoints()) {
     const Eigen::Matrix3d num = NumericLeftJacobian(phi, 1e-6);
-    EXPECT_LT((LeftJacobian(phi) - num).norm(), 1e-8) << phi.transpose();
+    EXPECT_LT((LeftJacobian(phi) - num).norm(), 1e-8) << phi.transpose()
+        << " " << testing::CompareJacobians(LeftJacobian(phi), num);
   }
 }
 
 TEST(So3Jacobians, RightJacobianInverseMatchesCentralDifferences) {
   for (const auto& phi : JacobianTestPoints()) {
     const Eigen::Matrix3d num = NumericRightJacobianInverse(phi, 1e-6);
-    EXPECT_LT((RightJacobianInverse(phi) - num).norm(), 1e-7) << phi.transpose();
+    EXPECT_LT((RightJacobianInverse(phi) - num).norm(), 1e-7) << phi.transpose()
+        << " " << testing::CompareJacobians(RightJacobianInverse(phi), num);
     EXPECT_LT((RightJacobianInverse(phi) * RightJacobian(phi) - Eigen::Matrix3d::Identity()).norm(),
               1e-12);
   }
@@ -239,7 +220,8 @@ TEST(So3Jacobians, RightJacobianInverseMatchesCentralDifferences) {
 TEST(So3Jacobians, LeftJacobianInverseMatchesCentralDifferences) {
   for (const auto& phi : JacobianTestPoints()) {
     const Eigen::Matrix3d num = NumericLeftJacobianInverse(phi, 1e-6);
-    EXPECT_LT((LeftJacobianInverse(phi) - num).norm(), 1e-7) << phi.transpose();
+    EXPECT_LT((LeftJacobianInverse(phi) - num).norm(), 1e-7) << phi.transpose()
+        << " " << testing::CompareJacobians(LeftJacobianInverse(phi), num);
     EXPECT_LT((LeftJacobianInverse(phi) * LeftJacobian(phi) - Eigen::Matrix3d::Identity()).norm(),
               1e-12);
   }
@@ -268,12 +250,11 @@ TEST(So3Jacobians, FirstOrderPropertyOfExp) {
 }
 
 TEST(So3, OrthonormalizeProjectsOntoSo3) {
-  std::mt19937 rng(9);
-  std::normal_distribution<double> n(0.0, 1e-3);
+  sim::SimRng rng = testing::TestRng(9);
   for (int i = 0; i < 50; ++i) {
     const Eigen::Matrix3d R = Exp(2.0 * RandomUnit(&rng));
     Eigen::Matrix3d noisy = R;
-    for (int k = 0; k < 9; ++k) noisy.data()[k] += n(rng);
+    for (int k = 0; k < 9; ++k) noisy.data()[k] += 1e-3 * rng.Normal();
     const Eigen::Matrix3d P = Orthonormalize(noisy);
     EXPECT_LT((P.transpose() * P - Eigen::Matrix3d::Identity()).norm(), 1e-14);
     EXPECT_NEAR(P.determinant(), 1.0, 1e-14);
