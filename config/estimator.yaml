@@ -43,6 +43,9 @@ update:
   gating_probability: 0.99  # chi-square gate per observation (2 dof); 1: off (in (0, 1])
   min_depth_m: 0.05  # landmarks nearer the camera are not used [m] (finite and > 0)
   check_covariance_pd: true  # full Cholesky check of the covariance after each map update (true | false)
+  iterations: 10  # linearisations of an iterated update at most; 1: plain EKF updates (in [1, 50])
+  iterate_min_spread: 1  # iterate while the state spreads predictions by more than this many pixel sigmas (finite and >= 0)
+  first_window_s: 1  # the first update waits for this span of frames and uses them all [s]; 0: off (finite and >= 0)
   pnp:
     probability: 0.999  # quantile of the reprojection error under the RANSAC pose beyond which an observation is an outlier (in (0, 1))
     min_observations: 6  # fewer observations in a frame: no check (>= 4)

@@ -81,6 +81,7 @@ struct Estimator::Impl {
   std::string relinearize_message;  // for the next frame's result
   ImuBuffer imu;
   bool initialized = false;
+  bool flushing = false;  // Flush(): the input has ended
   bool stopped = false;
   std::string stop_reason;
   bool has_gt_init = false;
@@ -95,8 +96,12 @@ struct Estimator::Impl {
   int64_t TargetTime(const CameraFrame& f) const {
     return f.t_ns + SecondsToNs(state->td().td_s());
   }
+  // The IMU covers the frame's IMU time, and the mode's look-ahead beyond it (waived at the
+  // end of the input, Flush).
   bool Processable(const CameraFrame& f) const {
-    return !imu.empty() && imu.newest_t_ns() >= TargetTime(f);
+    if (imu.empty()) return false;
+    const int64_t lookahead = initialized && !flushing ? mode->imu_lookahead_ns(*state) : 0;
+    return imu.newest_t_ns() >= TargetTime(f) + lookahead;
   }
 
   void Stop(const std::string& why) {
@@ -132,6 +137,7 @@ struct Estimator::Impl {
     switch (r.status) {
       case FrameStatus::kUpdated: ++counters.frames_used; break;
       case FrameStatus::kNoUpdate: ++counters.frames_no_update; break;
+      case FrameStatus::kHeld: ++counters.frames_held; break;
       case FrameStatus::kDropped: ++counters.frames_dropped; break;
       case FrameStatus::kNotInitialized: ++counters.frames_not_initialized; break;
       case FrameStatus::kStopped: ++counters.frames_dropped; break;
@@ -223,13 +229,18 @@ void Estimator::Impl::UpdateWith(const CameraFrame& frame, const Eigen::Vector3d
                                  FrameResult* res) {
   const double cpu0_ms = ThreadCpuMs();
   const auto t0 = std::chrono::steady_clock::now();
-  const ModeUpdate u = mode->Update(state.get(), frame, w_I);
+  FrameContext ctx;
+  ctx.w_I_rad_s = w_I;
+  ctx.imu = &imu;
+  ctx.propagator = &propagator;
+  const ModeUpdate u = mode->Update(state.get(), frame, ctx);
   res->update_wall_ms =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   res->update_cpu_ms = ThreadCpuMs() - cpu0_ms;
   res->observations = u.observations;
   res->msckf = u.msckf;
   res->linearisations = u.linearisations;
+  if (!u.message.empty()) res->message += (res->message.empty() ? "" : "; ") + u.message;
   if (res->status != FrameStatus::kInitialized) res->status = u.status;
 }
 
@@ -300,8 +311,9 @@ void Estimator::Impl::Step(const CameraFrame& frame, int64_t t_target, FrameResu
     return;
   }
   if (pr.gaps > 0) res->message = pr.message;
-  // While the first window is recorded, its IMU data stays (it may be run again).
-  if (!first_window.recording()) imu.PruneBefore(state->t_ns());
+  // While the first window is recorded, its IMU data stays (it may be run again); else what
+  // the mode needs before the state's time.
+  if (!first_window.recording()) imu.PruneBefore(state->t_ns() - mode->imu_history_ns());
   UpdateWith(frame, pr.w_I_rad_s, res);
 }
 
@@ -445,6 +457,24 @@ FrameResult Estimator::AddFrame(const CameraFrame& frame) {
     mine.status = FrameStatus::kDeferred;
   }
   return mine;
+}
+
+void Estimator::Flush() {
+  Impl& m = *impl_;
+  m.flushing = true;
+  m.ProcessPending(&m.deferred);
+  // What the IMU does not reach is dropped, with the reason.
+  while (!m.pending.empty()) {
+    FrameResult r;
+    r.t_cam_ns = m.pending.front().t_ns;
+    r.t_imu_ns = m.TargetTime(m.pending.front());
+    r.status = FrameStatus::kDropped;
+    r.message = "end of input: the IMU data end before the frame's IMU time";
+    m.pending.pop_front();
+    m.Count(r);
+    m.deferred.push_back(r);
+  }
+  m.flushing = false;
 }
 
 std::vector<FrameResult> Estimator::TakeDeferredResults() {

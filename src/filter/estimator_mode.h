@@ -20,16 +20,27 @@
 #include "tdvio/filter/frame_result.h"
 #include "filter/static_init.h"
 #include "propagation/imu_buffer.h"
+#include "propagation/propagator.h"
 #include "state/state.h"
 
 namespace tdvio {
 
 /// What one mode's update with one frame returns to the Estimator.
 struct ModeUpdate {
-  FrameStatus status = FrameStatus::kNoUpdate;  ///< kUpdated or kNoUpdate
+  FrameStatus status = FrameStatus::kNoUpdate;  ///< kUpdated, kNoUpdate or kHeld
   ObservationCounts observations;
   MsckfCounters msckf;  ///< MSCKF mode: tracks of this frame (zero in map mode)
-  int linearisations = 0;  ///< MSCKF: linearisations of this frame's update (0: none)
+  int linearisations = 0;  ///< linearisations of this frame's update (0: none)
+  std::string message;     ///< what the mode did with the frame, when noteworthy
+};
+
+/// What a mode's update may use besides the state and the frame: the bias-corrected rate at
+/// the frame's IMU time, and the IMU data with the propagator (to evaluate a measurement at
+/// another time along the IMU data: the map mode's iterated update).
+struct FrameContext {
+  Eigen::Vector3d w_I_rad_s = Eigen::Vector3d::Zero();
+  const ImuBuffer* imu = nullptr;
+  const Propagator* propagator = nullptr;
 };
 
 class EstimatorMode {
@@ -60,10 +71,15 @@ class EstimatorMode {
   /// The full covariance test runs at every N-th update that asks for it.
   virtual int full_check_interval() const { return 1; }
 
-  /// The update with one frame; the state is at the frame's IMU time, w_I_rad_s the
-  /// bias-corrected rate there. Throws FilterError (state unchanged by the failed update).
-  virtual ModeUpdate Update(State* state, const CameraFrame& frame,
-                            const Eigen::Vector3d& w_I_rad_s) = 0;
+  /// IMU data the mode needs before the state's time (the Estimator prunes older samples).
+  virtual int64_t imu_history_ns() const { return 0; }
+  /// IMU data the mode needs beyond a frame's IMU time t_cam + td_hat before it updates with
+  /// it (the Estimator defers the frame until then; Estimator::Flush waives it).
+  virtual int64_t imu_lookahead_ns(const State& /*state*/) const { return 0; }
+
+  /// The update with one frame; the state is at the frame's IMU time. Throws FilterError
+  /// (state unchanged by the failed update).
+  virtual ModeUpdate Update(State* state, const CameraFrame& frame, const FrameContext& ctx) = 0;
   /// Updates applied so far.
   virtual int updates_done() const = 0;
   /// A mode as this one was before any frame (same options, intrinsics and landmarks), for

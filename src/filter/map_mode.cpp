@@ -12,17 +12,29 @@
 
 #include "tdvio/core/time.h"
 #include "state/state_helper.h"
+#include "update/map_iterated_update.h"
 #include "update/pnp_consistency.h"
 
 namespace tdvio {
 
 MapMode::MapMode(const EstimatorOptions& options, const CameraIntrinsics& intrinsics)
-    : init_(options.init), update_(options.update), map_(options.update, intrinsics) {}
+    : init_(options.init),
+      update_(options.update),
+      map_(options.update, intrinsics),
+      imu_history_ns_(SecondsToNs(0.1 + options.update.first_window_s +
+                                  4.0 * options.prior.td_sigma_s)) {}
+
+int64_t MapMode::imu_lookahead_ns(const State& state) const {
+  if (update_.iterations <= 1 || !state.td().estimated()) return 0;
+  const double sigma_td_s = std::sqrt(state.covariance()(state.td().id(), state.td().id()));
+  return SecondsToNs(std::min(3.0 * sigma_td_s, 0.5));
+}
 
 std::unique_ptr<EstimatorMode> MapMode::Fresh() const {
   auto fresh = std::make_unique<MapMode>(*this);
   fresh->updates_done_ = 0;
   fresh->init_poses_.clear();
+  fresh->first_window_.clear();
   return fresh;
 }
 
@@ -226,26 +238,97 @@ CameraFrame MapMode::WithoutPnpOutliers(const CameraFrame& frame, int64_t* outli
   return kept;
 }
 
-ModeUpdate MapMode::Update(State* state, const CameraFrame& frame, const Eigen::Vector3d& w_I_rad_s) {
+ModeUpdate MapMode::Update(State* state, const CameraFrame& frame, const FrameContext& ctx) {
   ModeUpdate out;
-  MapLinearization lin = map_.Linearize(state, frame, w_I_rad_s);
-  // While the state's uncertainty spreads the predictions by more than the pixel noise, the
-  // chi-square gate is wide and lets gross outliers through (the first updates, with the
-  // priors): then the frame's own geometry removes them first (update/pnp_consistency.h),
-  // and what is left is linearised again. Once the filter has converged the gate suffices
-  // and the RANSAC is skipped.
-  int64_t pnp_outliers = 0;
-  if (lin.max_state_sigma_px > update_.pixel_sigma_px) {
-    const CameraFrame kept = WithoutPnpOutliers(frame, &pnp_outliers);
-    if (pnp_outliers > 0) lin = map_.Linearize(state, kept, w_I_rad_s);
+  // The first window (update.first_window_s): its frames wait, then update together.
+  std::vector<MapUpdateFrame> batch;
+  if (updates_done_ == 0 && update_.first_window_s > 0 && ctx.imu != nullptr) {
+    first_window_.push_back(frame);
+    const double span_s = DtSeconds(frame.t_ns, first_window_.front().t_ns);
+    if (span_s < update_.first_window_s) {
+      out.status = FrameStatus::kHeld;
+      out.message = "first window: " + std::to_string(first_window_.size()) +
+                    " frame(s) waiting for the first update";
+      return out;
+    }
+    for (CameraFrame& f : first_window_) {
+      const int64_t dt_ns = f.t_ns - frame.t_ns;
+      batch.push_back({std::move(f), dt_ns});
+    }
+    first_window_.clear();
+  } else {
+    batch.push_back({frame, 0});
   }
-  out.observations = lin.counts;
+  // At the prior: while the state's uncertainty spreads the predictions by more than the
+  // pixel noise, the chi-square gate is wide and lets gross outliers through (the first
+  // updates, with the priors): then each frame's own geometry removes them first
+  // (update/pnp_consistency.h), and what is left is linearised again. Once the filter has
+  // converged the gate suffices and the RANSAC is skipped.
+  std::string why;
+  std::vector<MapLinearization> lins;  // per frame, at the prior
+  double spread_px = 0.0;
+  int64_t pnp_outliers = 0;
+  ObservationCounts counts;
+  for (MapUpdateFrame& f : batch) {
+    MapLinearization l = LinearizeFrames(state, {f}, map_, Eigen::VectorXd(), /*gate=*/true,
+                                         /*whiten=*/false, ctx.w_I_rad_s, *ctx.imu,
+                                         *ctx.propagator, &why);
+    if (l.max_state_sigma_px > update_.pixel_sigma_px) {
+      int64_t outliers = 0;
+      CameraFrame kept = WithoutPnpOutliers(f.frame, &outliers);
+      if (outliers > 0) {
+        pnp_outliers += outliers;
+        f.frame = std::move(kept);
+        l = LinearizeFrames(state, {f}, map_, Eigen::VectorXd(), /*gate=*/true,
+                            /*whiten=*/false, ctx.w_I_rad_s, *ctx.imu, *ctx.propagator, &why);
+      }
+    }
+    spread_px = std::max(spread_px, l.max_state_sigma_px);
+    counts.Add(l.counts);
+    // The iterations keep what the gate admitted at the prior.
+    std::vector<int64_t> ids = l.used_ids;
+    std::sort(ids.begin(), ids.end());
+    std::vector<FeatureObservation> used;
+    for (const FeatureObservation& o : f.frame.features) {
+      if (std::binary_search(ids.begin(), ids.end(), o.feature_id)) used.push_back(o);
+    }
+    f.frame.features = std::move(used);
+    lins.push_back(std::move(l));
+  }
+  out.observations = counts;
   out.observations.pnp_outlier = pnp_outliers;
+  if (batch.size() > 1) {
+    out.message = "first update with the " + std::to_string(batch.size()) +
+                  " frames of the first window";
+  }
+  // The same wide spread makes one linearisation a poor one: iterate (update/
+  // map_iterated_update.h); the frames of a window always.
+  const bool iterate = update_.iterations > 1 && ctx.imu != nullptr && ctx.propagator != nullptr &&
+                       (batch.size() > 1 ||
+                        spread_px > update_.iterate_min_spread * update_.pixel_sigma_px);
+  MapLinearization lin;
+  out.linearisations = 1;
+  if (iterate || batch.size() > 1) {
+    // Whitened rows (R = I): a window holds thousands.
+    for (MapLinearization& l : lins) {
+      WhitenRows(&l);
+      AppendRows(&lin, std::move(l), /*identity_noise=*/true);
+    }
+    MapIterationOptions io;
+    io.max_iterations = iterate ? update_.iterations : 1;
+    MapIterationResult it = IterateMapUpdate(state, batch, map_, lin, ctx.w_I_rad_s, *ctx.imu,
+                                             *ctx.propagator, io);
+    lin = std::move(it.lin);  // compressed, R = I
+    out.linearisations = it.iterations;
+  } else {
+    lin = std::move(lins.front());
+    map_.Compress(&lin);  // same update, fewer rows (e.g. 280 -> 22 with 140 corners)
+  }
   if (lin.r.size() == 0) {
     out.status = FrameStatus::kNoUpdate;
+    out.linearisations = 0;
     return out;
   }
-  map_.Compress(&lin);  // same update, fewer rows (e.g. 280 -> 22 with 140 corners)
   StateHelper::EkfUpdate(state, lin.vars, lin.H, lin.r, lin.R, update_.check_covariance_pd);
   ++updates_done_;
   out.status = FrameStatus::kUpdated;

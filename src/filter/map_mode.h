@@ -43,11 +43,15 @@ class MapMode : public EstimatorMode {
   /// Linearise the frame's observations at the propagated state (w_I: bias-corrected rate
   /// at its IMU time); while the state spreads the predictions by more than the pixel
   /// sigma (a wide gate), first drop those inconsistent with the frame's RANSAC-PnP pose
-  /// (counted as pnp_outlier) and linearise again; compress, EKF update. Throws FilterError
-  /// (state unchanged).
-  ModeUpdate Update(State* state, const CameraFrame& frame,
-                    const Eigen::Vector3d& w_I_rad_s) override;
+  /// (counted as pnp_outlier), linearise again and iterate (update/map_iterated_update.h);
+  /// compress, EKF update. The first update waits for update.first_window_s of frames and
+  /// uses them all. Throws FilterError (state unchanged).
+  ModeUpdate Update(State* state, const CameraFrame& frame, const FrameContext& ctx) override;
   int updates_done() const override { return updates_done_; }
+  /// The iterated update moves the observation time back by up to a few prior sigmas of td.
+  int64_t imu_history_ns() const override { return imu_history_ns_; }
+  /// ... and forward by up to 3 sigma of td (at most 0.5 s): the IMU data must reach there.
+  int64_t imu_lookahead_ns(const State& state) const override;
   std::unique_ptr<EstimatorMode> Fresh() const override;
 
  private:
@@ -67,6 +71,8 @@ class MapMode : public EstimatorMode {
   MapUpdater map_;
   bool has_landmarks_ = false;
   int updates_done_ = 0;
+  int64_t imu_history_ns_ = 0;
+  std::vector<CameraFrame> first_window_;  ///< frames waiting for the first update
   std::vector<InitPose> init_poses_;  // static init: PnP poses of the window
 };
 

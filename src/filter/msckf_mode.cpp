@@ -44,8 +44,7 @@ bool MsckfMode::StaticGuess(const CameraFrame& /*frame*/, int64_t t_ns, const Im
   return ImuStaticInit(imu, t_ns, options_.init, options_.propagation.gravity_mps2, guess, why);
 }
 
-ModeUpdate MsckfMode::Update(State* state, const CameraFrame& frame,
-                             const Eigen::Vector3d& w_I_rad_s) {
+ModeUpdate MsckfMode::Update(State* state, const CameraFrame& frame, const FrameContext& ctx) {
   const MsckfModeOptions& k = options_.msckf;
   ModeUpdate out;
   std::vector<FeatureObservation> features;
@@ -58,7 +57,7 @@ ModeUpdate MsckfMode::Update(State* state, const CameraFrame& frame,
     }
   }
   // Clone of the IMU pose at t_cam + td_hat (eq. 36-37: td column [R_G_I w_I; v_G_I]).
-  StateHelper::AugmentClone(state, frame.t_ns, w_I_rad_s);
+  StateHelper::AugmentClone(state, frame.t_ns, ctx.w_I_rad_s);
   std::vector<MsckfTrack> ended = tracks_.AddFrame(frame.t_ns, features);
   // First window (docs/math/msckf.md, "First window"): keep the tracks that end before the
   // first window is full and use them all in the first update, at first_update_clones_

@@ -43,8 +43,7 @@ class MsckfMode : public EstimatorMode {
   /// The state must be at the frame's IMU time (w_I: bias-corrected rate there). Non-finite
   /// pixels are dropped and counted. Throws FilterError from the update (the Estimator
   /// stops); the clone is augmented by then.
-  ModeUpdate Update(State* state, const CameraFrame& frame,
-                    const Eigen::Vector3d& w_I_rad_s) override;
+  ModeUpdate Update(State* state, const CameraFrame& frame, const FrameContext& ctx) override;
   /// MSCKF updates applied so far.
   int updates_done() const override { return updates_done_; }
   std::unique_ptr<EstimatorMode> Fresh() const override;

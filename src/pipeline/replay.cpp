@@ -34,11 +34,6 @@ std::string MessageKind(const std::string& message) {
   return kind;
 }
 
-bool IsProcessed(FrameStatus s) {
-  return s == FrameStatus::kUpdated || s == FrameStatus::kNoUpdate ||
-         s == FrameStatus::kInitialized;
-}
-
 }  // namespace
 
 ReplayResult RunReplay(const Dataset& dataset, Estimator* estimator,
@@ -125,6 +120,7 @@ ReplayResult RunReplay(const Dataset& dataset, Estimator* estimator,
       drain();
     }
   }
+  if (!estimator->stopped()) estimator->Flush();
   drain();
 
   result.counters = estimator->counters();

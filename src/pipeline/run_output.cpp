@@ -125,6 +125,7 @@ void WriteSummaryJson(const std::string& path, const RunInfo& info, const Datase
   w.Integer("frames_total", static_cast<long long>(dataset.frames.size()));
   w.Integer("frames_used", c.frames_used);
   w.Integer("frames_no_update", c.frames_no_update);
+  w.Integer("frames_held", c.frames_held);
   w.Integer("frames_dropped", c.frames_dropped);
   w.Integer("frames_not_initialized", c.frames_not_initialized);
   w.Integer("observations_used", c.observations.used);
@@ -167,10 +168,7 @@ void WriteTimingCsv(const std::string& path, const ReplayResult& result) {
   f << "#t_ns,backend_ms,backend_cpu_ms,tracks,rows,linearisations\n";
   char buf[128];
   for (const FrameResult& r : result.frames) {
-    if (r.status != FrameStatus::kUpdated && r.status != FrameStatus::kNoUpdate &&
-        r.status != FrameStatus::kInitialized) {
-      continue;
-    }
+    if (!IsProcessed(r.status)) continue;
     std::snprintf(buf, sizeof(buf), "%lld,%.4f,%.4f,%lld,%lld,%d\n",
                   static_cast<long long>(r.t_imu_ns), r.update_wall_ms, r.update_cpu_ms,
                   static_cast<long long>(r.msckf.tracks),
@@ -213,7 +211,8 @@ void PrintRunSummary(std::ostream& os, const Dataset& dataset, const ReplayResul
     os << "  translation sigma [mm]: " << 1e3 * s.sigma_p_C_I_m().transpose() << "\n";
   }
   os << "frames: " << dataset.frames.size() << " in dataset, " << c.frames_used << " used, "
-     << c.frames_no_update << " without update, " << c.frames_dropped << " dropped, "
+     << c.frames_held << " held for the first update, " << c.frames_no_update
+     << " without update, " << c.frames_dropped << " dropped, "
      << c.frames_not_initialized << " before initialisation\n";
   for (const auto& m : result.frame_messages) {
     os << "  " << m.second << "x " << m.first << "\n";

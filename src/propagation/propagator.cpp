@@ -119,6 +119,50 @@ PropagationResult Propagator::PredictValue(const ImuBuffer& buffer, const ImuSta
   return res;
 }
 
+PropagationResult Propagator::ShiftValue(const ImuBuffer& buffer, const ImuStateValue& x0,
+                                          int64_t t0_ns, int64_t t1_ns, ImuStateValue* x1,
+                                          Matrix15d* Phi) const {
+  if (t1_ns >= t0_ns) return PredictValue(buffer, x0, t0_ns, t1_ns, x1, Phi);
+  PropagationResult res;
+  res.t_ns = t0_ns;
+  if (!buffer.Covers(t0_ns) || !buffer.Covers(t1_ns)) {
+    res.message = "IMU buffer does not cover the shift from " + std::to_string(t0_ns) +
+                  " to " + std::to_string(t1_ns) + " ns";
+    return res;
+  }
+  // Backward: the forward step formulas with the samples swapped (dt < 0), last first.
+  const std::vector<ImuSample> s = buffer.Between(t1_ns, t0_ns);
+  const Eigen::Vector3d g = gravity_G();
+  Matrix15d Phi_total = Matrix15d::Identity();
+  ImuStateValue x = x0;
+  for (size_t i = s.size() - 1; i > 0; --i) {
+    if (s[i].t_ns <= s[i - 1].t_ns) continue;
+    ImuStateValue xn;
+    if (Phi != nullptr) {
+      Matrix15d F;
+      PropagateImuStep(x, s[i], s[i - 1], noise_, g, &xn, &F);
+      Phi_total = LeftMultiplyStepPhi(F, Phi_total);
+    } else {
+      PropagateImuStep(x, s[i], s[i - 1], noise_, g, &xn);
+    }
+    x = xn;
+    ++res.steps;
+  }
+  if (!x.q_G_I.coeffs().allFinite() || !x.p_G_I.allFinite() || !x.v_G_I.allFinite() ||
+      !Phi_total.allFinite()) {
+    res.message = "backward prediction produced a non-finite state";
+    return res;
+  }
+  const ImuSample end = buffer.Interpolate(t1_ns);
+  res.ok = true;
+  res.t_ns = t1_ns;
+  res.w_I_rad_s = end.w_I_rad_s - x.bg_rad_s;
+  res.a_I_mps2 = end.a_I_mps2 - x.ba_mps2;
+  *x1 = x;
+  if (Phi != nullptr) *Phi = Phi_total;
+  return res;
+}
+
 PropagationResult Propagator::Propagate(const ImuBuffer& buffer, int64_t t_ns,
                                         State* state) const {
   ImuStateValue x1;

@@ -45,6 +45,13 @@ class Propagator {
                                  int64_t t0_ns, int64_t t1_ns, ImuStateValue* x1,
                                  Matrix15d* Phi = nullptr, Matrix15d* Qd = nullptr) const;
 
+  /// The IMU state x0 at t0_ns moved to t1_ns along the IMU data, forward (as PredictValue)
+  /// or backward (the same steps with dt < 0), with Phi = d x1 / d x0 in the error
+  /// convention; no noise. For a measurement taken at t_cam + td_i while the state stays
+  /// at t_cam + td_0 (the map mode's iterated update). The buffer must cover both times.
+  PropagationResult ShiftValue(const ImuBuffer& buffer, const ImuStateValue& x0, int64_t t0_ns,
+                               int64_t t1_ns, ImuStateValue* x1, Matrix15d* Phi = nullptr) const;
+
   const PropagatorOptions& options() const { return options_; }
   Eigen::Vector3d gravity_G() const { return Eigen::Vector3d(0, 0, -options_.gravity_mps2); }
 

@@ -82,48 +82,55 @@ const Eigen::Vector3d* MapUpdater::Landmark(int64_t id) const {
   return it == landmarks_.end() ? nullptr : &it->second;
 }
 
-MapLinearization MapUpdater::Linearize(State* state, const CameraFrame& frame,
-                                       const Eigen::Vector3d& w_I_rad_s) const {
-  MapLinearization lin;
-  const bool board = frame_ == LandmarkFrame::kBoard;
-  // Ordered variable list: only what is estimated.
-  int col = 0;
-  const int c_imu = col;
-  lin.vars.push_back(&state->imu());
-  col += ImuState::kSize;
-  int c_ext = -1, c_td = -1, c_board = -1;
-  if (state->extrinsics().estimated()) {
-    c_ext = col;
-    lin.vars.push_back(&state->extrinsics());
-    col += Extrinsics::kSize;
-  }
-  if (state->td().estimated()) {
-    c_td = col;
-    lin.vars.push_back(&state->td());
-    col += 1;
-  }
-  if (board && state->board_gravity() != nullptr && state->board_gravity()->estimated()) {
-    c_board = col;
-    lin.vars.push_back(state->board_gravity());
-    col += 2;
-  }
-  const int m = col;
+std::vector<Variable*> MapUpdater::Variables(State* state) const {
+  std::vector<Variable*> vars = {&state->imu()};
+  if (state->extrinsics().estimated()) vars.push_back(&state->extrinsics());
+  if (state->td().estimated()) vars.push_back(&state->td());
+  BoardGravity* b = state->board_gravity();
+  if (frame_ == LandmarkFrame::kBoard && b != nullptr && b->estimated()) vars.push_back(b);
+  return vars;
+}
 
-  MapPredictionInput in;
-  const ImuStateValue& x = state->imu().value();
+MapLinearizationPoint MapUpdater::PointAt(const State& state,
+                                          const Eigen::Vector3d& w_I_rad_s) const {
+  MapLinearizationPoint at;
+  MapPredictionInput& in = at.in;
+  const ImuStateValue& x = state.imu().value();
   in.q_G_I = x.q_G_I;
   in.p_G_I = x.p_G_I;
   in.v_G_I = x.v_G_I;
   in.w_I_rad_s = w_I_rad_s;
-  in.q_C_I = state->extrinsics().q_C_I();
-  in.p_C_I = state->extrinsics().p_C_I();
-  in.board = board;
-  if (board) {
-    if (state->board_gravity() == nullptr) {
+  in.q_C_I = state.extrinsics().q_C_I();
+  in.p_C_I = state.extrinsics().p_C_I();
+  in.board = frame_ == LandmarkFrame::kBoard;
+  if (in.board) {
+    if (state.board_gravity() == nullptr) {
       throw FilterError("MapUpdater: board landmarks but no board gravity in the state");
     }
-    in.R_G_B = state->board_gravity()->R_G_B();
+    in.R_G_B = state.board_gravity()->R_G_B();
   }
+  return at;
+}
+
+MapLinearization MapUpdater::Linearize(State* state, const CameraFrame& frame,
+                                       const Eigen::Vector3d& w_I_rad_s) const {
+  return Linearize(state, frame, PointAt(*state, w_I_rad_s));
+}
+
+MapLinearization MapUpdater::Linearize(State* state, const CameraFrame& frame,
+                                       const MapLinearizationPoint& at, bool gate) const {
+  MapLinearization lin;
+  lin.vars = Variables(state);
+  int col = 0, c_imu = -1, c_ext = -1, c_td = -1, c_board = -1;
+  for (const Variable* v : lin.vars) {
+    if (v == &state->imu()) c_imu = col;
+    if (v == &state->extrinsics()) c_ext = col;
+    if (v == &state->td()) c_td = col;
+    if (v == state->board_gravity()) c_board = col;
+    col += v->size();
+  }
+  const int m = col;
+  const MapPredictionInput& in = at.in;
 
   std::vector<const Variable*> cvars(lin.vars.begin(), lin.vars.end());
   const Eigen::MatrixXd P = state->Covariance(cvars);
@@ -149,8 +156,15 @@ MapLinearization MapUpdater::Linearize(State* state, const CameraFrame& frame,
       continue;
     }
     Eigen::Matrix<double, 2, Eigen::Dynamic> Hi = Eigen::MatrixXd::Zero(2, m);
-    Hi.block<2, 3>(0, c_imu + ImuState::kTheta) = J.dz_dtheta_G;
-    Hi.block<2, 3>(0, c_imu + ImuState::kP) = J.dz_dp_G_I;
+    if (at.shifted) {
+      // The pose at the observation time through the IMU from the state's time.
+      Eigen::Matrix<double, 2, 6> dz_dpose;
+      dz_dpose << J.dz_dtheta_G, J.dz_dp_G_I;
+      Hi.block<2, ImuState::kSize>(0, c_imu) = dz_dpose * at.dpose_dimu;
+    } else {
+      Hi.block<2, 3>(0, c_imu + ImuState::kTheta) = J.dz_dtheta_G;
+      Hi.block<2, 3>(0, c_imu + ImuState::kP) = J.dz_dp_G_I;
+    }
     if (c_ext >= 0) {
       Hi.block<2, 3>(0, c_ext + Extrinsics::kPhi) = J.dz_dphi_C;
       Hi.block<2, 3>(0, c_ext + Extrinsics::kP) = J.dz_dp_C_I;
@@ -163,7 +177,7 @@ MapLinearization MapUpdater::Linearize(State* state, const CameraFrame& frame,
     Si.diagonal().array() += var_px;
     if (var_t > 0) Si += var_t * J.dz_dtd * J.dz_dtd.transpose();
     const double gamma = ri.dot(Si.ldlt().solve(ri));
-    if (!(gamma <= gate_threshold_)) {
+    if (gate && !(gamma <= gate_threshold_)) {
       ++lin.counts.gated;
       continue;
     }
@@ -185,6 +199,41 @@ MapLinearization MapUpdater::Linearize(State* state, const CameraFrame& frame,
   lin.R = var_px * Eigen::MatrixXd::Identity(k, k);
   if (var_t > 0) lin.R += var_t * htd * htd.transpose();  // eq. 32, shared jitter
   return lin;
+}
+
+void AppendRows(MapLinearization* a, MapLinearization&& b, bool identity_noise) {
+  if (a->H.rows() == 0) {
+    std::vector<Variable*> vars = a->vars.empty() ? b.vars : a->vars;
+    *a = std::move(b);
+    a->vars = std::move(vars);
+    if (identity_noise) a->R.resize(0, 0);
+    return;
+  }
+  const Eigen::Index ra = a->r.size(), rb = b.r.size(), m = a->H.cols();
+  Eigen::MatrixXd H(ra + rb, m);
+  Eigen::VectorXd r(ra + rb);
+  H << a->H, b.H;
+  r << a->r, b.r;
+  if (!identity_noise) {
+    Eigen::MatrixXd R = Eigen::MatrixXd::Zero(ra + rb, ra + rb);
+    R.topLeftCorner(ra, ra) = a->R;
+    R.bottomRightCorner(rb, rb) = b.R;
+    a->R = std::move(R);
+  }
+  a->H = std::move(H);
+  a->r = std::move(r);
+  a->counts.Add(b.counts);
+  a->used_ids.insert(a->used_ids.end(), b.used_ids.begin(), b.used_ids.end());
+  a->max_state_sigma_px = std::max(a->max_state_sigma_px, b.max_state_sigma_px);
+}
+
+void WhitenRows(MapLinearization* lin) {
+  if (lin->r.size() > 0) {
+    const Eigen::LLT<Eigen::MatrixXd> llt(lin->R);
+    lin->H = llt.matrixL().solve(lin->H);
+    lin->r = llt.matrixL().solve(lin->r);
+  }
+  lin->R.resize(0, 0);
 }
 
 bool MapUpdater::Compress(MapLinearization* lin) const {

@@ -55,6 +55,18 @@ bool PredictMapObservation(const MapPredictionInput& in, const Eigen::Vector3d& 
                            const CameraModel& camera, double min_depth_m, Eigen::Vector2d* z,
                            MapPointJacobians* J = nullptr, Eigen::Vector3d* p_C = nullptr);
 
+/// Where a frame's observations are linearised: the IMU pose, velocity and rate at the
+/// observation time with the iterate's extrinsics and board tilt (`in`), and the Jacobian
+/// of that pose error [dtheta_G, dp_G_I] with respect to the IMU error at the state's time.
+/// At the state itself that Jacobian is [I 0]; an iterated update that moves td by dtd
+/// evaluates the pose at t_cam + td_0 + dtd along the IMU data (Propagator::ShiftValue) and
+/// passes the pose rows of that shift's Phi (docs/math/map_update.md, "Iterated update").
+struct MapLinearizationPoint {
+  MapPredictionInput in;
+  Eigen::Matrix<double, 6, 15> dpose_dimu = Eigen::Matrix<double, 6, 15>::Identity();
+  bool shifted = false;  ///< dpose_dimu is not [I 0]
+};
+
 /// A linearised frame: r ~= H dx + n over `vars` (H columns in that order).
 struct MapLinearization {
   std::vector<Variable*> vars;
@@ -68,6 +80,14 @@ struct MapLinearization {
   /// the pixel sigma, the gate is wide and passes gross outliers.
   double max_state_sigma_px = 0.0;
 };
+
+/// Appends b's rows to a (linearisations over the same variables): H and r stacked, counts
+/// summed, ids concatenated; R block diagonal, or (identity_noise, for whitened rows) not
+/// kept: a.R is left empty for the caller to set.
+void AppendRows(MapLinearization* a, MapLinearization&& b, bool identity_noise = false);
+
+/// Rows multiplied by R^-1/2 (R = L L^T: H <- L^-1 H, r <- L^-1 r); R left empty (identity).
+void WhitenRows(MapLinearization* lin);
 
 class MapUpdater {
  public:
@@ -85,6 +105,16 @@ class MapUpdater {
   /// observation with S_i = H_i P H_i^T + R_i.
   MapLinearization Linearize(State* state, const CameraFrame& frame,
                              const Eigen::Vector3d& w_I_rad_s) const;
+  /// The same at a linearisation point of an iterated update (`at`; the variables and P
+  /// are the state's); gate false: no chi-square gate (the iterations keep the
+  /// observations the gate admitted at the prior).
+  MapLinearization Linearize(State* state, const CameraFrame& frame,
+                             const MapLinearizationPoint& at, bool gate = true) const;
+  /// The variables a linearisation is over, in the order of its columns: the IMU, then the
+  /// extrinsics, td and the board tilt when estimated.
+  std::vector<Variable*> Variables(State* state) const;
+  /// The linearisation point of the state itself (w_I_rad_s: the bias-corrected rate).
+  MapLinearizationPoint PointAt(const State& state, const Eigen::Vector3d& w_I_rad_s) const;
 
   /// QR-compresses lin (update/measurement_compression.h) to as many rows as columns when
   /// R = sigma_px^2 I (no timestamp jitter) and there are more rows than columns; the EKF

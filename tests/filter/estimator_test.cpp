@@ -431,10 +431,24 @@ TEST(Estimator, FramesWaitForImuAndInitNeedsData) {
   EXPECT_EQ(r.status, FrameStatus::kInitialized);
   const int64_t td_ns = SecondsToNs(est.estimate().td_s);
   r = est.AddFrame(run.frames[2]);
-  EXPECT_EQ(r.status, FrameStatus::kUpdated);
-  EXPECT_EQ(r.observations.used, 6);
+  // The first window (update.first_window_s) holds the frame for the first update.
+  EXPECT_EQ(r.status, FrameStatus::kHeld);
   EXPECT_EQ(r.t_imu_ns, run.frames[2].t_ns + td_ns);  // processed at t_cam + td_hat
   EXPECT_EQ(est.estimate().t_ns, r.t_imu_ns);
+  // The frame that ends the window updates with all of them.
+  size_t k = 3;
+  for (; k < run.frames.size() && r.status == FrameStatus::kHeld; ++k) {
+    // The IMU well beyond the frame (the first update waits for IMU data 3 sigma of td
+    // beyond its time).
+    while (run.imu[i].t_ns < run.frames[k].t_ns + SecondsToNs(0.2)) est.AddImu(run.imu[i++]);
+    r = est.AddFrame(run.frames[k]);
+    for (const FrameResult& x : est.TakeDeferredResults()) r = x;
+  }
+  EXPECT_EQ(r.status, FrameStatus::kUpdated) << r.message;
+  const int64_t window_frames = static_cast<int64_t>(k - 2);
+  EXPECT_GE(DtSeconds(run.frames[k - 1].t_ns, run.frames[2].t_ns), o.update.first_window_s);
+  EXPECT_EQ(r.observations.used, 6 * window_frames);
+  EXPECT_EQ(est.counters().frames_held, window_frames - 1);
   // A frame beyond the IMU waits, and is processed when the IMU arrives.
   const CameraFrame& late = run.frames[20];  // 2.5 s
   EXPECT_EQ(est.AddFrame(late).status, FrameStatus::kDeferred);

@@ -125,7 +125,8 @@ TEST(BadInput, CleanRunIsTheReference) {
   EXPECT_EQ(c.imu_rejected_out_of_order + c.imu_rejected_non_finite, 0);
   EXPECT_EQ(c.frames_dropped, 0);
   EXPECT_EQ(c.observations.non_finite, 0);
-  EXPECT_GE(c.frames_used, static_cast<int64_t>(run.dataset.frames.size()) - 2);
+  // Every frame updates, alone or (the first window's) held for the first update.
+  EXPECT_GE(c.frames_used + c.frames_held, static_cast<int64_t>(run.dataset.frames.size()) - 2);
   // 2-dof gate at 0.99: about 1% of the clean observations fall outside.
   EXPECT_LT(c.observations.gated, 0.03 * c.observations.used);
   EXPECT_LT(TdErrorInSigmas(r, run.truth), 3.0);

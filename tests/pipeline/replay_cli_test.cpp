@@ -127,7 +127,9 @@ TEST_F(ReplayCli, GoodRunWritesTheDocumentedOutputs) {
   EXPECT_TRUE(has_T);
   EXPECT_NEAR(c.td_s, td_s, 1e-9);
   EXPECT_LT(Eigen::AngleAxisd(c.q_C_I * run_.truth.calib.q_C_I.conjugate()).angle(), 0.01);
-  EXPECT_GE(JsonNumber(js, "frames_used"), static_cast<double>(run_.dataset.frames.size()) - 2);
+  // Every frame updates, alone or held for the first update (the first window).
+  EXPECT_GE(JsonNumber(js, "frames_used") + JsonNumber(js, "frames_held"),
+            static_cast<double>(run_.dataset.frames.size()) - 2);
   EXPECT_EQ(JsonNumber(js, "input_lines_skipped"), 0.0);
   EXPECT_EQ(JsonNumber(js, "imu_gaps"), 0.0);
 }
@@ -196,7 +198,9 @@ TEST_F(ReplayCli, MalformedFeatureLineIsSkippedAndCounted) {
   const std::string js = ReadText(out + "/summary.json");
   EXPECT_EQ(JsonNumber(js, "input_lines_skipped"), 1.0) << js;
   EXPECT_NE(js.find("\"ok\""), std::string::npos) << js;
-  EXPECT_GE(JsonNumber(js, "frames_used"), static_cast<double>(run_.dataset.frames.size()) - 2);
+  // Every frame updates, alone or held for the first update (the first window).
+  EXPECT_GE(JsonNumber(js, "frames_used") + JsonNumber(js, "frames_held"),
+            static_cast<double>(run_.dataset.frames.size()) - 2);
 }
 
 }  // namespace

@@ -116,6 +116,12 @@ class Estimator {
   /// Results of frames that were deferred and have since been processed, in order.
   std::vector<FrameResult> TakeDeferredResults();
 
+  /// The end of the input: processes the frames still waiting as far as the IMU data reach
+  /// (a mode may wait for IMU data beyond a frame's IMU time while td is uncertain: the map
+  /// mode's iterated update), drops the rest with the reason; their results then come from
+  /// TakeDeferredResults(). Frames and IMU samples may follow (a new stretch of input).
+  void Flush();
+
   /// Frames still waiting for IMU data.
   int pending_frames() const;
 

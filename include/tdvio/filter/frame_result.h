@@ -12,6 +12,9 @@ enum class FrameStatus {
   kUpdated,         ///< propagated and updated with >= 1 observation
   kInitialized,     ///< this frame initialised the filter (no update with it)
   kNoUpdate,        ///< propagated, but no observation survived (see rejected counts)
+  /// propagated; its observations are held for a later update that uses them together with
+  /// the next frames' (the map mode's first window: update.first_window_s)
+  kHeld,
   kNotInitialized,  ///< could not initialise yet (e.g. too few observations for PnP)
   kDeferred,        ///< waiting for IMU up to t_cam + td_hat; result comes later
   kDropped,         ///< not processed: out of order, behind the state, pending overflow,
@@ -19,6 +22,8 @@ enum class FrameStatus {
   kStopped,         ///< the filter has stopped (see Estimator::stop_reason())
 };
 std::string FrameStatusName(FrameStatus s);
+/// The filter reached the frame's IMU time: initialised, updated, held or without update.
+bool IsProcessed(FrameStatus s);
 
 struct FrameResult {
   int64_t t_cam_ns = 0;        ///< frame stamp (camera clock)
@@ -46,6 +51,7 @@ struct EstimatorCounters {
   int64_t frames_received = 0;
   int64_t frames_used = 0;                ///< kUpdated
   int64_t frames_no_update = 0;
+  int64_t frames_held = 0;                ///< kHeld (their observations used later)
   int64_t frames_dropped = 0;
   int64_t frames_not_initialized = 0;
   ObservationCounts observations;

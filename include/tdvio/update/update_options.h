@@ -49,6 +49,16 @@ struct MapUpdaterOptions {
   double min_depth_m = 0.05;              ///< landmarks nearer the camera are not used
   /// Check the whole covariance by Cholesky after each map update (else only its diagonal).
   bool check_covariance_pd = true;
+  /// Iterated update (docs/math/map_update.md, "Iterated update"): while the state's
+  /// uncertainty spreads the predicted pixels by more than iterate_min_spread pixel sigmas
+  /// (the first updates), up to `iterations` linearisations (Gauss-Newton, td moved along
+  /// the IMU data); 1: always the plain EKF update.
+  int iterations = 10;
+  double iterate_min_spread = 1.0;
+  /// The first update waits until the frames span this long and then uses them all, each at
+  /// its own time (one frame alone does not tell td from the initial pose); 0: the first
+  /// frame updates alone.
+  double first_window_s = 1.0;
   /// While the state's spread makes the gate wide, observations inconsistent with the
   /// frame's RANSAC-PnP pose are removed before the update.
   PnpConsistencyOptions pnp;
@@ -65,6 +75,12 @@ struct MapUpdaterOptions {
             "landmarks nearer the camera are not used [m]");
     t.Field("check_covariance_pd", s.check_covariance_pd, OptionRange::Any(),
             "full Cholesky check of the covariance after each map update");
+    t.Field("iterations", s.iterations, OptionRange::Closed(1, 50),
+            "linearisations of an iterated update at most; 1: plain EKF updates");
+    t.Field("iterate_min_spread", s.iterate_min_spread, OptionRange::NonNegative(),
+            "iterate while the state spreads predictions by more than this many pixel sigmas");
+    t.Field("first_window_s", s.first_window_s, OptionRange::NonNegative(),
+            "the first update waits for this span of frames and uses them all [s]; 0: off");
     t.Section("pnp", s.pnp);
   }
   std::string validate() const;  ///< "" when valid, else the reason
