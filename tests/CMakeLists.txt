@@ -25,6 +25,7 @@ set(TDVIO_TEST_LABELS
   "eval/eval_cli integration"
   "pipeline/replay_cli integration"
   "pipeline/rendered_replay integration"
+  "pipeline/damaged_recording integration"
   # They read real data (test_support/shared_data.h).
   "camera/camera_model integration ^CameraModel\\.UndistortsEveryRealEurocDetection$"
   "eval/trajectory_error integration ^TrajectoryError\\.RealEurocGroundTruthAgainstItselfTransformed$"

@@ -16,6 +16,7 @@
 #include "tdvio/filter/estimator.h"
 #include "tdvio/io/dataset.h"
 #include "core/parallel_for.h"
+#include "eval/divergence_tracker.h"
 #include "io/json_writer.h"
 #include "math/so3.h"
 #include "pipeline/replay.h"
@@ -71,6 +72,9 @@ std::string MonteCarloOptions::validate() const {
     return "perturbation sigmas must be >= 0";
   }
   if (!(std::abs(initial_td_s) <= 1.0)) return "initial_td_s must be within 1 s";
+  if (!(diverged_nees > 0) || !(diverged_hold_s >= 0)) {
+    return "diverged_nees must be > 0 and diverged_hold_s >= 0";
+  }
   std::string why = sim.validate();
   if (!why.empty()) return "simulation: " + why;
   why = estimator.validate();
@@ -193,8 +197,18 @@ TrialResult RunMonteCarloTrial(const MonteCarloOptions& options, int index) {
       if (!trace) throw InputError(path + ": cannot open for writing");
       trace << "t_s,status,td_ms,td_sigma_ms,td_true_ms,p_err_m,q_err_deg,nees_imu,used,gated\n";
     }
+    DivergenceTracker divergence(options.diverged_nees, options.diverged_hold_s);
+    int losses_seen = 0;
+    const int64_t t_first_ns = ds.frames.front().t_ns;
+    auto take_losses = [&](const Estimator& e) {
+      // A loss shows at the next frame evaluated (the estimator is re-initialised by then).
+      if (e.health().losses == losses_seen) return;
+      losses_seen = e.health().losses;
+      divergence.AddLoss(DtSeconds(e.health().lost_t_ns, t_first_ns));
+    };
     ReplayOptions ro;
     ro.on_processed = [&](const FrameResult& fr, const Estimator& e) {
+      take_losses(e);
       const EstimateSnapshot s = e.estimate();
       const size_t k = FrameIndex(ds.frames, fr.t_cam_ns);
       if (k >= run.truth.frame_td_s.size()) return;
@@ -203,6 +217,8 @@ TrialResult RunMonteCarloTrial(const MonteCarloOptions& options, int index) {
       GroundTruthSample gt;
       if (!InterpolateGroundTruth(ds.groundtruth, s.t_ns, &gt)) return;
       const EstimationError err = ErrorAgainst(s, gt, truth_calib);
+      const double nees_imu = NeesOf(err.imu, err.P_imu);
+      divergence.AddFrame(DtSeconds(s.t_ns, t_first_ns), nees_imu);
       out.true_td_s = truth_calib.td_s;
       out.final_td_error_s = -err.td_s;  // err = truth - estimate
       out.final_td_sigma_s = std::sqrt(std::max(err.P_td, 0.0));
@@ -211,7 +227,7 @@ TrialResult RunMonteCarloTrial(const MonteCarloOptions& options, int index) {
               << FrameStatusName(fr.status) << "," << 1e3 * s.td_s << ","
               << 1e3 * s.sigma_td_s() << "," << 1e3 * truth_calib.td_s << ","
               << err.imu.segment<3>(3).norm() << ","
-              << kRadToDeg * err.imu.head<3>().norm() << "," << NeesOf(err.imu, err.P_imu)
+              << kRadToDeg * err.imu.head<3>().norm() << "," << nees_imu
               << "," << fr.observations.used << "," << fr.observations.gated << "\n";
       }
       if (fr.t_cam_ns < t_mid_ns) return;
@@ -222,20 +238,51 @@ TrialResult RunMonteCarloTrial(const MonteCarloOptions& options, int index) {
       out.sq_v_mps2 += err.imu.segment<3>(6).squaredNorm();
       out.sq_qci_rad2 += err.extrinsics.head<3>().squaredNorm();
       out.sq_pci_m2 += err.extrinsics.tail<3>().squaredNorm();
-      out.nees_imu += NeesOf(err.imu, err.P_imu);
+      out.nees_imu += nees_imu;
       if (err.extrinsics_estimated) out.nees_ext += NeesOf(err.extrinsics, err.P_extrinsics);
       if (err.td_estimated) out.nees_td += err.td_s * err.td_s / err.P_td;
       const std::array<double, kNeesBlocks> b = BlockNeesOf(err);
       for (int k = 0; k < kNeesBlocks; ++k) out.nees_block[k] += b[k];
     };
     const ReplayResult rr = RunReplay(ds, &est, ro);
+    take_losses(est);
+    divergence.Finish();
+    out.truth_diverged = divergence.diverged();
+    out.truth_diverged_s = divergence.onset_s();
+    out.false_alarm = divergence.first_loss_false_alarm();
     out.frames_used = static_cast<int>(rr.counters.frames_used);
     out.observations_rejected = rr.counters.observations.rejected();
+    const FilterHealth& h = est.health();
+    out.losses = h.losses;
+    out.recoveries = h.recoveries;
+    out.lost_at_end = h.lost;
+    if (h.losses > 0) {
+      out.first_lost_s = DtSeconds(h.first_lost_t_ns, t_first_ns);
+      out.lost_reason = h.reason;
+    }
+    out.detection_delay_s = divergence.detection_delay_s();
     if (rr.stopped) {
+      out.outcome = TrialOutcome::kFailed;
       out.failure = "estimator stopped: " + rr.stop_reason;
+    } else if (divergence.silent()) {
+      out.outcome = TrialOutcome::kSilentDiverged;
+      std::ostringstream os;
+      os << "diverged at " << std::fixed << std::setprecision(2) << out.truth_diverged_s
+         << " s (IMU NEES above " << options.diverged_nees << ") without a loss reported";
+      out.failure = os.str();
+    } else if (h.losses > 0) {
+      out.outcome = TrialOutcome::kLost;
+      std::ostringstream os;
+      os << "lost track at " << std::fixed << std::setprecision(2) << out.first_lost_s
+         << " s (" << h.reason << ")"
+         << (h.lost ? ", not recovered" : ", recovered " + std::to_string(h.recoveries) + "x")
+         << (out.false_alarm ? "; the truth says it had not diverged (false alarm)" : "");
+      out.failure = os.str();
     } else if (out.samples == 0) {
+      out.outcome = TrialOutcome::kFailed;
       out.failure = "no processed frame in the second half";
     } else {
+      out.outcome = TrialOutcome::kOk;
       out.ok = true;
     }
   } catch (const std::exception& e) {
@@ -243,6 +290,16 @@ TrialResult RunMonteCarloTrial(const MonteCarloOptions& options, int index) {
   }
   out.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return out;
+}
+
+const char* TrialOutcomeName(TrialOutcome outcome) {
+  switch (outcome) {
+    case TrialOutcome::kOk: return "ok";
+    case TrialOutcome::kLost: return "lost";
+    case TrialOutcome::kSilentDiverged: return "silent_diverged";
+    case TrialOutcome::kFailed: return "failed";
+  }
+  return "";
 }
 
 const char* NeesBlockName(int block) {
@@ -261,7 +318,17 @@ MonteCarloSummary RunMonteCarlo(const MonteCarloOptions& options) {
   ParallelFor(options.trials, options.threads,
               [&](int i) { sum.trials[i] = RunMonteCarloTrial(options, options.first_trial + i); });
   double n = 0, td = 0, p = 0, q = 0, v = 0, pci = 0, qci = 0, ni = 0, ne = 0, nt = 0, ftd = 0;
+  std::vector<double> delays;
   for (const TrialResult& t : sum.trials) {
+    switch (t.outcome) {
+      case TrialOutcome::kLost: ++sum.trials_lost; break;
+      case TrialOutcome::kSilentDiverged: ++sum.trials_silent; break;
+      case TrialOutcome::kFailed: ++sum.trials_failed; break;
+      case TrialOutcome::kOk: break;
+    }
+    if (t.losses > 0 && !t.lost_at_end) ++sum.trials_recovered;
+    if (t.false_alarm) ++sum.false_alarms;
+    if (std::isfinite(t.detection_delay_s)) delays.push_back(t.detection_delay_s);
     if (!t.ok) continue;
     ++sum.trials_ok;
     n += t.samples;
@@ -283,6 +350,11 @@ MonteCarloSummary RunMonteCarlo(const MonteCarloOptions& options) {
     sum.nees_td = nt / n;
     for (double& b : sum.nees_block) b /= n;
     sum.final_td_rmse_ms = 1e3 * std::sqrt(ftd / sum.trials_ok);
+  }
+  if (!delays.empty()) {
+    std::sort(delays.begin(), delays.end());
+    sum.detection_delay_median_s = delays[delays.size() / 2];
+    sum.detection_delay_max_s = delays.back();
   }
   sum.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return sum;
@@ -345,7 +417,12 @@ void PrintMonteCarloTable(const MonteCarloSummary& s, std::ostream& os) {
      << FilterModeName(s.options.estimator.mode) << ", " << s.trials_ok << "/"
      << s.options.trials << " trials ok, seed " << s.options.seed << ", " << std::fixed
      << std::setprecision(1) << s.wall_s << " s wall\n";
-  os << "  averages over trials and the second half of each trajectory\n";
+  os << "  outcomes: " << s.trials_ok << " ok, " << s.trials_lost << " lost (" << s.trials_recovered
+     << " recovered), " << s.trials_silent << " diverged silently, " << s.trials_failed
+     << " failed; false alarms " << s.false_alarms << "; detection delay median "
+     << Cell(s.detection_delay_median_s, 2) << " s, max " << Cell(s.detection_delay_max_s, 2)
+     << " s\n";
+  os << "  averages over the ok trials and the second half of each trajectory\n";
   os << "  " << std::left << std::setw(22) << "quantity" << std::right << std::setw(12) << "tdvio"
      << std::setw(12) << "paper" << "\n";
   for (const Line& l : lines) {
@@ -370,6 +447,13 @@ void WriteMonteCarloJson(const MonteCarloSummary& s, std::ostream& os) {
   w.String("mode", FilterModeName(s.options.estimator.mode));
   w.Integer("trials", s.options.trials);
   w.Integer("trials_ok", s.trials_ok);
+  w.Integer("trials_lost", s.trials_lost);
+  w.Integer("trials_recovered", s.trials_recovered);
+  w.Integer("trials_silent_diverged", s.trials_silent);
+  w.Integer("trials_failed", s.trials_failed);
+  w.Integer("false_alarms", s.false_alarms);
+  w.Number("detection_delay_median_s", s.detection_delay_median_s);
+  w.Number("detection_delay_max_s", s.detection_delay_max_s);
   w.Integer("seed", static_cast<long long>(s.options.seed));
   w.Number("wall_s", s.wall_s);
   w.BeginObject("rmse");
@@ -400,6 +484,16 @@ void WriteMonteCarloJson(const MonteCarloSummary& s, std::ostream& os) {
   w.NumberArray("trial_nees_imu", trial_imu);
   w.NumberArray("trial_nees_extrinsics", trial_ext);
   w.NumberArray("trial_nees_td", trial_td);
+  w.BeginArray("outcomes");
+  for (const TrialResult& t : s.trials) w.String(TrialOutcomeName(t.outcome));
+  w.EndArray();
+  std::vector<double> lost_s, onset_s;
+  for (const TrialResult& t : s.trials) {
+    lost_s.push_back(t.first_lost_s);
+    onset_s.push_back(t.truth_diverged_s);
+  }
+  w.NumberArray("first_lost_s", lost_s);
+  w.NumberArray("truth_diverged_s", onset_s);
   w.BeginArray("failures");
   for (const TrialResult& t : s.trials) {
     if (!t.ok) w.String(std::to_string(t.index) + ": " + t.failure);

@@ -9,6 +9,7 @@
 #pragma once
 
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <ostream>
 #include <string>
@@ -57,6 +58,13 @@ struct MonteCarloOptions {
   /// error, IMU NEES, observations used and gated), for the diagnosis of one trial.
   std::string trace_dir;
 
+  /// Truth-based divergence (the filter never sees it): a trial diverged when its per-frame
+  /// IMU NEES (15 dof) stays above diverged_nees for diverged_hold_s; the onset is the
+  /// first frame of that stretch. A consistent filter exceeds 150 (10x the dof) with
+  /// probability ~1e-25 per frame.
+  double diverged_nees = 150.0;
+  double diverged_hold_s = 1.0;
+
   std::string validate() const;
 };
 
@@ -72,11 +80,35 @@ constexpr int kNeesBlocks = 8;
 const char* NeesBlockName(int block);
 int NeesBlockDim(int block);
 
+/// How a trial ended (MonteCarloSummary counts each).
+enum class TrialOutcome {
+  kOk,             ///< ran to the end, never reported lost, the truth agrees
+  kLost,           ///< the filter reported lost track (health monitor) at least once
+  kSilentDiverged, ///< the truth says it diverged and the filter never reported it
+  kFailed,         ///< stopped, threw, or produced nothing to evaluate
+};
+const char* TrialOutcomeName(TrialOutcome outcome);
+
 /// Per-trial outcome.
 struct TrialResult {
   int index = 0;
-  bool ok = false;
-  std::string failure;     ///< why, when !ok (estimator stopped, never initialised...)
+  bool ok = false;         ///< outcome == kOk: the trial enters the RMSE and NEES averages
+  TrialOutcome outcome = TrialOutcome::kFailed;
+  std::string failure;     ///< why, when !ok (estimator stopped, never initialised, lost...)
+  /// The filter's own verdict (Estimator::health()): losses and recoveries, the first
+  /// loss's time [s from the first frame] (nan: never) and reason.
+  int losses = 0, recoveries = 0;
+  double first_lost_s = std::nan("");
+  std::string lost_reason;
+  bool lost_at_end = false;  ///< still lost at the end (no recovery since the last loss)
+  /// The truth's verdict (MonteCarloOptions::diverged_nees): onset [s from the first frame]
+  /// of the first divergence (nan: none), and whether the estimate was diverged at the
+  /// first loss (a loss the truth does not confirm is a false alarm).
+  bool truth_diverged = false;
+  double truth_diverged_s = std::nan("");
+  bool false_alarm = false;
+  /// First loss - truth onset when the truth confirms the first loss [s] (nan otherwise).
+  double detection_delay_s = std::nan("");
   double true_td_s = 0;    ///< true td at the last frame
   double final_td_error_s = 0;  ///< estimate - truth at the last processed frame
   double final_td_sigma_s = 0;
@@ -94,6 +126,12 @@ struct MonteCarloSummary {
   MonteCarloOptions options;
   std::vector<TrialResult> trials;
   int trials_ok = 0;
+  /// Outcome counts (they add up to the trials), recoveries, false alarms (losses the truth
+  /// did not confirm), and the detection delay of the losses the truth confirmed
+  /// (first loss - truth onset; median and max over those trials, nan when none).
+  int trials_lost = 0, trials_silent = 0, trials_failed = 0, trials_recovered = 0;
+  int false_alarms = 0;
+  double detection_delay_median_s = std::nan(""), detection_delay_max_s = std::nan("");
   // RMSE over all good trials and their second halves.
   double rmse_td_ms = 0, rmse_p_I_m = 0, rmse_q_I_deg = 0, rmse_v_I_mps = 0, rmse_p_CI_m = 0,
          rmse_q_CI_deg = 0;

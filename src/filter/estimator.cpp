@@ -14,6 +14,7 @@
 #include "tdvio/core/time.h"
 #include "filter/estimator_mode.h"
 #include "filter/first_window.h"
+#include "filter/health_monitor.h"
 #include "filter/initial_state.h"
 #include "filter/static_init.h"
 #include "propagation/imu_buffer.h"
@@ -69,7 +70,12 @@ struct Estimator::Impl {
         propagator(PropagationFor(options, *mode), n),
         state(std::make_unique<State>(ImuStateValue(), c.q_C_I, c.p_C_I, c.td_s, 0)),
         first_window(mode->FirstWindowFrames() > 0, mode->FirstWindowFrames(),
-                     o.msckf.relinearize_min_td_change_s) {}
+                     o.msckf.relinearize_min_td_change_s),
+        monitor(options.health) {
+    calib_prior.q_C_I = c.q_C_I;
+    calib_prior.p_C_I = c.p_C_I;
+    calib_prior.td_s = c.td_s;
+  }
 
   EstimatorOptions options;
   CameraImuCalibration calib;
@@ -77,6 +83,16 @@ struct Estimator::Impl {
   Propagator propagator;
   std::unique_ptr<State> state;
   FirstWindowRecorder first_window;
+  HealthMonitor monitor;
+  FilterHealth health;
+  // The calibration the next (re-)initialisation starts from: the initial guess, or after a
+  // loss the values and covariance learned so far (with the board tilt).
+  CalibrationPrior calib_prior;
+  bool recovering = false;
+  bool has_known_board = false;
+  Eigen::Matrix3d known_R_G_B = Eigen::Matrix3d::Identity();
+  ImuStateValue recovery_x;  // the IMU state at the loss (MSCKF recovery)
+  int64_t recovery_t_ns = 0;
   bool relinearize_due = false;    // once the IMU covers the recorded window at the new td
   std::string relinearize_message;  // for the next frame's result
   ImuBuffer imu;
@@ -128,11 +144,17 @@ struct Estimator::Impl {
     RelinearizeFirstWindow(&relinearize_message);  // keeps the filter if it fails
   }
   bool Guess(const CameraFrame& frame, int64_t t_target, InitGuess* g, std::string* why);
-  void BuildState(const InitGuess& g, int64_t t_target, double td_s, std::string* why);
+  // The health monitor's verdict on a processed frame; a loss is declared and, with
+  // health.recover, a re-initialisation begun.
+  void CheckHealth(FrameResult* res);
+  void DeclareLoss(const std::string& why, int64_t t_ns, FrameResult* res);
+  void BuildState(const InitGuess& g, int64_t t_target, const CalibrationPrior& prior,
+                  std::string* why);
   // The mode's update with the frame at the propagated state (timed).
   void UpdateWith(const CameraFrame& frame, const Eigen::Vector3d& w_I, FrameResult* res);
   void Count(const FrameResult& r) {
     counters.observations.Add(r.observations);
+    if (r.update_rejected) ++counters.updates_rejected;
     counters.msckf.Add(r.msckf);
     switch (r.status) {
       case FrameStatus::kUpdated: ++counters.frames_used; break;
@@ -160,6 +182,28 @@ struct Estimator::Impl {
 bool Estimator::Impl::Guess(const CameraFrame& frame, int64_t t_target, InitGuess* g,
                             std::string* why) {
   const InitOptions& io = options.init;
+  if (recovering) {
+    // A re-initialisation: the map mode from its landmarks (PnP, the board tilt kept); else
+    // the IMU state at the loss, moved to the frame, with the initialiser's prior.
+    if (mode->has_landmarks()) {
+      CameraImuCalibration c = calib;
+      c.q_C_I = calib_prior.q_C_I;
+      c.p_C_I = calib_prior.p_C_I;
+      c.td_s = calib_prior.td_s;
+      return mode->StaticGuess(frame, t_target, imu, c, g, why,
+                               has_known_board ? &known_R_G_B : nullptr);
+    }
+    ImuStateValue x;
+    const PropagationResult pr = propagator.PredictValue(imu, recovery_x, recovery_t_ns, t_target, &x);
+    if (!pr.ok) {
+      *why = "re-initialisation from the IMU state: " + pr.message;
+      return false;
+    }
+    g->x = x;
+    g->t_ns = t_target;
+    g->board = mode->board();
+    return true;
+  }
   if (io.mode == InitMode::kGroundTruth) {
     if (!has_gt_init) {
       *why = "init mode groundtruth: SetGroundTruthInit() has not been called";
@@ -184,7 +228,7 @@ bool Estimator::Impl::Guess(const CameraFrame& frame, int64_t t_target, InitGues
     g->R_G_B = gt_R_G_B;
     return true;
   }
-  return mode->StaticGuess(frame, t_target, imu, calib, g, why);
+  return mode->StaticGuess(frame, t_target, imu, calib, g, why, nullptr);
 }
 
 FrameResult Estimator::Impl::Initialize(const CameraFrame& frame, int64_t t_target) {
@@ -192,12 +236,26 @@ FrameResult Estimator::Impl::Initialize(const CameraFrame& frame, int64_t t_targ
   res.t_cam_ns = frame.t_ns;
   res.t_imu_ns = t_target;
   res.status = FrameStatus::kNotInitialized;
+  // Not across an IMU gap (the data before it belong to another stretch of motion).
+  const int64_t window_ns = SecondsToNs(options.init.static_window_s);
+  const double gap_s = imu.MaxGapS(std::max(imu.oldest_t_ns(), t_target - window_ns), t_target);
+  if (gap_s > options.health.max_imu_gap_s) {
+    res.message = "waiting for IMU data without a gap over the initialisation window (a " +
+                  std::to_string(gap_s) + " s gap)";
+    return res;
+  }
   InitGuess g;
   if (!Guess(frame, t_target, &g, &res.message)) return res;
-  BuildState(g, t_target, calib.td_s, &res.message);
+  BuildState(g, t_target, calib_prior, &res.message);
   if (!initialized) return res;
-  // The first window starts with this frame (Process): recorded for a re-run.
-  if (mode->UpdatesInitialFrame() && state->t_ns() == t_target) {
+  monitor.Reset();
+  if (recovering) {
+    recovering = false;
+    health.lost = false;
+    ++health.recoveries;
+    res.message = "recovered: pose and velocity re-initialised, the calibration kept";
+  } else if (mode->UpdatesInitialFrame() && state->t_ns() == t_target) {
+    // The first window starts with this frame (Process): recorded for a re-run.
     first_window.Start(g, state->td().td_s(), frame);
   }
   res.t_imu_ns = state->t_ns();
@@ -207,12 +265,12 @@ FrameResult Estimator::Impl::Initialize(const CameraFrame& frame, int64_t t_targ
 
 // The state of the guess with its covariance (filter/initial_state.h), propagated to the
 // frame's IMU time; its first estimates are the values there.
-void Estimator::Impl::BuildState(const InitGuess& g, int64_t t_target, double td_s,
-                                  std::string* why) {
+void Estimator::Impl::BuildState(const InitGuess& g, int64_t t_target,
+                                  const CalibrationPrior& prior, std::string* why) {
   const Eigen::Vector3d w_I = imu.Covers(t_target) ? imu.Interpolate(t_target).w_I_rad_s
                                                    : Eigen::Vector3d::Zero();
   std::unique_ptr<State> st =
-      MakeInitialState(g, calib, td_s, options, w_I, mode->full_check_interval());
+      MakeInitialState(g, prior, options, w_I, mode->full_check_interval());
   if (g.t_ns < t_target) {
     const PropagationResult pr = propagator.Propagate(imu, t_target, st.get());
     if (!pr.ok) {
@@ -240,6 +298,7 @@ void Estimator::Impl::UpdateWith(const CameraFrame& frame, const Eigen::Vector3d
   res->observations = u.observations;
   res->msckf = u.msckf;
   res->linearisations = u.linearisations;
+  res->update_rejected = u.update_rejected;
   if (!u.message.empty()) res->message += (res->message.empty() ? "" : "; ") + u.message;
   if (res->status != FrameStatus::kInitialized) res->status = u.status;
 }
@@ -274,11 +333,12 @@ FrameResult Estimator::Impl::Process(const CameraFrame& frame) {
       return res;
     }
     Step(frame, t_target, &res);
+    if (initialized && IsProcessed(res.status)) CheckHealth(&res);
     if (!relinearize_message.empty()) {
       res.message += (res.message.empty() ? "" : "; ") + relinearize_message;
       relinearize_message.clear();
     }
-    if (first_window.recording() && res.status != FrameStatus::kDropped) {
+    if (initialized && first_window.recording() && res.status != FrameStatus::kDropped) {
       first_window.Add(frame);
       if (mode->updates_done() > 0 && first_window.ShouldRelinearize(state->td().td_s())) {
         relinearize_due = true;
@@ -302,6 +362,17 @@ void Estimator::Impl::Step(const CameraFrame& frame, int64_t t_target, FrameResu
     os << "frame IMU time " << t_target << " ns is " << (t_target == state->t_ns() ? "at" : "before")
        << " the state time " << state->t_ns() << " ns";
     res->message = os.str();
+    return;
+  }
+  // An IMU gap too long to propagate through (health.max_imu_gap_s): the filter's pose and
+  // velocity are lost; it re-initialises from the next frames (health.recover).
+  const double gap_s = imu.MaxGapS(state->t_ns(), t_target);
+  if (gap_s > options.health.max_imu_gap_s) {
+    res->status = FrameStatus::kDropped;
+    std::ostringstream os;
+    os << "an IMU gap of " << gap_s << " s before the frame (over health.max_imu_gap_s "
+       << options.health.max_imu_gap_s << " s)";
+    DeclareLoss(os.str(), t_target, res);
     return;
   }
   const PropagationResult pr = propagator.Propagate(imu, t_target, state.get());
@@ -339,7 +410,9 @@ void Estimator::Impl::RelinearizeFirstWindow(std::string* message) {
   int dropped = 0;
   try {
     mode = old_mode->Fresh();
-    if (why.empty()) BuildState(g, t0, td_s, &why);
+    CalibrationPrior prior = calib_prior;
+    prior.td_s = td_s;
+    if (why.empty()) BuildState(g, t0, prior, &why);
     if (why.empty() && state && state->t_ns() != t0) why = "the rebuilt state is not at the first frame";
     if (why.empty()) {
       FrameResult r;
@@ -367,6 +440,41 @@ void Estimator::Impl::RelinearizeFirstWindow(std::string* message) {
   if (dropped > 0) os << "; " << dropped << " frame(s) dropped in the re-run";
   os << ")";
   *message = os.str();
+}
+
+void Estimator::Impl::CheckHealth(FrameResult* res) {
+  const Eigen::MatrixXd& P = state->covariance();
+  const bool finite = P.allFinite();
+  double v_sigma = 0.0;
+  if (state->imu().estimated()) {
+    const int iv = state->imu().id() + ImuState::kV;
+    v_sigma = std::sqrt(P.block<3, 3>(iv, iv).diagonal().maxCoeff());
+  }
+  const std::string why = monitor.AddFrame(state->t_ns(), *res, state->td().td_s(), v_sigma, finite);
+  if (!why.empty()) DeclareLoss(why, state->t_ns(), res);
+}
+
+void Estimator::Impl::DeclareLoss(const std::string& why, int64_t t_ns, FrameResult* res) {
+  health.lost = true;
+  health.reason = why;
+  health.lost_t_ns = t_ns;
+  if (health.losses == 0) health.first_lost_t_ns = t_ns;
+  ++health.losses;
+  res->message += (res->message.empty() ? "" : "; ") + std::string("lost track: ") + why;
+  if (!options.health.recover) return;
+  // Re-initialise from the next frames, keeping the calibration learned so far.
+  calib_prior = CalibrationPriorOf(*state);
+  has_known_board = state->board_gravity() != nullptr && state->board_gravity()->estimated();
+  if (has_known_board) known_R_G_B = state->board_gravity()->R_G_B();
+  recovery_x = state->imu().value();
+  recovery_t_ns = state->t_ns();
+  mode = mode->Fresh();
+  first_window = FirstWindowRecorder(false, 0, 0.0);
+  relinearize_due = false;
+  initialized = false;
+  recovering = true;
+  monitor.Reset();
+  res->message += "; re-initialising (health.recover)";
 }
 
 Estimator::Estimator(const EstimatorOptions& options, const CameraImuCalibration& initial_calibration,
@@ -488,6 +596,7 @@ bool Estimator::initialized() const { return impl_->initialized; }
 bool Estimator::stopped() const { return impl_->stopped; }
 std::string Estimator::stop_reason() const { return impl_->stop_reason; }
 const EstimatorCounters& Estimator::counters() const { return impl_->counters; }
+const FilterHealth& Estimator::health() const { return impl_->health; }
 const EstimatorOptions& Estimator::options() const { return impl_->options; }
 
 EstimateSnapshot Estimator::estimate() const {

@@ -31,6 +31,8 @@ struct ModeUpdate {
   ObservationCounts observations;
   MsckfCounters msckf;  ///< MSCKF mode: tracks of this frame (zero in map mode)
   int linearisations = 0;  ///< linearisations of this frame's update (0: none)
+  /// The update would have broken the covariance and was not applied (UpdateRejected).
+  bool update_rejected = false;
   std::string message;     ///< what the mode did with the frame, when noteworthy
 };
 
@@ -48,11 +50,14 @@ class EstimatorMode {
   virtual ~EstimatorMode() = default;
 
   /// The initial guess of a static initialisation at the frame's IMU time t_ns (map: the
-  /// PnP poses of a window of frames; MSCKF: the IMU at rest). False with the reason while
-  /// collecting or on failure.
+  /// PnP poses of a window of frames; MSCKF: the IMU at rest). known_R_G_B (board mode, a
+  /// re-initialisation): the board tilt learned so far, used instead of estimating it again.
+  /// False with the reason while collecting or on failure.
   virtual bool StaticGuess(const CameraFrame& frame, int64_t t_ns, const ImuBuffer& imu,
                            const CameraImuCalibration& calib, InitGuess* guess,
-                           std::string* why) = 0;
+                           std::string* why, const Eigen::Matrix3d* known_R_G_B) = 0;
+  /// Landmarks are known (the map mode): a re-initialisation can find the pose by PnP.
+  virtual bool has_landmarks() const { return false; }
   /// The frame that initialised the filter is also the first update (the MSCKF's clone
   /// window starts with it; the map mode's initial pose came from that frame's PnP).
   virtual bool UpdatesInitialFrame() const = 0;

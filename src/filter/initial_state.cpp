@@ -4,14 +4,34 @@
 
 #include <Eigen/Geometry>
 
+#include "tdvio/core/error.h"
 #include "math/so3.h"
 #include "state/state_helper.h"
 
 namespace tdvio {
 
-std::unique_ptr<State> MakeInitialState(const InitGuess& g, const CameraImuCalibration& calib,
-                                        double td_s, const EstimatorOptions& options,
+CalibrationPrior CalibrationPriorOf(const State& state) {
+  CalibrationPrior c;
+  c.q_C_I = state.extrinsics().q_C_I();
+  c.p_C_I = state.extrinsics().p_C_I();
+  c.td_s = state.td().td_s();
+  std::vector<const Variable*> vars;
+  for (const Variable* v : {static_cast<const Variable*>(&state.extrinsics()),
+                            static_cast<const Variable*>(&state.td()),
+                            static_cast<const Variable*>(state.board_gravity())}) {
+    if (v != nullptr && v->estimated()) vars.push_back(v);
+  }
+  if (!vars.empty()) {
+    c.has_covariance = true;
+    c.covariance = state.Covariance(vars);
+  }
+  return c;
+}
+
+std::unique_ptr<State> MakeInitialState(const InitGuess& g, const CalibrationPrior& calib,
+                                        const EstimatorOptions& options,
                                         const Eigen::Vector3d& w_I, int full_check_interval) {
+  const double td_s = calib.td_s;
   const InitOptions& io = options.init;
   const ImuStateValue& x = g.x;
   const bool board = g.board;
@@ -67,7 +87,8 @@ std::unique_ptr<State> MakeInitialState(const InitGuess& g, const CameraImuCalib
     }
     jac.push_back(J);
   }
-  // P = A diag(priors) A^T with A = [[I, J...], [0, I]].
+  // P = A Sigma A^T with A = [[I, J...], [0, I]], Sigma the priors (block diagonal), or the
+  // IMU prior beside the calibration's learned covariance (a re-initialisation).
   int dim = 0;
   for (const Variable* v : vars) dim += v->size();
   Eigen::MatrixXd Sigma = Eigen::MatrixXd::Zero(dim, dim);
@@ -76,10 +97,23 @@ std::unique_ptr<State> MakeInitialState(const InitGuess& g, const CameraImuCalib
   for (size_t i = 0; i < vars.size(); ++i) {
     Sigma.block(off, off, vars[i]->size(), vars[i]->size()) = priors[i];
     if (i > 0) A.block(0, off, 15, vars[i]->size()) = jac[i - 1];
-    StateHelper::AddToCovariance(st.get(), vars[i], priors[i]);
     off += vars[i]->size();
   }
-  if (pnp && board && options.estimate_extrinsics) {
+  if (calib.has_covariance) {
+    if (calib.covariance.rows() != dim - 15 || calib.covariance.cols() != dim - 15) {
+      throw FilterError("MakeInitialState: the calibration covariance is " +
+                        std::to_string(calib.covariance.rows()) + "x" +
+                        std::to_string(calib.covariance.cols()) + ", the state has " +
+                        std::to_string(dim - 15) + " calibration error components");
+    }
+    Sigma.bottomRightCorner(dim - 15, dim - 15) = calib.covariance;
+  }
+  off = 0;
+  for (Variable* v : vars) {
+    StateHelper::AddToCovariance(st.get(), v, Sigma.block(off, off, v->size(), v->size()));
+    off += v->size();
+  }
+  if (pnp && board && g.board_from_accelerometer && options.estimate_extrinsics) {
     // Board gravity from the accelerometer rotated by R_B_I = R_B_C R_C_I inherits the
     // extrinsic rotation error: db = -[R_G_C dphi]_xy (+ its own error); the IMU error
     // follows through its board Jacobian (so IMU tilt stays tied to the accelerometer).

@@ -8,6 +8,7 @@
 #include <memory>
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 
 #include "tdvio/core/calibration.h"
 #include "tdvio/filter/estimator_options.h"
@@ -16,12 +17,28 @@
 
 namespace tdvio {
 
-/// The state of guess g at its time g.t_ns, with the calibration's extrinsics and td_s, and
-/// its covariance (only the variables options estimate). w_I_rad_s: the measured rate at the
+/// The calibration a state starts from: its values and, on a re-initialisation after a
+/// loss, the covariance learned so far over the estimated calibration variables in the order
+/// [extrinsics (6), td (1), board tilt (2)] (those estimated; cross terms included). Without
+/// it, the priors of options.prior and options.init.sigma_board_gravity_rad.
+struct CalibrationPrior {
+  Eigen::Quaterniond q_C_I = Eigen::Quaterniond::Identity();
+  Eigen::Vector3d p_C_I = Eigen::Vector3d::Zero();
+  double td_s = 0.0;
+  bool has_covariance = false;
+  Eigen::MatrixXd covariance;
+};
+
+/// The calibration a state has learned: its values and the marginal covariance of its
+/// estimated calibration variables (for a re-initialisation that keeps them).
+CalibrationPrior CalibrationPriorOf(const State& state);
+
+/// The state of guess g at its time g.t_ns, with the calibration prior's values, and its
+/// covariance (only the variables options estimate). w_I_rad_s: the measured rate at the
 /// frame whose PnP pose made the guess (its td column), unused otherwise.
 /// full_check_interval: of the state's covariance checks (CovarianceCheckOptions).
-std::unique_ptr<State> MakeInitialState(const InitGuess& g, const CameraImuCalibration& calib,
-                                        double td_s, const EstimatorOptions& options,
+std::unique_ptr<State> MakeInitialState(const InitGuess& g, const CalibrationPrior& calib,
+                                        const EstimatorOptions& options,
                                         const Eigen::Vector3d& w_I_rad_s,
                                         int full_check_interval);
 

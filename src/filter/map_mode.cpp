@@ -10,6 +10,7 @@
 #include <opencv2/core.hpp>
 #include <opencv2/core/eigen.hpp>
 
+#include "tdvio/core/error.h"
 #include "tdvio/core/time.h"
 #include "state/state_helper.h"
 #include "update/map_iterated_update.h"
@@ -116,7 +117,8 @@ bool MapMode::PnP(const CameraFrame& frame, Eigen::Matrix3d* R_M_C, Eigen::Vecto
 }
 
 bool MapMode::StaticGuess(const CameraFrame& frame, int64_t t_target, const ImuBuffer& imu,
-                         const CameraImuCalibration& calib, InitGuess* guess, std::string* why) {
+                         const CameraImuCalibration& calib, InitGuess* guess, std::string* why,
+                         const Eigen::Matrix3d* known_R_G_B) {
   const InitOptions& io = init_;
   const bool board = map_.frame() == LandmarkFrame::kBoard;
   if (!has_landmarks_) {
@@ -161,6 +163,13 @@ bool MapMode::StaticGuess(const CameraFrame& frame, int64_t t_target, const ImuB
   if (!board) {
     g.x.q_G_I = Eigen::Quaterniond(pose.R_M_I).normalized();
     g.x.p_G_I = pose.p_M_I;
+  } else if (known_R_G_B != nullptr) {
+    // The board tilt learned before (a re-initialisation).
+    g.R_G_B = *known_R_G_B;
+    g.board_from_accelerometer = false;
+    g.x.q_G_I = Eigen::Quaterniond(g.R_G_B * pose.R_M_I).normalized();
+    g.x.p_G_I = g.R_G_B * pose.p_M_I;
+    g.x.v_G_I = g.R_G_B * v_M;
   } else {
     // Gravity: integrate the specific force rotated into B by the PnP orientation
     // (interpolated between frames) over the window; with the PnP velocities at both
@@ -329,7 +338,14 @@ ModeUpdate MapMode::Update(State* state, const CameraFrame& frame, const FrameCo
     out.linearisations = 0;
     return out;
   }
-  StateHelper::EkfUpdate(state, lin.vars, lin.H, lin.r, lin.R, update_.check_covariance_pd);
+  try {
+    StateHelper::EkfUpdate(state, lin.vars, lin.H, lin.r, lin.R, update_.check_covariance_pd);
+  } catch (const UpdateRejected& e) {
+    out.status = FrameStatus::kNoUpdate;
+    out.update_rejected = true;
+    out.message = std::string("update rejected: ") + e.what();
+    return out;
+  }
   ++updates_done_;
   out.status = FrameStatus::kUpdated;
   return out;

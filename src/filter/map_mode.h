@@ -27,14 +27,15 @@ class MapMode : public EstimatorMode {
   /// Throws InputError on a duplicate id or a non-finite position.
   void SetMapLandmarks(const std::vector<Landmark>& landmarks, LandmarkFrame frame) override;
   bool board() const override { return map_.frame() == LandmarkFrame::kBoard; }
+  bool has_landmarks() const override { return has_landmarks_; }
 
   /// Static init from the PnP poses (with the initial extrinsics and td) of the frames
   /// over options.init.static_window_s ending at this frame (IMU time t_ns): pose of the
   /// last one, velocity from a fit of the positions, board gravity from the rotated
   /// accelerometer. False with the reason while collecting or on failure.
   bool StaticGuess(const CameraFrame& frame, int64_t t_ns, const ImuBuffer& imu,
-                   const CameraImuCalibration& calib, InitGuess* guess,
-                   std::string* why) override;
+                   const CameraImuCalibration& calib, InitGuess* guess, std::string* why,
+                   const Eigen::Matrix3d* known_R_G_B) override;
   /// The initial pose came from the initialising frame's PnP: it is not used again.
   bool UpdatesInitialFrame() const override { return false; }
   /// Two frames at one IMU time are two updates of the same state.

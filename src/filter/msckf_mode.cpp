@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <vector>
 
+#include "tdvio/core/error.h"
 #include "filter/static_init.h"
 #include "state/state_helper.h"
 
@@ -40,7 +41,7 @@ int MsckfMode::FirstWindowFrames() const {
 
 bool MsckfMode::StaticGuess(const CameraFrame& /*frame*/, int64_t t_ns, const ImuBuffer& imu,
                             const CameraImuCalibration& /*calib*/, InitGuess* guess,
-                            std::string* why) {
+                            std::string* why, const Eigen::Matrix3d* /*known_R_G_B*/) {
   return ImuStaticInit(imu, t_ns, options_.init, options_.propagation.gravity_mps2, guess, why);
 }
 
@@ -98,7 +99,14 @@ ModeUpdate MsckfMode::Update(State* state, const CameraFrame& frame, const Frame
                              : static_cast<int>(state->clones().size()) <= k.max_clones;
     iter.constrain_iterations = !warm_up;
     iter.max_step_halvings = k.max_step_halvings;
-    const MsckfUpdateResult r = updater_.Update(state, ended, iter);
+    MsckfUpdateResult r;
+    try {
+      r = updater_.Update(state, ended, iter);
+    } catch (const UpdateRejected& e) {
+      // The state is the prior; the ended tracks are spent (their counts are in the totals).
+      out.update_rejected = true;
+      out.message = std::string("update rejected: ") + e.what();
+    }
     if (r.updated) ++updates_done_;
     out.linearisations = r.linearisations;
     out.msckf = r.counts;

@@ -30,8 +30,8 @@ class MsckfMode : public EstimatorMode {
 
   /// The IMU at rest (filter/static_init.h, options.init).
   bool StaticGuess(const CameraFrame& frame, int64_t t_ns, const ImuBuffer& imu,
-                   const CameraImuCalibration& calib, InitGuess* guess,
-                   std::string* why) override;
+                   const CameraImuCalibration& calib, InitGuess* guess, std::string* why,
+                   const Eigen::Matrix3d* known_R_G_B) override;
   /// The clone window starts with the initialising frame.
   bool UpdatesInitialFrame() const override { return true; }
   /// A clone per frame.

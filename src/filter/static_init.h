@@ -23,6 +23,9 @@ struct InitGuess {
   /// board-gravity errors (the Estimator adds these correlations to the prior).
   bool from_camera_pose = false;
   bool board = false;                                       ///< board-gravity variable needed
+  /// R_G_B from the accelerometer rotated by the PnP orientations (its error then follows
+  /// the extrinsic rotation's); false when it was known (a re-initialisation).
+  bool board_from_accelerometer = true;
   /// From ground truth (init.mode groundtruth): the prior is InitOptions' groundtruth_*
   /// sigmas for what the truth has (velocity, biases: else the initialiser's sigmas).
   bool from_ground_truth = false;

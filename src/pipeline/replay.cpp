@@ -128,6 +128,8 @@ ReplayResult RunReplay(const Dataset& dataset, Estimator* estimator,
   result.msckf_gating_probability = estimator->options().msckf.updater.gating_probability;
   result.stopped = estimator->stopped();
   result.stop_reason = estimator->stop_reason();
+  result.health = estimator->health();
+  result.t0_ns = dataset.imu.empty() ? 0 : dataset.imu.front().t_ns;
   result.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   // The span both streams cover (a dataset may carry IMU data far beyond its images), up to
   // where the replay ended (--end-s, or the filter stopped).
@@ -152,6 +154,17 @@ std::string DiagnoseRun(const ReplayResult& result) {
   }
   const EstimatorCounters& c = result.counters;
   const int64_t after_init = c.frames_used + c.frames_no_update;
+  if (result.health.lost) {
+    std::ostringstream os;
+    os << "the filter lost track at " << std::fixed << std::setprecision(2)
+       << DtSeconds(result.health.lost_t_ns, result.t0_ns) << " s (" << result.health.reason
+       << ") and did not recover by the end";
+    if (result.health.losses > 1) os << " (" << result.health.losses << " losses in all)";
+    os << ". If the sensor was moving, the initial td or T_cam_imu is probably too far off for "
+          "the filter to converge: start from a better guess (e.g. a TD-ICP bootstrap of td and "
+          "the rotation) or widen the priors in --config";
+    return os.str();
+  }
   if (after_init == 0) return "the filter never initialised";
   const double lost = static_cast<double>(c.frames_no_update) / static_cast<double>(after_init);
   if (after_init >= 20 && lost > 0.5) {
@@ -168,6 +181,16 @@ std::string DiagnoseRun(const ReplayResult& result) {
 std::vector<std::string> RunWarnings(const ReplayResult& result) {
   std::vector<std::string> out;
   const EstimatorCounters& c = result.counters;
+  if (result.health.recoveries > 0) {
+    std::ostringstream os;
+    os << "the filter lost track " << result.health.losses << " time(s) (the first at "
+       << std::fixed << std::setprecision(2)
+       << DtSeconds(result.health.first_lost_t_ns, result.t0_ns) << " s; the last: "
+       << result.health.reason << ") and recovered " << result.health.recoveries
+       << " time(s) by re-initialising its pose and velocity with the calibration kept: check "
+          "the data around then";
+    out.push_back(os.str());
+  }
   auto percent = [](double x) {
     std::ostringstream s;
     s << std::setprecision(x < 0.1 ? 2 : 3) << 100.0 * x << "%";

@@ -33,6 +33,8 @@ struct ReplayResult {
   int64_t frames_dropped_by_frontend = 0;  ///< prepare_frame refused them (see messages)
   bool stopped = false;
   std::string stop_reason;
+  FilterHealth health;  ///< the filter's own verdict at the end (Estimator::health())
+  int64_t t0_ns = 0;    ///< the first IMU sample's stamp: times in messages are from here
   double wall_s = 0;  ///< estimator time (excludes reading the dataset)
   double data_s = 0;  ///< span covered by both the IMU and the frames
   /// The gates' probabilities the run used (map observations; MSCKF tracks), for
@@ -65,12 +67,13 @@ struct ReplayOptions {
 ReplayResult RunReplay(const Dataset& dataset, Estimator* estimator,
                        const ReplayOptions& options = {});
 
-/// "" for a healthy run, else what went wrong and what to try: a filter that stopped, or
-/// one that lost track (most frames after initialisation without any usable update, the
+/// "" for a healthy run, else what went wrong and what to try: a filter that stopped, one
+/// whose health monitor declared it lost without a recovery since (tdvio/filter/health.h),
+/// or one that lost track (most frames after initialisation without any usable update, the
 /// mark of a time offset or extrinsics too far from the initial guess).
 std::string DiagnoseRun(const ReplayResult& result);
 
-/// Signs of an inconsistent filter in a run that did finish: far more measurements failing
+/// Signs of an inconsistent filter in a run that did finish: losses it recovered from; far more measurements failing
 /// the chi-square gate than its probability implies (an optimistic noise model: IMU noise
 /// densities of a sensor at rest, a pixel sigma below the detector's real error), or many
 /// frames without an update. Each warning says what was seen and what to try; empty when

@@ -108,6 +108,15 @@ void WriteSummaryJson(const std::string& path, const RunInfo& info, const Datase
   for (const std::string& m : warnings) w.String(m);
   w.EndArray();
   if (result.stopped) w.String("stop_reason", result.stop_reason);
+  w.BeginObject("health");
+  w.Bool("lost_at_end", result.health.lost);
+  w.Integer("losses", result.health.losses);
+  w.Integer("recoveries", result.health.recoveries);
+  w.Number("first_loss_t_s", result.health.losses > 0
+                                 ? DtSeconds(result.health.first_lost_t_ns, result.t0_ns)
+                                 : std::nan(""));
+  if (result.health.losses > 0) w.String("last_reason", result.health.reason);
+  w.EndObject();
   w.Number("td_s", have ? s.td_s : std::nan(""));
   w.Number("td_sigma_s", have ? s.sigma_td_s() : std::nan(""));
   Eigen::Isometry3d T = Eigen::Isometry3d::Identity();

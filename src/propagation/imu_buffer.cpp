@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cassert>
 
+#include "tdvio/core/time.h"
+
 namespace tdvio {
 
 ImuSample InterpolateImu(const ImuSample& a, const ImuSample& b, int64_t t_ns) {
@@ -55,6 +57,18 @@ std::vector<ImuSample> ImuBuffer::Between(int64_t t0_ns, int64_t t1_ns) const {
   }
   out.push_back(Interpolate(t1_ns));
   return out;
+}
+
+double ImuBuffer::MaxGapS(int64_t t0_ns, int64_t t1_ns) const {
+  double gap = 0.0;
+  // The steps between the last sample at or before t0 and the first at or after t1.
+  size_t i = UpperIndex(samples_, t0_ns);
+  if (i > 0) --i;
+  for (; i + 1 < samples_.size(); ++i) {
+    gap = std::max(gap, DtSeconds(samples_[i + 1].t_ns, samples_[i].t_ns));
+    if (samples_[i + 1].t_ns >= t1_ns) break;
+  }
+  return gap;
 }
 
 void ImuBuffer::PruneBefore(int64_t t_ns) {

@@ -31,6 +31,9 @@ class ImuBuffer {
   /// Samples for integrating over [t0, t1] (t0 < t1, both covered): the interpolated sample
   /// at t0, every sample strictly inside, the interpolated sample at t1.
   std::vector<ImuSample> Between(int64_t t0_ns, int64_t t1_ns) const;
+  /// The longest time between consecutive samples over [t0_ns, t1_ns] (including the step
+  /// into t0 and out of t1) [s]; 0 when fewer than two samples reach it.
+  double MaxGapS(int64_t t0_ns, int64_t t1_ns) const;
   /// Drops samples older than the last one at or before t_ns (keeps what Between needs).
   void PruneBefore(int64_t t_ns);
 

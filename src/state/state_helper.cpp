@@ -113,7 +113,7 @@ EkfUpdateTerms StateHelper::PrepareUpdate(const State& state, const std::vector<
   t.rows = k;
   if (k == 0) return t;
   if (!H.allFinite() || !r.allFinite() || !R.allFinite()) {
-    throw FilterError("StateHelper::EkfUpdate: non-finite H, r or R");
+    throw UpdateRejected("StateHelper::EkfUpdate: non-finite H, r or R");
   }
   const Eigen::MatrixXd& P = state.P_;
   const int n = state.dim();
@@ -148,8 +148,9 @@ EkfUpdateTerms StateHelper::PrepareUpdate(const State& state, const std::vector<
   Symmetrize(&S);
   Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>> llt(S);  // in place: S holds L
   if (llt.info() != Eigen::Success) {
-    throw FilterError("StateHelper::EkfUpdate: innovation covariance S (" + std::to_string(k) +
-                      "x" + std::to_string(k) + ") is not positive definite");
+    throw UpdateRejected("StateHelper::EkfUpdate: innovation covariance S (" +
+                         std::to_string(k) + "x" + std::to_string(k) +
+                         ") is not positive definite");
   }
   // With S = L L^T, W = L^-1 M^T (k x n) and v = L^-1 r: the optimal gain K = M S^-1 gives
   // dx = K r = W^T v, r^T S^-1 r = |v|^2 and the Joseph form (eq. 31 with this K)
@@ -163,6 +164,10 @@ EkfUpdateTerms StateHelper::PrepareUpdate(const State& state, const std::vector<
   t.chi2 = Lr.squaredNorm();
   t.dx.resize(n);
   t.dx.noalias() = t.W.transpose() * Lr;
+  t.L = llt.matrixL();
+  t.H = H;
+  t.R = R;
+  t.idx = idx;
   return t;
 }
 
@@ -185,19 +190,37 @@ UpdateInfo StateHelper::ApplyUpdate(State* state, const EkfUpdateTerms& terms,
   for (int j = 0; j < n; ++j) {
     for (int i = j + 1; i < n; ++i) Pn(j, i) = Pn(i, j);  // exactly symmetric
   }
-  if (!Pn.allFinite() || !terms.dx.allFinite()) {
-    throw FilterError("StateHelper::EkfUpdate: non-finite correction or covariance");
+  if (!terms.dx.allFinite()) {
+    throw UpdateRejected("StateHelper::EkfUpdate: non-finite correction (state unchanged)");
   }
   // Cheap O(n^2) test at every update; the full tolerant PSD test (covariance_check.h)
   // every covariance_check().full_check_interval-th update with check_full_pd. A just
   // augmented covariance is exactly singular (eq. 36), so no strict Cholesky here.
   const CovarianceCheckOptions& copt = state->check_options_;
   const bool full = check_full_pd && state->updates_since_full_check_ + 1 >= copt.full_check_interval;
-  const CovarianceCheckResult chk = full ? CheckCovarianceFull(Pn, copt.relative_tolerance)
-                                         : CheckCovarianceCheap(Pn, copt.relative_tolerance);
+  auto check = [&](const Eigen::MatrixXd& M) {
+    return full ? CheckCovarianceFull(M, copt.relative_tolerance)
+                : CheckCovarianceCheap(M, copt.relative_tolerance);
+  };
+  CovarianceCheckResult chk = check(Pn);
+  if (!chk.ok && terms.L.rows() == k && terms.H.rows() == k) {
+    // The Joseph form with the same gain, K = W^T L^-1: (I-KH) P (I-KH)^T + K R K^T.
+    const Eigen::MatrixXd K =
+        terms.L.transpose().triangularView<Eigen::Upper>().solve(terms.W).transpose();
+    Eigen::MatrixXd A = Eigen::MatrixXd::Identity(n, n);
+    for (size_t c = 0; c < terms.idx.size(); ++c) A.col(terms.idx[c]).noalias() -= K * terms.H.col(c);
+    Eigen::MatrixXd Pj = A * state->P_ * A.transpose();
+    Pj.noalias() += K * terms.R * K.transpose();
+    Symmetrize(&Pj);
+    const CovarianceCheckResult chk_joseph = check(Pj);
+    if (chk_joseph.ok) {
+      Pn = std::move(Pj);
+      chk = chk_joseph;
+    }
+  }
   if (!chk.ok) {
-    throw FilterError("StateHelper::EkfUpdate: " + chk.reason + " (after update, " +
-                      std::to_string(k) + " rows; state unchanged)");
+    throw UpdateRejected("StateHelper::EkfUpdate: " + chk.reason + " (after update, " +
+                         std::to_string(k) + " rows, also in the Joseph form; state unchanged)");
   }
   if (check_full_pd) state->updates_since_full_check_ = full ? 0 : state->updates_since_full_check_ + 1;
   state->P_ = std::move(Pn);

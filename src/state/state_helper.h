@@ -29,6 +29,11 @@ struct EkfUpdateTerms {
   double chi2 = 0.0;      ///< r^T S^-1 r
   Eigen::VectorXd dx;     ///< K r over the whole error state (n), in covariance order
   Eigen::MatrixXd W;      ///< L^-1 (P H^T)^T (k x n), S = L L^T: P+ = P - W^T W
+  // For the Joseph form, when P - W^T W fails the covariance test (ApplyUpdate):
+  Eigen::MatrixXd L;      ///< Cholesky factor of S (k x k, lower)
+  Eigen::MatrixXd H;      ///< k x m over the columns idx
+  Eigen::MatrixXd R;      ///< k x k
+  std::vector<int> idx;   ///< the listed variables' covariance columns
 };
 
 class StateHelper {
@@ -54,12 +59,15 @@ class StateHelper {
   /// P - W^T W with W = L^-1 M^T, S = L L^T (one triangular solve and a symmetric rank-k
   /// update, about a third of the flops of the expanded Joseph form; exactly symmetric).
   /// Applies dx = K r to every
-  /// estimated variable. Throws FilterError (state unchanged) if S is not PD, or if the new
-  /// P fails the covariance test of covariance_check.h with state->covariance_check():
-  /// the cheap O(n^2) test (finite, diagonal > 0, 2x2 minors) at every update and, when
-  /// check_full_pd, the full tolerant test (lambda_min >= -tol lambda_max; shifted
-  /// Cholesky, eigenvalues if needed) at every full_check_interval-th such update. A singular P (just
-  /// after AugmentClone) passes.
+  /// estimated variable. The new P must pass the covariance test of covariance_check.h with
+  /// state->covariance_check(): the cheap O(n^2) test (finite, diagonal > 0, 2x2 minors) at
+  /// every update and, when check_full_pd, the full tolerant test (lambda_min >= -tol
+  /// lambda_max; shifted Cholesky, eigenvalues if needed) at every full_check_interval-th
+  /// such update; a singular P (just after AugmentClone) passes. When P - W^T W fails it,
+  /// the expanded Joseph form (I-KH)P(I-KH)^T + KRK^T (a sum of PSD terms, robust to the
+  /// cancellation) is tried. Throws UpdateRejected (state unchanged) if S is not PD, the
+  /// input or the correction is not finite, or both forms fail the test; FilterError for
+  /// sizes that do not match (a programming error).
   static UpdateInfo EkfUpdate(State* state, const std::vector<Variable*>& vars,
                               const Eigen::MatrixXd& H, const Eigen::VectorXd& r,
                               const Eigen::MatrixXd& R, bool check_full_pd = true);

@@ -76,11 +76,17 @@ TEST(StepControl, AnIterateThatLosesTheTracksIsPulledBack) {
   o.estimator.msckf.max_step_halvings = 0;
   const MonteCarloSummary off = RunMonteCarlo(o);
   ASSERT_EQ(on.trials_ok, 1);
-  ASSERT_EQ(off.trials_ok, 1);
+  // Without it the trial diverges, which the Monte Carlo's truth check (or the filter's own
+  // health monitor) flags: it is no longer an ok trial.
+  ASSERT_EQ(off.trials.size(), 1u);
+  const TrialResult& t = off.trials[0];
+  ASSERT_GT(t.samples, 0) << t.failure;
+  EXPECT_NE(t.outcome, TrialOutcome::kOk);
+  const double off_nees = t.nees_imu / t.samples;
   std::cout << "trial 12, IMU NEES over 2-4 s: step control " << on.nees_imu << ", none "
-            << off.nees_imu << "\n";
+            << off_nees << " (" << TrialOutcomeName(t.outcome) << ": " << t.failure << ")\n";
   EXPECT_LT(on.nees_imu, 40.0);
-  EXPECT_GT(off.nees_imu, 3.0 * on.nees_imu);
+  EXPECT_GT(off_nees, 3.0 * on.nees_imu);
 }
 
 }  // namespace

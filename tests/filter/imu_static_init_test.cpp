@@ -154,8 +154,11 @@ TEST(ImuStaticInit, MotionInsideTheRestWindowIsRefused) {
   EXPECT_FALSE(ImuStaticInit(imu, SecondsToNs(4.0), WaitOptions(), kG, &g, &why));
   EXPECT_NE(why.find("not at rest"), std::string::npos) << why;
   // Without the wait (the old test on the per-sample norm std only), vibration at this level
-  // is refused with the default threshold: the reason the EuRoC config raises it.
+  // is refused with a threshold that suits a quiet IMU (0.3 m/s^2, the default until the
+  // rest test moved to the short-time means): the reason the default is now 2 m/s^2.
   InitOptions plain;
+  plain.wait_for_motion = false;
+  plain.max_static_accel_std_mps2 = 0.3;
   StreamSpec rest;
   const ImuBuffer at_rest = MakeStream(rest, 14);
   EXPECT_FALSE(ImuStaticInit(at_rest, SecondsToNs(3.0), plain, kG, &g, &why));
@@ -166,7 +169,8 @@ TEST(ImuStaticInit, WithoutWaitTheGuessIsAtTheFrame) {
   StreamSpec sp;
   sp.vibration_sigma = 0.02;
   const ImuBuffer imu = MakeStream(sp, 15);
-  InitOptions io;  // wait_for_motion false by default
+  InitOptions io;
+  io.wait_for_motion = false;  // the default is to wait
   InitGuess g;
   std::string why;
   ASSERT_TRUE(ImuStaticInit(imu, SecondsToNs(2.0), io, kG, &g, &why)) << why;

@@ -214,6 +214,7 @@ TEST(MsckfMode, ImuStaticInitAtRest) {
     imu.Add(s);
   }
   InitOptions io;
+  io.wait_for_motion = false;  // the guess at the frame (the default waits for motion)
   InitGuess g;
   std::string why;
   ASSERT_TRUE(ImuStaticInit(imu, SecondsToNs(2.0), io, 9.81, &g, &why)) << why;
@@ -232,7 +233,7 @@ TEST(MsckfMode, ImuStaticInitAtRest) {
   for (int i = 0; i <= 400; ++i) {
     ImuSample s;
     s.t_ns = SecondsToNs(0.005 * i);
-    s.a_I_mps2 = Eigen::Vector3d(0, 0, 9.81 + 2.0 * std::sin(0.3 * i));
+    s.a_I_mps2 = Eigen::Vector3d(0, 0, 9.81 + 4.0 * std::sin(0.03 * i));  // norm std 2.8
     moving.Add(s);
   }
   EXPECT_FALSE(ImuStaticInit(moving, SecondsToNs(2.0), io, 9.81, &g, &why));

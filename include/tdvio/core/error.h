@@ -22,4 +22,13 @@ class FilterError : public std::runtime_error {
   explicit FilterError(const std::string& what) : std::runtime_error(what) {}
 };
 
+/// An update that would break the covariance (innovation covariance not positive definite,
+/// a non-finite correction, or the updated covariance indefinite in both the short and the
+/// Joseph form): the state is unchanged; the estimator rejects the update, counts it and
+/// goes on.
+class UpdateRejected : public FilterError {
+ public:
+  explicit UpdateRejected(const std::string& what) : FilterError(what) {}
+};
+
 }  // namespace tdvio

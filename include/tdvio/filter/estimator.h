@@ -26,6 +26,7 @@
 #include "tdvio/core/types.h"
 #include "tdvio/filter/estimator_options.h"
 #include "tdvio/filter/frame_result.h"
+#include "tdvio/filter/health.h"
 
 namespace tdvio {
 
@@ -128,6 +129,9 @@ class Estimator {
   bool initialized() const;
   bool stopped() const;            ///< a FilterError stopped the filter
   std::string stop_reason() const;
+  /// The filter's own verdict (tdvio/filter/health.h): lost (diverged, locked out, or an IMU
+  /// gap) with the reason, and the losses and recoveries so far.
+  const FilterHealth& health() const;
 
   EstimateSnapshot estimate() const;  ///< meaningful once initialized()
 

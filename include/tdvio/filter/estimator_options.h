@@ -7,6 +7,7 @@
 //   propagation:  PropagatorOptions    (tdvio/propagation/propagator_options.h)
 //   update:       MapUpdaterOptions    (tdvio/update/update_options.h), with update.pnp
 //   msckf:        MsckfModeOptions     (tdvio/filter/msckf_options.h), with msckf.triangulation
+//   health:       HealthOptions        (tdvio/filter/health.h)
 //
 // Defaults are in code; every key is listed once, in the structs' Fields() tables
 // (tdvio/core/options_table.h), which drive loading (strict: an unknown key, a bad type or
@@ -19,6 +20,7 @@
 #include <string>
 
 #include "tdvio/core/options_table.h"
+#include "tdvio/filter/health.h"
 #include "tdvio/filter/init_options.h"
 #include "tdvio/filter/msckf_options.h"
 #include "tdvio/propagation/propagator_options.h"
@@ -50,6 +52,7 @@ struct EstimatorOptions {
   PropagatorOptions propagation;
   MapUpdaterOptions update;
   MsckfModeOptions msckf;
+  HealthOptions health;
 
   template <class Self, class Table>
   static void Fields(Self& s, Table& t) {
@@ -66,6 +69,7 @@ struct EstimatorOptions {
     t.Section("propagation", s.propagation);
     t.Section("update", s.update);
     t.Section("msckf", s.msckf);
+    t.Section("health", s.health);
   }
 
   /// "" when valid, else the reason (names the offending key, e.g. "msckf.max_clones").

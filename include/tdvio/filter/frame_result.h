@@ -34,6 +34,9 @@ struct FrameResult {
   /// MSCKF mode: linearisations of this frame's update (1: plain EKF; more: iterated, or the
   /// linearity check of a large correction; 0: no update).
   int linearisations = 0;
+  /// The frame's update would have broken the covariance (innovation covariance not positive
+  /// definite, or P indefinite after it): rejected, the state unchanged (see message).
+  bool update_rejected = false;
   /// Wall time of the mode's work on this frame (map: linearise + update; MSCKF: clone,
   /// tracks, update, marginalisation), excluding propagation. 0 when not processed.
   double update_wall_ms = 0.0;
@@ -52,6 +55,7 @@ struct EstimatorCounters {
   int64_t frames_used = 0;                ///< kUpdated
   int64_t frames_no_update = 0;
   int64_t frames_held = 0;                ///< kHeld (their observations used later)
+  int64_t updates_rejected = 0;           ///< FrameResult::update_rejected
   int64_t frames_dropped = 0;
   int64_t frames_not_initialized = 0;
   ObservationCounts observations;

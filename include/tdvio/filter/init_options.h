@@ -63,9 +63,12 @@ struct InitOptions {
   double groundtruth_sigma_gyro_bias_rad_s = 0.01;
   double groundtruth_sigma_accel_bias_mps2 = 0.01;
   /// MSCKF static init (no map): the IMU window [t - static_window_s, t] before the frame's
-  /// IMU time t counts as "at rest" when the standard deviation of the specific-force
-  /// norm is below this; else initialisation waits (docs/math/msckf.md, "Integration").
-  double max_static_accel_std_mps2 = 0.3;
+  /// IMU time t counts as "at rest" only when the standard deviation of the per-sample
+  /// specific-force norm is below this; else initialisation waits. A bound on vibration,
+  /// not the rest test itself: a platform on its landing gear with spinning rotors
+  /// vibrates by up to ~1 m/s^2 per sample (EuRoC), while its motion_window_s means stay
+  /// put; with wait_for_motion the rest test is on those means (docs/math/static_init.md).
+  double max_static_accel_std_mps2 = 2.0;
   /// MSCKF static init: wait for the start of motion (docs/math/static_init.md). The filter
   /// starts at the first frame whose last motion_window_s of IMU data departs from the
   /// rest before it (mean rate by more than motion_gyro_threshold_rad_s, or mean specific
@@ -75,8 +78,11 @@ struct InitOptions {
   /// have all its motion_window_s sub-window means within the thresholds. While at rest
   /// nothing is observable to VIO (no parallax) and the uncertainty of an early start
   /// grows unchecked, so the first dynamic frames are linearised far off (issue #5).
-  bool wait_for_motion = false;
-  double motion_window_s = 0.1;
+  /// On by default: a real recording starts at rest, and a filter started there gets no
+  /// update (no parallax) while its velocity sigma grows (EuRoC V1_01: ATE 0.22 m without
+  /// the wait, 0.079 m with it).
+  bool wait_for_motion = true;
+  double motion_window_s = 0.2;
   double motion_margin_s = 0.1;
   double motion_gyro_threshold_rad_s = 0.03;
   double motion_accel_threshold_mps2 = 0.3;

@@ -1,0 +1,115 @@
+#include "filter/health_monitor.h"
+
+#include <cmath>
+#include <string>
+
+#include <gtest/gtest.h>
+
+#include "tdvio/core/time.h"
+
+namespace tdvio {
+namespace {
+
+constexpr int64_t kFrameNs = 50'000'000;  // 20 Hz
+
+// A map-mode frame with `used` observations updated, `gated` failing the gate.
+FrameResult MapFrame(int used, int gated) {
+  FrameResult r;
+  r.observations.used = used;
+  r.observations.gated = gated;
+  r.status = used > 0 ? FrameStatus::kUpdated : FrameStatus::kNoUpdate;
+  return r;
+}
+
+// Feeds n frames from frame index k0 and returns the first reason given ("" if none).
+std::string Feed(HealthMonitor* m, int k0, int n, const FrameResult& r, double td_s = 0.01,
+                 double v_sigma = 0.1, bool finite = true) {
+  for (int k = k0; k < k0 + n; ++k) {
+    const std::string why = m->AddFrame(k * kFrameNs, r, td_s, v_sigma, finite);
+    if (!why.empty()) return why;
+  }
+  return "";
+}
+
+TEST(HealthMonitor, ConsistentGateRateIsHealthy) {
+  HealthMonitor m{HealthOptions{}};
+  // 1 in 30 gated: a consistent filter's rate at p = 0.97.
+  EXPECT_EQ(Feed(&m, 0, 400, MapFrame(29, 1)), "");
+}
+
+TEST(HealthMonitor, MostlyGatedWindowIsDiverging) {
+  HealthMonitor m{HealthOptions{}};
+  EXPECT_EQ(Feed(&m, 0, 100, MapFrame(29, 1)), "");
+  const std::string why = Feed(&m, 100, 100, MapFrame(10, 20));
+  EXPECT_NE(why.find("diverging"), std::string::npos) << why;
+  EXPECT_NE(why.find("chi-square gate"), std::string::npos) << why;
+  // Declared once: silent until Reset.
+  EXPECT_EQ(Feed(&m, 200, 10, MapFrame(0, 30)), "");
+  m.Reset();
+  EXPECT_EQ(Feed(&m, 210, 10, MapFrame(29, 1)), "");
+}
+
+TEST(HealthMonitor, FewGatedItemsAreNotEnoughToJudge) {
+  HealthOptions o;
+  o.min_gated_items = 20;
+  HealthMonitor m{o};
+  // All gated, but 5 items are too few to judge the gate's rate; 20 are enough.
+  EXPECT_EQ(m.AddFrame(0, MapFrame(0, 5), 0.0, 0.1, true), "");
+  EXPECT_EQ(m.AddFrame(kFrameNs, MapFrame(0, 5), 0.0, 0.1, true), "");
+  EXPECT_EQ(m.AddFrame(2 * kFrameNs, MapFrame(0, 5), 0.0, 0.1, true), "");
+  EXPECT_NE(m.AddFrame(3 * kFrameNs, MapFrame(0, 5), 0.0, 0.1, true), "");
+}
+
+TEST(HealthMonitor, RefusedObservationsWithoutUpdateAreALockout) {
+  HealthOptions o;
+  o.max_gated_fraction = 1.0;  // only the lock-out can fire
+  HealthMonitor m{o};
+  EXPECT_EQ(Feed(&m, 0, 40, MapFrame(30, 0)), "");
+  FrameResult behind;
+  behind.status = FrameStatus::kNoUpdate;
+  behind.observations.behind_camera = 30;
+  // 2 s at 20 Hz after the last update.
+  const std::string why = Feed(&m, 40, 60, behind);
+  EXPECT_NE(why.find("locked out"), std::string::npos) << why;
+}
+
+TEST(HealthMonitor, MsckfAtRestWithoutParallaxIsNoLockout) {
+  HealthMonitor m{HealthOptions{}};
+  FrameResult rest;
+  rest.status = FrameStatus::kNoUpdate;
+  rest.msckf.tracks = 20;
+  rest.msckf.too_short = 15;
+  rest.msckf.triangulation_failed = 5;
+  EXPECT_EQ(Feed(&m, 0, 200, rest), "") << "10 s at rest: nothing refused by the estimate";
+  FrameResult gated = rest;
+  gated.msckf.triangulation_failed = 0;
+  gated.msckf.gated = 5;
+  const std::string why = Feed(&m, 200, 60, gated);
+  EXPECT_NE(why.find("tracks"), std::string::npos) << why;
+}
+
+TEST(HealthMonitor, StateSanity) {
+  {
+    HealthMonitor m{HealthOptions{}};
+    const std::string why = Feed(&m, 0, 1, MapFrame(30, 0), 1.5);
+    EXPECT_NE(why.find("td 1500"), std::string::npos) << why;
+  }
+  {
+    HealthMonitor m{HealthOptions{}};
+    const std::string why = Feed(&m, 0, 1, MapFrame(30, 0), 0.0, 25.0);
+    EXPECT_NE(why.find("velocity sigma"), std::string::npos) << why;
+  }
+  {
+    HealthMonitor m{HealthOptions{}};
+    const std::string why = Feed(&m, 0, 1, MapFrame(30, 0), 0.0, 0.1, false);
+    EXPECT_NE(why.find("not finite"), std::string::npos) << why;
+  }
+  {
+    HealthMonitor m{HealthOptions{}};
+    const std::string why = Feed(&m, 0, 1, MapFrame(30, 0), std::nan(""));
+    EXPECT_NE(why.find("diverged"), std::string::npos) << why;
+  }
+}
+
+}  // namespace
+}  // namespace tdvio
