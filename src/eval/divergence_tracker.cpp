@@ -2,9 +2,8 @@
 
 namespace tdvio {
 
-void DivergenceTracker::AddFrame(double t_s, double nees) {
-  const bool above = !(nees <= threshold_);
-  if (!above) {
+void DivergenceTracker::AddFrame(double t_s, bool beyond) {
+  if (!beyond) {
     if (in_stretch_) EndStretch();
     return;
   }

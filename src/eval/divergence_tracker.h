@@ -1,6 +1,6 @@
-// The truth's verdict on a Monte Carlo trial, frame by frame: stretches of frames whose IMU
-// NEES stays above a threshold (a consistent filter's 15-dof NEES exceeds 150 with
-// probability ~1e-25), and the filter's own losses checked against them. It tells a
+// The truth's verdict on a Monte Carlo trial, frame by frame: stretches of frames whose error
+// the truth calls diverged (eval/monte_carlo.h: IMU NEES or td error far beyond the filter's
+// claim), and the filter's own losses checked against them. It tells a
 // divergence the filter never reported (silent), the delay of a reported one, and a loss
 // the truth does not confirm (false alarm).
 #pragma once
@@ -11,13 +11,11 @@ namespace tdvio {
 
 class DivergenceTracker {
  public:
-  /// Diverged: NEES above nees_threshold over at least hold_s (or up to the run's end).
-  DivergenceTracker(double nees_threshold, double hold_s)
-      : threshold_(nees_threshold), hold_s_(hold_s) {}
+  /// Diverged: frames beyond the truth's bound over at least hold_s (or up to the run's end).
+  explicit DivergenceTracker(double hold_s) : hold_s_(hold_s) {}
 
-  /// One evaluated frame at t_s with its IMU NEES (nan: covariance not positive definite,
-  /// counted as above the threshold).
-  void AddFrame(double t_s, double nees);
+  /// One evaluated frame at t_s, beyond the truth's bound or not.
+  void AddFrame(double t_s, bool beyond);
   /// The filter declared a loss at t_s. Confirmed when a stretch above the threshold is
   /// running or ended within hold_s before; the estimate after it (a re-initialisation)
   /// starts a new history.
@@ -39,7 +37,7 @@ class DivergenceTracker {
   void Confirm();
   void EndStretch();
 
-  double threshold_, hold_s_;
+  double hold_s_;
   bool in_stretch_ = false, confirmed_ = false, stretch_had_loss_ = false;
   double stretch_start_s_ = 0, stretch_last_s_ = 0;
   bool have_last_stretch_ = false;

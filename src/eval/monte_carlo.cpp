@@ -72,8 +72,10 @@ std::string MonteCarloOptions::validate() const {
     return "perturbation sigmas must be >= 0";
   }
   if (!(std::abs(initial_td_s) <= 1.0)) return "initial_td_s must be within 1 s";
-  if (!(diverged_nees > 0) || !(diverged_hold_s >= 0)) {
-    return "diverged_nees must be > 0 and diverged_hold_s >= 0";
+  if (!(diverged_nees > 0) || !(diverged_extrinsics_nees > 0) || !(diverged_td_sigmas > 0) ||
+      !(diverged_hold_s >= 0)) {
+    return "diverged_nees, diverged_extrinsics_nees and diverged_td_sigmas must be > 0, "
+           "diverged_hold_s >= 0";
   }
   std::string why = sim.validate();
   if (!why.empty()) return "simulation: " + why;
@@ -197,7 +199,7 @@ TrialResult RunMonteCarloTrial(const MonteCarloOptions& options, int index) {
       if (!trace) throw InputError(path + ": cannot open for writing");
       trace << "t_s,status,td_ms,td_sigma_ms,td_true_ms,p_err_m,q_err_deg,nees_imu,used,gated\n";
     }
-    DivergenceTracker divergence(options.diverged_nees, options.diverged_hold_s);
+    DivergenceTracker divergence(options.diverged_hold_s);
     int losses_seen = 0;
     const int64_t t_first_ns = ds.frames.front().t_ns;
     auto take_losses = [&](const Estimator& e) {
@@ -218,7 +220,13 @@ TrialResult RunMonteCarloTrial(const MonteCarloOptions& options, int index) {
       if (!InterpolateGroundTruth(ds.groundtruth, s.t_ns, &gt)) return;
       const EstimationError err = ErrorAgainst(s, gt, truth_calib);
       const double nees_imu = NeesOf(err.imu, err.P_imu);
-      divergence.AddFrame(DtSeconds(s.t_ns, t_first_ns), nees_imu);
+      // nan (covariance not positive definite) counts as beyond.
+      const bool td_beyond = err.td_estimated && !(err.td_s * err.td_s <= options.diverged_td_sigmas *
+                                                   options.diverged_td_sigmas * err.P_td);
+      const bool ext_beyond = err.extrinsics_estimated &&
+                              !(NeesOf(err.extrinsics, err.P_extrinsics) <= options.diverged_extrinsics_nees);
+      divergence.AddFrame(DtSeconds(s.t_ns, t_first_ns),
+                          !(nees_imu <= options.diverged_nees) || ext_beyond || td_beyond);
       out.true_td_s = truth_calib.td_s;
       out.final_td_error_s = -err.td_s;  // err = truth - estimate
       out.final_td_sigma_s = std::sqrt(std::max(err.P_td, 0.0));
@@ -268,7 +276,9 @@ TrialResult RunMonteCarloTrial(const MonteCarloOptions& options, int index) {
       out.outcome = TrialOutcome::kSilentDiverged;
       std::ostringstream os;
       os << "diverged at " << std::fixed << std::setprecision(2) << out.truth_diverged_s
-         << " s (IMU NEES above " << options.diverged_nees << ") without a loss reported";
+         << " s (IMU NEES above " << options.diverged_nees << ", extrinsic NEES above "
+         << options.diverged_extrinsics_nees << " or td error beyond "
+         << options.diverged_td_sigmas << " sigma) without a loss reported";
       out.failure = os.str();
     } else if (h.losses > 0) {
       out.outcome = TrialOutcome::kLost;
@@ -326,7 +336,7 @@ MonteCarloSummary RunMonteCarlo(const MonteCarloOptions& options) {
       case TrialOutcome::kFailed: ++sum.trials_failed; break;
       case TrialOutcome::kOk: break;
     }
-    if (t.losses > 0 && !t.lost_at_end) ++sum.trials_recovered;
+    if (t.outcome == TrialOutcome::kLost && !t.lost_at_end) ++sum.trials_recovered;
     if (t.false_alarm) ++sum.false_alarms;
     if (std::isfinite(t.detection_delay_s)) delays.push_back(t.detection_delay_s);
     if (!t.ok) continue;

@@ -58,11 +58,15 @@ struct MonteCarloOptions {
   /// error, IMU NEES, observations used and gated), for the diagnosis of one trial.
   std::string trace_dir;
 
-  /// Truth-based divergence (the filter never sees it): a trial diverged when its per-frame
-  /// IMU NEES (15 dof) stays above diverged_nees for diverged_hold_s; the onset is the
-  /// first frame of that stretch. A consistent filter exceeds 150 (10x the dof) with
-  /// probability ~1e-25 per frame.
+  /// Truth-based divergence (the filter never sees it): a trial diverged when, for
+  /// diverged_hold_s, every frame has its IMU NEES (15 dof) above diverged_nees, its
+  /// extrinsic NEES (6 dof) above diverged_extrinsics_nees, or its td error beyond
+  /// diverged_td_sigmas of the filter's td sigma; the onset is the first frame of that
+  /// stretch. A consistent filter's IMU NEES exceeds 150 (10x the dof) with probability
+  /// ~1e-25 per frame, its extrinsic NEES 60 ~1e-10, its td error 5 sigma ~6e-7.
   double diverged_nees = 150.0;
+  double diverged_extrinsics_nees = 60.0;
+  double diverged_td_sigmas = 5.0;
   double diverged_hold_s = 1.0;
 
   std::string validate() const;
@@ -101,7 +105,7 @@ struct TrialResult {
   double first_lost_s = std::nan("");
   std::string lost_reason;
   bool lost_at_end = false;  ///< still lost at the end (no recovery since the last loss)
-  /// The truth's verdict (MonteCarloOptions::diverged_nees): onset [s from the first frame]
+  /// The truth's verdict (MonteCarloOptions::diverged_*): onset [s from the first frame]
   /// of the first divergence (nan: none), and whether the estimate was diverged at the
   /// first loss (a loss the truth does not confirm is a false alarm).
   bool truth_diverged = false;
@@ -126,7 +130,8 @@ struct MonteCarloSummary {
   MonteCarloOptions options;
   std::vector<TrialResult> trials;
   int trials_ok = 0;
-  /// Outcome counts (they add up to the trials), recoveries, false alarms (losses the truth
+  /// Outcome counts (they add up to the trials), the lost trials that recovered (not lost
+  /// at the end), false alarms (first losses the truth
   /// did not confirm), and the detection delay of the losses the truth confirmed
   /// (first loss - truth onset; median and max over those trials, nan when none).
   int trials_lost = 0, trials_silent = 0, trials_failed = 0, trials_recovered = 0;

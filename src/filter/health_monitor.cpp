@@ -50,13 +50,19 @@ std::string HealthMonitor::AddFrame(int64_t t_ns, const FrameResult& r, double t
     refused_since_update_ = 0;
   } else {
     // What the state itself refused: gated, or behind the camera at the estimate (map: also
-    // inconsistent with the frame's PnP pose). Not tracks too short or without parallax,
-    // which an MSCKF at rest has and which say nothing about the estimate.
-    refused_since_update_ += msckf ? r.msckf.gated + r.msckf.projection_failed
-                                   : r.observations.gated + r.observations.behind_camera +
-                                         r.observations.pnp_outlier;
+    // inconsistent with the frame's PnP pose; MSCKF: triangulated behind a clone or with a
+    // large reprojection error at the clones' poses). Not tracks too short or without
+    // parallax, which an MSCKF at rest has and which say nothing about the estimate.
+    refused_since_update_ +=
+        msckf ? r.msckf.gated + r.msckf.projection_failed +
+                    r.msckf.triangulation[static_cast<int>(TriangulationStatus::kBehindCamera)] +
+                    r.msckf.triangulation[static_cast<int>(TriangulationStatus::kLargeReprojectionError)]
+              : r.observations.gated + r.observations.behind_camera + r.observations.pnp_outlier;
   }
-  if (why.str().empty() && tested_ >= options_.min_gated_items &&
+  // Judged over a full window only: the first updates after a (re-)initialisation gate more
+  // while the filter converges from its prior.
+  const bool full_window = DtSeconds(t_ns, first_t_ns_) >= options_.window_s;
+  if (why.str().empty() && full_window && tested_ >= options_.min_gated_items &&
       static_cast<double>(gated_) > options_.max_gated_fraction * static_cast<double>(tested_)) {
     why << "diverging: " << gated_ << " of " << tested_ << " " << (msckf ? "tracks" : "observations")
         << " failed the chi-square gate over the last " << options_.window_s << " s";

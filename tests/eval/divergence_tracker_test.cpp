@@ -9,15 +9,16 @@ namespace {
 
 constexpr double kThreshold = 150.0, kHold = 1.0, kDt = 0.05;
 
-// Frames at 20 Hz from t0 to t1 with one NEES value.
+// Frames at 20 Hz from t0 to t1 with one NEES value, beyond the bound above kThreshold
+// (nan: a covariance that is not positive definite, beyond as well).
 void Frames(DivergenceTracker* d, double t0, double t1, double nees) {
-  for (double t = t0; t < t1 - 1e-9; t += kDt) d->AddFrame(t, nees);
+  for (double t = t0; t < t1 - 1e-9; t += kDt) d->AddFrame(t, !(nees <= kThreshold));
 }
 
 TEST(DivergenceTracker, ConsistentRunIsNeitherDivergedNorSilent) {
-  DivergenceTracker d(kThreshold, kHold);
+  DivergenceTracker d(kHold);
   Frames(&d, 0, 10, 15.0);
-  d.AddFrame(10.0, 400.0);  // one outlier frame is not a divergence
+  d.AddFrame(10.0, true);  // one outlier frame is not a divergence
   Frames(&d, 10.05, 20, 15.0);
   d.Finish();
   EXPECT_FALSE(d.diverged());
@@ -27,7 +28,7 @@ TEST(DivergenceTracker, ConsistentRunIsNeitherDivergedNorSilent) {
 }
 
 TEST(DivergenceTracker, DivergenceWithoutLossIsSilent) {
-  DivergenceTracker d(kThreshold, kHold);
+  DivergenceTracker d(kHold);
   Frames(&d, 0, 5, 15.0);
   Frames(&d, 5, 8, 1e5);
   d.Finish();
@@ -37,14 +38,14 @@ TEST(DivergenceTracker, DivergenceWithoutLossIsSilent) {
 }
 
 TEST(DivergenceTracker, NonPositiveCovarianceCountsAsAbove) {
-  DivergenceTracker d(kThreshold, kHold);
+  DivergenceTracker d(kHold);
   Frames(&d, 0, 5, std::nan(""));
   d.Finish();
   EXPECT_TRUE(d.silent());
 }
 
 TEST(DivergenceTracker, ReportedLossIsConfirmedWithItsDelay) {
-  DivergenceTracker d(kThreshold, kHold);
+  DivergenceTracker d(kHold);
   Frames(&d, 0, 5, 15.0);
   Frames(&d, 5, 6.5, 1e4);
   d.AddLoss(6.5);
@@ -57,7 +58,7 @@ TEST(DivergenceTracker, ReportedLossIsConfirmedWithItsDelay) {
 }
 
 TEST(DivergenceTracker, LossBeforeTheHoldStillConfirms) {
-  DivergenceTracker d(kThreshold, kHold);
+  DivergenceTracker d(kHold);
   Frames(&d, 0, 5, 15.0);
   Frames(&d, 5, 5.3, 1e4);
   d.AddLoss(5.3);
@@ -69,7 +70,7 @@ TEST(DivergenceTracker, LossBeforeTheHoldStillConfirms) {
 }
 
 TEST(DivergenceTracker, LossOfAConsistentFilterIsAFalseAlarm) {
-  DivergenceTracker d(kThreshold, kHold);
+  DivergenceTracker d(kHold);
   Frames(&d, 0, 5, 15.0);
   d.AddLoss(5.0);
   Frames(&d, 5, 10, 15.0);
@@ -80,7 +81,7 @@ TEST(DivergenceTracker, LossOfAConsistentFilterIsAFalseAlarm) {
 }
 
 TEST(DivergenceTracker, SecondDivergenceWithoutLossIsSilent) {
-  DivergenceTracker d(kThreshold, kHold);
+  DivergenceTracker d(kHold);
   Frames(&d, 0, 2, 1e4);
   d.AddLoss(2.0);
   Frames(&d, 2, 5, 15.0);

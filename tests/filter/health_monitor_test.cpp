@@ -51,13 +51,19 @@ TEST(HealthMonitor, MostlyGatedWindowIsDiverging) {
 
 TEST(HealthMonitor, FewGatedItemsAreNotEnoughToJudge) {
   HealthOptions o;
+  o.window_s = 0.5;  // 11 frames at 20 Hz
   o.min_gated_items = 20;
   HealthMonitor m{o};
-  // All gated, but 5 items are too few to judge the gate's rate; 20 are enough.
-  EXPECT_EQ(m.AddFrame(0, MapFrame(0, 5), 0.0, 0.1, true), "");
-  EXPECT_EQ(m.AddFrame(kFrameNs, MapFrame(0, 5), 0.0, 0.1, true), "");
-  EXPECT_EQ(m.AddFrame(2 * kFrameNs, MapFrame(0, 5), 0.0, 0.1, true), "");
-  EXPECT_NE(m.AddFrame(3 * kFrameNs, MapFrame(0, 5), 0.0, 0.1, true), "");
+  // All gated, but 1 item per frame: at most 11 in a window, too few to judge the rate.
+  EXPECT_EQ(Feed(&m, 0, 20, MapFrame(0, 1)), "");
+  EXPECT_NE(Feed(&m, 20, 1, MapFrame(0, 20)), "");
+}
+
+TEST(HealthMonitor, GateRateIsJudgedOverAWholeWindowOnly) {
+  HealthMonitor m{HealthOptions{}};  // 2 s window
+  // Converging from the prior: most items gated over the first second, then consistent.
+  EXPECT_EQ(Feed(&m, 0, 20, MapFrame(10, 20)), "");
+  EXPECT_EQ(Feed(&m, 20, 200, MapFrame(29, 1)), "");
 }
 
 TEST(HealthMonitor, RefusedObservationsWithoutUpdateAreALockout) {

@@ -5,6 +5,8 @@
 #include <Eigen/LU>
 #include <gtest/gtest.h>
 
+#include "state/covariance_check.h"
+
 #include "tdvio/core/error.h"
 #include "filter/synthetic_motion.h"
 #include "math/so3.h"
@@ -181,14 +183,38 @@ TEST(StateHelper, EkfUpdateThrowsOnNonPdInnovation) {
   auto st = MakeState();
   const Eigen::MatrixXd P0 = st->covariance();
   Eigen::MatrixXd H = Eigen::MatrixXd::Zero(1, 1);
+  // Rejected (the filter counts it and goes on), not a stop: UpdateRejected.
   EXPECT_THROW(StateHelper::EkfUpdate(st.get(), {&st->td()}, H, Eigen::VectorXd::Zero(1),
                                       -Eigen::MatrixXd::Identity(1, 1)),
-               FilterError);
+               UpdateRejected);
   EXPECT_EQ(st->covariance(), P0);  // unchanged
   EXPECT_THROW(StateHelper::EkfUpdate(st.get(), {&st->td()}, Eigen::MatrixXd::Ones(1, 1),
                                       Eigen::VectorXd::Constant(1, std::nan("")),
                                       Eigen::MatrixXd::Identity(1, 1)),
-               FilterError);
+               UpdateRejected);
+  EXPECT_EQ(st->covariance(), P0);
+}
+
+// A measurement far tighter than the prior: P - W^T W cancels to (rounding of) zero on the
+// measured direction, which the covariance test refuses; the Joseph form keeps it positive.
+TEST(StateHelper, NearExactMeasurementFallsBackToTheJosephForm) {
+  auto st = MakeState(21);
+  const double R = 1e-40;
+  const int i = st->td().id();
+  {
+    // The premise: the short form P - P h h^T P / (h^T P h + R) fails the covariance test
+    // here (rounding leaves the td row's 2x2 minors negative).
+    const Eigen::MatrixXd& P = st->covariance();
+    const Eigen::VectorXd c = P.col(i);
+    const Eigen::MatrixXd short_form = P - c * c.transpose() / (P(i, i) + R);
+    ASSERT_FALSE(CheckCovarianceCheap(short_form, st->covariance_check().relative_tolerance).ok);
+  }
+  EXPECT_NO_THROW(StateHelper::EkfUpdate(st.get(), {&st->td()}, Eigen::MatrixXd::Ones(1, 1),
+                                         Eigen::VectorXd::Constant(1, 1e-4),
+                                         Eigen::MatrixXd::Constant(1, 1, R)));
+  EXPECT_GT(st->covariance()(i, i), 0.0);
+  EXPECT_LT(st->covariance()(i, i), 1e-30);
+  EXPECT_NO_THROW(StateHelper::CheckCovariance(*st, "after the near-exact update"));
 }
 
 TEST(StateHelper, PropagateMatchesFullPhi) {

@@ -15,9 +15,10 @@ namespace tdvio {
 struct HealthOptions {
   /// The window of the gate statistics [s].
   double window_s = 2.0;
-  /// Diverging: over the window, more than this fraction of the gated items (map:
-  /// observations; MSCKF: tracks) failed the chi-square gate, which a consistent filter
-  /// fails with probability 1 - gating_probability (1-5%).
+  /// Diverging: over the window (once a whole window has passed since the (re-)
+  /// initialisation), more than this fraction of the gated items (map: observations;
+  /// MSCKF: tracks) failed the chi-square gate, which a consistent filter fails with
+  /// probability 1 - gating_probability (1-5%).
   double max_gated_fraction = 0.5;
   /// ... counted only over at least this many gated items.
   int min_gated_items = 20;
