@@ -83,7 +83,7 @@ msckf:
   full_check_interval: 10  # the full covariance test runs at every N-th update (>= 1)
 health:
   window_s: 2  # window of the gate statistics [s] (finite and > 0)
-  max_gated_fraction: 0.5  # diverging when more than this fraction of the gated items failed over the window (in (0, 1))
+  max_gated_fraction: 0.6  # diverging when more than this fraction of the gated items failed over the window (in (0, 1))
   min_gated_items: 20  # ... over at least this many items (>= 1)
   lockout_s: 2  # locked out after this long without an update while observations are refused [s] (finite and > 0)
   max_abs_td_s: 1  # diverged when |td| exceeds this [s] (finite and > 0)

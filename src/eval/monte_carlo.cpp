@@ -55,6 +55,18 @@ std::array<double, kNeesBlocks> BlockNeesOf(const EstimationError& err) {
   return b;
 }
 
+// NEES of the IMU state's observable part in VIO: tilt (about G x, y), velocity, biases.
+double ObservableImuNees(const EstimationError& err) {
+  static constexpr int kIdx[11] = {0, 1, 6, 7, 8, 9, 10, 11, 12, 13, 14};
+  Eigen::VectorXd e(11);
+  Eigen::MatrixXd P(11, 11);
+  for (int i = 0; i < 11; ++i) {
+    e(i) = err.imu(kIdx[i]);
+    for (int j = 0; j < 11; ++j) P(i, j) = err.P_imu(kIdx[i], kIdx[j]);
+  }
+  return NeesOf(e, P);
+}
+
 size_t FrameIndex(const std::vector<CameraFrame>& frames, int64_t t_cam_ns) {
   auto it = std::lower_bound(frames.begin(), frames.end(), t_cam_ns,
                              [](const CameraFrame& f, int64_t t) { return f.t_ns < t; });
@@ -72,10 +84,8 @@ std::string MonteCarloOptions::validate() const {
     return "perturbation sigmas must be >= 0";
   }
   if (!(std::abs(initial_td_s) <= 1.0)) return "initial_td_s must be within 1 s";
-  if (!(diverged_nees > 0) || !(diverged_extrinsics_nees > 0) || !(diverged_td_sigmas > 0) ||
-      !(diverged_hold_s >= 0)) {
-    return "diverged_nees, diverged_extrinsics_nees and diverged_td_sigmas must be > 0, "
-           "diverged_hold_s >= 0";
+  if (!(diverged_nees_per_dof > 0) || !(diverged_td_sigmas > 0) || !(diverged_hold_s >= 0)) {
+    return "diverged_nees_per_dof and diverged_td_sigmas must be > 0, diverged_hold_s >= 0";
   }
   std::string why = sim.validate();
   if (!why.empty()) return "simulation: " + why;
@@ -197,9 +207,12 @@ TrialResult RunMonteCarloTrial(const MonteCarloOptions& options, int index) {
       const std::string path = options.trace_dir + "/trial_" + std::to_string(index) + ".csv";
       trace.open(path);
       if (!trace) throw InputError(path + ": cannot open for writing");
-      trace << "t_s,status,td_ms,td_sigma_ms,td_true_ms,p_err_m,q_err_deg,nees_imu,used,gated\n";
+      trace << "t_s,status,td_ms,td_sigma_ms,td_true_ms,p_err_m,q_err_deg,nees_imu,used,gated,"
+               "tracks,tracks_used,tracks_gated,triangulation_failed,triangulation_behind,"
+               "triangulation_large_error,linearisations,nis_per_dof\n";
     }
     DivergenceTracker divergence(options.diverged_hold_s);
+    const bool vio = eo.mode != FilterMode::kMap;
     int losses_seen = 0;
     const int64_t t_first_ns = ds.frames.front().t_ns;
     auto take_losses = [&](const Estimator& e) {
@@ -223,10 +236,17 @@ TrialResult RunMonteCarloTrial(const MonteCarloOptions& options, int index) {
       // nan (covariance not positive definite) counts as beyond.
       const bool td_beyond = err.td_estimated && !(err.td_s * err.td_s <= options.diverged_td_sigmas *
                                                    options.diverged_td_sigmas * err.P_td);
+      const double nk = options.diverged_nees_per_dof;
       const bool ext_beyond = err.extrinsics_estimated &&
-                              !(NeesOf(err.extrinsics, err.P_extrinsics) <= options.diverged_extrinsics_nees);
-      divergence.AddFrame(DtSeconds(s.t_ns, t_first_ns),
-                          !(nees_imu <= options.diverged_nees) || ext_beyond || td_beyond);
+                              !(NeesOf(err.extrinsics, err.P_extrinsics) <= 6 * nk);
+      bool imu_beyond;
+      if (vio) {
+        const double nees_observable = ObservableImuNees(err);
+        imu_beyond = !(nees_observable <= 11 * nk);
+      } else {
+        imu_beyond = !(nees_imu <= 15 * nk);
+      }
+      divergence.AddFrame(DtSeconds(s.t_ns, t_first_ns), imu_beyond || ext_beyond || td_beyond);
       out.true_td_s = truth_calib.td_s;
       out.final_td_error_s = -err.td_s;  // err = truth - estimate
       out.final_td_sigma_s = std::sqrt(std::max(err.P_td, 0.0));
@@ -236,7 +256,15 @@ TrialResult RunMonteCarloTrial(const MonteCarloOptions& options, int index) {
               << 1e3 * s.sigma_td_s() << "," << 1e3 * truth_calib.td_s << ","
               << err.imu.segment<3>(3).norm() << ","
               << kRadToDeg * err.imu.head<3>().norm() << "," << nees_imu
-              << "," << fr.observations.used << "," << fr.observations.gated << "\n";
+              << "," << fr.observations.used << "," << fr.observations.gated << ","
+              << fr.msckf.tracks << "," << fr.msckf.tracks_used << "," << fr.msckf.gated << ","
+              << fr.msckf.triangulation_failed << ","
+              << fr.msckf.triangulation[static_cast<int>(TriangulationStatus::kBehindCamera)] << ","
+              << fr.msckf.triangulation[static_cast<int>(TriangulationStatus::kLargeReprojectionError)]
+              << "," << fr.linearisations << ","
+              << (fr.observations.nis_used + fr.msckf.nis_used) /
+                     static_cast<double>(std::max<int64_t>(1, fr.observations.nis_dof + fr.msckf.nis_dof))
+              << "\n";
       }
       if (fr.t_cam_ns < t_mid_ns) return;
       ++out.samples;
@@ -276,8 +304,7 @@ TrialResult RunMonteCarloTrial(const MonteCarloOptions& options, int index) {
       out.outcome = TrialOutcome::kSilentDiverged;
       std::ostringstream os;
       os << "diverged at " << std::fixed << std::setprecision(2) << out.truth_diverged_s
-         << " s (IMU NEES above " << options.diverged_nees << ", extrinsic NEES above "
-         << options.diverged_extrinsics_nees << " or td error beyond "
+         << " s (NEES above " << options.diverged_nees_per_dof << " x dof or td error beyond "
          << options.diverged_td_sigmas << " sigma) without a loss reported";
       out.failure = os.str();
     } else if (h.losses > 0) {

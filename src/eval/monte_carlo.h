@@ -55,17 +55,19 @@ struct MonteCarloOptions {
 
   /// When not empty: every trial writes its per-frame trace, trace_dir/trial_<index>.csv
   /// (t_s from the first frame, status, td estimate, sigma and truth, position and attitude
-  /// error, IMU NEES, observations used and gated), for the diagnosis of one trial.
+  /// error, IMU NEES, observations used and gated, MSCKF tracks given / used / gated /
+  /// failing triangulation, linearisations), for the diagnosis of one trial.
   std::string trace_dir;
 
   /// Truth-based divergence (the filter never sees it): a trial diverged when, for
-  /// diverged_hold_s, every frame has its IMU NEES (15 dof) above diverged_nees, its
-  /// extrinsic NEES (6 dof) above diverged_extrinsics_nees, or its td error beyond
-  /// diverged_td_sigmas of the filter's td sigma; the onset is the first frame of that
-  /// stretch. A consistent filter's IMU NEES exceeds 150 (10x the dof) with probability
-  /// ~1e-25 per frame, its extrinsic NEES 60 ~1e-10, its td error 5 sigma ~6e-7.
-  double diverged_nees = 150.0;
-  double diverged_extrinsics_nees = 60.0;
+  /// diverged_hold_s, every frame has the NEES of its IMU state or of its extrinsics above
+  /// diverged_nees_per_dof times the dimension, or its td error beyond diverged_td_sigmas of
+  /// the filter's td sigma; the onset is the first frame of that stretch. Without known
+  /// landmarks (MSCKF: VIO) the IMU part is the observable one, tilt, velocity and biases
+  /// (11 dof): position and yaw are a gauge the sensors cannot see, and after a loss the
+  /// re-initialised filter starts a new one. A consistent filter's 15-dof NEES exceeds 150
+  /// with probability ~1e-25 per frame, its td error 5 sigma with ~6e-7.
+  double diverged_nees_per_dof = 10.0;
   double diverged_td_sigmas = 5.0;
   double diverged_hold_s = 1.0;
 

@@ -33,8 +33,14 @@ std::string HealthMonitor::AddFrame(int64_t t_ns, const FrameResult& r, double t
   }
   // Gated items of this frame: the map mode's observations, the MSCKF's tracks.
   const bool msckf = r.msckf.tracks > 0;
-  const int64_t gated = msckf ? r.msckf.gated : r.observations.gated;
-  const int64_t tested = msckf ? r.msckf.gated + r.msckf.tracks_used
+  // MSCKF: a track triangulated behind a clone or with a large reprojection error at the
+  // clones' poses is refused by the estimate as surely as a gated one.
+  const int64_t bad_triangulation =
+      msckf ? r.msckf.triangulation[static_cast<int>(TriangulationStatus::kBehindCamera)] +
+                  r.msckf.triangulation[static_cast<int>(TriangulationStatus::kLargeReprojectionError)]
+            : 0;
+  const int64_t gated = msckf ? r.msckf.gated + bad_triangulation : r.observations.gated;
+  const int64_t tested = msckf ? r.msckf.gated + bad_triangulation + r.msckf.tracks_used
                                : r.observations.gated + r.observations.used;
   window_.push_back({t_ns, tested, gated});
   tested_ += tested;
@@ -53,19 +59,19 @@ std::string HealthMonitor::AddFrame(int64_t t_ns, const FrameResult& r, double t
     // inconsistent with the frame's PnP pose; MSCKF: triangulated behind a clone or with a
     // large reprojection error at the clones' poses). Not tracks too short or without
     // parallax, which an MSCKF at rest has and which say nothing about the estimate.
-    refused_since_update_ +=
-        msckf ? r.msckf.gated + r.msckf.projection_failed +
-                    r.msckf.triangulation[static_cast<int>(TriangulationStatus::kBehindCamera)] +
-                    r.msckf.triangulation[static_cast<int>(TriangulationStatus::kLargeReprojectionError)]
-              : r.observations.gated + r.observations.behind_camera + r.observations.pnp_outlier;
+    refused_since_update_ += msckf ? gated + r.msckf.projection_failed
+                                   : r.observations.gated + r.observations.behind_camera +
+                                         r.observations.pnp_outlier;
   }
   // Judged over a full window only: the first updates after a (re-)initialisation gate more
   // while the filter converges from its prior.
   const bool full_window = DtSeconds(t_ns, first_t_ns_) >= options_.window_s;
   if (why.str().empty() && full_window && tested_ >= options_.min_gated_items &&
       static_cast<double>(gated_) > options_.max_gated_fraction * static_cast<double>(tested_)) {
-    why << "diverging: " << gated_ << " of " << tested_ << " " << (msckf ? "tracks" : "observations")
-        << " failed the chi-square gate over the last " << options_.window_s << " s";
+    why << "diverging: " << gated_ << " of " << tested_ << " "
+        << (msckf ? "tracks failed the chi-square gate or triangulated behind a camera or far off"
+                  : "observations failed the chi-square gate")
+        << " over the last " << options_.window_s << " s";
   }
   // Locked out: no update for lockout_s (counted from the last update, or from the first
   // frame while none has come: the first window waits 1 s) while the estimate refuses what

@@ -181,6 +181,8 @@ MapLinearization MapUpdater::Linearize(State* state, const CameraFrame& frame,
       ++lin.counts.gated;
       continue;
     }
+    lin.counts.nis_used += gamma;
+    lin.counts.nis_dof += 2;
     rows_H.push_back(Hi);
     rows_r.push_back(ri);
     rows_htd.push_back(J.dz_dtd);

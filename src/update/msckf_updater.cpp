@@ -142,6 +142,8 @@ void MsckfUpdater::BuildStacked(const State& state, const std::vector<MsckfTrack
         ++cnt.gated;
         continue;
       }
+      cnt.nis_used += gamma;
+      cnt.nis_dof += static_cast<int64_t>(sys.r.size());
     }
     ++cnt.tracks_used;
     cnt.observations_used += static_cast<int64_t>(sys.clone_keys.size());

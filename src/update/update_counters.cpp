@@ -25,6 +25,8 @@ void ObservationCounts::Add(const ObservationCounts& o) {
   pnp_outlier += o.pnp_outlier;
   gated += o.gated;
   unused_track += o.unused_track;
+  nis_used += o.nis_used;
+  nis_dof += o.nis_dof;
 }
 
 void MsckfCounters::Add(const MsckfCounters& o) {
@@ -35,6 +37,8 @@ void MsckfCounters::Add(const MsckfCounters& o) {
   for (int i = 0; i < kNumTriangulationStatus; ++i) triangulation[i] += o.triangulation[i];
   projection_failed += o.projection_failed;
   gated += o.gated;
+  nis_used += o.nis_used;
+  nis_dof += o.nis_dof;
   observations_used += o.observations_used;
   observations_without_clone += o.observations_without_clone;
   observations_undistort_failed += o.observations_undistort_failed;

@@ -18,8 +18,9 @@ struct HealthOptions {
   /// Diverging: over the window (once a whole window has passed since the (re-)
   /// initialisation), more than this fraction of the gated items (map: observations;
   /// MSCKF: tracks) failed the chi-square gate, which a consistent filter fails with
-  /// probability 1 - gating_probability (1-5%).
-  double max_gated_fraction = 0.5;
+  /// probability 1 - gating_probability (1-5%), and a filter converging from its prior in
+  /// its first windows up to ~50% (MSCKF on qs-vio at a 30-100 ms td error, measured).
+  double max_gated_fraction = 0.6;
   /// ... counted only over at least this many gated items.
   int min_gated_items = 20;
   /// Locked out: no update for this long [s] while the estimate refuses what arrives (at

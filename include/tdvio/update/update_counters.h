@@ -36,6 +36,11 @@ struct ObservationCounts {
   /// MSCKF: observation of an ended track that was not used (too short, triangulation
   /// failed, behind a camera, gated: FrameResult::msckf says which, per track).
   int64_t unused_track = 0;
+  /// Normalised innovation squared of the used observations (each r^T S^-1 r at the gate,
+  /// before the update) and their degrees of freedom: for a consistent filter the ratio is
+  /// ~1 (a little less: the gate truncates the tail). filter/health.h watches it.
+  double nis_used = 0.0;
+  int64_t nis_dof = 0;
   int64_t rejected() const {
     return unknown_landmark + non_finite + behind_camera + gated + pnp_outlier + unused_track;
   }
@@ -52,6 +57,10 @@ struct MsckfCounters {
   std::array<int64_t, kNumTriangulationStatus> triangulation{};
   int64_t projection_failed = 0;
   int64_t gated = 0;
+  /// As ObservationCounts::nis_used / nis_dof, over the used tracks (after the null-space
+  /// projection: 2 x views - 3 dof each).
+  double nis_used = 0.0;
+  int64_t nis_dof = 0;
   int64_t observations_used = 0;
   int64_t observations_without_clone = 0;  ///< stamp has no clone in the state (dropped)
   int64_t observations_undistort_failed = 0;
