@@ -6,6 +6,8 @@
 
 #include <iostream>
 
+#include <cmath>
+
 #include <gtest/gtest.h>
 
 #include "eval/monte_carlo.h"
@@ -75,16 +77,32 @@ MonteCarloOptions ShortQsVio(bool relinearize) {
   return o;
 }
 
+// The IMU NEES averaged over every trial that ran to the end (ok or flagged by the truth).
+double AllTrialsImuNees(const MonteCarloSummary& s) {
+  double sum = 0;
+  int n = 0;
+  for (const TrialResult& t : s.trials) {
+    if (t.outcome == TrialOutcome::kFailed) continue;
+    sum += t.nees_imu;
+    n += t.samples;
+  }
+  return n > 0 ? sum / n : std::nan("");
+}
+
 TEST(FirstWindowRelinearization, RemovesTheEarlyOverconfidenceOfALargeTdOffset) {
   const MonteCarloSummary off = RunMonteCarlo(ShortQsVio(false));
   const MonteCarloSummary on = RunMonteCarlo(ShortQsVio(true));
-  ASSERT_EQ(off.trials_ok, 12);
+  ASSERT_EQ(off.trials_failed, 0);
   ASSERT_EQ(on.trials_ok, 12);
-  EXPECT_LT(on.nees_imu, 0.7 * off.nees_imu) << "on " << on.nees_imu << " off " << off.nees_imu;
-  std::cout << "IMU NEES over 2.5-5 s: re-linearised " << on.nees_imu << ", not " << off.nees_imu
-            << "\n";
+  // Without the re-run the truth flags some trials as diverged (3 of 12 when measured): the
+  // early overconfidence this removes.
+  EXPECT_GT(off.trials_silent + off.trials_lost, 0);
+  const double off_nees = AllTrialsImuNees(off);
+  EXPECT_LT(on.nees_imu, 0.7 * off_nees) << "on " << on.nees_imu << " off " << off_nees;
+  std::cout << "IMU NEES over 2.5-5 s: re-linearised " << on.nees_imu << ", not " << off_nees
+            << " (" << off.trials_silent + off.trials_lost << " of 12 flagged)\n";
   EXPECT_LT(on.nees_imu, 30.0);
-  EXPECT_LT(on.rmse_td_ms, off.rmse_td_ms);
+  EXPECT_LT(on.rmse_td_ms, off.rmse_td_ms);  // off: over its ok trials only
   // Started at the true td, the first update moves td little (at most a few trials pass
   // the 1 ms threshold): about the same NEES either way, and as low as after the re-run.
   MonteCarloOptions at_truth = ShortQsVio(true);

@@ -382,13 +382,14 @@ TEST(BadInput, GrossOutliersFromTheFirstUpdateAreRejected) {
 
 // The accelerometer in g instead of m/s^2 for the whole run (every a_I divided by 9.81):
 // the propagation then misses ~8.8 m/s^2 of specific force, a bias ~90 sigma outside its
-// prior. It must not crash or produce NaN, and it must report the problem (a stop, or most
-// observations gated / frames without update). What happens (seed 11, measured): the first
-// ~9 frames are updated with ever fewer observations, then nearly all are gated (464 of 540;
-// 80 frames without update) while the state falls away; at ~9 s an update makes the
-// covariance indefinite and the filter stops with "StateHelper::EkfUpdate: covariance not
-// positive semi-definite after update" (replay exit code 3). The stop reason does not say
-// that the IMU is the cause; a gravity check of the accelerometer at init would.
+// prior. It must not crash or produce NaN, and it must report the problem (a loss declared
+// by the health monitor, or most observations gated / frames without update). What happens
+// (seed 11, measured, session 6): the first ~9 frames are updated with ever fewer
+// observations, then most are gated; the monitor declares "diverging" (112 of 132
+// observations gated over 2 s), re-initialises, and does so 7 times in the 20 s (649 of 894
+// observations gated). Before session 6 an update at ~9 s made the covariance indefinite and
+// the filter stopped; such an update is now rejected instead. Neither says that the IMU is
+// the cause; a gravity check of the accelerometer at init would.
 TEST(BadInput, AccelerometerInGIsReported) {
   const sim::SimulatedRun run = MakeRun();
   Dataset ds = run.dataset;
@@ -396,13 +397,17 @@ TEST(BadInput, AccelerometerInGIsReported) {
 
   Replayed r;
   ASSERT_NO_THROW(r = Replay(ds, run.truth));
-  ASSERT_TRUE(r.estimator->initialized());
-  ExpectAllFinite(r);
+  // The health monitor declares it lost (most observations gated) and re-initialises; the
+  // run may end lost, so only the recorded estimates are checked for finiteness.
+  int64_t bad = 0;
+  for (const ReplayRecord& rec : r.result.records) bad += Finite(rec.estimate) ? 0 : 1;
+  EXPECT_EQ(bad, 0);
   const EstimatorCounters& c = r.result.counters;
   const int64_t n_obs = c.observations.used + c.observations.rejected();
   const double gated_fraction =
       n_obs > 0 ? static_cast<double>(c.observations.gated) / static_cast<double>(n_obs) : 0.0;
-  const bool reported = r.result.stopped || gated_fraction > 0.2 ||
+  const bool reported = r.result.stopped || r.estimator->health().losses > 0 ||
+                        gated_fraction > 0.2 ||
                         c.frames_no_update > static_cast<int64_t>(ds.frames.size()) / 5;
   EXPECT_TRUE(reported) << "gated " << c.observations.gated << " of " << n_obs
                         << ", frames without update " << c.frames_no_update;
@@ -411,7 +416,11 @@ TEST(BadInput, AccelerometerInGIsReported) {
   }
   // Nothing processed before a stop is lost: one result per frame fed.
   EXPECT_EQ(static_cast<int64_t>(r.result.frames.size()), c.frames_received);
+  EXPECT_FALSE(r.result.stopped) << "an update that would break P is rejected, not a stop: "
+                                 << r.result.stop_reason;
   std::cerr << "accel in g: " << (r.result.stopped ? "stopped: " + r.result.stop_reason : "ran")
+            << ", losses " << r.estimator->health().losses << " (" << r.estimator->health().reason
+            << ")"
             << ", frames " << c.frames_used << " used / " << c.frames_no_update
             << " without update / " << c.frames_dropped << " dropped of "
             << ds.frames.size() << ", gated " << c.observations.gated << " of " << n_obs
