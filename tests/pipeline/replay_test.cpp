@@ -1,5 +1,6 @@
 #include "pipeline/replay.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include <gtest/gtest.h>
@@ -92,6 +93,27 @@ TEST(DiagnoseRun, NamesStoppedAndLostTrackRuns) {
 
   ReplayResult never;
   EXPECT_NE(DiagnoseRun(never).find("never initialised"), std::string::npos);
+
+  // The health monitor's verdict: lost at the end is a diagnosis (exit 3); a loss the filter
+  // recovered from is a warning, not a diagnosis.
+  ReplayResult monitor_lost = healthy;
+  monitor_lost.t0_ns = 1'000'000'000;
+  monitor_lost.health.lost = true;
+  monitor_lost.health.losses = 1;
+  monitor_lost.health.lost_t_ns = 13'500'000'000;
+  monitor_lost.health.first_lost_t_ns = 13'500'000'000;
+  monitor_lost.health.reason = "locked out: no update for 2.1 s";
+  const std::string lost_why = DiagnoseRun(monitor_lost);
+  EXPECT_NE(lost_why.find("12.5"), std::string::npos) << lost_why;
+  EXPECT_NE(lost_why.find("locked out"), std::string::npos) << lost_why;
+  ReplayResult recovered = monitor_lost;
+  recovered.health.lost = false;
+  recovered.health.recoveries = 1;
+  EXPECT_EQ(DiagnoseRun(recovered), "");
+  const std::vector<std::string> warnings = RunWarnings(recovered);
+  EXPECT_TRUE(std::any_of(warnings.begin(), warnings.end(), [](const std::string& w) {
+    return w.find("recovered 1 time") != std::string::npos;
+  }));
 }
 
 }  // namespace
