@@ -90,3 +90,12 @@ health:
   max_velocity_sigma_mps: 10  # diverged when a velocity sigma exceeds this [m/s] (finite and > 0)
   max_imu_gap_s: 0.5  # longer IMU gaps are not propagated through: re-initialise after them [s] (finite and > 0)
   recover: true  # on a loss, re-initialise pose and velocity and keep the calibration (true | false)
+identifiability:
+  window_s: 3  # window of gyro data judged [s] (finite and > 0)
+  min_window_s: 1  # the first verdict once this much gyro data exists [s] (finite and > 0)
+  smoothing_s: 0.1  # the rate is averaged over this before it is differentiated [s] (finite and > 0)
+  weak_snr: 2  # degenerate below this excitation (unexplained angular acceleration / its noise) (finite and > 0)
+  identifiable_snr: 4  # weak below this excitation (finite and > 0)
+  excitation_floor_rad_s2: 0.1  # noise level of the angular acceleration at least this [rad/s^2] (finite and >= 0)
+  translation_floor_mps3: 0.8  # noise level of the specific force's rate of change at least this [m/s^3] (finite and >= 0)
+  single_axis_ratio: 0.1  # rotation about one axis when the rates' singular values are below this ratio (in (0, 1))

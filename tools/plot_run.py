@@ -55,11 +55,34 @@ def read_reference(path):
     return np.array(rows)
 
 
+def read_identifiability(path):
+    """The identifiability column of td.csv (a word per row), or None for older files."""
+    words = []
+    with open(path) as f:
+        header = f.readline()
+        if "identifiability" not in header:
+            return None
+        for line in f:
+            parts = line.strip().split(",")
+            if len(parts) >= 4:
+                words.append(parts[3])
+    return words
+
+
 def plot_td(out):
-    d = load_csv(os.path.join(out, "td.csv"))
+    path = os.path.join(out, "td.csv")
+    d = np.loadtxt(path, delimiter=",", comments="#", ndmin=2, usecols=(0, 1, 2))
     t = (d[:, 0] - d[0, 0]) * 1e-9
     td_ms, sig_ms = d[:, 1] * 1e3, d[:, 2] * 1e3
     fig, ax = plt.subplots(figsize=(8, 4))
+    words = read_identifiability(path)
+    if words is not None and len(words) == len(t):
+        # Bands where the motion did not reveal td (weak: light, degenerate: darker).
+        for status, alpha in (("weak", 0.12), ("degenerate", 0.25)):
+            mask = np.array([w == status for w in words])
+            if mask.any():
+                ax.fill_between(t, 0, 1, where=mask, color="0.5", alpha=alpha, step="mid",
+                                transform=ax.get_xaxis_transform(), label=f"td {status}")
     ax.plot(t, td_ms, "b", label="td estimate")
     ax.fill_between(t, td_ms - 3 * sig_ms, td_ms + 3 * sig_ms, color="b", alpha=0.2, label="±3σ")
     ax.set_xlabel("time [s]")

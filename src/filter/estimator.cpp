@@ -15,6 +15,7 @@
 #include "filter/estimator_mode.h"
 #include "filter/first_window.h"
 #include "filter/health_monitor.h"
+#include "filter/identifiability_monitor.h"
 #include "filter/initial_state.h"
 #include "filter/static_init.h"
 #include "propagation/imu_buffer.h"
@@ -71,7 +72,8 @@ struct Estimator::Impl {
         state(std::make_unique<State>(ImuStateValue(), c.q_C_I, c.p_C_I, c.td_s, 0)),
         first_window(mode->FirstWindowFrames() > 0, mode->FirstWindowFrames(),
                      o.msckf.relinearize_min_td_change_s),
-        monitor(options.health) {
+        monitor(options.health),
+        identifiability(options.identifiability, n.gyro_noise_density, n.accel_noise_density) {
     calib_prior.q_C_I = c.q_C_I;
     calib_prior.p_C_I = c.p_C_I;
     calib_prior.td_s = c.td_s;
@@ -85,6 +87,7 @@ struct Estimator::Impl {
   FirstWindowRecorder first_window;
   HealthMonitor monitor;
   FilterHealth health;
+  IdentifiabilityMonitor identifiability;
   // The calibration the next (re-)initialisation starts from: the initial guess, or after a
   // loss the values and covariance learned so far (with the board tilt).
   CalibrationPrior calib_prior;
@@ -308,6 +311,7 @@ FrameResult Estimator::Impl::Process(const CameraFrame& frame) {
   res.t_cam_ns = frame.t_ns;
   const int64_t t_target = TargetTime(frame);
   res.t_imu_ns = t_target;
+  identifiability.Update();  // the window up to the newest IMU sample
   if (stopped) {
     res.status = FrameStatus::kStopped;
     res.message = stop_reason;
@@ -509,6 +513,7 @@ bool Estimator::AddImu(const ImuSample& sample) {
     return false;
   }
   ++m.counters.imu_accepted;
+  m.identifiability.AddImu(sample.t_ns, sample.w_I_rad_s, sample.a_I_mps2);
   if (m.imu.size() >= 2) {
     const auto& s = m.imu.samples();
     if (DtSeconds(s[s.size() - 1].t_ns, s[s.size() - 2].t_ns) > m.options.propagation.max_imu_gap_s) {
@@ -597,6 +602,12 @@ bool Estimator::stopped() const { return impl_->stopped; }
 std::string Estimator::stop_reason() const { return impl_->stop_reason; }
 const EstimatorCounters& Estimator::counters() const { return impl_->counters; }
 const FilterHealth& Estimator::health() const { return impl_->health; }
+const IdentifiabilityVerdict& Estimator::identifiability() const {
+  return impl_->identifiability.current();
+}
+const std::vector<IdentifiabilitySegment>& Estimator::identifiability_segments() const {
+  return impl_->identifiability.segments();
+}
 const EstimatorOptions& Estimator::options() const { return impl_->options; }
 
 EstimateSnapshot Estimator::estimate() const {

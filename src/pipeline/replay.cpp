@@ -51,6 +51,7 @@ ReplayResult RunReplay(const Dataset& dataset, Estimator* estimator,
       rec.t_cam_ns = fr.t_cam_ns;
       rec.status = fr.status;
       rec.estimate = estimator->estimate();
+      rec.identifiability = estimator->identifiability().status;
       result.records.push_back(rec);
       if (options.on_processed) options.on_processed(fr, *estimator);
     }
@@ -129,6 +130,7 @@ ReplayResult RunReplay(const Dataset& dataset, Estimator* estimator,
   result.stopped = estimator->stopped();
   result.stop_reason = estimator->stop_reason();
   result.health = estimator->health();
+  result.identifiability = estimator->identifiability_segments();
   result.t0_ns = dataset.imu.empty() ? 0 : dataset.imu.front().t_ns;
   result.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   // The span both streams cover (a dataset may carry IMU data far beyond its images), up to

@@ -24,6 +24,8 @@ struct ReplayRecord {
   int64_t t_cam_ns = 0;  ///< frame stamp
   FrameStatus status = FrameStatus::kDropped;
   EstimateSnapshot estimate;  ///< at IMU time estimate.t_ns = t_cam + td_hat
+  /// The identifiability verdict when the frame was processed (Estimator::identifiability).
+  Identifiability identifiability = Identifiability::kDegenerate;
 };
 
 struct ReplayResult {
@@ -34,6 +36,8 @@ struct ReplayResult {
   bool stopped = false;
   std::string stop_reason;
   FilterHealth health;  ///< the filter's own verdict at the end (Estimator::health())
+  /// Whether the motion revealed td, by segment (Estimator::identifiability_segments()).
+  std::vector<IdentifiabilitySegment> identifiability;
   int64_t t0_ns = 0;    ///< the first IMU sample's stamp: times in messages are from here
   double wall_s = 0;  ///< estimator time (excludes reading the dataset)
   double data_s = 0;  ///< span covered by both the IMU and the frames

@@ -53,11 +53,11 @@ void WriteTrajectoryTum(const std::string& path, const ReplayResult& result) {
 
 void WriteTdCsv(const std::string& path, const ReplayResult& result) {
   std::ofstream f = OpenOrThrow(path);
-  f << "#t_ns,td_s,td_sigma_s\n";
-  char buf[128];
+  f << "#t_ns,td_s,td_sigma_s,identifiability\n";
+  char buf[160];
   for (const ReplayRecord& r : result.records) {
-    std::snprintf(buf, sizeof(buf), "%lld,%.9e,%.9e\n", static_cast<long long>(r.estimate.t_ns),
-                  r.estimate.td_s, r.estimate.sigma_td_s());
+    std::snprintf(buf, sizeof(buf), "%lld,%.9e,%.9e,%s\n", static_cast<long long>(r.estimate.t_ns),
+                  r.estimate.td_s, r.estimate.sigma_td_s(), IdentifiabilityName(r.identifiability));
     f << buf;
   }
   CheckWritten(f, path);
@@ -116,6 +116,22 @@ void WriteSummaryJson(const std::string& path, const RunInfo& info, const Datase
                                  ? DtSeconds(result.health.first_lost_t_ns, result.t0_ns)
                                  : std::nan(""));
   if (result.health.losses > 0) w.String("last_reason", result.health.reason);
+  w.EndObject();
+  // Whether the motion revealed td (times from the first IMU sample).
+  w.BeginObject("identifiability");
+  w.String("final", result.identifiability.empty()
+                        ? "none"
+                        : IdentifiabilityName(result.identifiability.back().status));
+  w.BeginArray("segments");
+  for (const IdentifiabilitySegment& g : result.identifiability) {
+    w.BeginObject();
+    w.Number("start_s", DtSeconds(g.start_t_ns, result.t0_ns));
+    w.Number("end_s", DtSeconds(g.end_t_ns, result.t0_ns));
+    w.String("status", IdentifiabilityName(g.status));
+    w.String("reason", g.reason);
+    w.EndObject();
+  }
+  w.EndArray();
   w.EndObject();
   w.Number("td_s", have ? s.td_s : std::nan(""));
   w.Number("td_sigma_s", have ? s.sigma_td_s() : std::nan(""));
@@ -200,12 +216,50 @@ void WriteRunOutputs(const std::string& dir, const RunInfo& info, const Dataset&
   WriteTimingCsv(dir + "/timing.csv", result);
 }
 
+namespace {
+
+// "identifiability of td: identifiable; 2.0-5.1 s degenerate (no rotation), ..." (the
+// segments that were not identifiable, times from the first IMU sample).
+void PrintIdentifiability(std::ostream& os, const ReplayResult& result) {
+  if (result.identifiability.empty()) {
+    os << "identifiability of td: not judged (less than identifiability.window_s of IMU data)\n";
+    return;
+  }
+  double judged_s = 0, good_s = 0;
+  for (const IdentifiabilitySegment& g : result.identifiability) {
+    const double d = NsToSeconds(g.end_t_ns - g.start_t_ns);
+    judged_s += d;
+    if (g.status == Identifiability::kIdentifiable) good_s += d;
+  }
+  os << std::fixed << "identifiability of td: "
+     << IdentifiabilityName(result.identifiability.back().status)
+     << " at the end; identifiable over " << std::setprecision(1) << good_s << " of " << judged_s
+     << " s judged";
+  int shown = 0;
+  for (const IdentifiabilitySegment& g : result.identifiability) {
+    if (g.status == Identifiability::kIdentifiable || NsToSeconds(g.end_t_ns - g.start_t_ns) < 0.5) {
+      continue;
+    }
+    if (shown++ == 4) {
+      os << "; ...";
+      break;
+    }
+    os << (shown == 1 ? ": " : "; ") << DtSeconds(g.start_t_ns, result.t0_ns) << "-"
+       << DtSeconds(g.end_t_ns, result.t0_ns) << " s " << IdentifiabilityName(g.status) << " ("
+       << g.reason << ")";
+  }
+  os << std::setprecision(3) << "\n";
+}
+
+}  // namespace
+
 void PrintRunSummary(std::ostream& os, const Dataset& dataset, const ReplayResult& result) {
   const EstimatorCounters& c = result.counters;
   os << "\n=== tdvio summary ===\n";
   if (result.stopped) os << "STOPPED: " << result.stop_reason << "\n";
   if (result.records.empty()) {
     os << "no estimate: the filter never initialised\n";
+    PrintIdentifiability(os, result);
   } else {
     const EstimateSnapshot& s = result.records.back().estimate;
     os << std::fixed << std::setprecision(3);
@@ -218,6 +272,7 @@ void PrintRunSummary(std::ostream& os, const Dataset& dataset, const ReplayResul
     os << "  [0, 0, 0, 1]\n" << std::setprecision(3);
     os << "  rotation sigma [deg]: " << kRadToDeg * s.sigma_phi_C_rad().transpose() << "\n";
     os << "  translation sigma [mm]: " << 1e3 * s.sigma_p_C_I_m().transpose() << "\n";
+    PrintIdentifiability(os, result);
   }
   os << "frames: " << dataset.frames.size() << " in dataset, " << c.frames_used << " used, "
      << c.frames_held << " held for the first update, " << c.frames_no_update

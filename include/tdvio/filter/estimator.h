@@ -27,6 +27,7 @@
 #include "tdvio/filter/estimator_options.h"
 #include "tdvio/filter/frame_result.h"
 #include "tdvio/filter/health.h"
+#include "tdvio/filter/identifiability.h"
 
 namespace tdvio {
 
@@ -132,6 +133,11 @@ class Estimator {
   /// The filter's own verdict (tdvio/filter/health.h): lost (diverged, locked out, or an IMU
   /// gap) with the reason, and the losses and recoveries so far.
   const FilterHealth& health() const;
+  /// Whether the recent motion reveals td (tdvio/filter/identifiability.h, Li & Mourikis
+  /// sec. 6): the verdict on the last identifiability.window_s of gyro data, judged at each
+  /// frame, and the run's segments of constant verdict (empty until a window is full).
+  const IdentifiabilityVerdict& identifiability() const;
+  const std::vector<IdentifiabilitySegment>& identifiability_segments() const;
 
   EstimateSnapshot estimate() const;  ///< meaningful once initialized()
 

@@ -21,6 +21,7 @@
 
 #include "tdvio/core/options_table.h"
 #include "tdvio/filter/health.h"
+#include "tdvio/filter/identifiability.h"
 #include "tdvio/filter/init_options.h"
 #include "tdvio/filter/msckf_options.h"
 #include "tdvio/propagation/propagator_options.h"
@@ -53,6 +54,7 @@ struct EstimatorOptions {
   MapUpdaterOptions update;
   MsckfModeOptions msckf;
   HealthOptions health;
+  IdentifiabilityOptions identifiability;
 
   template <class Self, class Table>
   static void Fields(Self& s, Table& t) {
@@ -70,6 +72,7 @@ struct EstimatorOptions {
     t.Section("update", s.update);
     t.Section("msckf", s.msckf);
     t.Section("health", s.health);
+    t.Section("identifiability", s.identifiability);
   }
 
   /// "" when valid, else the reason (names the offending key, e.g. "msckf.max_clones").
