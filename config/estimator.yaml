@@ -99,3 +99,4 @@ identifiability:
   excitation_floor_rad_s2: 0.1  # noise level of the angular acceleration at least this [rad/s^2] (finite and >= 0)
   translation_floor_mps3: 0.8  # noise level of the specific force's rate of change at least this [m/s^3] (finite and >= 0)
   single_axis_ratio: 0.1  # rotation about one axis when the rates' singular values are below this ratio (in (0, 1))
+  hold_td_when_degenerate: false  # hold td in the updates while the motion is degenerate for it (true | false)

@@ -288,6 +288,10 @@ void Estimator::Impl::BuildState(const InitGuess& g, int64_t t_target,
 
 void Estimator::Impl::UpdateWith(const CameraFrame& frame, const Eigen::Vector3d& w_I,
                                  FrameResult* res) {
+  // identifiability.hold_td_when_degenerate: a consider update while td is not revealed.
+  state->set_hold_td(options.identifiability.hold_td_when_degenerate &&
+                     identifiability.has_verdict() &&
+                     identifiability.current().status == Identifiability::kDegenerate);
   const double cpu0_ms = ThreadCpuMs();
   const auto t0 = std::chrono::steady_clock::now();
   FrameContext ctx;

@@ -70,9 +70,14 @@ class State {
   const CovarianceCheckOptions& covariance_check() const { return check_options_; }
   /// EkfUpdate calls with check_full_pd since the last full covariance test.
   int updates_since_full_check() const { return updates_since_full_check_; }
+  /// Hold td in the updates (a Schmidt-Kalman "consider" update: td's value and variance
+  /// stay, its correlations are updated as they must be; docs/math/identifiability.md).
+  void set_hold_td(bool hold) { hold_td_ = hold; }
+  bool hold_td() const { return hold_td_; }
 
  private:
   friend class StateHelper;
+  bool hold_td_ = false;
   int64_t t_ns_;
   std::unique_ptr<ImuState> imu_;
   std::unique_ptr<Extrinsics> extrinsics_;

@@ -164,6 +164,9 @@ EkfUpdateTerms StateHelper::PrepareUpdate(const State& state, const std::vector<
   t.chi2 = Lr.squaredNorm();
   t.dx.resize(n);
   t.dx.noalias() = t.W.transpose() * Lr;
+  // td held (State::set_hold_td): the consider update moves nothing else of it.
+  t.held = state.hold_td() && state.td().estimated() ? state.td().id() : -1;
+  if (t.held >= 0) t.dx(t.held) = 0.0;
   t.L = llt.matrixL();
   t.H = H;
   t.R = R;
@@ -190,6 +193,11 @@ UpdateInfo StateHelper::ApplyUpdate(State* state, const EkfUpdateTerms& terms,
   for (int j = 0; j < n; ++j) {
     for (int i = j + 1; i < n; ++i) Pn(j, i) = Pn(i, j);  // exactly symmetric
   }
+  if (terms.held >= 0) {
+    // Schmidt-Kalman: with the held gain row zero, P+ is P - W^T W except on the held
+    // diagonal block, which keeps its prior (the cross terms are those of the optimal gain).
+    Pn(terms.held, terms.held) = state->P_(terms.held, terms.held);
+  }
   if (!terms.dx.allFinite()) {
     throw UpdateRejected("StateHelper::EkfUpdate: non-finite correction (state unchanged)");
   }
@@ -205,8 +213,9 @@ UpdateInfo StateHelper::ApplyUpdate(State* state, const EkfUpdateTerms& terms,
   CovarianceCheckResult chk = check(Pn);
   if (!chk.ok && terms.L.rows() == k && terms.H.rows() == k) {
     // The Joseph form with the same gain, K = W^T L^-1: (I-KH) P (I-KH)^T + K R K^T.
-    const Eigen::MatrixXd K =
+    Eigen::MatrixXd K =
         terms.L.transpose().triangularView<Eigen::Upper>().solve(terms.W).transpose();
+    if (terms.held >= 0) K.row(terms.held).setZero();  // Joseph is valid for any gain
     Eigen::MatrixXd A = Eigen::MatrixXd::Identity(n, n);
     for (size_t c = 0; c < terms.idx.size(); ++c) A.col(terms.idx[c]).noalias() -= K * terms.H.col(c);
     Eigen::MatrixXd Pj = A * state->P_ * A.transpose();

@@ -34,6 +34,7 @@ struct EkfUpdateTerms {
   Eigen::MatrixXd H;      ///< k x m over the columns idx
   Eigen::MatrixXd R;      ///< k x k
   std::vector<int> idx;   ///< the listed variables' covariance columns
+  int held = -1;          ///< covariance index of td when held (State::hold_td), else -1
 };
 
 class StateHelper {

@@ -217,6 +217,41 @@ TEST(StateHelper, NearExactMeasurementFallsBackToTheJosephForm) {
   EXPECT_NO_THROW(StateHelper::CheckCovariance(*st, "after the near-exact update"));
 }
 
+// Holding td (State::set_hold_td) is the Schmidt-Kalman update: the Joseph form with the
+// optimal gain's td row set to zero. td's value and variance stay; the rest is updated with
+// its correlations to td as they must be.
+TEST(StateHelper, HeldTdIsTheSchmidtUpdate) {
+  auto st = MakeState(31);
+  sim::SimRng rng = testing::TestRng(32);
+  Eigen::MatrixXd H(4, 22);
+  for (int i = 0; i < 4; ++i)
+    for (int j = 0; j < 22; ++j) H(i, j) = rng.Normal();
+  const Eigen::Vector4d r(0.01, -0.02, 0.005, 0.03);
+  const Eigen::MatrixXd R = 1e-3 * Eigen::MatrixXd::Identity(4, 4);
+  const Eigen::MatrixXd P = st->covariance();
+  const double td0 = st->td().td_s();
+  const int c = st->td().id();
+  // The expected result, by the definition.
+  const Eigen::MatrixXd S = H * P * H.transpose() + R;
+  Eigen::MatrixXd K = P * H.transpose() * S.inverse();
+  const Eigen::VectorXd dx_full = K * r;
+  K.row(c).setZero();
+  const Eigen::MatrixXd A = Eigen::MatrixXd::Identity(22, 22) - K * H;
+  const Eigen::MatrixXd P_expected = A * P * A.transpose() + K * R * K.transpose();
+
+  st->set_hold_td(true);
+  StateHelper::EkfUpdate(st.get(), {&st->imu(), &st->extrinsics(), &st->td()}, H, r, R);
+  EXPECT_EQ(st->td().td_s(), td0);
+  EXPECT_EQ(st->covariance()(c, c), P(c, c));
+  EXPECT_LT((st->covariance() - P_expected).cwiseAbs().maxCoeff(), 1e-12);
+  EXPECT_GT(std::abs(dx_full(c)), 1e-6) << "the test would not see a moved td";
+  EXPECT_NO_THROW(StateHelper::CheckCovariance(*st, "after the held update"));
+  // Released, the next update moves td again.
+  st->set_hold_td(false);
+  StateHelper::EkfUpdate(st.get(), {&st->imu(), &st->extrinsics(), &st->td()}, H, r, R);
+  EXPECT_NE(st->td().td_s(), td0);
+}
+
 TEST(StateHelper, PropagateMatchesFullPhi) {
   auto st = MakeState();
   const Eigen::MatrixXd P0 = st->covariance();

@@ -44,6 +44,10 @@ struct IdentifiabilityOptions {
   /// Rotation about one axis (the camera-IMU rotation is then not observable): the smallest
   /// to largest singular value of the window's rates below this.
   double single_axis_ratio = 0.1;
+  /// While the verdict is degenerate, hold td in the updates (a Schmidt-Kalman update: td
+  /// and its variance stay, its correlations are kept right), so that errors the model
+  /// lacks cannot drag an estimate the motion does not support. Off by default.
+  bool hold_td_when_degenerate = false;
 
   template <class Self, class Table>
   static void Fields(Self& s, Table& t) {
@@ -62,6 +66,8 @@ struct IdentifiabilityOptions {
             "noise level of the specific force's rate of change at least this [m/s^3]");
     t.Field("single_axis_ratio", s.single_axis_ratio, OptionRange::Probability(),
             "rotation about one axis when the rates' singular values are below this ratio");
+    t.Field("hold_td_when_degenerate", s.hold_td_when_degenerate, OptionRange::Any(),
+            "hold td in the updates while the motion is degenerate for it");
     t.Require(s.weak_snr <= s.identifiable_snr, "weak_snr", "be <= identifiable_snr");
     t.Require(s.min_window_s <= s.window_s, "min_window_s", "be <= window_s");
   }
