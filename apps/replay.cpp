@@ -1,6 +1,7 @@
 // tdvio_replay: runs the filter over an EuRoC-layout dataset in timestamp order
 // (deterministic: the image decoding and front end may run ahead on worker threads, with the
-// same results) and writes trajectory, td, calibration and a summary.
+// same results) and writes trajectory, td, calibration and a summary. --threaded feeds it
+// through the StreamingEstimator from two producer threads instead (--rate R: R x real time).
 // A thin program: everything it does is a library call.
 #include <algorithm>
 #include <cstdlib>
@@ -15,11 +16,13 @@
 #include "tdvio/filter/estimator.h"
 #include "tdvio/io/dataset.h"
 #include "tdvio/io/kalibr.h"
+#include "tdvio/pipeline/streaming_estimator.h"
 #include "core/cli_args.h"
 #include "pipeline/image_frontend.h"
 #include "pipeline/progress.h"
 #include "pipeline/replay.h"
 #include "pipeline/run_output.h"
+#include "pipeline/streamed_replay.h"
 
 namespace {
 
@@ -61,6 +64,12 @@ int Run(int argc, char** argv) {
       .Option("prefetch", "images decoded and run through the front end up to this many frames "
                           "ahead of the filter, on two worker threads (0: all on one thread; "
                           "the results are the same)", "4")
+      .Flag("threaded", "feed the streaming estimator from two producer threads (IMU, frames; "
+                        "the front end runs on the frame thread) instead of the deterministic "
+                        "replay")
+      .Option("rate", "with --threaded: R x real time (1: live pace; frames are dropped "
+                      "oldest-first if the filter falls behind); 0: as fast as the filter goes, "
+                      "nothing dropped, the deterministic replay's results", "0")
       .Flag("plots", "write PNG plots with tools/plot_run.py (Debian python3-matplotlib)")
       .Flag("quiet", "no progress output");
   if (const std::optional<int> exit_code = args.ParseForMain(argc, argv)) return *exit_code;
@@ -107,23 +116,30 @@ int Run(int argc, char** argv) {
     std::cout << "injected a shift of " << shift_s * 1e3 << " ms into every camera stamp\n";
   }
 
+  const bool threaded = args.FlagSet("threaded");
+  const double rate = args.GetDouble("rate");
+  if (!threaded && rate != 0.0) throw tdvio::InputError("--rate: only with --threaded");
+  if (options.mode == tdvio::FilterMode::kMap && !args.Get("target").empty()) {
+    // Board geometry from the Kalibr target file (corner ids as the detector gives them).
+    dataset.landmarks = tdvio::LoadAprilGrid(args.Get("target")).CornerLandmarks();
+  }
+  if (options.mode == tdvio::FilterMode::kMap && dataset.landmarks.empty()) {
+    throw tdvio::InputError(args.Get("dataset") +
+                            "/landmarks.csv: map mode needs landmarks (or --target)");
+  }
+  // The same configuration for either estimator.
+  auto configure = [&](auto& est) {
+    if (options.mode == tdvio::FilterMode::kMap) {
+      est.SetMapLandmarks(dataset.landmarks, lf == "board" ? tdvio::LandmarkFrame::kBoard
+                                                           : tdvio::LandmarkFrame::kWorld);
+    }
+    if (options.init.mode == tdvio::InitMode::kGroundTruth) {
+      est.SetGroundTruthInit(
+          tdvio::GroundTruthInitSample(dataset, calib.td_s, args.Get("dataset")));
+    }
+  };
   tdvio::Estimator estimator(options, calib, noise);
-  if (options.mode == tdvio::FilterMode::kMap) {
-    if (!args.Get("target").empty()) {
-      // Board geometry from the Kalibr target file (corner ids as the detector gives them).
-      dataset.landmarks = tdvio::LoadAprilGrid(args.Get("target")).CornerLandmarks();
-    }
-    if (dataset.landmarks.empty()) {
-      throw tdvio::InputError(args.Get("dataset") +
-                              "/landmarks.csv: map mode needs landmarks (or --target)");
-    }
-    estimator.SetMapLandmarks(dataset.landmarks, lf == "board" ? tdvio::LandmarkFrame::kBoard
-                                                               : tdvio::LandmarkFrame::kWorld);
-  }
-  if (options.init.mode == tdvio::InitMode::kGroundTruth) {
-    estimator.SetGroundTruthInit(
-        tdvio::GroundTruthInitSample(dataset, calib.td_s, args.Get("dataset")));
-  }
+  configure(estimator);
 
   const long long prefetch = args.GetInt("prefetch");
   if (prefetch < 0 || prefetch > 1000) {
@@ -151,7 +167,7 @@ int Run(int argc, char** argv) {
     ro.prepare_frame = [&](tdvio::CameraFrame* f, std::string* why) {
       return frontend->Process(f, why);
     };
-    if (prefetch > 0) {
+    if (prefetch > 0 && !threaded) {  // --threaded: on the frame producer's thread
       frontend->PrefetchImages(dataset.frames, static_cast<size_t>(prefetch));
       ro.prepare_ahead = static_cast<int>(prefetch);
     }
@@ -170,21 +186,42 @@ int Run(int argc, char** argv) {
   if (!args.FlagSet("quiet")) {
     ro.on_progress = [&](int64_t done, int64_t) { progress.Update(done); };
   }
-  const tdvio::ReplayResult result = tdvio::RunReplay(dataset, &estimator, ro);
+  tdvio::ReplayResult result;
+  std::optional<tdvio::StreamingStatus> streaming;
+  if (threaded) {
+    tdvio::StreamingEstimator streamer(tdvio::StreamedReplayStreamingOptions(rate, dataset),
+                                       options, calib, noise);
+    configure(streamer);
+    tdvio::StreamedReplayOptions so;
+    so.rate = rate;
+    so.prepare_frame = ro.prepare_frame;  // on the frame producer's thread
+    so.on_progress = ro.on_progress;
+    so.end_t_ns = ro.end_t_ns;
+    std::cout << "streaming estimator, " << (rate > 0 ? std::to_string(rate) + " x real time"
+                                                       : std::string("as fast as the filter goes"))
+              << "\n";
+    tdvio::StreamedReplayResult sr = tdvio::RunStreamedReplay(dataset, &streamer, so);
+    result = std::move(sr.replay);
+    streaming = sr.status;
+  } else {
+    result = tdvio::RunReplay(dataset, &estimator, ro);
+  }
   if (!args.FlagSet("quiet")) progress.Finish();
 
   tdvio::RunInfo info{args.Get("dataset"), args.Get("camchain"), args.Get("imu"),
                       args.Get("config"), args.Get("mode"), lf, args.Get("init"), shift_s};
   tdvio::WriteRunOutputs(args.Get("out"), info, dataset, calib, result);
   tdvio::PrintRunSummary(std::cout, dataset, result);
+  if (streaming) tdvio::PrintStreamingStatus(std::cout, *streaming);
   if (frontend) {
+    const bool ahead = prefetch > 0 && !threaded;
     const tdvio::ImageFrontendCounters& fc = frontend->counters();
     const double n = static_cast<double>(std::max<int64_t>(fc.images_processed, 1));
     std::cout << "front end: " << fc.images_processed << " images, decoding "
               << 1e3 * fc.read_s / n << " ms/image"
-              << (prefetch > 0 ? " (on the prefetch thread)" : "") << ", front end "
-              << 1e3 * (fc.wall_s - (prefetch > 0 ? 0.0 : fc.read_s)) / n << " ms/image"
-              << (prefetch > 0 ? " (on the front-end thread, including waits for decoding)" : "")
+              << (ahead ? " (on the prefetch thread)" : "") << ", front end "
+              << 1e3 * (fc.wall_s - (ahead ? 0.0 : fc.read_s)) / n << " ms/image"
+              << (ahead ? " (on the front-end thread, including waits for decoding)" : "")
               << "\n";
   }
   std::cout << "outputs: " << args.Get("out") << "\n";

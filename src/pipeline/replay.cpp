@@ -13,11 +13,7 @@
 
 namespace tdvio {
 
-namespace {
-
-// A message's kind: numbers (stamps, counts) replaced by '#', so that the summary's
-// histogram groups "frame IMU time 123 is before 456" with its siblings.
-std::string MessageKind(const std::string& message) {
+std::string FrameMessageKind(const std::string& message) {
   std::string kind;
   kind.reserve(message.size());
   bool in_number = false;
@@ -34,8 +30,6 @@ std::string MessageKind(const std::string& message) {
   return kind;
 }
 
-}  // namespace
-
 ReplayResult RunReplay(const Dataset& dataset, Estimator* estimator,
                        const ReplayOptions& options) {
   ReplayResult result;
@@ -45,7 +39,7 @@ ReplayResult RunReplay(const Dataset& dataset, Estimator* estimator,
 
   auto take = [&](const FrameResult& fr) {
     result.frames.push_back(fr);
-    if (!fr.message.empty()) ++messages[MessageKind(fr.message)];
+    if (!fr.message.empty()) ++messages[FrameMessageKind(fr.message)];
     if (IsProcessed(fr.status) && estimator->initialized()) {
       ReplayRecord rec;
       rec.t_cam_ns = fr.t_cam_ns;

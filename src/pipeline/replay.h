@@ -62,6 +62,11 @@ struct ReplayOptions {
   int64_t end_t_ns = 0;
 };
 
+/// A frame message's kind: numbers (stamps, counts) replaced by '#', so that the summary's
+/// histogram (ReplayResult::frame_messages) groups "frame IMU time 123 is before 456" with
+/// its siblings.
+std::string FrameMessageKind(const std::string& message);
+
 /// Feeds `dataset` into `estimator` (already configured: landmarks, init). Stops early
 /// when the estimator stops (the result says why); nothing recorded before is lost.
 ReplayResult RunReplay(const Dataset& dataset, Estimator* estimator,

@@ -373,5 +373,8 @@ StreamingStatus StreamingEstimator::Status() const {
 }
 
 const StreamingOptions& StreamingEstimator::options() const { return impl_->options; }
+const EstimatorOptions& StreamingEstimator::estimator_options() const {
+  return impl_->estimator_options;
+}
 
 }  // namespace tdvio

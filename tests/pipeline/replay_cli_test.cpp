@@ -134,6 +134,35 @@ TEST_F(ReplayCli, GoodRunWritesTheDocumentedOutputs) {
   EXPECT_EQ(JsonNumber(js, "imu_gaps"), 0.0);
 }
 
+// --threaded (the streaming estimator, two producer threads) as fast as the filter goes:
+// the same files as the deterministic replay, byte for byte, and the streaming statistics.
+TEST_F(ReplayCli, ThreadedAsFastAsPossibleWritesTheDeterministicFiles) {
+  const std::string det = tmp_.File("det"), thr = tmp_.File("thr");
+  const CliRun a = RunReplay(tmp_.path(), GoodArgs(det));
+  ASSERT_EQ(a.exit_code, 0) << a.err << a.out;
+  const CliRun b = RunReplay(tmp_.path(), GoodArgs(thr) + " --threaded");
+  ASSERT_EQ(b.exit_code, 0) << b.err << b.out;
+  for (const char* f : {"trajectory_tum.txt", "td.csv", "extrinsics.csv", "calibration.yaml"}) {
+    EXPECT_EQ(ReadText(det + "/" + f), ReadText(thr + "/" + f)) << f;
+  }
+  EXPECT_NE(b.out.find("frames dropped at the full frame queue: 0"), std::string::npos) << b.out;
+  EXPECT_NE(b.out.find("IMU-rate, from the sample's arrival"), std::string::npos) << b.out;
+}
+
+// At 4x real time (2 s for the 8 s run) the filter keeps up with the live options; --rate
+// without --threaded is refused.
+TEST_F(ReplayCli, ThreadedAtARateRunsAndRateAloneIsRefused) {
+  const std::string out = tmp_.File("rate");
+  const CliRun r = RunReplay(tmp_.path(), GoodArgs(out) + " --threaded --rate 4");
+  ASSERT_EQ(r.exit_code, 0) << r.err << r.out;
+  const std::string js = ReadText(out + "/summary.json");
+  EXPECT_GE(JsonNumber(js, "frames_used") + JsonNumber(js, "frames_held"),
+            static_cast<double>(run_.dataset.frames.size()) - 2);
+  const CliRun bad = RunReplay(tmp_.path(), GoodArgs(out) + " --rate 4");
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_NE(bad.err.find("--rate"), std::string::npos) << bad.err;
+}
+
 TEST_F(ReplayCli, WrongCameraModelNamesFileAndKey) {
   const std::string cam = EditedCamchain("camera_model: pinhole", "camera_model: omni");
   const CliRun r =

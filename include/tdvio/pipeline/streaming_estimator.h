@@ -256,6 +256,7 @@ class StreamingEstimator {
   StreamingStatus Status() const;
 
   const StreamingOptions& options() const;
+  const EstimatorOptions& estimator_options() const;
 
  private:
   struct Impl;
