@@ -17,6 +17,32 @@ bool Finite(const CameraFrame& f) {
   return true;
 }
 
+// The rejection counters of one stream, by cause.
+struct RejectionCounters {
+  int64_t* not_running;
+  int64_t* non_finite;
+  int64_t* out_of_order;
+  int64_t* duplicate;
+};
+
+// The checks both streams share, in this order; counts the rejection.
+InputVerdict Check(bool open, bool finite, bool have_last, int64_t t_ns, int64_t last_t_ns,
+                   const RejectionCounters& c) {
+  InputVerdict v = InputVerdict::kAccepted;
+  int64_t* counter = nullptr;
+  if (!open) {
+    v = InputVerdict::kNotRunning, counter = c.not_running;
+  } else if (!finite) {
+    v = InputVerdict::kNonFinite, counter = c.non_finite;
+  } else if (have_last && t_ns < last_t_ns) {
+    v = InputVerdict::kOutOfOrder, counter = c.out_of_order;
+  } else if (have_last && t_ns == last_t_ns) {
+    v = InputVerdict::kDuplicate, counter = c.duplicate;
+  }
+  if (counter != nullptr) ++*counter;
+  return v;
+}
+
 }  // namespace
 
 StreamInbox::StreamInbox(std::size_t imu_capacity, std::size_t frame_capacity,
@@ -62,22 +88,11 @@ InputVerdict StreamInbox::PushImu(const ImuSample& sample, StreamClock::time_poi
   // Wait for room first, then check and append at once, so that the order is checked
   // against the sample that really precedes this one.
   room_.wait(lock, [&] { return !open_ || imu_.size() < imu_capacity_; });
-  if (!open_) {
-    ++c_.imu_rejected_not_running;
-    return InputVerdict::kNotRunning;
-  }
-  if (!Finite(sample)) {
-    ++c_.imu_rejected_non_finite;
-    return InputVerdict::kNonFinite;
-  }
-  if (have_imu_ && sample.t_ns < last_imu_t_ns_) {
-    ++c_.imu_rejected_out_of_order;
-    return InputVerdict::kOutOfOrder;
-  }
-  if (have_imu_ && sample.t_ns == last_imu_t_ns_) {
-    ++c_.imu_rejected_duplicate;
-    return InputVerdict::kDuplicate;
-  }
+  const InputVerdict v =
+      Check(open_, Finite(sample), have_imu_, sample.t_ns, last_imu_t_ns_,
+            {&c_.imu_rejected_not_running, &c_.imu_rejected_non_finite,
+             &c_.imu_rejected_out_of_order, &c_.imu_rejected_duplicate});
+  if (v != InputVerdict::kAccepted) return v;
   if (have_imu_ && sample.t_ns - last_imu_t_ns_ > gap_ns_) ++c_.imu_gaps;
   have_imu_ = true;
   last_imu_t_ns_ = sample.t_ns;
@@ -92,22 +107,11 @@ InputVerdict StreamInbox::PushFrame(CameraFrame frame, StreamClock::time_point a
   if (policy_ == FramePolicy::kBlock) {
     room_.wait(lock, [&] { return !open_ || frames_.size() < frame_capacity_; });
   }
-  if (!open_) {
-    ++c_.frames_rejected_not_running;
-    return InputVerdict::kNotRunning;
-  }
-  if (!Finite(frame)) {
-    ++c_.frames_rejected_non_finite;
-    return InputVerdict::kNonFinite;
-  }
-  if (have_frame_ && frame.t_ns < last_frame_t_ns_) {
-    ++c_.frames_rejected_out_of_order;
-    return InputVerdict::kOutOfOrder;
-  }
-  if (have_frame_ && frame.t_ns == last_frame_t_ns_) {
-    ++c_.frames_rejected_duplicate;
-    return InputVerdict::kDuplicate;
-  }
+  const InputVerdict v =
+      Check(open_, Finite(frame), have_frame_, frame.t_ns, last_frame_t_ns_,
+            {&c_.frames_rejected_not_running, &c_.frames_rejected_non_finite,
+             &c_.frames_rejected_out_of_order, &c_.frames_rejected_duplicate});
+  if (v != InputVerdict::kAccepted) return v;
   have_frame_ = true;
   last_frame_t_ns_ = frame.t_ns;
   while (frames_.size() >= frame_capacity_) {  // kDropOldest (kBlock waited for room)

@@ -2,7 +2,8 @@
 # prefix, then
 #   1. every installed header compiles on its own, with only what find_package(tdvio) finds;
 #   2. examples/consumer (find_package(tdvio REQUIRED), tdvio::tdvio) builds and runs over
-#      data/euroc_imu_april and prints td with its sigma;
+#      data/euroc_imu_april and prints td with its sigma, through the Estimator and through
+#      the StreamingEstimator (--streaming, two producer threads);
 #   3. the installed apps run (RPATH) and tdvio_replay --plots finds its script.
 file(REMOVE_RECURSE ${WORK_DIR})
 execute_process(COMMAND ${CMAKE_COMMAND} --install ${BINARY_DIR} --prefix ${WORK_DIR}/prefix
@@ -58,22 +59,28 @@ if(NOT rc EQUAL 0)
   message(FATAL_ERROR "building examples/consumer failed (${rc})")
 endif()
 set(data ${SOURCE_DIR}/data/euroc_imu_april)
-execute_process(COMMAND ${WORK_DIR}/build/consumer --dataset ${data}
-  --config ${SOURCE_DIR}/config/map_board.yaml RESULT_VARIABLE rc OUTPUT_VARIABLE out
-  ERROR_VARIABLE err)
-message(STATUS "consumer printed:\n${out}${err}")
-if(NOT rc EQUAL 0)
-  message(FATAL_ERROR "examples/consumer failed (${rc})")
-endif()
-# The recording is hardware-synchronised: td within 0.2 ms of 0, with a sigma below 0.1 ms.
-if(NOT out MATCHES "td = (-?[0-9.]+) \\+- ([0-9.]+) ms")
-  message(FATAL_ERROR "examples/consumer did not print td")
-endif()
-set(td_ms ${CMAKE_MATCH_1})
-set(sigma_ms ${CMAKE_MATCH_2})
-if(td_ms GREATER 0.2 OR td_ms LESS -0.2 OR sigma_ms GREATER 0.1 OR NOT sigma_ms GREATER 0)
-  message(FATAL_ERROR "examples/consumer: td ${td_ms} +- ${sigma_ms} ms, expected |td| < 0.2 ms, 0 < sigma < 0.1 ms")
-endif()
+# Once through the Estimator, once through the StreamingEstimator from two producer threads.
+foreach(path "" "--streaming")
+  execute_process(COMMAND ${WORK_DIR}/build/consumer --dataset ${data}
+    --config ${SOURCE_DIR}/config/map_board.yaml ${path} RESULT_VARIABLE rc OUTPUT_VARIABLE out
+    ERROR_VARIABLE err)
+  message(STATUS "consumer ${path} printed:\n${out}${err}")
+  if(NOT rc EQUAL 0)
+    message(FATAL_ERROR "examples/consumer ${path} failed (${rc})")
+  endif()
+  if(path STREQUAL "--streaming" AND NOT out MATCHES "streaming: [0-9]+ IMU samples")
+    message(FATAL_ERROR "examples/consumer --streaming did not use the streaming estimator")
+  endif()
+  # The recording is hardware-synchronised: td within 0.2 ms of 0, with a sigma below 0.1 ms.
+  if(NOT out MATCHES "td = (-?[0-9.]+) \\+- ([0-9.]+) ms")
+    message(FATAL_ERROR "examples/consumer ${path} did not print td")
+  endif()
+  set(td_ms ${CMAKE_MATCH_1})
+  set(sigma_ms ${CMAKE_MATCH_2})
+  if(td_ms GREATER 0.2 OR td_ms LESS -0.2 OR sigma_ms GREATER 0.1 OR NOT sigma_ms GREATER 0)
+    message(FATAL_ERROR "examples/consumer ${path}: td ${td_ms} +- ${sigma_ms} ms, expected |td| < 0.2 ms, 0 < sigma < 0.1 ms")
+  endif()
+endforeach()
 
 # 3. The installed apps.
 if(NOT EXISTS ${WORK_DIR}/prefix/share/tdvio/tools/plot_run.py)
