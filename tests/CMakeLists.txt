@@ -38,7 +38,7 @@ set(TDVIO_TEST_LABELS
   "io/kalibr integration ^(KalibrCamchain\\.(ReferenceCamchainOfEurocImuApril|IntrinsicsOnlyFilesHaveNoExtrinsics)|KalibrImu\\.SharedImuFiles|AprilGrid\\.CornersMatchLandmarksCsvOfEurocImuApril|EurocSensor\\.CameraSensorYamlIsTheInverseOfTheReferenceCamchain)$"
   "io/true_calibration integration ^LoadTrueCalibration\\.SharedOpenVinsTruth$"
   "io/tum integration ^Tum\\.ReadsEurocGroundTruth$"
-  "pipeline/streaming_estimator integration ^StreamingEstimator\\.RealEurocImuAprilAgreesWithTheDeterministicReplay$"
+  "pipeline/streaming_estimator integration ^StreamingEstimator\\.(RealEurocImuApril|OpenVinsCorridor)AgreesWithTheDeterministicReplay$"
   "update/msckf_updater_vio integration ^MsckfVio\\.(OpenVinsCorridorRecoversTimeOffset|EurocV101TracksInjectedShift)$"
 )
 

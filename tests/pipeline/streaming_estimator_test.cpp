@@ -234,6 +234,38 @@ TEST(StreamingEstimator, RealEurocImuAprilAgreesWithTheDeterministicReplay) {
             << " ms, deterministic " << det.records.back().estimate.td_s * 1e3 << " ms\n";
 }
 
+// The OpenVINS corridor (MSCKF, true td = +25 ms: frames wait for the IMU), 60 s of it.
+TEST(StreamingEstimator, OpenVinsCorridorAgreesWithTheDeterministicReplay) {
+  TDVIO_SHARED_DATA_OR_RETURN(dir, "openvins_sim_corridor_td25");
+  Dataset ds = ReadDataset(dir);
+  const int64_t t_end = ds.frames.front().t_ns + SecondsToNs(60.0);
+  ds.imu.erase(std::remove_if(ds.imu.begin(), ds.imu.end(),
+                              [&](const ImuSample& x) { return x.t_ns > t_end; }),
+               ds.imu.end());
+  ds.frames.erase(std::remove_if(ds.frames.begin(), ds.frames.end(),
+                                 [&](const CameraFrame& f) { return f.t_ns > t_end; }),
+                  ds.frames.end());
+  RunSetup s;
+  s.options.mode = FilterMode::kMsckf;
+  s.options.init.mode = InitMode::kGroundTruth;
+  s.guess = LoadKalibrCamchain(std::string(TDVIO_SOURCE_DIR) +
+                               "/config/camchains/openvins_corridor_1deg_2cm.yaml");
+  s.noise = LoadKalibrImu(dir + "/imu.yaml");
+  s.gt_init = true;
+  s.gt0 = GroundTruthInitSample(ds, s.guess.td_s, dir);
+  ds.landmarks.clear();  // for evaluation only; the MSCKF does not take them
+  Estimator est(s.options, s.guess, s.noise);
+  est.SetGroundTruthInit(s.gt0);
+  const ReplayResult det = RunReplay(ds, &est);
+  ASSERT_FALSE(det.stopped) << det.stop_reason;
+
+  StreamingEstimator st(Lossless(ds), s.options, s.guess, s.noise);
+  st.SetGroundTruthInit(s.gt0);
+  FeedFromTwoThreads(ds, &st);
+  ExpectSameEstimates(det, st.Drain());
+  EXPECT_EQ(st.Status().error, "");
+}
+
 // ---- Stress ---------------------------------------------------------------------------
 
 // A simulated minute, 1 kHz IMU and 30 Hz frames, producers on their own threads at 20x real
