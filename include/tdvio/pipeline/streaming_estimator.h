@@ -163,7 +163,9 @@ struct StreamingStatus {
   std::string error;
 };
 
-/// One camera-rate output: every frame gets one (processed, dropped or stopped).
+/// One camera-rate output: every frame handed to the filter gets one (processed, dropped by
+/// the filter, or stopped); a frame dropped at the full frame queue gets none (it is counted
+/// in StreamingStatus::frames_dropped_queue_full).
 struct StreamOutput {
   FrameResult frame;
   /// The filter is initialised and the frame was processed (IsProcessed(frame.status)): the
