@@ -52,6 +52,19 @@ bool ImageFrontend::Process(CameraFrame* frame, std::string* why) {
     *why = "unreadable image";
     return skip();
   }
+  return done(ProcessImage(gray, frame, why));
+}
+
+bool ImageFrontend::ProcessImage(const cv::Mat& gray, CameraFrame* frame, std::string* why) {
+  auto skip = [&]() {
+    previous_grid_.reset();  // the hint is only for consecutive frames
+    return false;
+  };
+  if (gray.empty() || gray.type() != CV_8UC1) {
+    ++counters_.images_unreadable;
+    *why = "not an 8-bit gray image";
+    return skip();
+  }
   if (gray.cols != intrinsics_.width_px || gray.rows != intrinsics_.height_px) {
     ++counters_.images_wrong_size;
     *why = "image size " + std::to_string(gray.cols) + "x" + std::to_string(gray.rows) +
@@ -71,7 +84,7 @@ bool ImageFrontend::Process(CameraFrame* frame, std::string* why) {
   }
   ++counters_.images_processed;
   counters_.observations += static_cast<int64_t>(frame->features.size());
-  return done(true);
+  return true;
 }
 
 }  // namespace tdvio

@@ -46,6 +46,11 @@ class ImageFrontend {
   /// (AprilGridDetector::Detect(gray, previous)); a frame that cannot be used forgets it.
   bool Process(CameraFrame* frame, std::string* why);
 
+  /// The same on an image already decoded (8-bit gray, the calibration's size): replaces
+  /// frame->features; false with *why (counted) when the image cannot be used. Its time is
+  /// not added to counters().wall_s (the caller's).
+  bool ProcessImage(const cv::Mat& gray, CameraFrame* frame, std::string* why);
+
   /// Decodes the images of `frames` (those with an image_path, in order) ahead of Process
   /// on a thread of its own, keeping up to `depth` decoded images waiting
   /// (image_prefetcher.h). Process then takes them from there; the output is unchanged.

@@ -56,6 +56,14 @@ StreamInbox::StreamInbox(std::size_t imu_capacity, std::size_t frame_capacity,
 void StreamInbox::Open() {
   std::lock_guard<std::mutex> lock(mutex_);
   open_ = true;
+  imu_ended_ = false;
+}
+
+void StreamInbox::EndImu() {
+  std::lock_guard<std::mutex> lock(mutex_);
+  imu_ended_ = true;
+  work_.notify_all();
+  room_.notify_all();
 }
 
 void StreamInbox::Close(bool discard) {
@@ -74,6 +82,7 @@ void StreamInbox::Close(bool discard) {
 void StreamInbox::Clear() {
   std::lock_guard<std::mutex> lock(mutex_);
   open_ = false;
+  imu_ended_ = false;
   imu_.clear();
   frames_.clear();
   have_imu_ = have_frame_ = false;
@@ -87,9 +96,9 @@ InputVerdict StreamInbox::PushImu(const ImuSample& sample, StreamClock::time_poi
   std::unique_lock<std::mutex> lock(mutex_);
   // Wait for room first, then check and append at once, so that the order is checked
   // against the sample that really precedes this one.
-  room_.wait(lock, [&] { return !open_ || imu_.size() < imu_capacity_; });
+  room_.wait(lock, [&] { return !open_ || imu_ended_ || imu_.size() < imu_capacity_; });
   const InputVerdict v =
-      Check(open_, Finite(sample), have_imu_, sample.t_ns, last_imu_t_ns_,
+      Check(open_ && !imu_ended_, Finite(sample), have_imu_, sample.t_ns, last_imu_t_ns_,
             {&c_.imu_rejected_not_running, &c_.imu_rejected_non_finite,
              &c_.imu_rejected_out_of_order, &c_.imu_rejected_duplicate});
   if (v != InputVerdict::kAccepted) return v;
@@ -126,12 +135,12 @@ InputVerdict StreamInbox::PushFrame(CameraFrame frame, StreamClock::time_point a
 
 bool StreamInbox::HeadFrameReady() const {
   if (frames_.empty()) return false;
-  return !open_ || (have_imu_ && frames_.front().frame.t_ns <= last_imu_t_ns_);
+  return !open_ || imu_ended_ || (have_imu_ && frames_.front().frame.t_ns <= last_imu_t_ns_);
 }
 
 bool StreamInbox::ImuToHandOut() const {
   if (imu_.empty()) return false;
-  if (!open_ || imu_.size() >= imu_capacity_) return true;
+  if (!open_ || imu_ended_ || imu_.size() >= imu_capacity_) return true;
   return have_frame_ && imu_.front().sample.t_ns <= last_frame_t_ns_ + lead_ns_;
 }
 

@@ -64,6 +64,9 @@ class StreamInbox {
   /// No more inputs: producers waiting for room return kNotRunning. discard: what is queued
   /// is thrown away (counted); else the consumer takes it, frames no longer waiting for IMU.
   void Close(bool discard);
+  /// The IMU stream has ended (a draining stop): IMU samples are refused (not running), every
+  /// IMU sample queued may go and every frame is ready; frames are still taken until Close().
+  void EndImu();
   /// Closed, empty, stamps and counters forgotten.
   void Clear();
 
@@ -97,6 +100,7 @@ class StreamInbox {
   std::deque<TimedImu> imu_;
   std::deque<TimedFrame> frames_;
   bool open_ = false;
+  bool imu_ended_ = false;
   bool have_imu_ = false, have_frame_ = false;
   int64_t last_imu_t_ns_ = 0, last_frame_t_ns_ = 0;
   InboxCounters c_;

@@ -1,7 +1,7 @@
 // The streaming estimator (tdvio/pipeline/streaming_estimator.h): the control of the filter
 // thread, its loop over the inbox, and the publication of the outputs. The queues and their
-// checks are in stream_inbox.h, the IMU-rate state in imu_rate_predictor.h, the latency
-// percentiles in latency_stats.h.
+// checks are in stream_inbox.h, the front-end thread of AddImage in frontend_stage.h, the
+// IMU-rate state in imu_rate_predictor.h, the latency percentiles in latency_stats.h.
 #include "tdvio/pipeline/streaming_estimator.h"
 
 #include <algorithm>
@@ -14,6 +14,8 @@
 
 #include "tdvio/core/error.h"
 #include "tdvio/core/time.h"
+#include "pipeline/frontend_stage.h"
+#include "pipeline/image_frontend.h"
 #include "pipeline/imu_rate_predictor.h"
 #include "pipeline/latency_stats.h"
 #include "pipeline/stream_inbox.h"
@@ -62,12 +64,16 @@ struct StreamingEstimator::Impl {
   GroundTruthSample gt_init;
   Eigen::Matrix3d gt_R_G_B = Eigen::Matrix3d::Identity();
   OutputCallback callback;
+  bool has_frontend = false;
+  ImageFrontendKind frontend_kind = ImageFrontendKind::kKlt;
+  AprilGridTarget frontend_target;
 
   // Touched by the filter thread only while it runs, by the control calls otherwise.
   std::unique_ptr<Estimator> estimator;
   std::deque<std::pair<int64_t, StreamClock::time_point>> frame_arrivals;  // frames in the Estimator
 
   StreamInbox inbox;
+  std::unique_ptr<FrontendStage> stage;  // with SetImageFrontend
   ImuRatePredictor predictor;
   LatencyStats camera_latency, frame_age, imu_latency;
 
@@ -104,10 +110,26 @@ struct StreamingEstimator::Impl {
     }
   }
 
+  std::unique_ptr<ImageFrontend> MakeFrontend() const {
+    if (frontend_kind == ImageFrontendKind::kKlt) {
+      return std::make_unique<ImageFrontend>(calib.intrinsics, KltTrackerOptions{});
+    }
+    return std::make_unique<ImageFrontend>(calib.intrinsics, frontend_target);
+  }
+
   void StopLocked(StopMode mode) {
     if (!running.load()) return;
     drain_at_end = (mode == StopMode::kDrain);
-    inbox.Close(/*discard=*/mode == StopMode::kDiscard);
+    if (mode == StopMode::kDrain) {
+      // The IMU has ended, so every frame is ready; the front end finishes its images into
+      // the still open frame queue; then the end of the input.
+      inbox.EndImu();
+      if (stage) stage->Stop(/*discard=*/false);
+      inbox.Close(/*discard=*/false);
+    } else {
+      inbox.Close(/*discard=*/true);  // first: a front end blocked on the frame queue returns
+      if (stage) stage->Stop(/*discard=*/true);
+    }
     filter.join();
     filter_id = std::thread::id();
     running = false;
@@ -260,6 +282,25 @@ void StreamingEstimator::SetOutputCallback(OutputCallback callback) {
   m.callback = std::move(callback);
 }
 
+void StreamingEstimator::SetImageFrontend(ImageFrontendKind kind, const AprilGridTarget& target) {
+  Impl& m = *impl_;
+  std::lock_guard<std::mutex> lock(m.control_mutex);
+  m.RequireStopped("SetImageFrontend");
+  if (kind == ImageFrontendKind::kAprilGrid) {
+    const std::string why = target.validate();
+    if (!why.empty()) throw InputError("SetImageFrontend: AprilGrid target: " + why);
+  }
+  m.has_frontend = true;
+  m.frontend_kind = kind;
+  m.frontend_target = target;
+  Impl* impl = &m;
+  m.stage = std::make_unique<FrontendStage>(
+      m.MakeFrontend(), static_cast<std::size_t>(m.options.image_queue_capacity),
+      m.options.frame_policy, [impl](CameraFrame f, StreamClock::time_point arrival) {
+        return impl->inbox.PushFrame(std::move(f), arrival);
+      });
+}
+
 void StreamingEstimator::Start() {
   Impl& m = *impl_;
   m.RequireNotFilterThread("Start");
@@ -268,6 +309,7 @@ void StreamingEstimator::Start() {
   m.drain_at_end = true;
   m.inbox.Open();
   m.filter = std::thread([&m] { m.Run(); });
+  if (m.stage) m.stage->Start();
   m.running = true;
 }
 
@@ -286,6 +328,7 @@ void StreamingEstimator::Reset() {
   m.estimator = std::make_unique<Estimator>(m.estimator_options, m.calib, m.noise);
   m.ApplyConfiguration();
   m.frame_arrivals.clear();
+  if (m.stage) m.stage->Clear(m.MakeFrontend());
   m.inbox.Clear();
   m.predictor.Clear();
   m.camera_latency.Clear();
@@ -317,6 +360,16 @@ bool StreamingEstimator::AddFeatures(int64_t t_ns, std::vector<FeatureObservatio
   f.t_ns = t_ns;
   f.features = std::move(observations);
   return m.inbox.PushFrame(std::move(f), arrival) == InputVerdict::kAccepted;
+}
+
+bool StreamingEstimator::AddImage(int64_t t_ns, const cv::Mat& gray) {
+  Impl& m = *impl_;
+  const StreamClock::time_point arrival = StreamClock::now();
+  if (!m.stage) {
+    throw InputError("StreamingEstimator::AddImage: no image front end (SetImageFrontend "
+                     "before Start)");
+  }
+  return m.stage->Push(t_ns, gray, arrival) == InputVerdict::kAccepted;
 }
 
 std::optional<StreamOutput> StreamingEstimator::Latest() const {
@@ -355,6 +408,21 @@ StreamingStatus StreamingEstimator::Status() const {
   s.frames_dropped_queue_full = c.frames_dropped_queue_full;
   s.imu_discarded_on_stop = c.imu_discarded_on_stop;
   s.frames_discarded_on_stop = c.frames_discarded_on_stop;
+  if (m.stage) {
+    const FrontendStageCounters f = m.stage->counters();
+    s.image_queue_depth = f.image_queue_depth;
+    s.images_accepted = f.images_accepted;
+    s.images_rejected_out_of_order = f.images_rejected_out_of_order;
+    s.images_rejected_duplicate = f.images_rejected_duplicate;
+    s.images_rejected_format = f.images_rejected_format;
+    s.images_rejected_not_running = f.images_rejected_not_running;
+    s.images_dropped_queue_full = f.images_dropped_queue_full;
+    s.images_refused_by_frontend = f.images_refused_by_frontend;
+    s.images_discarded_on_stop = f.images_discarded_on_stop;
+    s.images_processed = f.images_processed;
+    const int64_t n = f.images_processed + f.images_refused_by_frontend;
+    s.frontend_ms_mean = n > 0 ? f.frontend_ms_total / static_cast<double>(n) : 0.0;
+  }
   {
     std::lock_guard<std::mutex> lock(m.out_mutex);
     s.filter_pending_frames = m.pending_frames;

@@ -27,8 +27,12 @@
 #include "tdvio/io/kalibr.h"
 #include "tdvio/pipeline/streaming_estimator.h"
 #include "pipeline/replay.h"
+#include "pipeline/image_frontend.h"
+#include "sim/landmark_layout.h"
+#include "sim/render_scene.h"
 #include "sim/scenarios.h"
 #include "sim/simulator.h"
+#include "sim/trajectory.h"
 #include "test_support/shared_data.h"
 
 namespace tdvio {
@@ -100,15 +104,27 @@ std::unique_ptr<StreamingEstimator> MakeStreaming(const Dataset& ds, const RunSe
   return st;
 }
 
-/// Feeds the dataset from two producer threads (IMU, frames), as fast as they go, then
-/// Stop(kDrain).
-void FeedFromTwoThreads(const Dataset& ds, StreamingEstimator* st) {
+/// Feeds the dataset from two producer threads (IMU, frames), as fast as they go or at
+/// `speedup` x real time, then Stop(kDrain).
+void FeedFromTwoThreads(const Dataset& ds, StreamingEstimator* st, double speedup = 0) {
+  const auto wall0 = std::chrono::steady_clock::now();
+  auto pace = [&](int64_t t_ns) {
+    if (speedup <= 0) return;
+    std::this_thread::sleep_until(wall0 + std::chrono::nanoseconds(static_cast<int64_t>(
+                                              (t_ns - ds.imu.front().t_ns) / speedup)));
+  };
   st->Start();
   std::thread imu([&] {
-    for (const ImuSample& s : ds.imu) EXPECT_TRUE(st->AddImu(s));
+    for (const ImuSample& s : ds.imu) {
+      pace(s.t_ns);
+      EXPECT_TRUE(st->AddImu(s));
+    }
   });
   std::thread frames([&] {
-    for (const CameraFrame& f : ds.frames) EXPECT_TRUE(st->AddFeatures(f.t_ns, f.features));
+    for (const CameraFrame& f : ds.frames) {
+      pace(f.t_ns);
+      EXPECT_TRUE(st->AddFeatures(f.t_ns, f.features));
+    }
   });
   imu.join();
   frames.join();
@@ -200,8 +216,10 @@ TEST(StreamingEstimator, TwoProducerThreadsAgreeWithTheDeterministicReplayOnLmMa
   EXPECT_EQ(st->Latest()->frame.t_cam_ns, WithEstimate(outs).back().frame.t_cam_ns);
 }
 
-// With the live defaults (IMU up to 2 s ahead of the newest frame) the filter goes through
-// the same states: the final estimate is the replay's.
+// With the live defaults (IMU up to 2 s ahead of the newest frame) and producers paced as
+// live sensors are (here 10x real time) the filter goes through the same states: the final
+// estimate is the replay's. (Unpaced, the IMU producer may outrun the frames by more than
+// the IMU queue: what the lossless replay options are for.)
 TEST(StreamingEstimator, LiveDefaultsEndInTheReplaysFinalState) {
   const sim::SimulatedRun run = SimRun(20.0);
   const RunSetup s = SimSetup(run);
@@ -209,7 +227,7 @@ TEST(StreamingEstimator, LiveDefaultsEndInTheReplaysFinalState) {
   StreamingOptions so;
   so.frame_policy = FramePolicy::kBlock;  // nothing dropped
   auto st = MakeStreaming(run.dataset, s, so);
-  FeedFromTwoThreads(run.dataset, st.get());
+  FeedFromTwoThreads(run.dataset, st.get(), /*speedup=*/10.0);
   const std::vector<StreamOutput> est = WithEstimate(st->Drain());
   ASSERT_EQ(est.size(), det.records.size());
   EXPECT_NEAR(est.back().estimate.td_s, det.records.back().estimate.td_s, 1e-9);
@@ -264,6 +282,86 @@ TEST(StreamingEstimator, OpenVinsCorridorAgreesWithTheDeterministicReplay) {
   FeedFromTwoThreads(ds, &st);
   ExpectSameEstimates(det, st.Drain());
   EXPECT_EQ(st.Status().error, "");
+}
+
+// ---- Images: the front-end thread ------------------------------------------------------
+
+// ks-board1 (td = 25 ms) rendered in memory, 5 s: images through AddImage and the AprilGrid
+// front-end thread give the estimates of the deterministic replay whose frames the same
+// front end prepared; a wrong-size image is refused by the front end and counted.
+TEST(StreamingEstimator, ImagesThroughTheAprilGridFrontEndAgreeWithTheReplay) {
+  sim::SimulationConfig cfg = sim::ScenarioConfig("ks-board1");
+  cfg.duration_s = 5.0;
+  const uint64_t seed = 3;
+  sim::SimulatedRun run = sim::Simulate(cfg, seed);
+  const sim::ImageRenderer renderer = sim::MakeScenarioRenderer(cfg, seed);
+  const sim::Trajectory trajectory(cfg.trajectory);
+  Dataset& ds = run.dataset;
+  std::vector<cv::Mat> images;
+  for (size_t k = 0; k < ds.frames.size(); ++k) {
+    images.push_back(sim::RenderFrame(renderer, trajectory, cfg, seed, k));
+    ds.frames[k].features.clear();  // the front end's, not the simulator's
+  }
+  ASSERT_GE(images.size(), 60u);
+  const AprilGridTarget target = sim::BoardTarget(cfg.landmarks);
+  ds.landmarks = target.CornerLandmarks();
+  RunSetup s;
+  s.guess = run.truth.calib;
+  s.guess.td_s -= 0.010;
+  s.noise = run.truth.noise;
+  s.options.propagation.gravity_mps2 = run.truth.gravity_mps2;
+  s.landmark_frame = LandmarkFrame::kBoard;
+
+  // The oracle: the replay with the same front end preparing each frame from its image.
+  ImageFrontend frontend(s.guess.intrinsics, target);
+  std::map<int64_t, size_t> image_of;
+  for (size_t k = 0; k < ds.frames.size(); ++k) image_of[ds.frames[k].t_ns] = k;
+  ReplayOptions ro;
+  ro.prepare_frame = [&](CameraFrame* f, std::string* why) {
+    return frontend.ProcessImage(images[image_of.at(f->t_ns)], f, why);
+  };
+  Estimator est(s.options, s.guess, s.noise);
+  est.SetMapLandmarks(ds.landmarks, LandmarkFrame::kBoard);
+  const ReplayResult det = RunReplay(ds, &est, ro);
+  ASSERT_FALSE(det.stopped) << det.stop_reason;
+  ASSERT_GT(det.counters.frames_used, 40);
+
+  StreamingEstimator st(Lossless(ds), s.options, s.guess, s.noise);
+  st.SetMapLandmarks(ds.landmarks, LandmarkFrame::kBoard);
+  st.SetImageFrontend(StreamingEstimator::ImageFrontendKind::kAprilGrid, target);
+  st.Start();
+  std::thread imu([&] {
+    for (const ImuSample& x : ds.imu) EXPECT_TRUE(st.AddImu(x));
+  });
+  std::thread camera([&] {
+    for (size_t k = 0; k < images.size(); ++k) EXPECT_TRUE(st.AddImage(ds.frames[k].t_ns, images[k]));
+  });
+  imu.join();
+  camera.join();
+  st.Stop(StreamingEstimator::StopMode::kDrain);
+  ExpectSameEstimates(det, st.Drain());
+  const StreamingStatus x = st.Status();
+  EXPECT_EQ(x.images_accepted, static_cast<int64_t>(images.size()));
+  EXPECT_EQ(x.images_processed, static_cast<int64_t>(images.size()));
+  EXPECT_EQ(x.images_dropped_queue_full, 0);
+  EXPECT_GT(x.frontend_ms_mean, 0.0);
+  EXPECT_EQ(x.error, "");
+
+  // Bad images: not gray, out of order, and (after a Reset) one of the wrong size.
+  st.Reset();
+  st.Start();
+  EXPECT_FALSE(st.AddImage(ds.frames[0].t_ns, cv::Mat(480, 752, CV_8UC3, cv::Scalar(0))));
+  EXPECT_TRUE(st.AddImage(ds.frames[1].t_ns, cv::Mat(10, 10, CV_8UC1, cv::Scalar(0))));
+  EXPECT_FALSE(st.AddImage(ds.frames[0].t_ns, images[0]));
+  st.Stop(StreamingEstimator::StopMode::kDrain);
+  const StreamingStatus y = st.Status();
+  EXPECT_EQ(y.images_rejected_format, 1);
+  EXPECT_EQ(y.images_rejected_out_of_order, 1);
+  EXPECT_EQ(y.images_refused_by_frontend, 1);
+  EXPECT_EQ(y.frames_accepted, 0);
+  // Without a front end, AddImage is a usage error.
+  StreamingEstimator plain(Lossless(ds), s.options, s.guess, s.noise);
+  EXPECT_THROW(plain.AddImage(ds.frames[0].t_ns, images[0]), InputError);
 }
 
 // ---- Stress ---------------------------------------------------------------------------

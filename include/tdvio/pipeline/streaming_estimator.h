@@ -11,8 +11,12 @@
 // samples stamped in IMU time, frames in camera time (a frame stamped t_cam was taken at IMU
 // time t_cam + td). IMU stamps are never shifted by td.
 //
-// Threads: the filter thread exists between Start() and Stop() and is always joined (by
-// Stop(), Reset() or the destructor); no thread is detached.
+// Input: observations (AddFeatures), or gray images (AddImage) that a front-end thread of
+// this object turns into observations (SetImageFrontend: KLT tracks or AprilGrid corners).
+//
+// Threads: the filter thread (and the front-end thread, with images) exist between Start()
+// and Stop() and are always joined (by Stop(), Reset() or the destructor); no thread is
+// detached.
 //
 // Back-pressure (what happens when a queue is full):
 //   - IMU samples are never dropped: AddImu() blocks its caller until the filter thread has
@@ -21,11 +25,15 @@
 //     full frame queue makes the oldest queued frame drop (counted in
 //     StreamingStatus::frames_dropped_queue_full); AddFeatures() never blocks. With
 //     FramePolicy::kBlock (offline replay as fast as the filter goes) AddFeatures() blocks
-//     like AddImu(), and no frame is dropped.
+//     like AddImu(), and no frame is dropped. Images: the same policy on the image queue
+//     (image_queue_capacity; images_dropped_queue_full) in front of the front end.
 // A frame stays in the frame queue until the IMU data received reach its stamp t_cam, and IMU
 // samples more than max_imu_lead_s beyond the newest frame's stamp stay in the IMU queue
 // (unless it is full), so that the filter sees both streams in stamp order as the
-// deterministic replay feeds them (exactly so with max_imu_lead_s = 0).
+// deterministic replay feeds them (exactly so with max_imu_lead_s = 0). Producers faster than
+// real time (an offline replay) may outrun each other by more than the queues hold: use
+// FramePolicy::kBlock, max_imu_lead_s = 0 and an IMU queue that holds the whole input, as
+// tdvio_replay --threaded does at --rate 0, or pace the producers.
 //
 // Bad input never reaches the filter: a sample or frame that is not after the previous one
 // of its stream (out of order, or a duplicate stamp), a non-finite value, or one that arrives
@@ -44,6 +52,7 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <opencv2/core.hpp>
 
 #include "tdvio/core/calibration.h"
 #include "tdvio/core/options_table.h"
@@ -52,6 +61,7 @@
 #include "tdvio/filter/estimator_options.h"
 #include "tdvio/filter/frame_result.h"
 #include "tdvio/filter/health.h"
+#include "tdvio/frontend/aprilgrid_target.h"
 
 namespace tdvio {
 
@@ -79,6 +89,8 @@ struct StreamingOptions {
   /// stamp).
   int frame_queue_capacity = 8;
   FramePolicy frame_policy = FramePolicy::kDropOldest;
+  /// Images queued for the front-end thread (AddImage); frame_policy applies to it too.
+  int image_queue_capacity = 2;
   /// Camera-rate outputs kept for Drain(); when full, the oldest unread one is overwritten
   /// (counted in StreamingStatus::outputs_overwritten).
   int output_capacity = 10000;
@@ -99,6 +111,8 @@ struct StreamingOptions {
             "frames queued for the filter");
     t.Choice("frame_policy", s.frame_policy, kFramePolicyChoices,
              "full frame queue: drop_oldest (live) or block (offline replay)");
+    t.Field("image_queue_capacity", s.image_queue_capacity, OptionRange::AtLeast(1),
+            "images queued for the front-end thread (AddImage)");
     t.Field("output_capacity", s.output_capacity, OptionRange::AtLeast(1),
             "camera-rate outputs kept for Drain(); the oldest unread is overwritten");
     t.Field("imu_rate_horizon_s", s.imu_rate_horizon_s, OptionRange::Positive(),
@@ -137,6 +151,18 @@ struct StreamingStatus {
   int64_t frames_rejected_duplicate = 0;
   int64_t frames_rejected_non_finite = 0;  ///< a non-finite pixel coordinate
   int64_t frames_rejected_not_running = 0;
+  // Images (AddImage), when an image front end is set.
+  std::size_t image_queue_depth = 0;
+  int64_t images_accepted = 0;
+  int64_t images_rejected_out_of_order = 0;
+  int64_t images_rejected_duplicate = 0;
+  int64_t images_rejected_format = 0;      ///< empty, or not 8-bit single-channel
+  int64_t images_rejected_not_running = 0;
+  int64_t images_dropped_queue_full = 0;   ///< kDropOldest, oldest first
+  int64_t images_refused_by_frontend = 0;  ///< e.g. not the calibration's size (no frame)
+  int64_t images_discarded_on_stop = 0;
+  int64_t images_processed = 0;            ///< turned into frames
+  double frontend_ms_mean = 0;             ///< the front end's time per image
   /// Accepted IMU samples more than propagation.max_imu_gap_s after the previous one (not
   /// rejected: forwarded to the filter, whose health monitor handles them).
   int64_t imu_gaps = 0;
@@ -226,6 +252,11 @@ class StreamingEstimator {
   void SetGroundTruthInit(const GroundTruthSample& truth,
                           const Eigen::Matrix3d& R_G_B = Eigen::Matrix3d::Identity());
   void SetOutputCallback(OutputCallback callback);
+  /// The front end of AddImage(): KLT point tracks (MSCKF) or the corners of `target`
+  /// (map mode; ids 4 * tag + corner, as LoadAprilGrid(...).CornerLandmarks()), on the
+  /// initial calibration's intrinsics.
+  enum class ImageFrontendKind { kKlt, kAprilGrid };
+  void SetImageFrontend(ImageFrontendKind kind, const AprilGridTarget& target = {});
 
   // Control: from any thread but the output callback's; serialised among themselves.
   /// Starts the filter thread and the intake of inputs. No-op when running.
@@ -246,6 +277,11 @@ class StreamingEstimator {
   /// One frame's observations (raw pixels), stamped t_ns in camera time. Never blocks with
   /// FramePolicy::kDropOldest. False when rejected.
   bool AddFeatures(int64_t t_ns, std::vector<FeatureObservation> observations);
+  /// One 8-bit gray image (CV_8UC1, the calibration's resolution), stamped t_ns in camera
+  /// time; copied (the caller may reuse its buffer). The front-end thread turns it into a
+  /// frame's observations. InputError without SetImageFrontend(). Never blocks with
+  /// kDropOldest. False when rejected (order, duplicate, format, not running).
+  bool AddImage(int64_t t_ns, const cv::Mat& gray);
 
   // Results: thread-safe, from any thread.
   /// The latest camera-rate output with an estimate (has_estimate), if any.
