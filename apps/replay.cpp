@@ -65,8 +65,8 @@ int Run(int argc, char** argv) {
                           "ahead of the filter, on two worker threads (0: all on one thread; "
                           "the results are the same)", "4")
       .Flag("threaded", "feed the streaming estimator from two producer threads (IMU, frames; "
-                        "the front end runs on the frame thread) instead of the deterministic "
-                        "replay")
+                        "images go through its own front-end thread) instead of the "
+                        "deterministic replay")
       .Option("rate", "with --threaded: R x real time (1: live pace; frames are dropped "
                       "oldest-first if the filter falls behind); 0: as fast as the filter goes, "
                       "nothing dropped, the deterministic replay's results", "0")
@@ -167,7 +167,7 @@ int Run(int argc, char** argv) {
     ro.prepare_frame = [&](tdvio::CameraFrame* f, std::string* why) {
       return frontend->Process(f, why);
     };
-    if (prefetch > 0 && !threaded) {  // --threaded: on the frame producer's thread
+    if (prefetch > 0 && !threaded) {  // --threaded: its frame producer decodes
       frontend->PrefetchImages(dataset.frames, static_cast<size_t>(prefetch));
       ro.prepare_ahead = static_cast<int>(prefetch);
     }
@@ -194,7 +194,16 @@ int Run(int argc, char** argv) {
     configure(streamer);
     tdvio::StreamedReplayOptions so;
     so.rate = rate;
-    so.prepare_frame = ro.prepare_frame;  // on the frame producer's thread
+    if (frontend) {
+      // Images through AddImage: the streaming estimator's own front-end thread.
+      if (options.mode == tdvio::FilterMode::kMap) {
+        streamer.SetImageFrontend(tdvio::StreamingEstimator::ImageFrontendKind::kAprilGrid,
+                                  tdvio::LoadAprilGrid(args.Get("target")));
+      } else {
+        streamer.SetImageFrontend(tdvio::StreamingEstimator::ImageFrontendKind::kKlt);
+      }
+      so.images = true;
+    }
     so.on_progress = ro.on_progress;
     so.end_t_ns = ro.end_t_ns;
     std::cout << "streaming estimator, " << (rate > 0 ? std::to_string(rate) + " x real time"
@@ -213,8 +222,8 @@ int Run(int argc, char** argv) {
   tdvio::WriteRunOutputs(args.Get("out"), info, dataset, calib, result);
   tdvio::PrintRunSummary(std::cout, dataset, result);
   if (streaming) tdvio::PrintStreamingStatus(std::cout, *streaming);
-  if (frontend) {
-    const bool ahead = prefetch > 0 && !threaded;
+  if (frontend && !threaded) {  // --threaded: the streaming statistics say it
+    const bool ahead = prefetch > 0;
     const tdvio::ImageFrontendCounters& fc = frontend->counters();
     const double n = static_cast<double>(std::max<int64_t>(fc.images_processed, 1));
     std::cout << "front end: " << fc.images_processed << " images, decoding "

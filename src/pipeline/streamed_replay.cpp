@@ -13,6 +13,7 @@
 
 #include "tdvio/core/error.h"
 #include "tdvio/core/time.h"
+#include "pipeline/image_prefetcher.h"
 
 namespace tdvio {
 
@@ -63,6 +64,20 @@ StreamedReplayResult RunStreamedReplay(const Dataset& dataset, StreamingEstimato
       for (const CameraFrame& f : dataset.frames) {
         if (!fed(f.t_ns)) break;
         pace(f.t_ns);
+        if (options.images) {
+          const cv::Mat gray = f.image_path.empty() ? cv::Mat() : ReadGrayImage(f.image_path);
+          if (gray.empty()) {
+            FrameResult r;
+            r.t_cam_ns = f.t_ns;
+            r.status = FrameStatus::kDropped;
+            r.message = f.image_path.empty() ? "front end: image file missing"
+                                             : "front end: unreadable image";
+            frontend_drops.push_back(r);
+            continue;
+          }
+          estimator->AddImage(f.t_ns, gray);
+          continue;
+        }
         CameraFrame prepared = f;
         std::string why;
         if (options.prepare_frame && !options.prepare_frame(&prepared, &why)) {
@@ -106,7 +121,9 @@ StreamedReplayResult RunStreamedReplay(const Dataset& dataset, StreamingEstimato
     FrameResult r;
     r.t_cam_ns = f.t_ns;
     r.status = FrameStatus::kDropped;
-    r.message = "streaming: dropped at the full frame queue (the filter fell behind)";
+    r.message = options.images ? "streaming: dropped at a full image or frame queue, or refused "
+                                 "by the front end (see the streaming statistics)"
+                               : "streaming: dropped at the full frame queue (the filter fell behind)";
     by_stamp[f.t_ns] = r;
   }
   std::map<std::string, int64_t> messages;
@@ -161,6 +178,12 @@ void PrintStreamingStatus(std::ostream& os, const StreamingStatus& s) {
      << "; frames out of order " << s.frames_rejected_out_of_order << ", duplicate "
      << s.frames_rejected_duplicate << ", non-finite " << s.frames_rejected_non_finite
      << "; IMU gaps " << s.imu_gaps << "\n";
+  if (s.images_accepted > 0) {
+    os << "  images: " << s.images_accepted << " accepted, " << s.images_processed
+       << " through the front-end thread (" << s.frontend_ms_mean << " ms per image), "
+       << s.images_dropped_queue_full << " dropped at the full image queue, "
+       << s.images_refused_by_frontend << " refused by the front end\n";
+  }
   os << "  arrival-to-output latency (wall clock):\n";
   pct("camera-rate, from the last input it needed", s.camera_latency);
   pct("camera-rate, from the frame's arrival", s.camera_frame_age);

@@ -23,6 +23,10 @@ struct StreamedReplayOptions {
   /// Runs on the frame producer's thread before each frame is added (the image front end);
   /// false drops the frame with the reason in *why.
   std::function<bool(CameraFrame* frame, std::string* why)> prepare_frame;
+  /// Instead: the frame producer decodes each frame's image and adds it with AddImage (the
+  /// estimator's own front-end thread, SetImageFrontend, makes the observations). A frame
+  /// whose image cannot be read is dropped with the reason.
+  bool images = false;
   /// Called from the calling thread about every 0.2 s with (frames output, total).
   std::function<void(int64_t, int64_t)> on_progress;
   /// Frames and IMU samples after this IMU time are not fed (0 = all).

@@ -110,6 +110,20 @@ TEST_F(RenderedReplay, BoardImagesThroughAprilGridAndMapMode) {
   EXPECT_EQ(ReadText(seq_out + "/td.csv"), td_csv);
   EXPECT_EQ(ReadText(seq_out + "/trajectory_tum.txt"),
             ReadText(tmp_.File("board-out") + "/trajectory_tum.txt"));
+  // Through the streaming estimator, the images added by a producer thread and detected on
+  // its own front-end thread (--threaded: AddImage), as fast as the filter goes: the same.
+  const std::string thr_out = tmp_.File("board-thr-out");
+  const CliRun thr = RunCommand(
+      Q(kReplay) + " --dataset " + Q(data) + " --camchain " + Q(tmp_.File("board-guess.yaml")) +
+          " --imu " + Q(data + "/imu.yaml") +
+          " --mode map --landmark-frame board --init static --target " +
+          Q(data + "/aprilgrid.yaml") + " --threaded --quiet --out " + Q(thr_out),
+      tmp_.path());
+  ASSERT_EQ(thr.exit_code, 0) << thr.out << thr.err;
+  EXPECT_NE(thr.out.find("through the front-end thread"), std::string::npos) << thr.out;
+  EXPECT_EQ(ReadText(thr_out + "/td.csv"), td_csv);
+  EXPECT_EQ(ReadText(thr_out + "/trajectory_tum.txt"),
+            ReadText(tmp_.File("board-out") + "/trajectory_tum.txt"));
 }
 
 TEST_F(RenderedReplay, WallImagesThroughKltAndMsckf) {
