@@ -95,35 +95,31 @@ TEST_F(RenderedReplay, BoardImagesThroughAprilGridAndMapMode) {
   EXPECT_NEAR(td, td_true, 1e-3) << summary;
   EXPECT_LT(std::abs(td - td_true), 4.0 * sigma + 1e-4) << summary;
   EXPECT_GT(JsonNumber(summary, "observations_used"), 5000) << summary;
+  // The same replay with other options, output to tmp/<out>.
+  auto replay_again = [&](const std::string& options, const std::string& out) {
+    return RunCommand(
+        Q(kReplay) + " --dataset " + Q(data) + " --camchain " +
+            Q(tmp_.File("board-guess.yaml")) + " --imu " + Q(data + "/imu.yaml") +
+            " --mode map --landmark-frame board --init static --target " +
+            Q(data + "/aprilgrid.yaml") + " " + options + " --quiet --out " + Q(tmp_.File(out)),
+        tmp_.path());
+  };
+  const std::string td_csv = ReadText(tmp_.File("board-out") + "/td.csv");
+  const std::string trajectory = ReadText(tmp_.File("board-out") + "/trajectory_tum.txt");
+  EXPECT_GT(td_csv.size(), 1000u);
   // The default run decodes and detects ahead on worker threads (--prefetch 4); all on one
   // thread gives the same estimates, to the printed digit.
-  const std::string seq_out = tmp_.File("board-seq-out");
-  const CliRun seq = RunCommand(
-      Q(kReplay) + " --dataset " + Q(data) + " --camchain " + Q(tmp_.File("board-guess.yaml")) +
-          " --imu " + Q(data + "/imu.yaml") +
-          " --mode map --landmark-frame board --init static --target " +
-          Q(data + "/aprilgrid.yaml") + " --prefetch 0 --quiet --out " + Q(seq_out),
-      tmp_.path());
+  const CliRun seq = replay_again("--prefetch 0", "board-seq-out");
   ASSERT_EQ(seq.exit_code, 0) << seq.out << seq.err;
-  const std::string td_csv = ReadText(tmp_.File("board-out") + "/td.csv");
-  EXPECT_GT(td_csv.size(), 1000u);
-  EXPECT_EQ(ReadText(seq_out + "/td.csv"), td_csv);
-  EXPECT_EQ(ReadText(seq_out + "/trajectory_tum.txt"),
-            ReadText(tmp_.File("board-out") + "/trajectory_tum.txt"));
+  EXPECT_EQ(ReadText(tmp_.File("board-seq-out") + "/td.csv"), td_csv);
+  EXPECT_EQ(ReadText(tmp_.File("board-seq-out") + "/trajectory_tum.txt"), trajectory);
   // Through the streaming estimator, the images added by a producer thread and detected on
   // its own front-end thread (--threaded: AddImage), as fast as the filter goes: the same.
-  const std::string thr_out = tmp_.File("board-thr-out");
-  const CliRun thr = RunCommand(
-      Q(kReplay) + " --dataset " + Q(data) + " --camchain " + Q(tmp_.File("board-guess.yaml")) +
-          " --imu " + Q(data + "/imu.yaml") +
-          " --mode map --landmark-frame board --init static --target " +
-          Q(data + "/aprilgrid.yaml") + " --threaded --quiet --out " + Q(thr_out),
-      tmp_.path());
+  const CliRun thr = replay_again("--threaded", "board-thr-out");
   ASSERT_EQ(thr.exit_code, 0) << thr.out << thr.err;
   EXPECT_NE(thr.out.find("through the front-end thread"), std::string::npos) << thr.out;
-  EXPECT_EQ(ReadText(thr_out + "/td.csv"), td_csv);
-  EXPECT_EQ(ReadText(thr_out + "/trajectory_tum.txt"),
-            ReadText(tmp_.File("board-out") + "/trajectory_tum.txt"));
+  EXPECT_EQ(ReadText(tmp_.File("board-thr-out") + "/td.csv"), td_csv);
+  EXPECT_EQ(ReadText(tmp_.File("board-thr-out") + "/trajectory_tum.txt"), trajectory);
 }
 
 TEST_F(RenderedReplay, WallImagesThroughKltAndMsckf) {
