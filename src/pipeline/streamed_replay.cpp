@@ -141,10 +141,12 @@ StreamedReplayResult RunStreamedReplay(const Dataset& dataset, StreamingEstimato
     rec.t_cam_ns = o.frame.t_cam_ns;
     rec.status = o.frame.status;
     rec.estimate = o.estimate;
+    rec.identifiability = o.identifiability.status;
     result.records.push_back(rec);
   }
   if (!outputs.empty()) result.health = outputs.back().health;
   result.counters = out.status.estimator;
+  result.identifiability = out.status.identifiability;
   result.frames_dropped_by_frontend = static_cast<int64_t>(frontend_drops.size());
   result.gating_probability = estimator->estimator_options().update.gating_probability;
   result.msckf_gating_probability = estimator->estimator_options().msckf.updater.gating_probability;

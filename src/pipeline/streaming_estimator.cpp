@@ -90,6 +90,7 @@ struct StreamingEstimator::Impl {
   int64_t outputs = 0, outputs_overwritten = 0;
   std::atomic<int64_t> imu_fed{0}, frames_fed{0};  // written by the filter thread alone
   EstimatorCounters estimator_counters;
+  std::vector<IdentifiabilitySegment> identifiability_segments;
   int pending_frames = 0;
   std::string error;
 
@@ -204,6 +205,7 @@ struct StreamingEstimator::Impl {
       if (o.estimate.imu_estimated) predictor.SetBase(o.estimate);
     }
     o.health = estimator->health();
+    o.identifiability = estimator->identifiability();
     const StreamClock::time_point now = StreamClock::now();
     o.latency_ns = NsBetween(std::max(arrived, trigger), now);
     o.frame_age_ns = NsBetween(arrived, now);
@@ -235,9 +237,11 @@ struct StreamingEstimator::Impl {
   void PublishCounters() {
     const EstimatorCounters c = estimator->counters();
     const int pending = estimator->pending_frames();
+    std::vector<IdentifiabilitySegment> segments = estimator->identifiability_segments();
     std::lock_guard<std::mutex> lock(out_mutex);
     estimator_counters = c;
     pending_frames = pending;
+    identifiability_segments = std::move(segments);
   }
 };
 
@@ -341,6 +345,7 @@ void StreamingEstimator::Reset() {
   m.frames_fed = 0;
   m.outputs = m.outputs_overwritten = 0;
   m.estimator_counters = EstimatorCounters();
+  m.identifiability_segments.clear();
   m.pending_frames = 0;
   m.error.clear();
 }
@@ -432,6 +437,7 @@ StreamingStatus StreamingEstimator::Status() const {
     s.outputs = m.outputs;
     s.outputs_overwritten = m.outputs_overwritten;
     s.estimator = m.estimator_counters;
+    s.identifiability = m.identifiability_segments;
     s.error = m.error;
   }
   s.camera_latency = m.camera_latency.Percentiles();

@@ -61,6 +61,7 @@
 #include "tdvio/filter/estimator_options.h"
 #include "tdvio/filter/frame_result.h"
 #include "tdvio/filter/health.h"
+#include "tdvio/filter/identifiability.h"
 #include "tdvio/frontend/aprilgrid_target.h"
 
 namespace tdvio {
@@ -176,6 +177,8 @@ struct StreamingStatus {
   int64_t frames_fed = 0;
   int64_t outputs = 0;                     ///< camera-rate outputs published (one per frame)
   EstimatorCounters estimator;             ///< the Estimator's own counters (as of its last output)
+  /// The run's identifiability segments (Estimator::identifiability_segments()), as of then.
+  std::vector<IdentifiabilitySegment> identifiability;
   /// Camera-rate output: from the arrival of the last input it needed (the frame itself, or
   /// the IMU sample that brought the IMU data to t_cam + td_hat) to its publication.
   LatencyPercentiles camera_latency;
@@ -199,6 +202,8 @@ struct StreamOutput {
   bool has_estimate = false;
   EstimateSnapshot estimate;  ///< at IMU time estimate.t_ns = t_cam + td_hat; td, extrinsics, P
   FilterHealth health;
+  /// Whether the recent motion reveals td (Estimator::identifiability()).
+  IdentifiabilityVerdict identifiability;
   /// As StreamingStatus::camera_latency and camera_frame_age, for this output [ns].
   int64_t latency_ns = 0;
   int64_t frame_age_ns = 0;
