@@ -341,7 +341,13 @@ FrameResult Estimator::Impl::Process(const CameraFrame& frame) {
       return res;
     }
     Step(frame, t_target, &res);
-    if (initialized && IsProcessed(res.status)) CheckHealth(&res);
+    if (initialized && IsProcessed(res.status)) {
+      CheckHealth(&res);
+      if (initialized && state->td().estimated()) {
+        const int i = state->td().id();
+        identifiability.AddTdSigma(state->t_ns(), std::sqrt(state->covariance()(i, i)));
+      }
+    }
     if (!relinearize_message.empty()) {
       res.message += (res.message.empty() ? "" : "; ") + relinearize_message;
       relinearize_message.clear();

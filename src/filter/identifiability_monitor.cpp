@@ -165,6 +165,16 @@ void IdentifiabilityMonitor::AddImu(int64_t t_ns, const Eigen::Vector3d& w_rad_s
   while (DtSeconds(t_ns, window_.front().t_ns) > options_.window_s) window_.pop_front();
 }
 
+void IdentifiabilityMonitor::AddTdSigma(int64_t t_ns, double sigma_td_s) {
+  if (!std::isfinite(sigma_td_s) || (!td_sigma_.empty() && t_ns <= td_sigma_.back().first)) return;
+  td_sigma_.emplace_back(t_ns, sigma_td_s);
+  // Keep one entry at or before the window's start, as the reference.
+  while (td_sigma_.size() > 2 &&
+         DtSeconds(t_ns, td_sigma_[1].first) >= options_.window_s) {
+    td_sigma_.pop_front();
+  }
+}
+
 bool IdentifiabilityMonitor::Update() {
   if (window_.size() < 2) return has_verdict();
   const int64_t t_end = window_.back().t_ns;
@@ -174,6 +184,12 @@ bool IdentifiabilityMonitor::Update() {
   if (span_s < options_.min_window_s - 1.5 * period_s) return has_verdict();
   current_ = JudgeIdentifiability(std::vector<MotionSample>(window_.begin(), window_.end()),
                                   options_, gyro_noise_density_, accel_noise_density_);
+  if (td_sigma_.size() >= 2 &&
+      DtSeconds(td_sigma_.back().first, td_sigma_.front().first) >= 0.99 * options_.window_s &&
+      td_sigma_.front().second > 0) {
+    const double ratio = td_sigma_.back().second / td_sigma_.front().second;
+    current_.td_variance_reduction = 1.0 - ratio * ratio;
+  }
   if (!segments_.empty() && segments_.back().status == current_.status) {
     segments_.back().end_t_ns = t_end;
   } else {

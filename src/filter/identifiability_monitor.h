@@ -8,6 +8,7 @@
 
 #include <cstdint>
 #include <deque>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Core>
@@ -36,6 +37,9 @@ class IdentifiabilityMonitor {
 
   /// Samples in time order (others are ignored); the window keeps the last window_s.
   void AddImu(int64_t t_ns, const Eigen::Vector3d& w_rad_s, const Eigen::Vector3d& f_mps2);
+  /// The filter's td sigma after a processed frame at IMU time t_ns (for
+  /// IdentifiabilityVerdict::td_variance_reduction).
+  void AddTdSigma(int64_t t_ns, double sigma_td_s);
   /// Judges the window ending at the newest sample once it spans min_window_s, and extends or
   /// starts the current segment. Returns whether a verdict exists yet.
   bool Update();
@@ -47,6 +51,7 @@ class IdentifiabilityMonitor {
   IdentifiabilityOptions options_;
   double gyro_noise_density_, accel_noise_density_;
   std::deque<MotionSample> window_;
+  std::deque<std::pair<int64_t, double>> td_sigma_;  ///< (t_ns, sigma) over the window
   IdentifiabilityVerdict current_;
   std::vector<IdentifiabilitySegment> segments_;
 };

@@ -125,6 +125,8 @@ ReplayResult RunReplay(const Dataset& dataset, Estimator* estimator,
   result.stop_reason = estimator->stop_reason();
   result.health = estimator->health();
   result.identifiability = estimator->identifiability_segments();
+  result.identifiability_td_variance_reduction =
+      estimator->identifiability().td_variance_reduction;
   result.t0_ns = dataset.imu.empty() ? 0 : dataset.imu.front().t_ns;
   result.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   // The span both streams cover (a dataset may carry IMU data far beyond its images), up to

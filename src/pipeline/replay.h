@@ -6,6 +6,7 @@
 // (ReplayOptions::prepare_ahead) without changing any result.
 #pragma once
 
+#include <cmath>
 #include <cstdint>
 #include <functional>
 #include <string>
@@ -38,6 +39,8 @@ struct ReplayResult {
   FilterHealth health;  ///< the filter's own verdict at the end (Estimator::health())
   /// Whether the motion revealed td, by segment (Estimator::identifiability_segments()).
   std::vector<IdentifiabilitySegment> identifiability;
+  /// IdentifiabilityVerdict::td_variance_reduction at the end (nan: not known).
+  double identifiability_td_variance_reduction = std::nan("");
   int64_t t0_ns = 0;    ///< the first IMU sample's stamp: times in messages are from here
   double wall_s = 0;  ///< estimator time (excludes reading the dataset)
   double data_s = 0;  ///< span covered by both the IMU and the frames

@@ -1,5 +1,6 @@
 #include "pipeline/run_output.h"
 
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -122,6 +123,7 @@ void WriteSummaryJson(const std::string& path, const RunInfo& info, const Datase
   w.String("final", result.identifiability.empty()
                         ? "none"
                         : IdentifiabilityName(result.identifiability.back().status));
+  w.Number("td_variance_reduction_last_window", result.identifiability_td_variance_reduction);
   w.BeginArray("segments");
   for (const IdentifiabilitySegment& g : result.identifiability) {
     w.BeginObject();
@@ -247,6 +249,11 @@ void PrintIdentifiability(std::ostream& os, const ReplayResult& result) {
     os << (shown == 1 ? ": " : "; ") << DtSeconds(g.start_t_ns, result.t0_ns) << "-"
        << DtSeconds(g.end_t_ns, result.t0_ns) << " s " << IdentifiabilityName(g.status) << " ("
        << g.reason << ")";
+  }
+  const double gain = result.identifiability_td_variance_reduction;
+  if (std::isfinite(gain)) {
+    os << std::setprecision(0) << "; the filter removed " << 100.0 * gain
+       << " % of td's variance over the last window";
   }
   os << std::setprecision(3) << "\n";
 }

@@ -147,6 +147,10 @@ StreamedReplayResult RunStreamedReplay(const Dataset& dataset, StreamingEstimato
   if (!outputs.empty()) result.health = outputs.back().health;
   result.counters = out.status.estimator;
   result.identifiability = out.status.identifiability;
+  if (!outputs.empty()) {
+    result.identifiability_td_variance_reduction =
+        outputs.back().identifiability.td_variance_reduction;
+  }
   result.frames_dropped_by_frontend = static_cast<int64_t>(frontend_drops.size());
   result.gating_probability = estimator->estimator_options().update.gating_probability;
   result.msckf_gating_probability = estimator->estimator_options().msckf.updater.gating_probability;

@@ -129,6 +129,30 @@ TEST(Identifiability, ExcitationOfPureNoiseIsAboutOne) {
   }
 }
 
+// The filter's own information on td over the window: the fraction of its variance removed.
+TEST(IdentifiabilityMonitor, ReportsTheTdVarianceTheFilterRemovedOverTheWindow) {
+  IdentifiabilityOptions o;  // 3 s window
+  IdentifiabilityMonitor m(o, kNoiseDensity, kAccelNoiseDensity);
+  const std::vector<MotionSample> s = Stream(General, 0, 10, 51);
+  int k = 0;
+  double at_5s = std::nan("");
+  for (const MotionSample& g : s) {
+    m.AddImu(g.t_ns, g.w_rad_s, g.f_mps2);
+    if (++k % 10 != 0) continue;
+    const double t = NsToSeconds(g.t_ns);
+    // sigma halves every 3 s until 6 s, then stays (converged).
+    const double sigma = t < 6.0 ? 0.010 * std::pow(0.5, t / 3.0) : 0.0025;
+    m.AddTdSigma(g.t_ns, sigma);
+    m.Update();
+    if (t >= 5.0 && std::isnan(at_5s)) at_5s = m.current().td_variance_reduction;
+    if (t < 2.9) {
+      EXPECT_TRUE(std::isnan(m.current().td_variance_reduction));
+    }
+  }
+  EXPECT_NEAR(at_5s, 0.75, 0.02);  // sigma halved over the 3 s window
+  EXPECT_NEAR(m.current().td_variance_reduction, 0.0, 1e-9);  // converged: nothing more learned
+}
+
 TEST(IdentifiabilityMonitor, SegmentsFollowTheMotionWithinAWindow) {
   IdentifiabilityOptions o;
   IdentifiabilityMonitor m(o, kNoiseDensity, kAccelNoiseDensity);

@@ -3,6 +3,7 @@
 // options), its verdict and the segments of a run (docs/math/identifiability.md).
 #pragma once
 
+#include <cmath>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -78,6 +79,10 @@ struct IdentifiabilityVerdict {
   Identifiability status = Identifiability::kDegenerate;
   std::string reason;  ///< in words ("no rotation", "constant rotational velocity", ...)
   double excitation_snr = 0.0;  ///< the rotational and translational ones in quadrature
+  /// What the filter itself learned on td over the window: 1 - (sigma_td now / sigma_td a
+  /// window ago)^2, the fraction of td's variance removed (0: nothing learned, as when the
+  /// motion is degenerate, or when td has long converged; nan before a window of estimates).
+  double td_variance_reduction = std::nan("");
 };
 
 /// A stretch of constant verdict (times: IMU time) in a run.
