@@ -57,14 +57,8 @@ std::array<double, kNeesBlocks> BlockNeesOf(const EstimationError& err) {
 
 // NEES of the IMU state's observable part in VIO: tilt (about G x, y), velocity, biases.
 double ObservableImuNees(const EstimationError& err) {
-  static constexpr int kIdx[11] = {0, 1, 6, 7, 8, 9, 10, 11, 12, 13, 14};
-  Eigen::VectorXd e(11);
-  Eigen::MatrixXd P(11, 11);
-  for (int i = 0; i < 11; ++i) {
-    e(i) = err.imu(kIdx[i]);
-    for (int j = 0; j < 11; ++j) P(i, j) = err.P_imu(kIdx[i], kIdx[j]);
-  }
-  return NeesOf(e, P);
+  const std::array<int, 11> idx{0, 1, 6, 7, 8, 9, 10, 11, 12, 13, 14};
+  return NeesOf(err.imu(idx), err.P_imu(idx, idx));
 }
 
 size_t FrameIndex(const std::vector<CameraFrame>& frames, int64_t t_cam_ns) {

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <sstream>
 #include <string>
+#include <utility>
 
 #include <Eigen/Cholesky>
 
@@ -167,7 +168,7 @@ EkfUpdateTerms StateHelper::PrepareUpdate(const State& state, const std::vector<
   // td held (State::set_hold_td): the consider update moves nothing else of it.
   t.held = state.hold_td() && state.td().estimated() ? state.td().id() : -1;
   if (t.held >= 0) t.dx(t.held) = 0.0;
-  t.L = llt.matrixL();
+  t.L = std::move(S);  // the factor in place (its lower triangle): no copy
   t.H = H;
   t.R = R;
   t.idx = idx;

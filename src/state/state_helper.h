@@ -30,7 +30,8 @@ struct EkfUpdateTerms {
   Eigen::VectorXd dx;     ///< K r over the whole error state (n), in covariance order
   Eigen::MatrixXd W;      ///< L^-1 (P H^T)^T (k x n), S = L L^T: P+ = P - W^T W
   // For the Joseph form, when P - W^T W fails the covariance test (ApplyUpdate):
-  Eigen::MatrixXd L;      ///< Cholesky factor of S (k x k, lower)
+  Eigen::MatrixXd L;      ///< Cholesky factor of S in its lower triangle (k x k; the strict
+                          ///< upper triangle holds S's, so read it as triangularView<Lower>)
   Eigen::MatrixXd H;      ///< k x m over the columns idx
   Eigen::MatrixXd R;      ///< k x k
   std::vector<int> idx;   ///< the listed variables' covariance columns
