@@ -24,6 +24,9 @@ find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs video calib3d fea
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(APRILTAG REQUIRED IMPORTED_TARGET apriltag)
 find_package(Threads REQUIRED)
+# Ceres (with SuiteSparse/CHOLMOD, as Debian builds it): the fits of TD-ICP and the batch
+# calibration (src/calib/). Private: users of tdvio::tdvio do not see it.
+find_package(Ceres REQUIRED)
 
 # The library ---------------------------------------------------------------------
 # Sources are globbed per module directory (src/<module>/*.cpp); headers live in
@@ -67,8 +70,7 @@ target_link_libraries(tdvio_internal INTERFACE tdvio yaml-cpp)
 target_link_libraries(tdvio
   PUBLIC Eigen3::Eigen ${OpenCV_LIBS} Threads::Threads
   PRIVATE yaml-cpp)
-target_link_libraries(tdvio PRIVATE PkgConfig::APRILTAG)
-target_compile_definitions(tdvio PRIVATE TDVIO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_link_libraries(tdvio PRIVATE PkgConfig::APRILTAG Ceres::ceres)
 
 # Apps: apps/<name>.cpp -> tdvio_<name> ------------------------------------------
 if(TDVIO_BUILD_APPS)
