@@ -10,14 +10,16 @@ ImuRatePredictor::ImuRatePredictor(const PropagatorOptions& options, const ImuNo
                                    double horizon_s)
     : propagator_(options, noise), horizon_ns_(SecondsToNs(horizon_s)) {}
 
-bool ImuRatePredictor::AddImu(const ImuSample& sample) {
+bool ImuRatePredictor::AddImu(const ImuSample& sample, ImuRateState* state) {
   std::lock_guard<std::mutex> lock(mutex_);
   if (buffer_.Add(sample) != ImuAddResult::kAccepted) return false;
   // Keep what a base can still need: the samples since the current base (at most the
   // horizon), or the last horizon before any base.
   const int64_t keep_from = have_base_ ? base_t_ns_ : sample.t_ns - horizon_ns_;
   buffer_.PruneBefore(std::max(keep_from, sample.t_ns - horizon_ns_));
-  return Advance();
+  const bool valid = Advance();
+  if (valid && state) *state = latest_;
+  return valid;
 }
 
 void ImuRatePredictor::SetBase(const EstimateSnapshot& e) {

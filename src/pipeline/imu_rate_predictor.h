@@ -24,8 +24,8 @@ class ImuRatePredictor {
   ImuRatePredictor(const PropagatorOptions& options, const ImuNoise& noise, double horizon_s);
 
   /// One IMU sample (after the previous; others are ignored). Returns true when it produced
-  /// a valid IMU-rate state.
-  bool AddImu(const ImuSample& sample);
+  /// a valid IMU-rate state, which it then also writes to `state` (when given).
+  bool AddImu(const ImuSample& sample, ImuRateState* state = nullptr);
   /// A new filtered state (its IMU part and time); the IMU-rate state is re-propagated from
   /// it to the newest sample.
   void SetBase(const EstimateSnapshot& estimate);

@@ -64,6 +64,7 @@ struct StreamingEstimator::Impl {
   GroundTruthSample gt_init;
   Eigen::Matrix3d gt_R_G_B = Eigen::Matrix3d::Identity();
   OutputCallback callback;
+  ImuRateCallback imu_callback;
   bool has_frontend = false;
   ImageFrontendKind frontend_kind = ImageFrontendKind::kKlt;
   AprilGridTarget frontend_target;
@@ -286,6 +287,13 @@ void StreamingEstimator::SetOutputCallback(OutputCallback callback) {
   m.callback = std::move(callback);
 }
 
+void StreamingEstimator::SetImuRateCallback(ImuRateCallback callback) {
+  Impl& m = *impl_;
+  std::lock_guard<std::mutex> lock(m.control_mutex);
+  m.RequireStopped("SetImuRateCallback");
+  m.imu_callback = std::move(callback);
+}
+
 void StreamingEstimator::SetImageFrontend(ImageFrontendKind kind, const AprilGridTarget& target) {
   Impl& m = *impl_;
   std::lock_guard<std::mutex> lock(m.control_mutex);
@@ -354,7 +362,18 @@ bool StreamingEstimator::AddImu(const ImuSample& sample) {
   Impl& m = *impl_;
   const StreamClock::time_point arrival = StreamClock::now();
   if (m.inbox.PushImu(sample, arrival) != InputVerdict::kAccepted) return false;
-  if (m.predictor.AddImu(sample)) m.imu_latency.Record(NsBetween(arrival, StreamClock::now()));
+  ImuRateState state;
+  if (!m.predictor.AddImu(sample, &state)) return true;
+  m.imu_latency.Record(NsBetween(arrival, StreamClock::now()));
+  if (m.imu_callback) {
+    try {
+      m.imu_callback(state);
+    } catch (const std::exception& e) {
+      m.RecordError(std::string("IMU-rate callback: ") + e.what());
+    } catch (...) {
+      m.RecordError("IMU-rate callback: an exception that is not a std::exception");
+    }
+  }
   return true;
 }
 

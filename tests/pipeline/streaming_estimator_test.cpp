@@ -13,6 +13,7 @@
 #include <map>
 #include <memory>
 #include <set>
+#include <stdexcept>
 #include <string>
 #include <thread>
 #include <vector>
@@ -572,6 +573,68 @@ TEST(StreamingEstimator, ImuRateStateIsAtTheNewestImuStampAndNearTheTruth) {
   EXPECT_GT(st->Status().imu_rate_latency.count, 0);
   std::cerr << "IMU-rate: worst |dp| against the truth " << worst_dp << " m over " << checked
             << " states\n";
+}
+
+TEST(StreamingEstimator, ImuRateCallbackRunsOnTheProducersThreadOncePerValidState) {
+  const sim::SimulatedRun run = SimRun(10.0);
+  const RunSetup s = SimSetup(run);
+  const Dataset& ds = run.dataset;
+  auto st = MakeStreaming(ds, s, Lossless(ds));
+  std::vector<int64_t> stamps;
+  std::vector<std::thread::id> threads;
+  int64_t polled_in_callback = 0;
+  st->SetImuRateCallback([&](const ImuRateState& x) {
+    threads.push_back(std::this_thread::get_id());
+    EXPECT_TRUE(x.valid);
+    stamps.push_back(x.t_ns);
+    if (st->LatestImuRate().valid) ++polled_in_callback;  // results may be read from it
+  });
+  st->Start();
+  // One producer in stamp order at 10x real time (the filter keeps up).
+  const auto wall0 = std::chrono::steady_clock::now();
+  size_t f = 0;
+  int64_t calls = 0;
+  for (size_t i = 0; i < ds.imu.size(); ++i) {
+    while (f < ds.frames.size() && ds.frames[f].t_ns < ds.imu[i].t_ns) {
+      ASSERT_TRUE(st->AddFeatures(ds.frames[f].t_ns, ds.frames[f].features));
+      ++f;
+    }
+    std::this_thread::sleep_until(
+        wall0 + std::chrono::nanoseconds((ds.imu[i].t_ns - ds.imu.front().t_ns) / 10));
+    const size_t before = stamps.size();
+    ASSERT_TRUE(st->AddImu(ds.imu[i]));
+    ASSERT_LE(stamps.size(), before + 1) << "sample " << i;  // at most once per sample
+    if (stamps.size() == before + 1) {
+      ++calls;
+      ASSERT_EQ(stamps.back(), ds.imu[i].t_ns) << "sample " << i;  // that sample's state
+    }
+  }
+  st->Stop(StreamingEstimator::StopMode::kDrain);
+  EXPECT_GT(calls, static_cast<int64_t>(ds.imu.size()) / 2);
+  EXPECT_EQ(polled_in_callback, calls);
+  for (const std::thread::id& t : threads) ASSERT_EQ(t, std::this_thread::get_id());
+  EXPECT_TRUE(st->Status().error.empty()) << st->Status().error;
+  // Configuration while running is refused.
+  st->Start();
+  EXPECT_THROW(st->SetImuRateCallback(nullptr), InputError);
+  st->Stop();
+}
+
+TEST(StreamingEstimator, AThrowingImuRateCallbackIsReportedAndTheSamplesStayAccepted) {
+  const sim::SimulatedRun run = SimRun(4.0);
+  const RunSetup s = SimSetup(run);
+  auto st = MakeStreaming(run.dataset, s, Lossless(run.dataset));
+  int calls = 0;
+  st->SetImuRateCallback([&](const ImuRateState&) {
+    ++calls;
+    throw std::runtime_error("consumer failed");
+  });
+  FeedFromTwoThreads(run.dataset, st.get(), /*speedup=*/10.0);  // paced: the filter keeps up
+  const StreamingStatus x = st->Status();
+  EXPECT_GT(calls, 0);
+  EXPECT_NE(x.error.find("IMU-rate callback: consumer failed"), std::string::npos) << x.error;
+  EXPECT_EQ(x.imu_accepted, static_cast<int64_t>(run.dataset.imu.size()));
+  EXPECT_EQ(x.outputs, static_cast<int64_t>(run.dataset.frames.size()));  // the filter carried on
 }
 
 TEST(StreamingEstimator, ResetStartsOverWithTheSameResults) {

@@ -231,6 +231,13 @@ class StreamingEstimator {
   /// for the filter thread itself), Start(), Stop() or Reset() (they throw InputError when
   /// called from it). What it throws is caught and reported in StreamingStatus::error.
   using OutputCallback = std::function<void(const StreamOutput&)>;
+  /// The IMU-rate output by callback: runs on the thread that called AddImu(), before
+  /// AddImu() returns, once per accepted sample that produced a valid IMU-rate state, with
+  /// that state (the one LatestImuRate() returned right then). It must be quick (its
+  /// producer waits, and so does the IMU queue behind it); it may call what that producer
+  /// thread may call, except AddImu() (it would recurse). What it throws is caught and
+  /// reported in StreamingStatus::error; the sample stays accepted.
+  using ImuRateCallback = std::function<void(const ImuRateState&)>;
 
   enum class StopMode {
     /// Stop taking input, process everything queued, then the end of the input
@@ -257,6 +264,7 @@ class StreamingEstimator {
   void SetGroundTruthInit(const GroundTruthSample& truth,
                           const Eigen::Matrix3d& R_G_B = Eigen::Matrix3d::Identity());
   void SetOutputCallback(OutputCallback callback);
+  void SetImuRateCallback(ImuRateCallback callback);
   /// The front end of AddImage(): KLT point tracks (MSCKF) or the corners of `target`
   /// (map mode; ids 4 * tag + corner, as LoadAprilGrid(...).CornerLandmarks()), on the
   /// initial calibration's intrinsics.
@@ -294,7 +302,8 @@ class StreamingEstimator {
   /// Every camera-rate output since the previous Drain(), in frame order (at most
   /// output_capacity of them).
   std::vector<StreamOutput> Drain();
-  /// The IMU-rate state as of the newest accepted IMU sample.
+  /// The IMU-rate state as of the newest accepted IMU sample (polling; SetImuRateCallback
+  /// for every state).
   ImuRateState LatestImuRate() const;
   StreamingStatus Status() const;
 
