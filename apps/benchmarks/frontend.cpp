@@ -3,6 +3,7 @@
 // ks-board3 frame (single images, and in order with the temporal hint), PNG decode of the
 // rendered frames. Images are loaded / rendered before timing. Data: ../shared/data (skipped with a message when absent).
 #include <filesystem>
+#include <iterator>
 #include <fstream>
 #include <string>
 #include <utility>
@@ -156,6 +157,90 @@ void BM_AprilGridTrackRenderedBoard(benchmark::State& state) {
       static_cast<double>(fell_back) / static_cast<double>(n);
 }
 BENCHMARK(BM_AprilGridTrackRenderedBoard)->Unit(benchmark::kMillisecond);
+
+// The same detection in order with the temporal hint on boards rendered unlike the
+// project's defaults (issue #15: an independent renderer's boards took 20-22 ms per frame):
+// other noise, optical and motion blur, lighting (contrast, background) and board sizes.
+// Arg: the variant's index in kBoardVariants. Every frame of ks-board3 (seed 3, 118 frames).
+struct BoardVariant {
+  const char* name;
+  double noise_sigma_gray, blur_sigma_px, exposure_s;
+  double black_gray, white_gray, background_gray;
+  int tag_rows, tag_cols;
+  double tag_size_m;
+  double backdrop_m;  ///< textured wall this far behind the board (0: uniform background)
+};
+constexpr BoardVariant kBoardVariants[] = {
+    {"defaults", 2.0, 0.0, 0.0, 20, 235, 100, 6, 6, 0.088, 0},
+    {"noise6", 6.0, 0.0, 0.0, 20, 235, 100, 6, 6, 0.088, 0},
+    {"blur1.2", 2.0, 1.2, 0.0, 20, 235, 100, 6, 6, 0.088, 0},
+    {"noise4_blur0.8", 4.0, 0.8, 0.0, 20, 235, 100, 6, 6, 0.088, 0},
+    {"motion10ms", 2.0, 0.0, 0.010, 20, 235, 100, 6, 6, 0.088, 0},
+    {"dim_low_contrast", 3.0, 0.5, 0.0, 60, 150, 70, 6, 6, 0.088, 0},
+    {"bright_background", 3.0, 0.5, 0.0, 40, 250, 220, 6, 6, 0.088, 0},
+    {"grid7x9_small_tags", 3.0, 0.5, 0.0, 20, 235, 100, 9, 7, 0.05, 0},
+    {"grid4x5_big_tags", 3.0, 0.5, 0.0, 20, 235, 100, 4, 5, 0.12, 0},
+    {"cluttered_backdrop", 3.0, 0.5, 0.0, 20, 235, 100, 6, 6, 0.088, 0.6},
+    {"cluttered_noise6_blur1", 6.0, 1.0, 0.0, 20, 235, 100, 6, 6, 0.088, 0.6},
+    {"cluttered_dim", 3.0, 0.5, 0.0, 60, 150, 70, 6, 6, 0.088, 0.6},
+};
+
+RenderedBoard RenderVariant(const BoardVariant& v) {
+  tdvio::sim::SimulationConfig config = tdvio::sim::ScenarioConfig("ks-board3");
+  config.landmarks.tag_rows = v.tag_rows;
+  config.landmarks.tag_cols = v.tag_cols;
+  config.landmarks.tag_size_m = v.tag_size_m;
+  tdvio::sim::SceneRenderOptions ro;
+  ro.image.noise_sigma_gray = v.noise_sigma_gray;
+  ro.image.blur_sigma_px = v.blur_sigma_px;
+  ro.image.background_gray = v.background_gray;
+  ro.board_texture.black_gray = v.black_gray;
+  ro.board_texture.white_gray = v.white_gray;
+  ro.exposure_s = v.exposure_s;
+  ro.board_backdrop_m = v.backdrop_m;
+  constexpr uint64_t kSeed = 3;
+  const tdvio::sim::SimulatedRun run = tdvio::sim::Simulate(config, kSeed);
+  const tdvio::sim::ImageRenderer renderer = tdvio::sim::MakeScenarioRenderer(config, kSeed, ro);
+  const tdvio::sim::Trajectory trajectory(config.trajectory);
+  RenderedBoard out;
+  out.grid = tdvio::sim::BoardTarget(config.landmarks);
+  for (size_t k = 0; k < run.dataset.frames.size(); ++k)
+    out.images.push_back(tdvio::sim::RenderFrame(renderer, trajectory, config, kSeed, k, ro));
+  return out;
+}
+
+void BM_AprilGridTrackBoardVariants(benchmark::State& state) {
+  const BoardVariant& v = kBoardVariants[state.range(0)];
+  state.SetLabel(v.name);
+  const RenderedBoard board = RenderVariant(v);
+  const tdvio::AprilGridDetector det(board.grid);
+  const int num_tags = board.grid.tag_rows * board.grid.tag_cols;
+  int64_t n = 0, corners = 0, passes = 0, fell_back = 0, tags = 0, dropped = 0;
+  for (auto _ : state) {
+    tdvio::AprilGridDetection previous;
+    for (const cv::Mat& im : board.images) {
+      tdvio::AprilGridDetection out = det.Detect(im, &previous);
+      corners += static_cast<int64_t>(out.corners.size());
+      tags += static_cast<int64_t>(out.tags.size());
+      dropped += out.corners_dropped;
+      passes += out.passes;
+      fell_back += out.hint_fell_back;
+      previous = std::move(out);
+      ++n;
+    }
+  }
+  state.SetItemsProcessed(n);  // images
+  const double per = 1.0 / static_cast<double>(n);
+  state.counters["corners_per_image"] = static_cast<double>(corners) * per;
+  state.counters["corner_fraction"] = static_cast<double>(corners) * per / (4.0 * num_tags);
+  state.counters["tags_per_image"] = static_cast<double>(tags) * per;
+  state.counters["dropped_per_image"] = static_cast<double>(dropped) * per;
+  state.counters["passes_per_image"] = static_cast<double>(passes) * per;
+  state.counters["fell_back_per_image"] = static_cast<double>(fell_back) * per;
+}
+BENCHMARK(BM_AprilGridTrackBoardVariants)
+    ->DenseRange(0, static_cast<int>(std::size(kBoardVariants)) - 1)
+    ->Unit(benchmark::kMillisecond);
 
 // PNG decode of the rendered frames (cv::imread, IMREAD_GRAYSCALE as ImageFrontend does,
 // and IMREAD_UNCHANGED for comparison), files written to a scratch directory first.

@@ -219,7 +219,7 @@ AprilGridDetection AprilGridDetector::Detect(const cv::Mat& gray,
     CornerMask valid;
     int rerefined = 0;
     CheckCorners(gray, &tags, &valid, &rerefined);  // places the squares by checked corners
-    PaintSquares(tags, valid, H_img_board, &painted);
+    PaintSquares(tags, valid, H_img_board, gray, &painted);
     added = 0;
     const AprilTagDetector& det = decimated ? decimated_detector_ : detector_;
     AddNew(det.Detect(painted, gray, roi), num_tags, &tags, &added);

@@ -114,7 +114,8 @@ class AprilGridDetector {
  private:
   using CornerMask = std::map<int, std::array<bool, 4>>;  ///< tag id -> corner k kept
   void PaintSquares(const std::map<int, TagDetection>& tags, const CornerMask& valid,
-                    const Eigen::Matrix3d& H_img_board, cv::Mat* image) const;
+                    const Eigen::Matrix3d& H_img_board, const cv::Mat& gray,
+                    cv::Mat* image) const;
   void CheckCorners(const cv::Mat& gray, std::map<int, TagDetection>* tags, CornerMask* keep,
                     int* rerefined) const;
 

@@ -41,6 +41,8 @@ std::string SceneRenderOptions::validate() const {
   if (!why.empty()) return "board_texture: " + why;
   if (!(std::isfinite(exposure_s) && exposure_s >= 0)) return "exposure_s must be >= 0";
   if (exposure_samples < 1 || exposure_samples > 64) return "exposure_samples must be in 1..64";
+  if (!(std::isfinite(board_backdrop_m) && board_backdrop_m >= 0))
+    return "board_backdrop_m must be >= 0";
   return "";
 }
 
@@ -51,7 +53,18 @@ ImageRenderer MakeScenarioRenderer(const SimulationConfig& config, uint64_t seed
   const LandmarkConfig& lm = config.landmarks;
   ImageRenderer renderer(config.camera.intrinsics, options.image);
   if (lm.layout == LandmarkConfig::Layout::kBoard) {
-    renderer.AddPlane(MakeAprilGridPlane(BoardTarget(lm), BoardPose(lm), options.board_texture));
+    const Eigen::Isometry3d T_G_B = BoardPose(lm);
+    renderer.AddPlane(MakeAprilGridPlane(BoardTarget(lm), T_G_B, options.board_texture));
+    if (options.board_backdrop_m > 0) {
+      // The board faces +z_B (the camera's side, landmark_layout.h): the wall behind it
+      // faces the same way.
+      const Eigen::Vector2d size(4.0, 3.0);
+      const Eigen::Vector3d z_B = T_G_B.linear().col(2);
+      const Eigen::Vector3d center = lm.board_center_G_m - options.board_backdrop_m * z_B;
+      renderer.AddPlane(MakeProceduralPlane(
+          FacePose(center, z_B, T_G_B.linear().col(1), size), size,
+          options.wall_texture, SplitMix64(seed ^ SplitMix64(2000))));
+    }
   } else if (lm.layout == LandmarkConfig::Layout::kWalls) {
     const Eigen::Vector3d lo = lm.room_min_m, hi = lm.room_max_m, c = 0.5 * (lo + hi);
     const Eigen::Vector3d size = hi - lo;

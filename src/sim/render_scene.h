@@ -24,6 +24,9 @@ struct SceneRenderOptions {
   ProceduralTextureOptions wall_texture;
   AprilGridTextureOptions board_texture;
   bool floor_and_ceiling = true;  ///< walls layout: also texture the floor and the ceiling
+  /// Board layout: a textured wall (wall_texture) parallel to the board, this far behind it
+  /// [m], 4 m x 3 m, as clutter around the board; 0 = none (a uniform background).
+  double board_backdrop_m = 0.0;
   /// Motion blur: exposure time centred on the capture time [s] (0 = instantaneous), and
   /// the number of poses averaged over it (at the midpoints of equal sub-intervals).
   double exposure_s = 0.0;

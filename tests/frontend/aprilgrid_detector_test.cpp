@@ -9,6 +9,7 @@
 #include <cmath>
 #include <map>
 #include <sstream>
+#include <string>
 
 #include <Eigen/Geometry>
 #include <gtest/gtest.h>
@@ -272,6 +273,61 @@ TEST(AprilGridDetector, RenderedBoardCornersWithinOnePixelOfTruth) {
   EXPECT_LT(err[err.size() / 2], 0.1);
   EXPECT_GT(off_raw, 0u);
 }
+
+// Boards rendered unlike the project's defaults (issue #15): dim, low-contrast paper (black
+// 60, white 150 on a dark background), a textured wall behind the board (clutter), both.
+// Every variant keeps >= 90 % of the visible corners, none more than 1 px from the truth.
+// (Before the squares were painted with the paper's own white, the dim board lost more than
+// half of its corners: libapriltag's tile threshold between a 255 square and the dim paper
+// turned the paper black.)
+struct RenderVariant {
+  const char* name;
+  double black_gray, white_gray, background_gray, backdrop_m;
+};
+void PrintTo(const RenderVariant& v, std::ostream* os) { *os << v.name; }
+class AprilGridRenderVariants : public ::testing::TestWithParam<RenderVariant> {};
+
+TEST_P(AprilGridRenderVariants, KeepNinetyPercentOfTheCornersWithinOnePixel) {
+  const RenderVariant v = GetParam();
+  const sim::SimulationConfig config = sim::Noiseless(sim::ScenarioConfig("ks-board3"));
+  constexpr uint64_t kSeed = 5;
+  const sim::SimulatedRun run = sim::Simulate(config, kSeed);
+  sim::SceneRenderOptions ro;
+  ro.image.noise_sigma_gray = 3.0;
+  ro.image.blur_sigma_px = 0.5;
+  ro.image.background_gray = v.background_gray;
+  ro.board_texture.black_gray = v.black_gray;
+  ro.board_texture.white_gray = v.white_gray;
+  ro.board_backdrop_m = v.backdrop_m;
+  const sim::ImageRenderer renderer = sim::MakeScenarioRenderer(config, kSeed, ro);
+  const sim::Trajectory trajectory(config.trajectory);
+  const AprilGridDetector det(sim::BoardTarget(config.landmarks));
+  size_t n_visible = 0, n_found = 0, n_off = 0;
+  AprilGridDetection previous;
+  for (size_t k = 0; k < run.dataset.frames.size(); k += 3) {
+    const cv::Mat image = sim::RenderFrame(renderer, trajectory, config, kSeed, k, ro);
+    std::map<int64_t, Eigen::Vector2d> truth;
+    for (const FeatureObservation& f : run.dataset.frames[k].features) truth[f.feature_id] = f.uv_px;
+    n_visible += truth.size();
+    AprilGridDetection out = det.Detect(image, k > 0 ? &previous : nullptr);
+    for (const FeatureObservation& c : out.corners) {
+      const auto it = truth.find(c.feature_id);
+      ++n_found;
+      n_off += it == truth.end() || (c.uv_px - it->second).norm() > 1.0;
+    }
+    previous = std::move(out);
+  }
+  std::cout << v.name << ": " << n_visible << " visible corners, " << n_found << " found, "
+            << n_off << " > 1 px\n";
+  EXPECT_GE(n_found, n_visible * 9 / 10);
+  EXPECT_EQ(n_off, 0u);
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Boards, AprilGridRenderVariants,
+    ::testing::Values(RenderVariant{"dim", 60, 150, 70, 0}, RenderVariant{"backdrop", 20, 235, 100, 0.6},
+                      RenderVariant{"dim_backdrop", 60, 150, 70, 0.6}),
+    [](const ::testing::TestParamInfo<RenderVariant>& i) { return std::string(i.param.name); });
 
 // Largest corner distance between two detections; -1 when the corner ids differ.
 double MaxCornerDifference(const AprilGridDetection& a, const AprilGridDetection& b) {

@@ -213,6 +213,35 @@ TEST(ImageRendererTest, DeterministicInTheSeed) {
   EXPECT_LT(mad, 4.0);
 }
 
+// The board's backdrop (SceneRenderOptions::board_backdrop_m): a textured wall behind the
+// board replaces the uniform background around it and leaves the board's own pixels alone.
+TEST(ImageRendererTest, BoardBackdropTexturesTheBackgroundOnly) {
+  const SimulationConfig config = ScenarioConfig("ks-board3");
+  const Trajectory trajectory(config.trajectory);
+  SceneRenderOptions plain, backdrop;
+  plain.image.noise_sigma_gray = backdrop.image.noise_sigma_gray = 0.0;
+  backdrop.board_backdrop_m = 0.6;
+  const ImageRenderer a = MakeScenarioRenderer(config, kSeed, plain);
+  const ImageRenderer b = MakeScenarioRenderer(config, kSeed, backdrop);
+  const cv::Mat ia = RenderFrame(a, trajectory, config, kSeed, 10, plain);
+  const cv::Mat ib = RenderFrame(b, trajectory, config, kSeed, 10, backdrop);
+  // Background pixels: exactly the uniform background gray in the plain image.
+  const cv::Mat background = ia == static_cast<uint8_t>(plain.image.background_gray);
+  const cv::Mat board = ~background;
+  const double n_background = cv::countNonZero(background);
+  ASSERT_GT(n_background, 0.05 * static_cast<double>(ia.total()));
+  cv::Mat diff;
+  cv::absdiff(ia, ib, diff);
+  const double changed_background = cv::countNonZero((diff > 10) & background);
+  EXPECT_GT(changed_background, 0.5 * n_background);  // the wall's texture shows
+  cv::Mat board_inner;
+  cv::erode(board, board_inner, cv::Mat(), cv::Point(-1, -1), 3);  // away from the edge
+  EXPECT_EQ(cv::countNonZero((diff > 1) & board_inner), 0);
+  SceneRenderOptions bad;
+  bad.board_backdrop_m = -1;
+  EXPECT_THROW(MakeScenarioRenderer(config, kSeed, bad), InputError);
+}
+
 // A fronto-parallel plane at a known depth: a texture with one bright texel column lands on
 // the pixel predicted by the camera model (checks the texel convention of image_renderer.h
 // through warp, distortion remap and box filter), with and without supersampling.
