@@ -2,7 +2,9 @@
 // and write it in the dataset layout, with its truth and Kalibr files.
 //   tdvio_sim --scenario NAME [--config FILE] --seed S --out DIR [--td-ms X]
 //             [--render [--image-noise G] [--image-blur-px S] [--supersample N]
-//                       [--exposure-ms E [--exposure-samples M]]]
+//                       [--exposure-ms E [--exposure-samples M]]
+//                       [--board-black-gray B] [--board-white-gray W] [--background-gray G]
+//                       [--backdrop-m D]]
 // Prints the effective config (YAML) first; writes it to DIR/sim_config.yaml too.
 // --render (or camera.render: true in the config) also writes mav0/cam0/data/<t_ns>.png
 // for every frame, rendered at its true capture time (walls or board layouts only).
@@ -39,7 +41,12 @@ int main(int argc, char** argv) {
       .Option("image-blur-px", "rendered images: Gaussian blur sigma [px]", "0")
       .Option("supersample", "rendered images: samples per pixel and axis", "2")
       .Option("exposure-ms", "rendered images: motion blur over this exposure [ms]", "0")
-      .Option("exposure-samples", "rendered images: poses averaged over the exposure", "5");
+      .Option("exposure-samples", "rendered images: poses averaged over the exposure", "5")
+      .Option("board-black-gray", "rendered board: gray level of its black", "20")
+      .Option("board-white-gray", "rendered board: gray level of its white paper", "235")
+      .Option("background-gray", "rendered images: gray level where nothing is seen", "100")
+      .Option("backdrop-m", "rendered board: a textured wall this far behind it [m]; 0: none",
+              "0");
   if (const std::optional<int> exit_code = args.ParseForMain(argc, argv)) return *exit_code;
   return tdvio::GuardedMain(args.program(), [&] {
     tdvio::sim::SimulationConfig config;
@@ -65,6 +72,10 @@ int main(int argc, char** argv) {
       throw tdvio::InputError("--exposure-samples: expected 1..64");
     }
     render_options.exposure_samples = static_cast<int>(exposure_samples);
+    render_options.board_texture.black_gray = args.GetDouble("board-black-gray");
+    render_options.board_texture.white_gray = args.GetDouble("board-white-gray");
+    render_options.image.background_gray = args.GetDouble("background-gray");
+    render_options.board_backdrop_m = args.GetDouble("backdrop-m");
     if (config.camera.render) {
       const std::string bad = render_options.validate();
       if (!bad.empty()) throw tdvio::InputError("rendering options: " + bad);
