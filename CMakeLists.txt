@@ -27,11 +27,29 @@ find_package(Threads REQUIRED)
 # Ceres (with SuiteSparse/CHOLMOD, as Debian builds it): the fits of TD-ICP and the batch
 # calibration (src/calib/). Private: users of tdvio::tdvio do not see it.
 find_package(Ceres REQUIRED)
+# LCM (Debian liblcm-dev, liblcm-bin): the live node (src/lcm/, apps lcm_node and
+# to_lcmlog). Optional: without it the library, the other apps and tests build as before.
+# Debian's lcm.pc needs glib's development files, so the library and lcm-gen are found
+# directly.
+option(TDVIO_BUILD_LCM "Build the LCM node (needs liblcm-dev and lcm-gen)" ON)
+set(TDVIO_HAVE_LCM OFF)
+if(TDVIO_BUILD_LCM)
+  find_path(LCM_INCLUDE_DIR lcm/lcm-cpp.hpp)
+  find_library(LCM_LIBRARY lcm)
+  find_program(LCM_GEN lcm-gen)
+  if(LCM_INCLUDE_DIR AND LCM_LIBRARY AND LCM_GEN)
+    set(TDVIO_HAVE_LCM ON)
+  else()
+    message(STATUS "tdvio: LCM not found (liblcm-dev, lcm-gen): the LCM node is not built")
+  endif()
+endif()
 
 # The library ---------------------------------------------------------------------
 # Sources are globbed per module directory (src/<module>/*.cpp); headers live in
 # include/tdvio/<module>/ and tests in tests/<module>/ mirror them.
 file(GLOB_RECURSE TDVIO_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/*.cpp)
+# src/lcm/ is the separate tdvio_lcm library below: the core library does not depend on LCM.
+list(FILTER TDVIO_SOURCES EXCLUDE REGEX "/src/lcm/")
 # Shared, so that the private dependencies (yaml-cpp, apriltag) stay private to users.
 add_library(tdvio SHARED ${TDVIO_SOURCES})
 add_library(tdvio::tdvio ALIAS tdvio)
@@ -72,13 +90,48 @@ target_link_libraries(tdvio
   PRIVATE yaml-cpp)
 target_link_libraries(tdvio PRIVATE PkgConfig::APRILTAG Ceres::ceres)
 
+# The LCM node's library: message conversion, the node, the log writer (src/lcm/), over
+# the C++ bindings that lcm-gen makes from lcm/*.lcm at build time (into the build tree,
+# included as <tdvio/<type>.hpp>; nothing generated is committed).
+set(TDVIO_LCM_APPS lcm_node to_lcmlog lcmlog_summary)
+if(TDVIO_HAVE_LCM)
+  file(GLOB TDVIO_LCM_TYPES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/lcm/*.lcm)
+  set(TDVIO_LCM_GEN_DIR ${PROJECT_BINARY_DIR}/lcm_gen)
+  set(TDVIO_LCM_HEADERS "")
+  foreach(type_file ${TDVIO_LCM_TYPES})
+    get_filename_component(type_name ${type_file} NAME_WE)
+    list(APPEND TDVIO_LCM_HEADERS ${TDVIO_LCM_GEN_DIR}/tdvio/${type_name}.hpp)
+  endforeach()
+  add_custom_command(OUTPUT ${TDVIO_LCM_HEADERS}
+    COMMAND ${CMAKE_COMMAND} -E make_directory ${TDVIO_LCM_GEN_DIR}
+    COMMAND ${LCM_GEN} --cpp --cpp-hpath ${TDVIO_LCM_GEN_DIR} ${TDVIO_LCM_TYPES}
+    DEPENDS ${TDVIO_LCM_TYPES}
+    COMMENT "lcm-gen --cpp lcm/*.lcm"
+    VERBATIM)
+  file(GLOB TDVIO_LCM_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/lcm/*.cpp)
+  add_library(tdvio_lcm STATIC ${TDVIO_LCM_SOURCES} ${TDVIO_LCM_HEADERS})
+  set_target_properties(tdvio_lcm PROPERTIES CXX_EXTENSIONS OFF POSITION_INDEPENDENT_CODE ON)
+  target_compile_options(tdvio_lcm PRIVATE -Wall -Wextra)
+  if(TDVIO_CPU_HAS_AVX2_FMA)
+    target_compile_options(tdvio_lcm PRIVATE -Wno-maybe-uninitialized)
+  endif()
+  target_include_directories(tdvio_lcm PUBLIC ${TDVIO_LCM_GEN_DIR} ${LCM_INCLUDE_DIR})
+  target_link_libraries(tdvio_lcm PUBLIC tdvio::internal ${LCM_LIBRARY})
+endif()
+
 # Apps: apps/<name>.cpp -> tdvio_<name> ------------------------------------------
 if(TDVIO_BUILD_APPS)
   file(GLOB TDVIO_APPS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/apps/*.cpp)
   foreach(app_src ${TDVIO_APPS})
     get_filename_component(app_name ${app_src} NAME_WE)
+    if(app_name IN_LIST TDVIO_LCM_APPS AND NOT TDVIO_HAVE_LCM)
+      continue()
+    endif()
     add_executable(tdvio_${app_name} ${app_src})
     target_link_libraries(tdvio_${app_name} PRIVATE tdvio::internal)
+    if(app_name IN_LIST TDVIO_LCM_APPS)
+      target_link_libraries(tdvio_${app_name} PRIVATE tdvio_lcm)
+    endif()
     target_compile_options(tdvio_${app_name} PRIVATE -Wall -Wextra)
     if(TDVIO_CPU_HAS_AVX2_FMA)
       target_compile_options(tdvio_${app_name} PRIVATE -Wno-maybe-uninitialized)

@@ -89,13 +89,7 @@ int Run(int argc, char** argv) {
   const std::string why_opts = options.validate();
   if (!why_opts.empty()) throw tdvio::InputError("estimator options: " + why_opts);
 
-  bool has_T = false;
-  const tdvio::CameraImuCalibration calib =
-      tdvio::LoadKalibrCamchain(args.Get("camchain"), "cam0", &has_T);
-  if (!has_T) {
-    throw tdvio::InputError(args.Get("camchain") +
-                            ": key 'cam0/T_cam_imu': an initial guess of T_cam_imu is needed");
-  }
+  const tdvio::CameraImuCalibration calib = tdvio::LoadInitialCamchain(args.Get("camchain"));
   const tdvio::ImuNoise noise = tdvio::LoadKalibrImu(args.Get("imu"));
 
   std::cout << "# tdvio_replay effective configuration\n";

@@ -22,6 +22,7 @@ set(TDVIO_LAYER_sim 4)
 set(TDVIO_LAYER_pipeline 5)
 set(TDVIO_LAYER_calib 5)
 set(TDVIO_LAYER_eval 6)
+set(TDVIO_LAYER_lcm 6)  # the LCM node over the streaming estimator (built as tdvio_lcm)
 
 if(NOT SOURCE_DIR)
   message(FATAL_ERROR "check_layering: pass -DSOURCE_DIR=<repository root>")

@@ -51,15 +51,21 @@ foreach(test_src ${TDVIO_TEST_SOURCES})
   get_filename_component(test_module ${test_dir} NAME)
   string(REGEX REPLACE "_test$" "" test_stem ${test_name})
   set(target test_${test_module}_${test_stem})
+  if(test_module STREQUAL "lcm" AND NOT TDVIO_HAVE_LCM)
+    continue()  # tests/lcm/: the LCM node, built only with LCM
+  endif()
   add_executable(${target} ${test_src})
   target_link_libraries(${target} PRIVATE tdvio::internal GTest::gtest GTest::gtest_main)
+  if(test_module STREQUAL "lcm")
+    target_link_libraries(${target} PRIVATE tdvio_lcm)
+  endif()
   target_include_directories(${target} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_definitions(${target} PRIVATE
     TDVIO_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     TDVIO_SHARED_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data"
     TDVIO_BINARY_DIR="${PROJECT_BINARY_DIR}")
   # Some tests run the command-line programs: build those first.
-  foreach(app tdvio_replay tdvio_eval tdvio_sim tdvio_montecarlo)
+  foreach(app tdvio_replay tdvio_eval tdvio_sim tdvio_montecarlo tdvio_lcm_node tdvio_to_lcmlog tdvio_lcmlog_summary)
     if(TARGET ${app})
       add_dependencies(${target} ${app})
     endif()

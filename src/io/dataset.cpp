@@ -429,6 +429,15 @@ Dataset ReadDataset(const std::string& dir, const DatasetReadOptions& options) {
   return out;
 }
 
+std::vector<Landmark> ReadLandmarksCsv(const std::string& path) {
+  if (!csv::IsRegularFile(path)) throw InputError(path + ": landmarks file does not exist");
+  Dataset d;
+  Skipper skipper(&d.report, 1);
+  ReadLandmarks(path, &skipper, &d);
+  if (!d.report.messages.empty()) throw InputError(d.report.messages.front());
+  return d.landmarks;
+}
+
 void WriteDataset(const std::string& dir, const Dataset& dataset) {
   const std::string why = WhyNotWritable(dataset);
   if (!why.empty()) throw InputError(dir + ": WriteDataset: " + why + " (would not read back)");

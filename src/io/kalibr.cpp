@@ -113,6 +113,15 @@ CameraImuCalibration LoadKalibrCamchain(const std::string& path, const std::stri
   return e.calib;
 }
 
+CameraImuCalibration LoadInitialCamchain(const std::string& path) {
+  bool has_T = false;
+  const CameraImuCalibration calib = LoadKalibrCamchain(path, "cam0", &has_T);
+  if (!has_T) {
+    throw InputError(path + ": key 'cam0/T_cam_imu': an initial guess of T_cam_imu is needed");
+  }
+  return calib;
+}
+
 void WriteKalibrCamchain(const std::string& path, const CameraImuCalibration& calib,
                          const std::optional<CameraImuSigmas>& sigmas,
                          const std::string& camera) {

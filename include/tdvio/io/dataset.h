@@ -42,6 +42,10 @@ struct DatasetReadOptions {
 /// exists.
 Dataset ReadDataset(const std::string& dir, const DatasetReadOptions& options = {});
 
+/// Reads a landmarks.csv (`id,x,y,z`, as in a dataset folder) on its own. Throws InputError
+/// when the file is missing, names the first bad line (malformed, repeated id) if any.
+std::vector<Landmark> ReadLandmarksCsv(const std::string& path);
+
 /// Writes (under DIR/mav0) imu0/data.csv, cam0/data.csv, cam0/features.csv (if any features),
 /// state_groundtruth_estimate0/data.csv (if any) and landmarks.csv (if any). Creates
 /// folders. cam0/data.csv names the image of each frame by the file name of image_path, or

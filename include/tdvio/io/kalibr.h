@@ -50,6 +50,10 @@ CameraImuCalibration LoadKalibrCamchain(const std::string& path,
                                         const std::string& camera = "cam0",
                                         bool* has_T_cam_imu = nullptr);
 
+/// Camera cam0 of a camchain as the filter's initial guess: InputError when the file has no
+/// T_cam_imu (the estimator needs one).
+CameraImuCalibration LoadInitialCamchain(const std::string& path);
+
 /// Writes a Kalibr camchain with one camera (`camera`), plus T_cam_imu_sigma
 /// ({rot_rad: [3], trans_m: [3]}) and timeshift_cam_imu_sigma when sigmas are given.
 /// Numbers are printed exactly (shortest round-trip form). Throws InputError when the
