@@ -65,6 +65,10 @@ class LcmNode {
   void Run(const std::function<bool()>& stop_requested,
            const std::function<void()>& on_ready = {});
 
+  /// The node's LCM instance, for an in-process producer on memq:// (memq delivers only
+  /// within one lcm_t): publish from the thread of Run() (in on_ready, say).
+  lcm::LCM& lcm() { return lcm_; }
+
   /// From the thread of Run() (its callbacks), or after Run() returned.
   const LcmNodeCounters& counters() const { return counters_; }
   /// The status message of now (as published).
