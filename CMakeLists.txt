@@ -93,7 +93,7 @@ target_link_libraries(tdvio PRIVATE PkgConfig::APRILTAG Ceres::ceres)
 # The LCM node's library: message conversion, the node, the log writer (src/lcm/), over
 # the C++ bindings that lcm-gen makes from lcm/*.lcm at build time (into the build tree,
 # included as <tdvio/<type>.hpp>; nothing generated is committed).
-set(TDVIO_LCM_APPS lcm_node to_lcmlog lcmlog_summary)
+set(TDVIO_LCM_APPS lcm_node to_lcmlog lcmlog_summary lcm_burst)
 if(TDVIO_HAVE_LCM)
   file(GLOB TDVIO_LCM_TYPES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/lcm/*.lcm)
   set(TDVIO_LCM_GEN_DIR ${PROJECT_BINARY_DIR}/lcm_gen)

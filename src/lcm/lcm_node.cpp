@@ -1,12 +1,11 @@
 #include "lcm/lcm_node.h"
 
-#include <unistd.h>
-
 #include <algorithm>
 #include <thread>
 #include <vector>
 
 #include "tdvio/core/error.h"
+#include "lcm/flush.h"
 
 namespace tdvio {
 
@@ -30,8 +29,7 @@ LcmNode::LcmNode(const std::string& url, const LcmNodeOptions& options,
   if (estimator_ == nullptr) throw InputError("LcmNode: no estimator");
   if (!lcm_.good()) throw InputError("--lcm-url: cannot open LCM at '" + url + "'");
   // Private to this node (process and object): its shutdown marker is not anyone else's.
-  flush_channel_ = options_.channels.status + "_FLUSH_" + std::to_string(::getpid()) + "_" +
-                   std::to_string(reinterpret_cast<uintptr_t>(this));
+  flush_channel_ = PrivateFlushChannel(options_.channels.status, this);
 }
 
 LcmNode::~LcmNode() = default;
@@ -88,10 +86,6 @@ void LcmNode::OnFeatures(const lcm::ReceiveBuffer* rbuf, const std::string&) {
     return;
   }
   estimator_->AddFeatures(t_ns, std::move(observations));
-}
-
-void LcmNode::OnFlushMarker(const lcm::ReceiveBuffer*, const std::string&) {
-  flush_marker_seen_ = true;
 }
 
 void LcmNode::PublishOutputs() {
@@ -154,24 +148,9 @@ void LcmNode::PublishStatus() {
 }
 
 void LcmNode::Flush() {
-  const Clock::time_point start = Clock::now();
-  const auto timeout = std::chrono::duration<double>(options_.flush_timeout_s);
-  lcm::Subscription* sub = lcm_.subscribe(flush_channel_, &LcmNode::OnFlushMarker, this);
-  flush_marker_seen_ = false;
-  const uint8_t marker = 0;
-  // A tcpq hub learns of the subscription from a message of its own: resend the marker
-  // until one comes back.
-  Clock::time_point last_sent{};
-  while (!flush_marker_seen_ && Clock::now() - start < timeout) {
-    if (Clock::now() - last_sent > std::chrono::milliseconds(100)) {
-      lcm_.publish(flush_channel_, &marker, 1);
-      last_sent = Clock::now();
-    }
-    if (lcm_.handleTimeout(kHandleTimeoutMs) < 0) break;
-  }
-  lcm_.unsubscribe(sub);
-  counters_.flushed = flush_marker_seen_;
-  counters_.flush_ms = std::chrono::duration<double, std::milli>(Clock::now() - start).count();
+  const LcmFlushResult r = FlushLcm(lcm_, flush_channel_, options_.flush_timeout_s);
+  counters_.flushed = r.confirmed;
+  counters_.flush_ms = r.wait_ms;
 }
 
 void LcmNode::Run(const std::function<bool()>& stop_requested,

@@ -11,11 +11,8 @@
 //
 // Shutdown: when `stop_requested` returns true, Run() stops taking input, lets the estimator
 // finish what is queued (StopMode::kDrain), publishes the last outputs and a final status,
-// and flushes: an LCM provider still holds what was published when its lcm_t is destroyed
-// (docs/RESULTS.md, section 11: over tcpq:// most of a last burst is lost), so the node sends
-// a marker on a private channel it subscribes to and waits until the marker comes back
-// through the provider (the hub forwards a client's messages in order), at most
-// flush_timeout_s.
+// and flushes (lcm/flush.h: a marker on a private channel, waited for until it comes back
+// through the provider, at most flush_timeout_s) before its lcm_t is destroyed.
 #pragma once
 
 #include <chrono>
@@ -78,7 +75,6 @@ class LcmNode {
   void OnImu(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
   void OnImage(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
   void OnFeatures(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
-  void OnFlushMarker(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
   void PublishOutputs();
   void PublishStatus();
   template <class Msg>
@@ -94,7 +90,6 @@ class LcmNode {
   LcmNodeCounters counters_;
   Clock::time_point last_imu_rate_{};
   bool have_imu_rate_ = false;
-  bool flush_marker_seen_ = false;
 };
 
 }  // namespace tdvio
