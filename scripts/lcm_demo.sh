@@ -9,21 +9,23 @@
 #                                          lm-room 8 s), KLT + MSCKF
 #   options: --speed S (lcm-logplayer -s, default 2), --port P (default: a free one),
 #            --out DIR (default out/lcm_demo), --corrupt F, --imu-gaps, --imu-bursts
-#            (robustness: the log damaged by tdvio_to_lcmlog)
+#            (robustness: the log damaged by tdvio_to_lcmlog), --lossless (with --rendered:
+#            config/lcm_lossless.yaml, block instead of dropping images)
 # Every process it starts, it stops (also on failure or Ctrl-C).
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 build_dir="${TDVIO_BUILD_DIR:-$here/build}"
-case_name=april speed=2 port="" out="$here/out/lcm_demo" damage=()
+case_name=april speed=2 port="" out="$here/out/lcm_demo" damage=() lossless=0
 while [ $# -gt 0 ]; do
   case "$1" in
     --rendered) case_name=rendered ;;
+    --lossless) lossless=1 ;;
     --speed) speed="$2"; shift ;;
     --port) port="$2"; shift ;;
     --out) out="$2"; shift ;;
     --corrupt) damage+=(--corrupt "$2"); shift ;;
-    --imu-gaps) damage+=(--imu-gap-period-s 5 --imu-gap-s 0.04) ;;
-    --imu-bursts) damage+=(--imu-burst-period-s 2 --imu-burst-samples 20) ;;
+    --imu-gaps) damage+=(--imu-gap-period-s 10 --imu-gap-s 0.1) ;;
+    --imu-bursts) damage+=(--imu-burst-period-s 3 --imu-burst-samples 20) ;;
     *) echo "lcm_demo.sh: unknown argument '$1'" >&2; exit 2 ;;
   esac
   shift
@@ -72,6 +74,7 @@ else
             --mode msckf --init groundtruth)
   "$build_dir/tdvio_to_lcmlog" --dataset "$data" --images --out "$out/input.lcmlog" "${damage[@]}"
   node_args=("${run_args[@]}" --groundtruth "$data")
+  if [ "$lossless" = 1 ]; then node_args+=(--config "$here/config/lcm_lossless.yaml"); fi
   replay_args=("${run_args[@]}" --dataset "$data")
 fi
 

@@ -41,6 +41,10 @@ set(TDVIO_TEST_LABELS
   "pipeline/streaming_estimator integration ^StreamingEstimator\\.(RealEurocImuApril|OpenVinsCorridor)AgreesWithTheDeterministicReplay$"
   "update/msckf_updater_vio integration ^MsckfVio\\.(OpenVinsCorridorRecoversTimeOffset|EurocV101TracksInjectedShift)$"
 )
+if(TDVIO_HAVE_LCM)
+  # The real LCM tools over tcpq:// (hub, logger, player, the node): 10-40 s each.
+  list(APPEND TDVIO_TEST_LABELS "lcm/live_tools slow")
+endif()
 
 # Every tests/<module>/<name>_test.cpp becomes its own executable, so one module's
 # tests build and run without the others.
