@@ -6,7 +6,7 @@ set -euo pipefail
 PACKAGES=(
   build-essential cmake ninja-build pkg-config
   libeigen3-dev libopencv-dev libceres-dev libsuitesparse-dev
-  libapriltag-dev liblcm-dev liblcm-bin liblcm-java
+  libapriltag-dev liblcm-dev liblcm-bin liblcm-java openjdk-17-jre-headless
   libyaml-cpp-dev libgtest-dev libgmock-dev googletest libbenchmark-dev
   python3-numpy python3-matplotlib
 )
