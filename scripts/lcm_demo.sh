@@ -61,7 +61,7 @@ if [ "$case_name" = april ]; then
   data="$here/data/euroc_imu_april"
   run_args=(--camchain "$data/initial-camchain-imucam.yaml" --imu "$data/imu.yaml"
             --config "$here/config/map_board.yaml" --mode map --landmark-frame board)
-  "$build_dir/tdvio_to_lcmlog" --dataset "$data" --features --out "$out/input.lcmlog" "${damage[@]}"
+  "$build_dir/tdvio_to_lcmlog" --dataset "$data" --features --out "$out/input.lcmlog" "${damage[@]}" | sed 's/^/[lcm_demo] /'
   node_args=("${run_args[@]}" --landmarks "$data/landmarks.csv")
   replay_args=("${run_args[@]}" --dataset "$data")
 else
@@ -72,7 +72,7 @@ else
   fi
   run_args=(--camchain "$here/config/camchains/euroc_v1_01_1deg_2cm.yaml" --imu "$data/imu.yaml"
             --mode msckf --init groundtruth)
-  "$build_dir/tdvio_to_lcmlog" --dataset "$data" --images --out "$out/input.lcmlog" "${damage[@]}"
+  "$build_dir/tdvio_to_lcmlog" --dataset "$data" --images --out "$out/input.lcmlog" "${damage[@]}" | sed 's/^/[lcm_demo] /'
   node_args=("${run_args[@]}" --groundtruth "$data")
   if [ "$lossless" = 1 ]; then node_args+=(--config "$here/config/lcm_lossless.yaml"); fi
   replay_args=("${run_args[@]}" --dataset "$data")
