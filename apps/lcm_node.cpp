@@ -4,6 +4,7 @@
 // writes the final calibration (Kalibr keys plus sigmas) to --calibration-out.
 // A thin program: everything it does is a library call.
 //
+// Exit codes: 0 stopped with an estimate, 2 bad input, 3 stopped without any estimate.
 // Signals: SIGINT and SIGTERM are blocked before any thread starts (every thread inherits
 // the mask) and polled by the handler loop with sigtimedwait: no signal handler, no global.
 #include <signal.h>

@@ -23,7 +23,7 @@ int64_t WallNs() {
 
 LcmNode::LcmNode(const std::string& url, const LcmNodeOptions& options,
                  StreamingEstimator* estimator)
-    : url_(url), options_(options), estimator_(estimator), lcm_(url) {
+    : options_(options), estimator_(estimator), lcm_(url) {
   const std::string why = options_.validate();
   if (!why.empty()) throw InputError("node options: " + why);
   if (estimator_ == nullptr) throw InputError("LcmNode: no estimator");

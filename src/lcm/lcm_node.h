@@ -82,7 +82,6 @@ class LcmNode {
   void Flush();
 
   using Clock = std::chrono::steady_clock;
-  std::string url_;
   LcmNodeOptions options_;
   StreamingEstimator* estimator_;
   lcm::LCM lcm_;
