@@ -1,0 +1,224 @@
+// Algorithm 1 of Kelly & Sukhatme 2010 (TD-ICP). Derivation: docs/math/tdicp.md.
+#include "tdvio/calib/tdicp.h"
+
+#include <chrono>
+#include <cmath>
+
+#include "tdvio/core/error.h"
+#include "calib/cross_correlation.h"
+#include "calib/tdicp_closest_point.h"
+#include "calib/tdicp_fit.h"
+#include "core/option_check.h"
+#include "math/mrp.h"
+#include "math/so3.h"
+
+namespace tdvio {
+
+std::string TdIcpOptions::validate() const { return CheckOptions(*this, "tdicp"); }
+
+namespace {
+
+void CheckCurve(const OrientationCurve& c, const char* name) {
+  if (c.size() < 3) {
+    throw InputError(std::string("TD-ICP: the ") + name + " curve has " +
+                     std::to_string(c.size()) + " points (need at least 3)");
+  }
+  for (size_t i = 0; i < c.size(); ++i) {
+    if (!c[i].rho.allFinite() || !c[i].cov_rad2.allFinite() || !c[i].d_delta_d_bg.allFinite()) {
+      throw InputError(std::string("TD-ICP: the ") + name + " curve has a non-finite value at point " +
+                       std::to_string(i) + " (t_ns " + std::to_string(c[i].t_ns) + ")");
+    }
+    if (i > 0 && c[i].t_ns <= c[i - 1].t_ns) {
+      throw InputError(std::string("TD-ICP: the ") + name +
+                       " curve's stamps are not strictly increasing at point " +
+                       std::to_string(i) + " (t_ns " + std::to_string(c[i].t_ns) + ")");
+    }
+  }
+}
+
+// The target curve with a gyro bias correction applied: R Exp(d_delta_d_bg dbg).
+OrientationCurve CorrectedTarget(const OrientationCurve& target, const Eigen::Vector3d& dbg) {
+  if (dbg.isZero(0.0)) return target;
+  OrientationCurve out = target;
+  for (OrientationSample& s : out) {
+    s.rho = mrp::FromQuaternion(mrp::ToQuaternion(s.rho) * so3::ExpQuat(s.d_delta_d_bg * dbg));
+  }
+  return out;
+}
+
+// The target curve at time t (geodesic between samples); false outside it.
+bool TargetAt(const CurveView& D, double t, Eigen::Quaterniond* q) {
+  if (t < D.t_s.front() || t > D.t_s.back()) return false;
+  size_t j = D.LowerBound(t);
+  if (j > 0) --j;
+  if (j + 1 >= D.t_s.size()) j = D.t_s.size() - 2;
+  const double s = (t - D.t_s[j]) / (D.t_s[j + 1] - D.t_s[j]);
+  *q = InterpolateTarget(D, j, std::clamp(s, 0.0, 1.0)).q;
+  return true;
+}
+
+// Line 3 of Algorithm 1 for rho_w^D0: with tau and R_S_D given, each source point gives
+// R_D0_W = R_D0_D(t_s - tau) R_D_S R_S_W; their chordal (sign-aligned quaternion) mean.
+bool InitialWorldRotation(const CurveView& S, const CurveView& D, double tau,
+                          const Eigen::Quaterniond& q_S_D, Eigen::Quaterniond* q_D0_W) {
+  Eigen::Vector4d sum = Eigen::Vector4d::Zero();
+  Eigen::Quaterniond first;
+  int n = 0;
+  for (size_t i = 0; i < S.q.size(); ++i) {
+    Eigen::Quaterniond q_D0_D;
+    if (!TargetAt(D, S.t_s[i] - tau, &q_D0_D)) continue;
+    Eigen::Quaterniond qi = q_D0_D * q_S_D.conjugate() * S.q[i].conjugate();
+    if (n == 0) first = qi;
+    if (qi.coeffs().dot(first.coeffs()) < 0) qi.coeffs() = -qi.coeffs();
+    sum += qi.coeffs();
+    ++n;
+  }
+  if (n == 0 || sum.norm() < 1e-12) return false;
+  *q_D0_W = Eigen::Quaterniond(sum.normalized());
+  return true;
+}
+
+double AngleBetween(const Eigen::Quaterniond& a, const Eigen::Quaterniond& b) {
+  return so3::LogQuat(a.conjugate() * b).norm();
+}
+
+}  // namespace
+
+TdIcpResult RunTdIcp(const OrientationCurve& source, const OrientationCurve& target,
+                     const Eigen::Quaterniond& q_S_D_initial, const TdIcpOptions& options,
+                     double initial_tau_s) {
+  const std::string why = options.validate();
+  if (!why.empty()) throw InputError("TD-ICP options: " + why);
+  CheckCurve(source, "source");
+  CheckCurve(target, "target");
+  if (!std::isfinite(initial_tau_s)) throw InputError("TD-ICP: the initial tau is not finite");
+  const auto t_start = std::chrono::steady_clock::now();
+  TdIcpResult result;
+  const int64_t epoch_ns = source.front().t_ns;
+  const CurveView S(source, epoch_ns);
+
+  const CrossCorrelationResult cc = CrossCorrelateRateNorms(source, target, options.max_delay_s);
+  result.cross_correlation_tau_s = cc.ok ? cc.tau_s : std::nan("");
+  double tau = initial_tau_s;
+  if (options.max_delay_s > options.coarse_delay_threshold_s && cc.ok) tau = cc.tau_s;
+  result.initial_tau_s = tau;
+
+  Eigen::Quaterniond q_S_D = q_S_D_initial.normalized();
+  Eigen::Vector3d dbg = Eigen::Vector3d::Zero();
+  OrientationCurve corrected = target;
+  Eigen::Quaterniond q_D0_W;
+  {
+    const CurveView D(corrected, epoch_ns);
+    if (!InitialWorldRotation(S, D, tau, q_S_D, &q_D0_W)) {
+      result.message = "the curves do not overlap at the initial tau";
+      return result;
+    }
+  }
+  double window = options.max_delay_s;
+  std::vector<double> prev_match;
+  for (int it = 0; it < options.max_iterations; ++it) {
+    const CurveView D(corrected, epoch_ns);
+    // Line 6: correspondences.
+    std::vector<TdIcpPair> all;
+    std::vector<double> dist, t_diff, t_match;
+    for (size_t i = 0; i < S.q.size(); ++i) {
+      const Eigen::Quaterniond q_query = q_D0_W * S.q[i] * q_S_D;
+      TargetPoint p;
+      if (!ClosestTargetPoint(D, q_query, S.t_s[i] - tau, window, options.variant, &p)) continue;
+      TdIcpPair pair;
+      pair.q_W_S = S.q[i];
+      pair.cov_S_rad2 = source[i].cov_rad2;
+      pair.q_D0_D = p.q;
+      pair.cov_D_rad2 = p.cov_rad2;
+      pair.d_delta_d_bg = p.d_delta_d_bg;
+      all.push_back(pair);
+      dist.push_back(p.distance_rad);
+      t_diff.push_back(S.t_s[i] - p.t_s);
+      t_match.push_back(p.t_s);
+    }
+    // 3-sigma rejection on the distances (sec. 7).
+    double ms = 0;
+    for (double d : dist) ms += d * d;
+    const double threshold = dist.empty() ? 0.0 : options.outlier_sigmas * std::sqrt(ms / dist.size());
+    std::vector<TdIcpPair> pairs;
+    double sum_dt = 0, sum_dt2 = 0;
+    for (size_t k = 0; k < all.size(); ++k) {
+      if (dist[k] > threshold) continue;
+      pairs.push_back(all[k]);
+      sum_dt += t_diff[k];
+      sum_dt2 += t_diff[k] * t_diff[k];
+    }
+    result.pairs = static_cast<int>(all.size());
+    result.inliers = static_cast<int>(pairs.size());
+    if (result.inliers < options.min_pairs) {
+      result.message = "too few correspondences (" + std::to_string(result.inliers) +
+                       " inliers of " + std::to_string(all.size()) + ", need " +
+                       std::to_string(options.min_pairs) + ")";
+      result.iterations = it;
+      break;
+    }
+    // Line 7: the rotations (and the bias correction).
+    const TdIcpFit fit = FitTdIcpRotations(pairs, q_D0_W, q_S_D, Eigen::Vector3d::Zero(),
+                                           options.estimate_bias, options.fit_max_iterations);
+    if (!fit.ok) {
+      result.message = "the rotation fit failed at iteration " + std::to_string(it + 1);
+      result.iterations = it;
+      break;
+    }
+    // Line 8: eq. 21.
+    const int n = result.inliers;
+    const double tau_new = sum_dt / n;
+    const double var_dt = std::max(0.0, sum_dt2 / n - tau_new * tau_new);
+    const double d_rot = std::max(AngleBetween(q_S_D, fit.q_S_D), AngleBetween(q_D0_W, fit.q_D0_W));
+    const double d_tau = std::abs(tau_new - tau);
+    q_S_D = fit.q_S_D;
+    q_D0_W = fit.q_D0_W;
+    tau = tau_new;
+    result.rot_cov_S_D_rad2 = fit.rot_cov_S_D_rad2;
+    result.td_sigma_s = std::sqrt(var_dt / n);
+    // Residual RMS of the inliers after the fit.
+    double rr = 0;
+    const Eigen::Vector3d rho_w = mrp::FromQuaternion(q_D0_W), rho_sd = mrp::FromQuaternion(q_S_D);
+    for (const TdIcpPair& p : pairs) {
+      rr += TdIcpPairResidual(p, rho_w.data(), rho_sd.data(), fit.dbg_rad_s.data()).squaredNorm();
+    }
+    TdIcpIteration rec;
+    rec.tau_s = tau;
+    rec.q_S_D = q_S_D;
+    rec.search_window_s = window;
+    rec.pairs = result.pairs;
+    rec.inliers = n;
+    rec.residual_rms_rad = std::sqrt(rr / n);
+    result.history.push_back(rec);
+    result.residual_rms_rad = rec.residual_rms_rad;
+    result.iterations = it + 1;
+    if (!fit.dbg_rad_s.isZero(0.0)) {
+      dbg += fit.dbg_rad_s;
+      corrected = CorrectedTarget(target, dbg);
+    }
+    // Line 9: converged when nothing moves with the window at its smallest (for the
+    // paper's variant also when the matched samples repeat: the next fit would repeat).
+    const bool at_min = window <= options.min_search_window_s;
+    const bool same_matches = options.variant == TdIcpVariant::kPaper && t_match == prev_match;
+    prev_match = t_match;
+    if (at_min && ((d_tau < options.tau_tolerance_s && d_rot < options.rotation_tolerance_rad) ||
+                   same_matches)) {
+      result.converged = true;
+      break;
+    }
+    window = std::max(options.min_search_window_s, window * options.window_shrink);
+  }
+  if (!result.converged && result.message.empty()) {
+    result.message = "not converged in " + std::to_string(options.max_iterations) + " iterations";
+  }
+  result.tau_s = tau;
+  result.td_s = -tau;
+  result.q_S_D = q_S_D;
+  result.q_D0_W = q_D0_W;
+  result.bg_correction_rad_s = dbg;
+  result.wall_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+  return result;
+}
+
+}  // namespace tdvio

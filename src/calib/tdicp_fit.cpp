@@ -1,0 +1,123 @@
+#include "calib/tdicp_fit.h"
+
+#include <ceres/ceres.h>
+#include <ceres/rotation.h>
+#include <Eigen/Cholesky>
+
+#include "math/mrp.h"
+
+namespace tdvio {
+namespace {
+
+// C(rho) as a quaternion (inverse of eq. 3), for any scalar type.
+template <typename T>
+Eigen::Quaternion<T> MrpQuaternion(const T* rho) {
+  const T s = rho[0] * rho[0] + rho[1] * rho[1] + rho[2] * rho[2];
+  const T k = T(2) / (T(1) + s);
+  return Eigen::Quaternion<T>((T(1) - s) / (T(1) + s), k * rho[0], k * rho[1], k * rho[2]);
+}
+
+struct PairCost {
+  PairCost(const TdIcpPair* pair, const Eigen::Matrix3d& W) : pair(pair), W(W) {}
+  template <typename T>
+  bool operator()(const T* rho_w, const T* rho_sd, const T* dbg, T* residual) const {
+    const Eigen::Matrix<T, 3, 1> r = TdIcpPairResidual(*pair, rho_w, rho_sd, dbg);
+    Eigen::Map<Eigen::Matrix<T, 3, 1>> out(residual);
+    out = W.cast<T>() * r;
+    return true;
+  }
+  const TdIcpPair* pair;
+  Eigen::Matrix3d W;  ///< whitening: W^T W = M^-1
+};
+
+Eigen::Matrix3d Whitening(const Eigen::Matrix3d& M) {
+  const Eigen::LLT<Eigen::Matrix3d> llt(M);
+  const Eigen::Matrix3d L = llt.matrixL();
+  return L.inverse();  // (L^-1)^T L^-1 = M^-1
+}
+
+}  // namespace
+
+template <typename T>
+Eigen::Matrix<T, 3, 1> TdIcpPairResidual(const TdIcpPair& pair, const T* rho_w, const T* rho_sd,
+                                         const T* dbg) {
+  const Eigen::Quaternion<T> q_pred =
+      MrpQuaternion(rho_w) * pair.q_W_S.cast<T>() * MrpQuaternion(rho_sd);
+  const Eigen::Matrix<T, 3, 1> d = pair.d_delta_d_bg.cast<T>() * Eigen::Map<const Eigen::Matrix<T, 3, 1>>(dbg);
+  T q_corr[4];  // ceres order w x y z
+  ceres::AngleAxisToQuaternion(d.data(), q_corr);
+  const Eigen::Quaternion<T> q_meas =
+      pair.q_D0_D.cast<T>() * Eigen::Quaternion<T>(q_corr[0], q_corr[1], q_corr[2], q_corr[3]);
+  Eigen::Quaternion<T> e = q_pred.conjugate() * q_meas;
+  if (e.w() < T(0)) e.coeffs() = -e.coeffs();
+  return T(4) * e.vec() / (T(1) + e.w());  // 4 x eq. 3 of the error (eq. 13)
+}
+
+template Eigen::Matrix<double, 3, 1> TdIcpPairResidual<double>(const TdIcpPair&, const double*,
+                                                               const double*, const double*);
+
+Eigen::Matrix3d EffectiveCovariance(const TdIcpPair& pair, const Eigen::Quaterniond& q_S_D) {
+  // R_W_S Exp(delta_S) R_S_D = R_W_S R_S_D Exp(R_D_S delta_S): H = R_D_S.
+  const Eigen::Matrix3d H = q_S_D.conjugate().toRotationMatrix();
+  return pair.cov_D_rad2 + H * pair.cov_S_rad2 * H.transpose();
+}
+
+TdIcpFit FitTdIcpRotations(const std::vector<TdIcpPair>& pairs, const Eigen::Quaterniond& q_D0_W,
+                           const Eigen::Quaterniond& q_S_D, const Eigen::Vector3d& dbg_rad_s,
+                           bool estimate_bias, int max_iterations) {
+  TdIcpFit fit;
+  Eigen::Vector3d rho_w = mrp::FromQuaternion(q_D0_W);
+  Eigen::Vector3d rho_sd = mrp::FromQuaternion(q_S_D);
+  Eigen::Vector3d dbg = dbg_rad_s;
+  if (pairs.size() < 3) return fit;
+  // Iterated: M_i at the current estimate, then the Gauss-Newton fit; twice.
+  for (int pass = 0; pass < 2; ++pass) {
+    ceres::Problem problem;
+    const Eigen::Quaterniond q_sd = mrp::ToQuaternion(rho_sd);
+    for (const TdIcpPair& p : pairs) {
+      problem.AddResidualBlock(
+          new ceres::AutoDiffCostFunction<PairCost, 3, 3, 3, 3>(
+              new PairCost(&p, Whitening(EffectiveCovariance(p, q_sd)))),
+          nullptr, rho_w.data(), rho_sd.data(), dbg.data());
+    }
+    if (!estimate_bias) problem.SetParameterBlockConstant(dbg.data());
+    ceres::Solver::Options so;
+    so.linear_solver_type = ceres::DENSE_QR;
+    so.max_num_iterations = max_iterations;
+    so.num_threads = 1;
+    so.function_tolerance = 1e-12;
+    so.parameter_tolerance = 1e-12;
+    ceres::Solver::Summary summary;
+    ceres::Solve(so, &problem, &summary);
+    if (!summary.IsSolutionUsable() || !rho_w.allFinite() || !rho_sd.allFinite()) return fit;
+    // Keep the parameters canonical (|rho| <= 1) between passes.
+    rho_w = mrp::Canonical(rho_w);
+    rho_sd = mrp::Canonical(rho_sd);
+    if (pass == 1) {
+      ceres::Covariance::Options co;
+      co.algorithm_type = ceres::DENSE_SVD;
+      co.null_space_rank = -1;
+      co.num_threads = 1;
+      ceres::Covariance covariance(co);
+      std::vector<std::pair<const double*, const double*>> blocks = {
+          {rho_sd.data(), rho_sd.data()}};
+      if (covariance.Compute(blocks, &problem)) {
+        Eigen::Matrix<double, 3, 3, Eigen::RowMajor> C_rho;
+        covariance.GetCovarianceBlock(rho_sd.data(), rho_sd.data(), C_rho.data());
+        // Right perturbation from the MRP: delta = B(rho)^-1 d_rho = 16 / (1 + |rho|^2)^2
+        // B(rho)^T d_rho (eq. 11 inverted; docs/math/tdicp.md).
+        const double n2 = rho_sd.squaredNorm();
+        const Eigen::Matrix3d G =
+            16.0 / ((1.0 + n2) * (1.0 + n2)) * mrp::KinematicsMatrix(rho_sd).transpose();
+        fit.rot_cov_S_D_rad2 = G * Eigen::Matrix3d(C_rho) * G.transpose();
+      }
+    }
+  }
+  fit.ok = true;
+  fit.q_D0_W = mrp::ToQuaternion(rho_w);
+  fit.q_S_D = mrp::ToQuaternion(rho_sd);
+  fit.dbg_rad_s = dbg;
+  return fit;
+}
+
+}  // namespace tdvio
