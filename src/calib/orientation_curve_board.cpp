@@ -8,6 +8,7 @@
 #include <opencv2/core.hpp>
 
 #include "tdvio/core/error.h"
+#include "core/option_check.h"
 #include "math/mrp.h"
 #include "math/so3.h"
 
@@ -45,15 +46,6 @@ class CornerCost final : public ceres::SizedCostFunction<2, 6> {
 };
 
 }  // namespace
-
-std::string BoardCurveOptions::validate() const {
-  if (!(pixel_sigma_px > 0) || !std::isfinite(pixel_sigma_px)) {
-    return "pixel_sigma_px must be finite and > 0";
-  }
-  if (min_corners < 4) return "min_corners must be >= 4";
-  if (!(max_rms_px > 0)) return "max_rms_px must be > 0";
-  return "";
-}
 
 bool BoardCornerResidual(const CameraModel& camera, const Eigen::Matrix3d& R0_C_B,
                          const Eigen::Vector3d& p_B, const Eigen::Vector2d& uv_px,
@@ -159,7 +151,7 @@ BoardPose EstimateBoardPose(const CameraModel& camera, const std::vector<Feature
 BoardCurve BuildBoardCurve(const CameraModel& camera, const std::vector<CameraFrame>& frames,
                            const std::vector<Landmark>& landmarks,
                            const BoardCurveOptions& options) {
-  const std::string why = options.validate();
+  const std::string why = CheckOptions(options, "board");
   if (!why.empty()) throw InputError("board curve options: " + why);
   BoardCurve out;
   for (const CameraFrame& f : frames) {

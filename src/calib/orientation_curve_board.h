@@ -12,18 +12,13 @@
 #include <Eigen/Geometry>
 
 #include "tdvio/calib/orientation_curve.h"
+#include "tdvio/calib/tdicp_calibration.h"
 #include "tdvio/core/types.h"
 #include "camera/camera_model.h"
 
 namespace tdvio {
 
-struct BoardCurveOptions {
-  double pixel_sigma_px = 0.5;  ///< corner noise per coordinate
-  int min_corners = 8;          ///< frames with fewer known corners are left out
-  /// Frames whose refined reprojection RMS exceeds this are left out (bad detections).
-  double max_rms_px = 5.0;
-  std::string validate() const;
-};
+using BoardCurveOptions = TdIcpBoardOptions;
 
 /// The residual of one corner: uv - pi(Exp(phi) R0 p_B + p_C_B) in pixels, with x = [phi;
 /// p_C_B] (left perturbation of R_C_B = Exp(phi) R0) and its Jacobian d_r_d_x (2 x 6).

@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "tdvio/core/error.h"
+#include "core/option_check.h"
 #include "math/mrp.h"
 #include "math/so3.h"
 
@@ -12,16 +13,13 @@ std::string ImuCurveOptions::validate() const {
   if (!(gyro_noise_density > 0) || !std::isfinite(gyro_noise_density)) {
     return "gyro_noise_density must be finite and > 0";
   }
-  if (!(rest_window_s > 0) || !std::isfinite(rest_window_s)) return "rest_window_s must be > 0";
-  if (!(rest_max_rate_rad_s > 0)) return "rest_max_rate_rad_s must be > 0";
-  if (!(rest_max_std_rad_s > 0)) return "rest_max_std_rad_s must be > 0";
-  return "";
+  return CheckOptions(rest, "imu");
 }
 
 bool RestBias(const std::vector<ImuSample>& imu, const ImuCurveOptions& options,
               Eigen::Vector3d* bg_rad_s, double* rest_duration_s) {
   if (imu.size() < 2) return false;
-  const int64_t end_ns = imu.front().t_ns + static_cast<int64_t>(options.rest_window_s * 1e9);
+  const int64_t end_ns = imu.front().t_ns + static_cast<int64_t>(options.rest.rest_window_s * 1e9);
   Eigen::Vector3d sum = Eigen::Vector3d::Zero(), sum2 = Eigen::Vector3d::Zero();
   int n = 0;
   for (const ImuSample& s : imu) {
@@ -30,13 +28,13 @@ bool RestBias(const std::vector<ImuSample>& imu, const ImuCurveOptions& options,
     sum2 += s.w_I_rad_s.cwiseAbs2();
     ++n;
   }
-  if (n < 10 || imu[n - 1].t_ns - imu.front().t_ns < 0.9 * options.rest_window_s * 1e9) {
+  if (n < 10 || imu[n - 1].t_ns - imu.front().t_ns < 0.9 * options.rest.rest_window_s * 1e9) {
     return false;
   }
   const Eigen::Vector3d mean = sum / n;
   const Eigen::Vector3d var = (sum2 / n - mean.cwiseAbs2()).cwiseMax(0.0);
-  if (mean.norm() > options.rest_max_rate_rad_s) return false;
-  if (var.cwiseSqrt().maxCoeff() > options.rest_max_std_rad_s) return false;
+  if (mean.norm() > options.rest.rest_max_rate_rad_s) return false;
+  if (var.cwiseSqrt().maxCoeff() > options.rest.rest_max_std_rad_s) return false;
   *bg_rad_s = mean;
   *rest_duration_s = 1e-9 * static_cast<double>(imu[n - 1].t_ns - imu.front().t_ns);
   return true;
@@ -48,7 +46,11 @@ ImuCurve IntegrateImuCurve(const std::vector<ImuSample>& imu, const ImuCurveOpti
   if (imu.size() < 2) throw InputError("IMU curve: need at least 2 IMU samples");
   ImuCurve out;
   double rest_s = 0;
-  out.bias_from_rest = RestBias(imu, options, &out.bg_rad_s, &rest_s);
+  if (options.use_given_bias) {
+    out.bg_rad_s = options.given_bg_rad_s;
+  } else {
+    out.bias_from_rest = RestBias(imu, options, &out.bg_rad_s, &rest_s);
+  }
   // Variance of the rest bias: the mean of rest_s of white rate noise.
   const double bias_var = out.bias_from_rest
                               ? options.gyro_noise_density * options.gyro_noise_density / rest_s

@@ -11,18 +11,18 @@
 #include <Eigen/Core>
 
 #include "tdvio/calib/orientation_curve.h"
+#include "tdvio/calib/tdicp_calibration.h"
 #include "tdvio/core/types.h"
 
 namespace tdvio {
 
 struct ImuCurveOptions {
   double gyro_noise_density = 1.7e-4;  ///< [rad/s/sqrt(Hz)] (Kalibr imu.yaml)
-  /// The first rest_window_s of the IMU samples count as a rest period when the mean rate
-  /// norm is below rest_max_rate_rad_s and every axis' standard deviation below
-  /// rest_max_std_rad_s; the bias is then their mean.
-  double rest_window_s = 1.0;
-  double rest_max_rate_rad_s = 0.05;
-  double rest_max_std_rad_s = 0.02;
+  TdIcpImuCurveOptions rest;           ///< the rest-period test
+  /// Integrate with this bias instead (no rest test): the re-integration after the fit
+  /// found a bias correction (docs/math/tdicp.md, "Gyro bias").
+  bool use_given_bias = false;
+  Eigen::Vector3d given_bg_rad_s = Eigen::Vector3d::Zero();
   std::string validate() const;
 };
 

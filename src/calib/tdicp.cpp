@@ -120,7 +120,7 @@ TdIcpResult RunTdIcp(const OrientationCurve& source, const OrientationCurve& tar
     const CurveView D(corrected, epoch_ns);
     // Line 6: correspondences.
     std::vector<TdIcpPair> all;
-    std::vector<double> dist, t_diff, t_match;
+    std::vector<double> dist, t_diff, t_match, info;
     for (size_t i = 0; i < S.q.size(); ++i) {
       const Eigen::Quaterniond q_query = q_D0_W * S.q[i] * q_S_D;
       TargetPoint p;
@@ -135,18 +135,26 @@ TdIcpResult RunTdIcp(const OrientationCurve& source, const OrientationCurve& tar
       dist.push_back(p.distance_rad);
       t_diff.push_back(S.t_s[i] - p.t_s);
       t_match.push_back(p.t_s);
+      // Information on the time shift of this pair: the residual moves by the target's rate
+      // per second of shift, so I = w^T M^-1 w (docs/math/tdicp.md, "tau update").
+      const Eigen::Matrix3d M = EffectiveCovariance(pair, q_S_D);
+      info.push_back(p.rate_rad_s.dot(M.ldlt().solve(p.rate_rad_s)));
     }
     // 3-sigma rejection on the distances (sec. 7).
     double ms = 0;
     for (double d : dist) ms += d * d;
     const double threshold = dist.empty() ? 0.0 : options.outlier_sigmas * std::sqrt(ms / dist.size());
     std::vector<TdIcpPair> pairs;
-    double sum_dt = 0, sum_dt2 = 0;
+    // Eq. 21 (paper): the plain mean; interpolated: the information-weighted mean.
+    const bool weighted = options.variant == TdIcpVariant::kInterpolated;
+    double sum_w = 0, sum_dt = 0, sum_dt2 = 0;
     for (size_t k = 0; k < all.size(); ++k) {
       if (dist[k] > threshold) continue;
       pairs.push_back(all[k]);
-      sum_dt += t_diff[k];
-      sum_dt2 += t_diff[k] * t_diff[k];
+      const double w = weighted ? info[k] : 1.0;
+      sum_w += w;
+      sum_dt += w * t_diff[k];
+      sum_dt2 += w * t_diff[k] * t_diff[k];
     }
     result.pairs = static_cast<int>(all.size());
     result.inliers = static_cast<int>(pairs.size());
@@ -167,8 +175,13 @@ TdIcpResult RunTdIcp(const OrientationCurve& source, const OrientationCurve& tar
     }
     // Line 8: eq. 21.
     const int n = result.inliers;
-    const double tau_new = sum_dt / n;
-    const double var_dt = std::max(0.0, sum_dt2 / n - tau_new * tau_new);
+    if (!(sum_w > 0)) {
+      result.message = "the matched target points do not rotate (no information on tau)";
+      result.iterations = it;
+      break;
+    }
+    const double tau_new = sum_dt / sum_w;
+    const double var_dt = std::max(0.0, sum_dt2 / sum_w - tau_new * tau_new);
     const double d_rot = std::max(AngleBetween(q_S_D, fit.q_S_D), AngleBetween(q_D0_W, fit.q_D0_W));
     const double d_tau = std::abs(tau_new - tau);
     q_S_D = fit.q_S_D;

@@ -30,6 +30,9 @@ size_t CurveView::LowerBound(double t) const {
 TargetPoint InterpolateTarget(const CurveView& target, size_t j, double s) {
   TargetPoint p;
   const OrientationSample& a = (*target.curve)[j];
+  const size_t k = std::min(j, target.q.size() - 2);  // the segment giving the rate
+  p.rate_rad_s = so3::LogQuat(target.q[k].conjugate() * target.q[k + 1]) /
+                 (target.t_s[k + 1] - target.t_s[k]);
   if (j + 1 >= target.q.size() || s <= 0.0) {
     p.t_s = target.t_s[j];
     p.q = target.q[j];

@@ -36,6 +36,8 @@ struct TargetPoint {
   Eigen::Matrix3d cov_rad2 = Eigen::Matrix3d::Zero();
   Eigen::Matrix3d d_delta_d_bg = Eigen::Matrix3d::Zero();
   double distance_rad = 0;
+  /// Body rate of the target curve there (segment's rotation over its duration) [rad/s].
+  Eigen::Vector3d rate_rad_s = Eigen::Vector3d::Zero();
 };
 
 /// The target curve at parameter s in [0, 1] of segment j -> j + 1 (geodesic; covariance and

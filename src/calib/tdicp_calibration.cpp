@@ -1,0 +1,142 @@
+#include "tdvio/calib/tdicp_calibration.h"
+
+#include <chrono>
+#include <cmath>
+
+#include "tdvio/core/constants.h"
+#include "tdvio/core/error.h"
+#include "calib/orientation_curve_board.h"
+#include "calib/orientation_curve_imu.h"
+#include "camera/camera_model.h"
+#include "core/option_check.h"
+#include "math/mrp.h"
+#include "math/so3.h"
+
+namespace tdvio {
+
+std::string TdIcpCalibrationOptions::validate() const { return CheckOptions(*this); }
+
+namespace {
+
+constexpr int kMaxBiasRounds = 4;
+constexpr double kBiasRelinearise_rad = 1e-3;  ///< drift of the correction over the window
+
+double LargestAngleFromFirst(const OrientationCurve& c) {
+  double best = 0;
+  if (c.empty()) return best;
+  const Eigen::Quaterniond q0 = mrp::ToQuaternion(c.front().rho);
+  for (const OrientationSample& s : c) {
+    best = std::max(best, so3::LogQuat(q0.conjugate() * mrp::ToQuaternion(s.rho)).norm());
+  }
+  return best;
+}
+
+}  // namespace
+
+TdIcpCalibration CalibrateTdIcp(const Dataset& dataset, const CameraImuCalibration& initial,
+                                double gyro_noise_density_rad_s_sqrt_hz,
+                                const TdIcpCalibrationOptions& options) {
+  const std::string why = options.validate();
+  if (!why.empty()) throw InputError("TD-ICP options: " + why);
+  if (dataset.landmarks.empty()) {
+    throw InputError("TD-ICP board source: the dataset " + dataset.root +
+                     " has no landmarks.csv (board corners)");
+  }
+  if (dataset.imu.size() < 2) throw InputError("TD-ICP: the dataset " + dataset.root + " has no IMU data");
+  if (dataset.frames.empty()) throw InputError("TD-ICP: the dataset " + dataset.root + " has no frames");
+  const auto t_start = std::chrono::steady_clock::now();
+  TdIcpCalibration out;
+  out.calib = initial;
+
+  // The window of frames and the IMU samples that can match them.
+  const int64_t first_ns = dataset.frames.front().t_ns;
+  out.window_start_ns = first_ns + static_cast<int64_t>(std::llround(options.start_s * 1e9));
+  out.window_end_ns = options.duration_s > 0
+                          ? out.window_start_ns + static_cast<int64_t>(std::llround(options.duration_s * 1e9))
+                          : dataset.frames.back().t_ns;
+  std::vector<CameraFrame> frames;
+  for (const CameraFrame& f : dataset.frames) {
+    if (f.t_ns >= out.window_start_ns && f.t_ns <= out.window_end_ns) frames.push_back(f);
+  }
+  out.frames_in_window = static_cast<int>(frames.size());
+  const double tau0 = -initial.td_s;
+  const double margin_s = options.tdicp.max_delay_s + std::abs(tau0) + 0.05;
+  const int64_t imu_lo = out.window_start_ns - static_cast<int64_t>(margin_s * 1e9);
+  const int64_t imu_hi = out.window_end_ns + static_cast<int64_t>(margin_s * 1e9);
+  std::vector<ImuSample> imu;
+  for (const ImuSample& s : dataset.imu) {
+    if (s.t_ns >= imu_lo && s.t_ns <= imu_hi) imu.push_back(s);
+  }
+  out.imu_samples = static_cast<int>(imu.size());
+  if (frames.size() < static_cast<size_t>(options.tdicp.min_pairs) || imu.size() < 2) {
+    out.message = "too few frames in the window (" + std::to_string(frames.size()) +
+                  " frames, " + std::to_string(imu.size()) + " IMU samples)";
+    return out;
+  }
+
+  const CameraModel camera(initial.intrinsics);
+  const BoardCurve source = BuildBoardCurve(camera, frames, dataset.landmarks, options.board);
+  out.frames_used = source.frames_used;
+  ImuCurveOptions imu_options;
+  imu_options.gyro_noise_density = gyro_noise_density_rad_s_sqrt_hz;
+  imu_options.rest = options.imu;
+  const ImuCurve target = IntegrateImuCurve(imu, imu_options);
+  out.bias_from_rest = target.bias_from_rest;
+  out.curves_wall_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+  out.source_rotation_rad = LargestAngleFromFirst(source.curve);
+  if (source.curve.size() < static_cast<size_t>(std::max(3, options.tdicp.min_pairs))) {
+    out.message = "too few frames with a board pose (" + std::to_string(source.curve.size()) +
+                  " of " + std::to_string(frames.size()) + ")";
+    return out;
+  }
+  if (out.source_rotation_rad < options.min_rotation_rad) {
+    out.message = "too little rotation in the window (" +
+                  std::to_string(out.source_rotation_rad * kRadToDeg) + " deg, need " +
+                  std::to_string(options.min_rotation_rad * kRadToDeg) + ")";
+    return out;
+  }
+  TdIcpOptions tdicp = options.tdicp;
+  if (target.bias_from_rest) tdicp.estimate_bias = false;
+  out.result = RunTdIcp(source.curve, target.curve, initial.q_C_I, tdicp, tau0);
+  out.gyro_bias_rad_s = target.bg_rad_s + out.result.bg_correction_rad_s;
+  Eigen::Vector3d last = out.result.bg_correction_rad_s;  // of the latest round
+  // The fit's bias correction is first order (d_delta_d_bg); a large one (EuRoC's ADIS:
+  // 0.08 rad/s, 1.5 rad over 20 s) is re-linearised: integrate again with the corrected
+  // bias and register again from the answer, until the correction is small.
+  const double window_s = 1e-9 * static_cast<double>(imu.back().t_ns - imu.front().t_ns);
+  for (int round = 0; round < kMaxBiasRounds && tdicp.estimate_bias && out.result.converged &&
+                      last.norm() * window_s > kBiasRelinearise_rad;
+       ++round) {
+    imu_options.use_given_bias = true;
+    imu_options.given_bg_rad_s = out.gyro_bias_rad_s;
+    const ImuCurve again = IntegrateImuCurve(imu, imu_options);
+    TdIcpOptions refine = tdicp;
+    refine.coarse_delay_threshold_s = refine.max_delay_s;  // start from the answer
+    const TdIcpResult r = RunTdIcp(source.curve, again.curve, out.result.q_S_D, refine, out.result.tau_s);
+    TdIcpResult merged = r;  // the history and counts of every round
+    merged.wall_s += out.result.wall_s;
+    merged.iterations += out.result.iterations;
+    merged.initial_tau_s = out.result.initial_tau_s;
+    merged.cross_correlation_tau_s = out.result.cross_correlation_tau_s;
+    merged.history.insert(merged.history.begin(), out.result.history.begin(), out.result.history.end());
+    merged.bg_correction_rad_s += out.result.bg_correction_rad_s;
+    out.result = merged;
+    out.gyro_bias_rad_s += r.bg_correction_rad_s;
+    last = r.bg_correction_rad_s;
+    ++out.bias_rounds;
+  }
+  out.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+  if (!out.result.converged) {
+    out.message = out.result.message;
+    return out;
+  }
+  out.ok = true;
+  out.calib.q_C_I = out.result.q_S_D;
+  out.calib.td_s = out.result.td_s;
+  out.rotation_change_deg =
+      so3::LogQuat(initial.q_C_I.conjugate() * out.result.q_S_D).norm() * kRadToDeg;
+  return out;
+}
+
+}  // namespace tdvio

@@ -1,0 +1,235 @@
+#include "eval/tdicp_monte_carlo.h"
+
+#include <chrono>
+#include <cmath>
+#include <iomanip>
+
+#include "tdvio/core/error.h"
+#include "core/parallel_for.h"
+#include "io/json_writer.h"
+#include "math/mrp.h"
+#include "math/so3.h"
+#include "sim/random.h"
+#include "sim/scenarios.h"
+#include "sim/simulator.h"
+
+namespace tdvio {
+namespace {
+
+// The trial draws (true delay, rotation perturbation) come from their own stream.
+constexpr sim::RngStream kTdIcpTrialStream = static_cast<sim::RngStream>(0x7d1c);
+
+uint64_t TrialSeed(uint64_t seed, int board, int index) {
+  return seed * 1000003ULL + static_cast<uint64_t>(board) * 100003ULL + static_cast<uint64_t>(index);
+}
+
+TdIcpMethodStats Stats(const std::vector<TdIcpTrial>& trials, int board,
+                       TdIcpMethodResult TdIcpTrial::*method) {
+  TdIcpMethodStats s;
+  std::vector<double> e, r, td;
+  double iters = 0, wall = 0;
+  for (const TdIcpTrial& t : trials) {
+    if (t.board != board) continue;
+    ++s.trials;
+    const TdIcpMethodResult& m = t.*method;
+    if (!m.ok) {
+      ++s.failed;
+      continue;
+    }
+    e.push_back(1e3 * m.tau_error_s);
+    r.push_back(m.rotation_error_deg);
+    td.push_back(t.true_td_s);
+    iters += m.iterations;
+    wall += m.wall_s;
+  }
+  const double n = static_cast<double>(e.size());
+  if (e.empty()) return s;
+  double se = 0, sa = 0, sr = 0;
+  for (size_t i = 0; i < e.size(); ++i) {
+    se += e[i];
+    sa += std::abs(e[i]);
+    s.tau_max_abs_ms = std::max(s.tau_max_abs_ms, std::abs(e[i]));
+    sr += r[i];
+  }
+  s.tau_mean_ms = se / n;
+  s.tau_mean_abs_ms = sa / n;
+  s.rot_mean_abs_deg = sr / n;
+  double ve = 0, vr = 0, mtd = 0;
+  for (double x : td) mtd += x / n;
+  double ctd = 0, vtd = 0;
+  for (size_t i = 0; i < e.size(); ++i) {
+    ve += (e[i] - s.tau_mean_ms) * (e[i] - s.tau_mean_ms);
+    vr += (r[i] - s.rot_mean_abs_deg) * (r[i] - s.rot_mean_abs_deg);
+    ctd += (e[i] - s.tau_mean_ms) * (td[i] - mtd);
+    vtd += (td[i] - mtd) * (td[i] - mtd);
+  }
+  s.tau_std_ms = n > 1 ? std::sqrt(ve / (n - 1)) : 0.0;
+  s.rot_std_deg = n > 1 ? std::sqrt(vr / (n - 1)) : 0.0;
+  s.corr_initial_delay = (ve > 0 && vtd > 0) ? ctd / std::sqrt(ve * vtd) : 0.0;
+  s.avg_iterations = iters / n;
+  s.mean_wall_s = wall / n;
+  return s;
+}
+
+void WriteStats(JsonWriter* j, const std::string& key, const TdIcpMethodStats& s) {
+  j->BeginObject(key);
+  j->Integer("trials", s.trials).Integer("failed", s.failed);
+  j->Number("avg_iterations", s.avg_iterations);
+  j->Number("tau_error_mean_ms", s.tau_mean_ms).Number("tau_error_std_ms", s.tau_std_ms);
+  j->Number("tau_error_mean_abs_ms", s.tau_mean_abs_ms).Number("tau_error_max_abs_ms", s.tau_max_abs_ms);
+  j->Number("rotation_error_mean_abs_deg", s.rot_mean_abs_deg).Number("rotation_error_std_deg", s.rot_std_deg);
+  j->Number("mean_wall_s", s.mean_wall_s);
+  j->Number("corr_true_delay_error", s.corr_initial_delay);
+  j->EndObject();
+}
+
+void WriteMethod(JsonWriter* j, const std::string& key, const TdIcpMethodResult& m) {
+  j->BeginObject(key);
+  j->Bool("ok", m.ok).Number("tau_error_s", m.tau_error_s);
+  j->Number("rotation_error_deg", m.rotation_error_deg).Integer("iterations", m.iterations);
+  j->Number("wall_s", m.wall_s);
+  j->EndObject();
+}
+
+}  // namespace
+
+sim::SimulationConfig PaperBoardConfig(int which) {
+  sim::SimulationConfig c = sim::ScenarioConfig("ks-board" + std::to_string(which));
+  const Eigen::Quaterniond q_C_I_paper = mrp::ToQuaternion(-Eigen::Vector3d(0.33, 0.33, 0.33));
+  c.trajectory.R_Y_I = c.trajectory.R_Y_I * c.camera.q_C_I.conjugate().toRotationMatrix() *
+                       q_C_I_paper.toRotationMatrix();
+  c.camera.q_C_I = q_C_I_paper;
+  return c;
+}
+
+std::string TdIcpMonteCarloOptions::validate() const {
+  if (boards.empty()) return "boards must not be empty";
+  for (int b : boards) {
+    if (b < 1 || b > 3) return "boards must be 1, 2 or 3";
+  }
+  if (trials < 1) return "trials must be >= 1";
+  if (threads < 1) return "threads must be >= 1";
+  if (!(td_sigma_s >= 0) || !(rotation_sigma_rad >= 0)) return "sigmas must be >= 0";
+  return calibration.validate();
+}
+
+TdIcpTrial RunTdIcpTrial(const TdIcpMonteCarloOptions& options, int board, int index) {
+  TdIcpTrial trial;
+  trial.board = board;
+  trial.index = index;
+  const uint64_t seed = TrialSeed(options.seed, board, index);
+  sim::SimRng rng(seed, kTdIcpTrialStream);
+  trial.true_td_s = options.td_sigma_s * rng.Normal();
+  Eigen::Vector3d perturb;
+  for (int i = 0; i < 3; ++i) perturb(i) = options.rotation_sigma_rad * rng.Normal();
+  sim::SimulationConfig config = PaperBoardConfig(board);
+  config.time_offset.td0_s = trial.true_td_s;
+  const sim::SimulatedRun run = sim::Simulate(config, seed);
+  CameraImuCalibration guess = run.truth.calib;
+  guess.td_s = 0.0;
+  guess.q_C_I = run.truth.calib.q_C_I * so3::ExpQuat(perturb);
+  const double true_tau = -trial.true_td_s;
+  auto score = [&](const TdIcpCalibration& c, TdIcpMethodResult* m) {
+    m->ok = c.ok;
+    m->tau_error_s = c.result.tau_s - true_tau;
+    m->rotation_error_deg =
+        so3::LogQuat(run.truth.calib.q_C_I.conjugate() * c.calib.q_C_I).norm() * kRadToDeg;
+    m->iterations = c.result.iterations;
+    m->wall_s = c.wall_s;
+  };
+  TdIcpCalibrationOptions o = options.calibration;
+  o.board.pixel_sigma_px = run.truth.pixel_noise_px;
+  o.tdicp.variant = TdIcpVariant::kPaper;
+  const TdIcpCalibration paper = CalibrateTdIcp(run.dataset, guess, run.truth.noise.gyro_noise_density, o);
+  score(paper, &trial.paper);
+  o.tdicp.variant = TdIcpVariant::kInterpolated;
+  const TdIcpCalibration interp = CalibrateTdIcp(run.dataset, guess, run.truth.noise.gyro_noise_density, o);
+  score(interp, &trial.interpolated);
+  trial.cross_correlation.ok = std::isfinite(interp.result.cross_correlation_tau_s);
+  trial.cross_correlation.tau_error_s = interp.result.cross_correlation_tau_s - true_tau;
+  trial.cross_correlation.rotation_error_deg = std::nan("");
+  return trial;
+}
+
+TdIcpMonteCarloSummary RunTdIcpMonteCarlo(const TdIcpMonteCarloOptions& options) {
+  const std::string why = options.validate();
+  if (!why.empty()) throw InputError("TD-ICP Monte Carlo options: " + why);
+  const auto t0 = std::chrono::steady_clock::now();
+  TdIcpMonteCarloSummary s;
+  s.options = options;
+  const int per = options.trials;
+  const int total = per * static_cast<int>(options.boards.size());
+  s.trials.resize(total);
+  ParallelFor(total, options.threads, [&](int k) {
+    s.trials[k] = RunTdIcpTrial(options, options.boards[k / per], k % per);
+  });
+  for (int b : options.boards) {
+    s.paper.push_back(Stats(s.trials, b, &TdIcpTrial::paper));
+    s.interpolated.push_back(Stats(s.trials, b, &TdIcpTrial::interpolated));
+    s.cross_correlation.push_back(Stats(s.trials, b, &TdIcpTrial::cross_correlation));
+  }
+  s.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return s;
+}
+
+void PrintTdIcpMonteCarloTable(const TdIcpMonteCarloSummary& s, std::ostream& os) {
+  os << "TD-ICP Monte Carlo (Kelly & Sukhatme 2010, Table 1 conditions): " << s.options.trials
+     << " trials per set, true delay ~ N(0, " << 1e3 * s.options.td_sigma_s
+     << " ms), rotation perturbed " << s.options.rotation_sigma_rad * kRadToDeg
+     << " deg per axis; tau error = estimate - truth\n";
+  os << "set method             fail iters  tau mean  tau std  mean|e|  max|e|  rot mean|e|  rot std  wall_ms\n";
+  os << std::fixed;
+  auto row = [&](int b, const char* name, const TdIcpMethodStats& m, bool rot) {
+    os << std::setw(3) << b << " " << std::left << std::setw(18) << name << std::right
+       << std::setw(5) << m.failed << std::setw(6) << std::setprecision(1) << m.avg_iterations
+       << std::setw(10) << std::setprecision(3) << m.tau_mean_ms << std::setw(9) << m.tau_std_ms
+       << std::setw(9) << m.tau_mean_abs_ms << std::setw(8) << m.tau_max_abs_ms;
+    if (rot) {
+      os << std::setw(13) << m.rot_mean_abs_deg << std::setw(9) << m.rot_std_deg;
+    } else {
+      os << std::setw(13) << "-" << std::setw(9) << "-";
+    }
+    os << std::setw(9) << std::setprecision(1) << 1e3 * m.mean_wall_s << "\n";
+  };
+  for (size_t i = 0; i < s.options.boards.size(); ++i) {
+    row(s.options.boards[i], "paper", s.paper[i], true);
+    row(s.options.boards[i], "interpolated", s.interpolated[i], true);
+    row(s.options.boards[i], "cross-correlation", s.cross_correlation[i], false);
+  }
+  os << std::defaultfloat << "wall " << s.wall_s << " s\n";
+}
+
+void WriteTdIcpMonteCarloJson(const TdIcpMonteCarloSummary& s, std::ostream& os) {
+  JsonWriter j(&os);
+  j.BeginObject();
+  j.String("protocol", "Kelly & Sukhatme 2010 sec. 6 / Table 1");
+  j.Integer("trials_per_set", s.options.trials).Integer("seed", static_cast<long long>(s.options.seed));
+  j.Number("td_sigma_s", s.options.td_sigma_s);
+  j.Number("rotation_sigma_deg", s.options.rotation_sigma_rad * kRadToDeg);
+  j.Number("max_delay_s", s.options.calibration.tdicp.max_delay_s);
+  j.Number("wall_s", s.wall_s);
+  j.BeginArray("sets");
+  for (size_t i = 0; i < s.options.boards.size(); ++i) {
+    j.BeginObject();
+    j.String("scenario", "ks-board" + std::to_string(s.options.boards[i]));
+    WriteStats(&j, "paper", s.paper[i]);
+    WriteStats(&j, "interpolated", s.interpolated[i]);
+    WriteStats(&j, "cross_correlation", s.cross_correlation[i]);
+    j.EndObject();
+  }
+  j.EndArray();
+  j.BeginArray("trials");
+  for (const TdIcpTrial& t : s.trials) {
+    j.BeginObject();
+    j.Integer("set", t.board).Integer("trial", t.index).Number("true_td_s", t.true_td_s);
+    WriteMethod(&j, "paper", t.paper);
+    WriteMethod(&j, "interpolated", t.interpolated);
+    WriteMethod(&j, "cross_correlation", t.cross_correlation);
+    j.EndObject();
+  }
+  j.EndArray();
+  j.EndObject();
+  os << "\n";
+}
+
+}  // namespace tdvio

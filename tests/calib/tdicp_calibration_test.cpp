@@ -1,0 +1,75 @@
+// TD-ICP on simulated board runs (ks-board, Kelly & Sukhatme sec. 6): the sign of tau
+// against tdvio's td pinned with the simulator (t_imu = t_cam + td), and what happens when
+// TD-ICP cannot answer.
+#include "tdvio/calib/tdicp_calibration.h"
+
+#include <cmath>
+
+#include <gtest/gtest.h>
+
+#include "tdvio/core/constants.h"
+#include "tdvio/core/error.h"
+#include "eval/tdicp_monte_carlo.h"
+#include "math/mrp.h"
+#include "math/so3.h"
+#include "sim/scenarios.h"
+#include "sim/simulator.h"
+
+namespace tdvio {
+namespace {
+
+sim::SimulatedRun KsBoard(int which, double td_s, uint64_t seed) {
+  sim::SimulationConfig c = PaperBoardConfig(which);
+  c.time_offset.td0_s = td_s;
+  return sim::Simulate(c, seed);
+}
+
+CameraImuCalibration Guess(const sim::SimulatedRun& run, const Eigen::Vector3d& off_deg) {
+  CameraImuCalibration g = run.truth.calib;
+  g.q_C_I = run.truth.calib.q_C_I * so3::ExpQuat(off_deg * kDegToRad);
+  g.td_s = 0.0;
+  return g;
+}
+
+class TdIcpSign : public ::testing::TestWithParam<double> {};
+
+TEST_P(TdIcpSign, TdOfTheSimulatorIsMinusTau) {
+  const double td = GetParam();
+  const sim::SimulatedRun run = KsBoard(3, td, 21);
+  TdIcpCalibrationOptions o;
+  o.board.pixel_sigma_px = run.truth.pixel_noise_px;
+  const TdIcpCalibration c =
+      CalibrateTdIcp(run.dataset, Guess(run, {5, -5, 5}), run.truth.noise.gyro_noise_density, o);
+  ASSERT_TRUE(c.ok) << c.message;
+  EXPECT_NEAR(c.calib.td_s, td, 1e-3);
+  EXPECT_NEAR(c.result.tau_s, -td, 1e-3);
+  EXPECT_LT(so3::LogQuat(c.calib.q_C_I.conjugate() * run.truth.calib.q_C_I).norm() * kRadToDeg, 0.3);
+  EXPECT_EQ(c.calib.p_C_I, run.truth.calib.p_C_I);  // the input's translation
+  EXPECT_GT(c.rotation_change_deg, 5.0);
+}
+
+INSTANTIATE_TEST_SUITE_P(Signs, TdIcpSign, ::testing::Values(0.040, -0.040));
+
+TEST(TdIcpCalibration, SaysWhyWhenThereIsTooLittleRotation) {
+  const sim::SimulatedRun run = KsBoard(1, 0.01, 2);
+  TdIcpCalibrationOptions o;
+  o.min_rotation_rad = 3.0;
+  const TdIcpCalibration c =
+      CalibrateTdIcp(run.dataset, Guess(run, {0, 0, 0}), run.truth.noise.gyro_noise_density, o);
+  EXPECT_FALSE(c.ok);
+  EXPECT_NE(c.message.find("too little rotation"), std::string::npos) << c.message;
+  EXPECT_EQ(c.calib.td_s, 0.0);  // the input's
+  o = TdIcpCalibrationOptions();
+  o.start_s = 4.8;
+  const TdIcpCalibration few =
+      CalibrateTdIcp(run.dataset, Guess(run, {0, 0, 0}), run.truth.noise.gyro_noise_density, o);
+  EXPECT_FALSE(few.ok);
+  EXPECT_NE(few.message.find("too few frames"), std::string::npos) << few.message;
+  Dataset no_board = run.dataset;
+  no_board.landmarks.clear();
+  EXPECT_THROW(CalibrateTdIcp(no_board, Guess(run, {0, 0, 0}), 1e-3, TdIcpCalibrationOptions()),
+               InputError);
+}
+
+}  // namespace
+}  // namespace tdvio
