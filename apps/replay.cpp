@@ -11,6 +11,8 @@
 #include <optional>
 #include <string>
 
+#include "tdvio/calib/tdicp_bootstrap.h"
+#include "tdvio/core/constants.h"
 #include "tdvio/core/error.h"
 #include "tdvio/core/time.h"
 #include "tdvio/filter/estimator.h"
@@ -46,6 +48,52 @@ std::string FindPlotScript() {
   return std::string(TDVIO_TOOLS_DIR) + "/plot_run.py";
 }
 
+// --bootstrap tdicp: TD-ICP's td and rotation as the filter's start, its sigmas (inflated)
+// as the priors; the configured guess when it cannot answer. Prints what it did.
+tdvio::RunBootstrap Bootstrap(const tdvio::Dataset& dataset, const tdvio::ImuNoise& noise,
+                              double window_s, tdvio::CameraImuCalibration* calib,
+                              tdvio::EstimatorOptions* options) {
+  tdvio::RunBootstrap rb;
+  rb.method = "tdicp";
+  rb.source = options->mode == tdvio::FilterMode::kMap ? "board" : "tracks";
+  if (rb.source != "board") {
+    throw tdvio::InputError("--bootstrap tdicp: the tracks source (msckf, slam) is not built "
+                            "yet; map mode uses the board source");
+  }
+  tdvio::TdIcpBootstrapOptions bo;
+  bo.window_s = window_s;
+  const tdvio::TdIcpBootstrap b =
+      tdvio::BootstrapTdIcp(dataset, *calib, noise.gyro_noise_density, bo);
+  rb.ok = b.ok;
+  rb.message = b.message;
+  rb.wall_s = b.wall_s;
+  rb.prior_inflation = bo.prior_inflation;
+  const tdvio::TdIcpCalibration& c = b.calibration;
+  rb.td_s = b.seeded.td_s;
+  rb.td_sigma_s = c.result.td_sigma_s;
+  rb.rotation_change_deg = c.rotation_change_deg;
+  rb.window_start_s = 1e-9 * static_cast<double>(c.window_start_ns - dataset.frames.front().t_ns);
+  rb.window_end_s = 1e-9 * static_cast<double>(c.window_end_ns - dataset.frames.front().t_ns);
+  rb.iterations = c.result.iterations;
+  if (b.ok) {
+    *calib = b.seeded;
+    options->prior.td_sigma_s = b.td_prior_sigma_s;
+    options->prior.extrinsic_rotation_sigma_rad = b.rotation_prior_sigma_rad;
+    rb.td_prior_sigma_s = b.td_prior_sigma_s;
+    rb.rotation_prior_sigma_deg = b.rotation_prior_sigma_rad * tdvio::kRadToDeg;
+    const std::string why = options->validate();
+    if (!why.empty()) throw tdvio::InputError("estimator options after the bootstrap: " + why);
+  }
+  std::cout << "bootstrap: " << b.message << "\n";
+  if (b.ok) {
+    std::cout << "bootstrap: td " << 1e3 * b.seeded.td_s << " ms (prior sigma "
+              << 1e3 * b.td_prior_sigma_s << " ms), rotation changed by " << c.rotation_change_deg
+              << " deg (prior sigma " << rb.rotation_prior_sigma_deg << " deg per axis), "
+              << c.result.iterations << " iterations, " << b.wall_s << " s\n";
+  }
+  return rb;
+}
+
 int Run(int argc, char** argv) {
   tdvio::CliArgs args("tdvio_replay");
   args.Option("dataset", "EuRoC-layout dataset folder", "", true)
@@ -70,6 +118,10 @@ int Run(int argc, char** argv) {
       .Option("rate", "with --threaded: R x real time (1: live pace; frames are dropped "
                       "oldest-first if the filter falls behind); 0: as fast as the filter goes, "
                       "nothing dropped, the deterministic replay's results", "0")
+      .Option("bootstrap", "none | tdicp: start the filter from TD-ICP's td and camera-IMU "
+                           "rotation (map: board source; msckf, slam: tracks source)", "none")
+      .Option("bootstrap-s", "length of the TD-ICP window [s] (the first with enough rotation)",
+              "20")
       .Flag("plots", "write PNG plots with tools/plot_run.py (Debian python3-matplotlib)")
       .Flag("quiet", "no progress output");
   if (const std::optional<int> exit_code = args.ParseForMain(argc, argv)) return *exit_code;
@@ -90,7 +142,7 @@ int Run(int argc, char** argv) {
   if (!why_opts.empty()) throw tdvio::InputError("estimator options: " + why_opts);
 
   bool has_T = false;
-  const tdvio::CameraImuCalibration calib =
+  tdvio::CameraImuCalibration calib =
       tdvio::LoadKalibrCamchain(args.Get("camchain"), "cam0", &has_T);
   if (!has_T) {
     throw tdvio::InputError(args.Get("camchain") +
@@ -116,13 +168,19 @@ int Run(int argc, char** argv) {
     std::cout << "injected a shift of " << shift_s * 1e3 << " ms into every camera stamp\n";
   }
 
+  if (options.mode == tdvio::FilterMode::kMap && !args.Get("target").empty()) {
+    dataset.landmarks = tdvio::LoadAprilGrid(args.Get("target")).CornerLandmarks();
+  }
+  std::optional<tdvio::RunBootstrap> bootstrap;
+  if (args.Get("bootstrap") == "tdicp") {
+    bootstrap = Bootstrap(dataset, noise, args.GetDouble("bootstrap-s"), &calib, &options);
+  } else if (args.Get("bootstrap") != "none") {
+    throw tdvio::InputError("--bootstrap: expected none or tdicp, got '" + args.Get("bootstrap") + "'");
+  }
+
   const bool threaded = args.FlagSet("threaded");
   const double rate = args.GetDouble("rate");
   if (!threaded && rate != 0.0) throw tdvio::InputError("--rate: only with --threaded");
-  if (options.mode == tdvio::FilterMode::kMap && !args.Get("target").empty()) {
-    // Board geometry from the Kalibr target file (corner ids as the detector gives them).
-    dataset.landmarks = tdvio::LoadAprilGrid(args.Get("target")).CornerLandmarks();
-  }
   if (options.mode == tdvio::FilterMode::kMap && dataset.landmarks.empty()) {
     throw tdvio::InputError(args.Get("dataset") +
                             "/landmarks.csv: map mode needs landmarks (or --target)");
@@ -218,7 +276,8 @@ int Run(int argc, char** argv) {
   if (!args.FlagSet("quiet")) progress.Finish();
 
   tdvio::RunInfo info{args.Get("dataset"), args.Get("camchain"), args.Get("imu"),
-                      args.Get("config"), args.Get("mode"), lf, args.Get("init"), shift_s};
+                      args.Get("config"), args.Get("mode"), lf, args.Get("init"), shift_s,
+                      bootstrap};
   tdvio::WriteRunOutputs(args.Get("out"), info, dataset, calib, result);
   tdvio::PrintRunSummary(std::cout, dataset, result);
   if (streaming) tdvio::PrintStreamingStatus(std::cout, *streaming);

@@ -182,6 +182,20 @@ void WriteSummaryJson(const std::string& path, const RunInfo& info, const Datase
   w.String("landmark_frame", info.landmark_frame).String("init", info.init);
   w.Number("injected_shift_s", info.injected_shift_s);
   w.EndObject();
+  if (info.bootstrap) {
+    const RunBootstrap& b = *info.bootstrap;
+    w.BeginObject("bootstrap");
+    w.String("method", b.method).String("source", b.source).Bool("ok", b.ok);
+    w.String("message", b.message);
+    w.Number("td_s", b.td_s).Number("td_sigma_s", b.td_sigma_s);
+    w.Number("rotation_change_deg", b.rotation_change_deg);
+    w.NumberArray("window_s", {b.window_start_s, b.window_end_s});
+    w.Integer("iterations", b.iterations).Number("wall_s", b.wall_s);
+    w.Number("prior_inflation", b.prior_inflation);
+    w.Number("td_prior_sigma_s", b.td_prior_sigma_s);
+    w.Number("rotation_prior_sigma_deg", b.rotation_prior_sigma_deg);
+    w.EndObject();
+  }
   w.EndObject();
   CheckWritten(f, path);
 }

@@ -8,6 +8,7 @@
 // Every writer throws InputError naming the file when it cannot be written.
 #pragma once
 
+#include <optional>
 #include <string>
 
 #include "tdvio/core/calibration.h"
@@ -16,10 +17,27 @@
 
 namespace tdvio {
 
+/// A bootstrap of the initial calibration before the replay (tdvio_replay --bootstrap), for
+/// summary.json's `bootstrap` block.
+struct RunBootstrap {
+  std::string method;            ///< "tdicp"
+  std::string source;            ///< "board" | "tracks"
+  bool ok = false;               ///< false: the configured guess was used
+  std::string message;           ///< which window, or why not
+  double td_s = 0, td_sigma_s = 0;
+  double rotation_change_deg = 0;
+  double window_start_s = 0, window_end_s = 0;  ///< after the first frame
+  int iterations = 0;
+  double wall_s = 0;
+  double td_prior_sigma_s = 0, rotation_prior_sigma_deg = 0;  ///< the filter's priors
+  double prior_inflation = 0;
+};
+
 /// Describes the run for summary.json (what was replayed, with which inputs).
 struct RunInfo {
   std::string dataset, camchain, imu, config, mode, landmark_frame, init;
   double injected_shift_s = 0.0;  ///< shift added to every camera stamp (0: none)
+  std::optional<RunBootstrap> bootstrap;
 };
 
 void WriteTrajectoryTum(const std::string& path, const ReplayResult& result);

@@ -2,6 +2,7 @@
 // against tdvio's td pinned with the simulator (t_imu = t_cam + td), and what happens when
 // TD-ICP cannot answer.
 #include "tdvio/calib/tdicp_calibration.h"
+#include "tdvio/calib/tdicp_bootstrap.h"
 
 #include <cmath>
 
@@ -69,6 +70,46 @@ TEST(TdIcpCalibration, SaysWhyWhenThereIsTooLittleRotation) {
   no_board.landmarks.clear();
   EXPECT_THROW(CalibrateTdIcp(no_board, Guess(run, {0, 0, 0}), 1e-3, TdIcpCalibrationOptions()),
                InputError);
+}
+
+}  // namespace
+}  // namespace tdvio
+
+namespace tdvio {
+namespace {
+
+TEST(TdIcpBootstrap, SeedsTdRotationAndInflatedPriors) {
+  const sim::SimulatedRun run = KsBoard(3, -0.150, 31);
+  TdIcpBootstrapOptions o;
+  o.window_s = 5.0;
+  o.calibration.board.pixel_sigma_px = run.truth.pixel_noise_px;
+  const TdIcpBootstrap b =
+      BootstrapTdIcp(run.dataset, Guess(run, {6, -6, 6}), run.truth.noise.gyro_noise_density, o);
+  ASSERT_TRUE(b.ok) << b.message;
+  EXPECT_NE(b.message.find("window [0, 5] s"), std::string::npos) << b.message;
+  EXPECT_NEAR(b.seeded.td_s, -0.150, 1e-3);
+  EXPECT_LT(so3::LogQuat(b.seeded.q_C_I.conjugate() * run.truth.calib.q_C_I).norm() * kRadToDeg, 0.3);
+  EXPECT_GE(b.td_prior_sigma_s, o.min_td_sigma_s);
+  EXPECT_GE(b.td_prior_sigma_s, o.prior_inflation * b.calibration.result.td_sigma_s);
+  EXPECT_GE(b.rotation_prior_sigma_rad, o.min_rotation_sigma_rad);
+}
+
+TEST(TdIcpBootstrap, KeepsTheGuessAndSaysWhyWhenNoWindowAnswers) {
+  const sim::SimulatedRun run = KsBoard(1, 0.02, 32);
+  TdIcpBootstrapOptions o;
+  o.window_s = 2.0;
+  o.step_s = 1.0;
+  o.calibration.min_rotation_rad = 3.0;
+  const CameraImuCalibration guess = Guess(run, {1, 2, 3});
+  const TdIcpBootstrap b = BootstrapTdIcp(run.dataset, guess, run.truth.noise.gyro_noise_density, o);
+  EXPECT_FALSE(b.ok);
+  EXPECT_GT(b.windows_tried, 2);
+  EXPECT_NE(b.message.find("too little rotation"), std::string::npos) << b.message;
+  EXPECT_NE(b.message.find("configured guess"), std::string::npos) << b.message;
+  EXPECT_EQ(b.seeded.td_s, guess.td_s);
+  EXPECT_TRUE(b.seeded.q_C_I.isApprox(guess.q_C_I));
+  o.prior_inflation = 0.5;
+  EXPECT_EQ(o.validate(), "bootstrap.prior_inflation must be finite and >= 1 (got 0.5)");
 }
 
 }  // namespace
