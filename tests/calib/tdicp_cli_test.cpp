@@ -1,0 +1,128 @@
+// tdvio_tdicp and tdvio_replay --bootstrap tdicp on a simulated board run written to disk
+// (K&S' rotation, td = -150 ms, the guess 8 deg and 150 ms off).
+#include <cmath>
+#include <filesystem>
+#include <string>
+
+#include <gtest/gtest.h>
+
+#include "tdvio/core/constants.h"
+#include "tdvio/io/kalibr.h"
+#include "eval/tdicp_monte_carlo.h"
+#include "io/temp_dir.h"
+#include "math/so3.h"
+#include "sim/sim_io.h"
+#include "sim/simulator.h"
+#include "test_support/run_command.h"
+#include "test_support/shared_data.h"
+
+namespace tdvio {
+namespace {
+
+namespace fs = std::filesystem;
+using testing::CliRun;
+using testing::JsonNumber;
+using testing::ReadText;
+using testing::RunCommand;
+std::string Q(const std::string& s) { return testing::ShellQuote(s); }
+
+const std::string kTdIcp = std::string(TDVIO_BINARY_DIR) + "/tdvio_tdicp";
+const std::string kReplay = std::string(TDVIO_BINARY_DIR) + "/tdvio_replay";
+
+class TdIcpCli : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    if (!fs::exists(kTdIcp) || !fs::exists(kReplay)) {
+      GTEST_SKIP() << "tdvio_tdicp / tdvio_replay not built";
+    }
+    sim::SimulationConfig c = PaperBoardConfig(3);
+    c.time_offset.td0_s = -0.150;
+    run_ = sim::Simulate(c, 77);
+    data_ = tmp_.File("run");
+    sim::WriteSimulatedRun(data_, run_);
+    CameraImuCalibration guess = run_.truth.calib;
+    guess.td_s = 0.0;
+    guess.q_C_I = so3::ExpQuat(Eigen::Vector3d(0.1, 0.1, 0.0).normalized() * 8.0 * kDegToRad) *
+                  guess.q_C_I;
+    guess_ = tmp_.File("guess-camchain.yaml");
+    WriteKalibrCamchain(guess_, guess);
+  }
+  std::string Common() const {
+    return "--dataset " + Q(data_) + " --camchain " + Q(guess_) + " --imu " +
+           Q(data_ + "/imu.yaml");
+  }
+  testing::TempDir tmp_;
+  sim::SimulatedRun run_;
+  std::string data_, guess_;
+};
+
+TEST_F(TdIcpCli, WritesTheCamchainAndTheJsonWithTheRecoveredTdAndRotation) {
+  const std::string out = tmp_.File("out/calibration.yaml");
+  const CliRun r = RunCommand(Q(kTdIcp) + " " + Common() + " --max-delay-s 0.3 --out " + Q(out),
+                              tmp_.path());
+  ASSERT_EQ(r.exit_code, 0) << r.err << r.out;
+  bool has_T = false;
+  const CameraImuCalibration c = LoadKalibrCamchain(out, "cam0", &has_T);
+  ASSERT_TRUE(has_T);
+  EXPECT_NEAR(c.td_s, -0.150, 1e-3);
+  EXPECT_LT(so3::LogQuat(c.q_C_I.conjugate() * run_.truth.calib.q_C_I).norm() * kRadToDeg, 0.3);
+  EXPECT_LT((c.p_C_I - run_.truth.calib.p_C_I).norm(), 1e-9);  // the input's translation
+  const std::string yaml = ReadText(out);
+  EXPECT_NE(yaml.find("translation of\n# T_cam_imu is the INPUT's"), std::string::npos) << yaml;
+  EXPECT_NE(yaml.find("timeshift_cam_imu_sigma"), std::string::npos) << yaml;
+  const std::string js = ReadText(tmp_.File("out/tdicp.json"));
+  EXPECT_NEAR(JsonNumber(js, "td_s"), -0.150, 1e-3);
+  for (const char* k : {"history", "residual_rms_deg", "inliers", "iterations", "wall_s",
+                        "rotation_change_deg", "cross_correlation_td_s"}) {
+    EXPECT_NE(js.find("\"" + std::string(k) + "\""), std::string::npos) << k;
+  }
+  EXPECT_GT(JsonNumber(js, "iterations"), 1.0);
+}
+
+TEST_F(TdIcpCli, RefusesWhatIsNotBuiltAndSaysWhenThereIsNoAnswer) {
+  CliRun r = RunCommand(Q(kTdIcp) + " " + Common() + " --source tracks --out " +
+                            Q(tmp_.File("o/c.yaml")), tmp_.path());
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("--source"), std::string::npos) << r.err;
+  // A window of 0.3 s holds too few frames: exit 3, the reason, and tdicp.json saying it.
+  r = RunCommand(Q(kTdIcp) + " " + Common() + " --duration-s 0.3 --out " +
+                     Q(tmp_.File("few/c.yaml")), tmp_.path());
+  EXPECT_EQ(r.exit_code, 3);
+  EXPECT_NE(r.err.find("too few frames"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(tmp_.File("few/c.yaml")));
+  EXPECT_NE(ReadText(tmp_.File("few/tdicp.json")).find("too few frames"), std::string::npos);
+}
+
+// The basin case of docs/RESULTS.md sec. 10 on the real board shipped in data/: 10 deg and
+// 150 ms off (injected), the filter starts from TD-ICP's answer and ends at the shift.
+TEST(TdIcpReplayCli, BootstrapOnTheRealBoardWritesItsBlockAndConverges) {
+  if (!fs::exists(kReplay)) GTEST_SKIP() << "tdvio_replay not built";
+  testing::TempDir tmp;
+  const std::string d = testing::RepoDataPath("euroc_imu_april");
+  const std::string camchain =
+      std::string(TDVIO_SOURCE_DIR) + "/docs/results/tdicp/initial-camchain-10deg.yaml";
+  const std::string out = tmp.File("replay");
+  const CliRun r = RunCommand(
+      Q(kReplay) + " --dataset " + Q(d) + " --camchain " + Q(camchain) + " --imu " +
+          Q(d + "/imu.yaml") + " --config " + Q(std::string(TDVIO_SOURCE_DIR) + "/config/map_board.yaml") +
+          " --mode map --landmark-frame board --init static --td-shift-ms 150"
+          " --bootstrap tdicp --bootstrap-s 20 --quiet --out " + Q(out),
+      tmp.path());
+  ASSERT_TRUE(fs::exists(out + "/summary.json")) << r.err << r.out;
+  const std::string js = ReadText(out + "/summary.json");
+  ASSERT_NE(js.find("\"bootstrap\""), std::string::npos) << js;
+  EXPECT_NEAR(JsonNumber(js, "td_s", "bootstrap"), -0.150, 2e-3);
+  EXPECT_NEAR(JsonNumber(js, "rotation_change_deg", "bootstrap"), 10.0, 0.5);
+  EXPECT_GT(JsonNumber(js, "iterations", "bootstrap"), 1.0);
+  EXPECT_LT(JsonNumber(js, "wall_s", "bootstrap"), 5.0);
+  EXPECT_GE(JsonNumber(js, "td_prior_sigma_s", "bootstrap"), 1e-3);
+  EXPECT_NE(js.find("TD-ICP on the window [0, 20] s"), std::string::npos) << js;
+  EXPECT_NE(r.out.find("bootstrap: td"), std::string::npos) << r.out;
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NEAR(JsonNumber(js, "td_s"), -0.150, 0.5e-3);
+  // From there the filter never loses track (alone, it does: docs/RESULTS.md sec. 10).
+  EXPECT_EQ(JsonNumber(js, "losses"), 0.0) << js;
+}
+
+}  // namespace
+}  // namespace tdvio
