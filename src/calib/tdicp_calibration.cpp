@@ -111,8 +111,10 @@ TdIcpCalibration CalibrateTdIcp(const Dataset& dataset, const CameraImuCalibrati
     imu_options.use_given_bias = true;
     imu_options.given_bg_rad_s = out.gyro_bias_rad_s;
     const ImuCurve again = IntegrateImuCurve(imu, imu_options);
+    // Start from the answer, with a search window twice the smallest (no coarse search).
     TdIcpOptions refine = tdicp;
-    refine.coarse_delay_threshold_s = refine.max_delay_s;  // start from the answer
+    refine.max_delay_s = std::min(refine.max_delay_s, 2.0 * refine.min_search_window_s);
+    refine.coarse_delay_threshold_s = refine.max_delay_s;
     const TdIcpResult r = RunTdIcp(source.curve, again.curve, out.result.q_S_D, refine, out.result.tau_s);
     TdIcpResult merged = r;  // the history and counts of every round
     merged.wall_s += out.result.wall_s;
