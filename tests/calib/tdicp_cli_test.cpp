@@ -93,6 +93,26 @@ TEST_F(TdIcpCli, RefusesWhatIsNotBuiltAndSaysWhenThereIsNoAnswer) {
   EXPECT_NE(ReadText(tmp_.File("few/tdicp.json")).find("too few frames"), std::string::npos);
 }
 
+// Board observations from the images (--target): a ks-board1 run rendered by tdvio_sim.
+TEST(TdIcpImagesCli, CornersDetectedInRenderedImagesGiveTheTd) {
+  const std::string sim = std::string(TDVIO_BINARY_DIR) + "/tdvio_sim";
+  if (!fs::exists(kTdIcp) || !fs::exists(sim)) GTEST_SKIP() << "tdvio_tdicp / tdvio_sim not built";
+  testing::TempDir tmp;
+  const std::string d = tmp.File("rendered");
+  const CliRun s = RunCommand(Q(sim) + " --scenario ks-board1 --seed 5 --td-ms 20 --render --out " + Q(d),
+                              tmp.path());
+  ASSERT_EQ(s.exit_code, 0) << s.err;
+  const std::string out = tmp.File("out/calibration.yaml");
+  const CliRun r = RunCommand(Q(kTdIcp) + " --dataset " + Q(d) + " --camchain " +
+                                  Q(d + "/camchain-imucam.yaml") + " --imu " + Q(d + "/imu.yaml") +
+                                  " --target " + Q(d + "/aprilgrid.yaml") +
+                                  " --rotation-offset-deg 5 --out " + Q(out),
+                              tmp.path());
+  ASSERT_EQ(r.exit_code, 0) << r.err << r.out;
+  const CameraImuCalibration c = LoadKalibrCamchain(out);
+  EXPECT_NEAR(c.td_s, 0.020, 1e-3);
+}
+
 // The basin case of docs/RESULTS.md sec. 10 on the real board shipped in data/: 10 deg and
 // 150 ms off (injected), the filter starts from TD-ICP's answer and ends at the shift.
 TEST(TdIcpReplayCli, BootstrapOnTheRealBoardWritesItsBlockAndConverges) {
