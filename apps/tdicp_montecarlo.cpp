@@ -1,6 +1,6 @@
 // tdvio_tdicp_montecarlo: TD-ICP in the conditions of Kelly & Sukhatme 2010, Table 1
 // (ks-board1..3, both variants and the cross-correlation baseline on the same trials).
-//   tdvio_tdicp_montecarlo [--trials N] [--seed S] [--threads T] [--boards 1,2,3]
+//   tdvio_tdicp_montecarlo [--sensor imu|wheel|pantilt] [--encoder-sigma-mrad S] [--trials N] [--seed S] [--threads T] [--boards 1,2,3]
 //                          [--td-sigma-ms 25] [--rotation-sigma-deg 5] [--max-delay-s D]
 //                          [--json FILE]
 #include <fstream>
@@ -15,7 +15,9 @@
 
 int main(int argc, char** argv) {
   tdvio::CliArgs args("tdvio_tdicp_montecarlo");
-  args.Option("trials", "trials per set", "100")
+  args.Option("sensor", "target sensor: imu | wheel (yaw odometry) | pantilt", "imu")
+      .Option("encoder-sigma-mrad", "wheel / pan-tilt angle noise [mrad]", "1")
+      .Option("trials", "trials per set", "100")
       .Option("seed", "random seed", "1")
       .Option("threads", "worker threads", "1")
       .Option("boards", "comma-separated ks-board numbers", "1,2,3")
@@ -26,6 +28,10 @@ int main(int argc, char** argv) {
   if (const std::optional<int> exit_code = args.ParseForMain(argc, argv)) return *exit_code;
   return tdvio::GuardedMain(args.program(), [&] {
     tdvio::TdIcpMonteCarloOptions o;
+    if (!tdvio::ParseChoice(tdvio::kTdIcpSensorChoices, args.Get("sensor"), &o.sensor)) {
+      throw tdvio::InputError("--sensor: expected imu, wheel or pantilt, got '" + args.Get("sensor") + "'");
+    }
+    o.encoder_sigma_rad = 1e-3 * args.GetDouble("encoder-sigma-mrad");
     o.trials = static_cast<int>(args.GetInt("trials"));
     o.seed = static_cast<uint64_t>(args.GetInt("seed"));
     o.threads = static_cast<int>(args.GetInt("threads"));

@@ -78,6 +78,8 @@ bool InitialWorldRotation(const CurveView& S, const CurveView& D, double tau,
   return true;
 }
 
+constexpr double kResidualSettled = 1e-6;  ///< relative change of the residual RMS
+
 double AngleBetween(const Eigen::Quaterniond& a, const Eigen::Quaterniond& b) {
   return so3::LogQuat(a.conjugate() * b).norm();
 }
@@ -115,6 +117,7 @@ TdIcpResult RunTdIcp(const OrientationCurve& source, const OrientationCurve& tar
     }
   }
   double window = options.max_delay_s;
+  double previous_rms = -1.0;
   std::vector<double> prev_match;
   for (int it = 0; it < options.max_iterations; ++it) {
     const CurveView D(corrected, epoch_ns);
@@ -182,7 +185,14 @@ TdIcpResult RunTdIcp(const OrientationCurve& source, const OrientationCurve& tar
     }
     const double tau_new = sum_dt / sum_w;
     const double var_dt = std::max(0.0, sum_dt2 / sum_w - tau_new * tau_new);
-    const double d_rot = std::max(AngleBetween(q_S_D, fit.q_S_D), AngleBetween(q_D0_W, fit.q_D0_W));
+    // The change of the mapped source points (not of the parameters: with a target that
+    // turns about one axis only, e.g. wheel yaw, the rotation about it is shared between
+    // rho_w^D0 and rho_D^S and the parameters may drift along that direction).
+    double d_rot = 0;
+    for (const TdIcpPair& p : pairs) {
+      d_rot = std::max(d_rot, AngleBetween(q_D0_W * p.q_W_S * q_S_D,
+                                           fit.q_D0_W * p.q_W_S * fit.q_S_D));
+    }
     const double d_tau = std::abs(tau_new - tau);
     q_S_D = fit.q_S_D;
     q_D0_W = fit.q_D0_W;
@@ -211,10 +221,18 @@ TdIcpResult RunTdIcp(const OrientationCurve& source, const OrientationCurve& tar
     }
     // Line 9: converged when nothing moves with the window at its smallest (for the
     // paper's variant also when the matched samples repeat: the next fit would repeat).
+    const double tau_tol =
+        std::max(options.tau_tolerance_s, options.tau_tolerance_sigmas * result.td_sigma_s);
     const bool at_min = window <= options.min_search_window_s;
     const bool same_matches = options.variant == TdIcpVariant::kPaper && t_match == prev_match;
     prev_match = t_match;
-    if (at_min && ((d_tau < options.tau_tolerance_s && d_rot < options.rotation_tolerance_rad) ||
+    // The rotations have settled when the mapped points stop moving, or when they move only
+    // along a direction the residual does not see (one-axis targets: see above).
+    const bool rotation_settled =
+        d_rot < options.rotation_tolerance_rad ||
+        std::abs(rec.residual_rms_rad - previous_rms) <= kResidualSettled * rec.residual_rms_rad;
+    previous_rms = rec.residual_rms_rad;
+    if (at_min && ((d_tau < tau_tol && rotation_settled) ||
                    same_matches)) {
       result.converged = true;
       break;

@@ -5,10 +5,14 @@
 #include <iomanip>
 
 #include "tdvio/core/error.h"
+#include "calib/orientation_curve_board.h"
+#include "calib/orientation_curve_encoders.h"
+#include "camera/camera_model.h"
 #include "core/parallel_for.h"
 #include "io/json_writer.h"
 #include "math/mrp.h"
 #include "math/so3.h"
+#include "sim/encoder_sim.h"
 #include "sim/random.h"
 #include "sim/scenarios.h"
 #include "sim/simulator.h"
@@ -102,7 +106,72 @@ sim::SimulationConfig PaperBoardConfig(int which) {
   return c;
 }
 
+sim::SimulationConfig EncoderBoardConfig(int which, TdIcpSensor sensor) {
+  sim::SimulationConfig c = PaperBoardConfig(which);
+  if (sensor == TdIcpSensor::kWheelYaw) c.trajectory.pitch_rad = sim::MotionAxis();
+  if (sensor != TdIcpSensor::kImu) c.trajectory.roll_rad = sim::MotionAxis();
+  return c;
+}
+
+namespace {
+
+// A wheel or pan-tilt trial: board source curve, encoder target curve (stamped in the
+// reference clock), both variants and the cross-correlation.
+TdIcpTrial RunEncoderTrial(const TdIcpMonteCarloOptions& options, int board, int index,
+                           uint64_t seed, double true_td_s, const Eigen::Vector3d& perturb) {
+  TdIcpTrial trial;
+  trial.board = board;
+  trial.index = index;
+  trial.true_td_s = true_td_s;
+  sim::SimulationConfig config = EncoderBoardConfig(board, options.sensor);
+  config.time_offset.td0_s = true_td_s;
+  const sim::SimulatedRun run = sim::Simulate(config, seed);
+  const bool wheel = options.sensor == TdIcpSensor::kWheelYaw;
+  const std::vector<EncoderSample> enc = sim::SimulateEncoder(
+      run, config.trajectory.R_Y_I, wheel ? sim::EncoderKind::kWheelYaw : sim::EncoderKind::kPanTilt,
+      options.encoder_sigma_rad, seed);
+  const OrientationCurve target = wheel ? YawCurve(enc, options.encoder_sigma_rad)
+                                        : PanTiltCurve(enc, options.encoder_sigma_rad);
+  const CameraModel camera(run.truth.calib.intrinsics);
+  TdIcpBoardOptions bo = options.calibration.board;
+  bo.pixel_sigma_px = run.truth.pixel_noise_px;
+  const BoardCurve source = BuildBoardCurve(camera, run.dataset.frames, run.dataset.landmarks, bo);
+  // D = Y (the encoders' frame): R_S_D = R_C_Y = R_C_I R_Y_I^T.
+  const Eigen::Quaterniond q_C_Y(run.truth.calib.q_C_I.toRotationMatrix() *
+                                 config.trajectory.R_Y_I.transpose());
+  const Eigen::Quaterniond guess = q_C_Y * so3::ExpQuat(perturb);
+  const double true_tau = -true_td_s;
+  auto score = [&](const TdIcpResult& r, TdIcpMethodResult* m) {
+    m->ok = r.converged;
+    m->tau_error_s = r.tau_s - true_tau;
+    if (wheel) {
+      const Eigen::Vector3d a_true = q_C_Y * Eigen::Vector3d::UnitZ();
+      const Eigen::Vector3d a_est = r.q_S_D * Eigen::Vector3d::UnitZ();
+      m->rotation_error_deg = std::acos(std::min(1.0, a_true.dot(a_est))) * kRadToDeg;
+    } else {
+      m->rotation_error_deg = so3::LogQuat(q_C_Y.conjugate() * r.q_S_D).norm() * kRadToDeg;
+    }
+    m->iterations = r.iterations;
+    m->wall_s = r.wall_s;
+  };
+  TdIcpOptions o = options.calibration.tdicp;
+  o.estimate_bias = false;  // encoders have no bias
+  o.variant = TdIcpVariant::kPaper;
+  const TdIcpResult paper = RunTdIcp(source.curve, target, guess, o);
+  score(paper, &trial.paper);
+  o.variant = TdIcpVariant::kInterpolated;
+  const TdIcpResult interp = RunTdIcp(source.curve, target, guess, o);
+  score(interp, &trial.interpolated);
+  trial.cross_correlation.ok = std::isfinite(interp.cross_correlation_tau_s);
+  trial.cross_correlation.tau_error_s = interp.cross_correlation_tau_s - true_tau;
+  trial.cross_correlation.rotation_error_deg = std::nan("");
+  return trial;
+}
+
+}  // namespace
+
 std::string TdIcpMonteCarloOptions::validate() const {
+  if (!(encoder_sigma_rad > 0)) return "encoder_sigma_rad must be > 0";
   if (boards.empty()) return "boards must not be empty";
   for (int b : boards) {
     if (b < 1 || b > 3) return "boards must be 1, 2 or 3";
@@ -122,6 +191,9 @@ TdIcpTrial RunTdIcpTrial(const TdIcpMonteCarloOptions& options, int board, int i
   trial.true_td_s = options.td_sigma_s * rng.Normal();
   Eigen::Vector3d perturb;
   for (int i = 0; i < 3; ++i) perturb(i) = options.rotation_sigma_rad * rng.Normal();
+  if (options.sensor != TdIcpSensor::kImu) {
+    return RunEncoderTrial(options, board, index, seed, trial.true_td_s, perturb);
+  }
   sim::SimulationConfig config = PaperBoardConfig(board);
   config.time_offset.td0_s = trial.true_td_s;
   const sim::SimulatedRun run = sim::Simulate(config, seed);
@@ -173,7 +245,8 @@ TdIcpMonteCarloSummary RunTdIcpMonteCarlo(const TdIcpMonteCarloOptions& options)
 }
 
 void PrintTdIcpMonteCarloTable(const TdIcpMonteCarloSummary& s, std::ostream& os) {
-  os << "TD-ICP Monte Carlo (Kelly & Sukhatme 2010, Table 1 conditions): " << s.options.trials
+  os << "TD-ICP Monte Carlo (Kelly & Sukhatme 2010, Table 1 conditions), target sensor "
+     << ChoiceName(kTdIcpSensorChoices, s.options.sensor) << ": " << s.options.trials
      << " trials per set, true delay ~ N(0, " << 1e3 * s.options.td_sigma_s
      << " ms), rotation perturbed " << s.options.rotation_sigma_rad * kRadToDeg
      << " deg per axis; tau error = estimate - truth\n";
@@ -203,6 +276,8 @@ void WriteTdIcpMonteCarloJson(const TdIcpMonteCarloSummary& s, std::ostream& os)
   JsonWriter j(&os);
   j.BeginObject();
   j.String("protocol", "Kelly & Sukhatme 2010 sec. 6 / Table 1");
+  j.String("sensor", ChoiceName(kTdIcpSensorChoices, s.options.sensor));
+  j.Number("encoder_sigma_rad", s.options.encoder_sigma_rad);
   j.Integer("trials_per_set", s.options.trials).Integer("seed", static_cast<long long>(s.options.seed));
   j.Number("td_sigma_s", s.options.td_sigma_s);
   j.Number("rotation_sigma_deg", s.options.rotation_sigma_rad * kRadToDeg);

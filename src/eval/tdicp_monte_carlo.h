@@ -12,16 +12,28 @@
 
 #include "tdvio/calib/tdicp_calibration.h"
 #include "tdvio/core/constants.h"
+#include "tdvio/core/options_table.h"
 #include "sim/sim_config.h"
 
 namespace tdvio {
+
+/// The target sensor: the IMU (Table 1), or the PR2-like encoders of sec. 7 (simulated by
+/// sim/encoder_sim.h on the board scenarios without pitch and roll, resp. without roll).
+enum class TdIcpSensor { kImu, kWheelYaw, kPanTilt };
+inline constexpr OptionChoice<TdIcpSensor> kTdIcpSensorChoices[] = {
+    {TdIcpSensor::kImu, "imu"}, {TdIcpSensor::kWheelYaw, "wheel"}, {TdIcpSensor::kPanTilt, "pantilt"}};
 
 /// ks-board<which> with K&S' true rotation rho_D^S = -[0.33 0.33 0.33] (R_C_I). The IMU
 /// mounting R_Y_I is changed with it so that the camera moves as in the scenario (and keeps
 /// the board in view): R_Y_I' = R_Y_I R_I_C R_C_I'.
 sim::SimulationConfig PaperBoardConfig(int which);
 
+/// PaperBoardConfig without pitch and roll (wheel odometry) or without roll (pan-tilt).
+sim::SimulationConfig EncoderBoardConfig(int which, TdIcpSensor sensor);
+
 struct TdIcpMonteCarloOptions {
+  TdIcpSensor sensor = TdIcpSensor::kImu;
+  double encoder_sigma_rad = 1e-3;  ///< wheel / pan-tilt angle noise
   std::vector<int> boards = {1, 2, 3};
   int trials = 100;
   uint64_t seed = 1;
@@ -36,6 +48,8 @@ struct TdIcpMonteCarloOptions {
 struct TdIcpMethodResult {
   bool ok = false;
   double tau_error_s = 0;       ///< estimated tau - true tau (Kelly's sign)
+  /// IMU, pan-tilt: angle of R_C_D's error; wheel: of the yaw axis in C (the rotation about
+  /// it is not observable from yaw alone).
   double rotation_error_deg = 0;
   int iterations = 0;
   double wall_s = 0;

@@ -41,9 +41,13 @@ struct TdIcpOptions {
   double window_shrink = 0.5;
   double min_search_window_s = 0.03;
   int max_iterations = 100;
-  /// Converged when tau changes by less than this and the rotations by less than
-  /// rotation_tolerance_rad in one iteration, with the window at its minimum.
+  /// Converged when tau changes by less than this and the source points mapped by the
+  /// rotations move by less than rotation_tolerance_rad in one iteration, with the window
+  /// at its minimum.
   double tau_tolerance_s = 1e-6;
+  /// ... or by less than this fraction of the result's td_sigma_s (a change that small is
+  /// noise: the matches of points where a one-axis target curve turns back can alternate).
+  double tau_tolerance_sigmas = 0.25;
   double rotation_tolerance_rad = 1e-7;
   /// Pairs with a geodesic distance (eq. 14) above outlier_sigmas * RMS of all distances
   /// are rejected (sec. 7, after Rusinkiewicz & Levoy).
@@ -70,8 +74,10 @@ struct TdIcpOptions {
     t.Field("max_iterations", s.max_iterations, OptionRange::AtLeast(1), "TD-ICP iterations");
     t.Field("tau_tolerance_s", s.tau_tolerance_s, OptionRange::Positive(),
             "convergence: change of tau per iteration [s]");
+    t.Field("tau_tolerance_sigmas", s.tau_tolerance_sigmas, OptionRange::NonNegative(),
+            "convergence: or change of tau below this fraction of its sigma");
     t.Field("rotation_tolerance_rad", s.rotation_tolerance_rad, OptionRange::Positive(),
-            "convergence: change of the rotations per iteration [rad]");
+            "convergence: motion of the mapped source points per iteration [rad]");
     t.Field("outlier_sigmas", s.outlier_sigmas, OptionRange::AtLeast(1.0),
             "reject pairs farther than this times the RMS distance");
     t.Field("min_pairs", s.min_pairs, OptionRange::AtLeast(3), "fewest inlier pairs");

@@ -1,0 +1,119 @@
+// Encoder target curves (sec. 4.2.3), their CSV files, and TD-ICP against them on simulated
+// wheel-yaw and pan-tilt runs (the PR2 experiment of sec. 7 in simulation).
+#include "calib/orientation_curve_encoders.h"
+
+#include <cmath>
+
+#include <gtest/gtest.h>
+
+#include "tdvio/calib/tdicp.h"
+#include "tdvio/core/constants.h"
+#include "tdvio/core/error.h"
+#include "calib/orientation_curve_board.h"
+#include "eval/tdicp_monte_carlo.h"
+#include "io/encoder_csv.h"
+#include "io/temp_dir.h"
+#include "math/mrp.h"
+#include "math/so3.h"
+#include "sim/encoder_sim.h"
+#include "test_support/numeric_diff.h"
+
+namespace tdvio {
+namespace {
+
+TEST(EncoderCurves, YawHasOnlyTheZComponentAndPanTiltIsRzRy) {
+  std::vector<EncoderSample> s(2);
+  s[0].t_ns = 1;
+  s[0].angles_rad = Eigen::Vector2d(0.7, -0.3);
+  s[1].t_ns = 2;
+  s[1].angles_rad = Eigen::Vector2d(-2.0, 0.4);
+  const OrientationCurve yaw = YawCurve(s, 1e-3);
+  for (size_t i = 0; i < 2; ++i) {
+    EXPECT_EQ(yaw[i].rho.head<2>(), Eigen::Vector2d::Zero());  // unused components zero
+    const Eigen::Matrix3d Rz =
+        Eigen::AngleAxisd(s[i].angles_rad(0), Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    EXPECT_LT((mrp::ToRotationMatrix(yaw[i].rho) - Rz).norm(), 1e-12);
+    EXPECT_NEAR(yaw[i].cov_rad2(2, 2), 1e-6, 1e-15);
+  }
+  const OrientationCurve pt = PanTiltCurve(s, 2e-3);
+  const auto R = [](double pan, double tilt) {
+    return Eigen::Matrix3d(Eigen::AngleAxisd(pan, Eigen::Vector3d::UnitZ()) *
+                           Eigen::AngleAxisd(tilt, Eigen::Vector3d::UnitY()));
+  };
+  EXPECT_LT((mrp::ToRotationMatrix(pt[1].rho) - R(-2.0, 0.4)).norm(), 1e-12);
+  // Covariance = sigma^2 J J^T with J = d Log(R^T R(pan, tilt)) / d(pan, tilt).
+  const Eigen::Vector2d x(-2.0, 0.4);
+  const Eigen::Matrix3d R0 = R(x(0), x(1));
+  const Eigen::MatrixXd J = testing::NumericJacobian(
+      [&](const Eigen::Vector2d& a) { return Eigen::VectorXd(so3::Log(R0.transpose() * R(a(0), a(1)))); },
+      x, 1e-6);
+  const Eigen::Matrix3d expected = 4e-6 * J * J.transpose();
+  EXPECT_LT((pt[1].cov_rad2 - expected).norm(), 1e-10) << pt[1].cov_rad2 << "\n" << expected;
+  s[1].t_ns = 1;
+  EXPECT_THROW(YawCurve(s, 1e-3), InputError);
+  EXPECT_THROW(PanTiltCurve(s, 0.0), InputError);
+}
+
+TEST(EncoderCsv, RoundTripAndBadLinesNamed) {
+  testing::TempDir tmp;
+  std::vector<EncoderSample> s(3);
+  for (int i = 0; i < 3; ++i) {
+    s[i].t_ns = 1000 + i;
+    s[i].angles_rad = Eigen::Vector2d(0.1 * i + 1e-17, -0.2 * i);
+  }
+  WriteEncoderCsv(tmp.File("pt.csv"), s, 2);
+  const std::vector<EncoderSample> r = ReadEncoderCsv(tmp.File("pt.csv"), 2);
+  ASSERT_EQ(r.size(), 3u);
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_EQ(r[i].t_ns, s[i].t_ns);
+    EXPECT_EQ(r[i].angles_rad, s[i].angles_rad);
+  }
+  WriteEncoderCsv(tmp.File("yaw.csv"), s, 1);
+  EXPECT_EQ(ReadEncoderCsv(tmp.File("yaw.csv"), 1)[2].angles_rad(1), 0.0);
+  const std::string bad = tmp.Write("bad.csv", "#t_ns,yaw_rad\n10,0.1\n9,0.2\n");
+  try {
+    ReadEncoderCsv(bad, 1);
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("bad.csv:3: t_ns 9 is not after"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(ReadEncoderCsv(tmp.Write("nan.csv", "1,nan\n"), 1), InputError);
+  EXPECT_THROW(ReadEncoderCsv(tmp.Write("few.csv", "1,0.1\n"), 2), InputError);
+}
+
+class EncoderTdIcp : public ::testing::TestWithParam<TdIcpSensor> {};
+
+TEST_P(EncoderTdIcp, RecoversTheDelayAgainstTheCamera) {
+  const TdIcpSensor sensor = GetParam();
+  sim::SimulationConfig config = EncoderBoardConfig(3, sensor);
+  config.time_offset.td0_s = -0.040;
+  const sim::SimulatedRun run = sim::Simulate(config, 9);
+  const bool wheel = sensor == TdIcpSensor::kWheelYaw;
+  const std::vector<EncoderSample> enc = sim::SimulateEncoder(
+      run, config.trajectory.R_Y_I, wheel ? sim::EncoderKind::kWheelYaw : sim::EncoderKind::kPanTilt,
+      1e-3, 9);
+  const OrientationCurve target = wheel ? YawCurve(enc, 1e-3) : PanTiltCurve(enc, 1e-3);
+  const CameraModel camera(run.truth.calib.intrinsics);
+  const BoardCurve source =
+      BuildBoardCurve(camera, run.dataset.frames, run.dataset.landmarks, TdIcpBoardOptions());
+  const Eigen::Quaterniond q_C_Y(run.truth.calib.q_C_I.toRotationMatrix() *
+                                 config.trajectory.R_Y_I.transpose());
+  TdIcpOptions o;
+  o.estimate_bias = false;
+  const TdIcpResult r =
+      RunTdIcp(source.curve, target, q_C_Y * so3::ExpQuat(Eigen::Vector3d(0.05, -0.05, 0.05)), o);
+  ASSERT_TRUE(r.converged) << r.message;
+  EXPECT_NEAR(r.td_s, -0.040, 1.5e-3);
+  if (wheel) {  // only the yaw axis is observable
+    EXPECT_LT(std::acos(std::min(1.0, (q_C_Y * Eigen::Vector3d::UnitZ()).dot(r.q_S_D * Eigen::Vector3d::UnitZ()))) *
+                  kRadToDeg, 0.3);
+  } else {
+    EXPECT_LT(so3::LogQuat(q_C_Y.conjugate() * r.q_S_D).norm() * kRadToDeg, 0.3);
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Sensors, EncoderTdIcp,
+                         ::testing::Values(TdIcpSensor::kWheelYaw, TdIcpSensor::kPanTilt));
+
+}  // namespace
+}  // namespace tdvio
