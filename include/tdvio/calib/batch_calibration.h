@@ -1,0 +1,175 @@
+// Batch (offline, maximum-likelihood) spatio-temporal camera-IMU calibration on a board
+// recording: discrete IMU states at the frames joined by preintegrated IMU factors and bias
+// random walks, board corners observed at t_cam + td with td a parameter, the extrinsics
+// T_C_I, gravity in the board frame; Ceres with a sparse solver (SuiteSparse) and a robust
+// loss; the covariance of td and the extrinsics from the solution.
+// Derivation, the choice of discrete states over a B-spline, and the approximations:
+// docs/math/batch_calibration.md.
+//
+// Usage:
+//   BatchSeed seed = BatchSeedFromCamchain(calib);          // or from the filter / TD-ICP
+//   BatchCalibrationResult r = CalibrateBatch(dataset, noise, seed, BatchCalibrationOptions{});
+//   r.calib (td_s, q_C_I, p_C_I), r.sigmas, r.covariance, r.reprojection ...
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+#include "tdvio/core/calibration.h"
+#include "tdvio/core/dataset.h"
+#include "tdvio/core/options_table.h"
+#include "tdvio/io/kalibr.h"
+
+namespace tdvio {
+
+enum class BatchLinearSolver { kSparseNormalCholesky, kSparseSchur };
+inline constexpr OptionChoice<BatchLinearSolver> kBatchLinearSolverChoices[] = {
+    {BatchLinearSolver::kSparseNormalCholesky, "sparse_normal_cholesky"},
+    {BatchLinearSolver::kSparseSchur, "sparse_schur"}};
+
+enum class BatchRobustLoss { kNone, kHuber, kCauchy };
+inline constexpr OptionChoice<BatchRobustLoss> kBatchRobustLossChoices[] = {
+    {BatchRobustLoss::kNone, "none"}, {BatchRobustLoss::kHuber, "huber"},
+    {BatchRobustLoss::kCauchy, "cauchy"}};
+
+struct BatchCalibrationOptions {
+  double corner_sigma_px = 1.0;       ///< detector noise of a corner, per axis [px]
+  /// Multiplies both white-noise densities of imu.yaml (1: as published).
+  double imu_noise_scale = 1.0;
+  /// Multiplies both random walks of imu.yaml.
+  double imu_random_walk_scale = 1.0;
+  BatchRobustLoss robust_loss = BatchRobustLoss::kHuber;
+  /// Where the loss leaves the quadratic, in corner sigmas.
+  double robust_loss_sigmas = 3.0;
+  double gravity_mps2 = 9.81;
+  bool estimate_td = true;
+  bool estimate_extrinsics = true;
+  int min_corners_per_frame = 6;      ///< frames with fewer corners are left out
+  int max_iterations = 50;            ///< Levenberg-Marquardt iterations per solve
+  /// Solves with the nodes re-placed at t_cam + td after each (the first-order motion of a
+  /// node to the capture time is exact only at dt = 0); stops when td moved less than
+  /// relinearize_td_s.
+  int max_solves = 4;
+  double relinearize_td_s = 2e-6;
+  BatchLinearSolver linear_solver = BatchLinearSolver::kSparseNormalCholesky;
+  int threads = 2;
+  bool compute_covariance = true;
+  /// An observation counts as an outlier in the report when its residual exceeds this many
+  /// corner sigmas (the robust loss down-weights it either way).
+  double outlier_report_sigmas = 5.0;
+
+  template <class Self, class Table>
+  static void Fields(Self& s, Table& t) {
+    t.Field("corner_sigma_px", s.corner_sigma_px, OptionRange::Positive(),
+            "corner detection noise per axis [px]");
+    t.Field("imu_noise_scale", s.imu_noise_scale, OptionRange::Positive(),
+            "factor on both IMU white-noise densities");
+    t.Field("imu_random_walk_scale", s.imu_random_walk_scale, OptionRange::Positive(),
+            "factor on both IMU bias random walks");
+    t.Choice("robust_loss", s.robust_loss, kBatchRobustLossChoices,
+             "robust loss on the corner residuals");
+    t.Field("robust_loss_sigmas", s.robust_loss_sigmas, OptionRange::Positive(),
+            "scale of the robust loss [corner sigmas]");
+    t.Field("gravity_mps2", s.gravity_mps2, OptionRange::Closed(9.7, 9.9),
+            "magnitude of gravity [m/s^2]");
+    t.Field("estimate_td", s.estimate_td, OptionRange::Any(), "estimate the time offset");
+    t.Field("estimate_extrinsics", s.estimate_extrinsics, OptionRange::Any(),
+            "estimate T_cam_imu");
+    t.Field("min_corners_per_frame", s.min_corners_per_frame, OptionRange::AtLeast(4),
+            "frames with fewer corners are left out");
+    t.Field("max_iterations", s.max_iterations, OptionRange::AtLeast(1),
+            "solver iterations per solve");
+    t.Field("max_solves", s.max_solves, OptionRange::AtLeast(1),
+            "solves with the nodes re-placed at t_cam + td");
+    t.Field("relinearize_td_s", s.relinearize_td_s, OptionRange::Positive(),
+            "re-place the nodes when td moved more than this [s]");
+    t.Choice("linear_solver", s.linear_solver, kBatchLinearSolverChoices,
+             "Ceres linear solver (SuiteSparse)");
+    t.Field("threads", s.threads, OptionRange::Closed(1, 64), "solver threads");
+    t.Field("compute_covariance", s.compute_covariance, OptionRange::Any(),
+            "covariance of td and the extrinsics");
+    t.Field("outlier_report_sigmas", s.outlier_report_sigmas, OptionRange::Positive(),
+            "residuals above this many sigmas are reported as outliers");
+  }
+  /// "" when valid, else the reason naming the key.
+  std::string validate() const;
+};
+
+/// One IMU state of a seed trajectory, in the board frame B, at IMU time t_ns.
+struct BatchSeedState {
+  int64_t t_ns = 0;
+  Eigen::Quaterniond q_B_I = Eigen::Quaterniond::Identity();
+  Eigen::Vector3d p_B_I = Eigen::Vector3d::Zero();
+  Eigen::Vector3d v_B_I = Eigen::Vector3d::Zero();
+  Eigen::Vector3d bg_rad_s = Eigen::Vector3d::Zero();
+  Eigen::Vector3d ba_mps2 = Eigen::Vector3d::Zero();
+};
+
+/// Where the batch starts. `calib` gives the intrinsics (fixed), the initial T_C_I and td.
+/// Without a trajectory, the IMU poses come from a PnP of every frame through the seed's
+/// T_C_I and td, velocities from their differences, biases 0; without g_B, gravity is
+/// the mean of the specific force rotated into B by those poses (docs/math/batch_calibration.md,
+/// "Seeding"). A TD-ICP seed sets td and q_C_I alone.
+struct BatchSeed {
+  std::string source;               ///< "camchain", "filter", "tdicp", ... (reported)
+  CameraImuCalibration calib;
+  std::vector<BatchSeedState> trajectory;  ///< sorted by t_ns; may be empty
+  std::optional<Eigen::Vector3d> g_B;      ///< gravity in B [m/s^2]
+};
+
+/// The seed of a Kalibr camchain (its T_cam_imu and timeshift_cam_imu).
+BatchSeed BatchSeedFromCamchain(const CameraImuCalibration& calib);
+
+/// Residual statistics of one sensor (Kalibr's report): of the residual norm per
+/// observation, in its unit (px for the corners; sigmas for the whitened IMU factors).
+struct BatchResidualStats {
+  int64_t count = 0;
+  double mean = 0, rms = 0, median = 0, p95 = 0, max = 0;
+  Eigen::Vector2d mean_uv = Eigen::Vector2d::Zero();  ///< corners: mean per axis [px]
+  Eigen::Vector2d std_uv = Eigen::Vector2d::Zero();   ///< corners: std per axis [px]
+  int64_t outliers = 0;  ///< above outlier_report_sigmas
+};
+
+struct BatchCalibrationResult {
+  CameraImuCalibration calib;        ///< intrinsics of the seed, the estimated T_C_I and td
+  CameraImuCalibration seed_calib;   ///< where it started
+  /// 1-sigma of td, of the rotation of T_C_I (tangent: q_C_I Exp(dphi_I), components in I)
+  /// and of p_C_I; zero when not computed.
+  CameraImuSigmas sigmas;
+  /// Covariance of [dphi_I (3), p_C_I (3), td (1)] (same tangent).
+  Eigen::Matrix<double, 7, 7> covariance = Eigen::Matrix<double, 7, 7>::Zero();
+  bool covariance_ok = false;
+  Eigen::Vector3d g_B = Eigen::Vector3d::Zero();
+  std::vector<BatchSeedState> trajectory;  ///< the estimated IMU states at t_cam + td
+  BatchResidualStats reprojection_seed;    ///< corners at the seed [px]
+  BatchResidualStats reprojection;         ///< corners at the solution [px]
+  BatchResidualStats imu;                  ///< whitened preintegration factors [sigma]
+  int64_t frames_used = 0, frames_skipped = 0, corners_used = 0;
+  int solves = 0, iterations = 0;
+  double cost_seed = 0, cost_final = 0;
+  /// 2 cost / (residuals - parameters): 1 for a consistent noise model (robust loss aside).
+  double reduced_chi2 = 0;
+  bool converged = false;
+  std::string message;          ///< the solver's last summary line
+  double wall_s = 0, solve_s = 0, covariance_s = 0;
+};
+
+/// Called with a line of progress (solve i, cost, td ...).
+using BatchProgress = std::function<void(const std::string&)>;
+
+/// Refines `seed` over the whole recording: `data` needs IMU samples, frames with corner
+/// observations (feature_id = landmark id) and the board corners in `data.landmarks`
+/// (frame B). Throws InputError when the data cannot make a problem (no landmarks, fewer
+/// than 3 usable frames, IMU not covering the frames) or the options are invalid.
+BatchCalibrationResult CalibrateBatch(const Dataset& data, const ImuNoise& noise,
+                                      const BatchSeed& seed,
+                                      const BatchCalibrationOptions& options,
+                                      const BatchProgress& progress = {});
+
+}  // namespace tdvio

@@ -1,0 +1,353 @@
+// The batch calibration's driver: frames and nodes, the Ceres problem, the solves with the
+// nodes re-placed at t_cam + td, the covariance and the residual statistics.
+// docs/math/batch_calibration.md.
+#include "tdvio/calib/batch_calibration.h"
+
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <map>
+#include <memory>
+#include <sstream>
+
+#include <ceres/ceres.h>
+
+#include "tdvio/core/error.h"
+#include "tdvio/core/time.h"
+#include "calib/batch_ceres_terms.h"
+#include "calib/batch_residual_stats.h"
+#include "calib/batch_seed.h"
+#include "core/option_check.h"
+#include "math/so3.h"
+
+namespace tdvio {
+
+std::string BatchCalibrationOptions::validate() const { return CheckOptions(*this); }
+
+namespace {
+
+using calib::BoardFrame;
+using calib::NodeState;
+
+double Seconds(std::chrono::steady_clock::time_point a, std::chrono::steady_clock::time_point b) {
+  return std::chrono::duration<double>(b - a).count();
+}
+
+// The frames with at least `min_corners` corners of the board whose capture time, with td
+// moving by up to `margin_s`, stays inside the IMU's span.
+std::vector<BoardFrame> BoardFrames(const Dataset& data, double td_s, int min_corners,
+                                    double margin_s, int64_t* skipped) {
+  std::map<int64_t, Eigen::Vector3d> board;
+  for (const Landmark& l : data.landmarks) board[l.id] = l.p_m;
+  const int64_t lo = data.imu.front().t_ns + SecondsToNs(margin_s);
+  const int64_t hi = data.imu.back().t_ns - SecondsToNs(margin_s);
+  std::vector<BoardFrame> frames;
+  *skipped = 0;
+  for (const CameraFrame& f : data.frames) {
+    const int64_t t_imu = f.t_ns + SecondsToNs(td_s);
+    BoardFrame b;
+    b.t_cam_ns = f.t_ns;
+    for (const FeatureObservation& o : f.features) {
+      auto it = board.find(o.feature_id);
+      if (it == board.end() || !o.uv_px.allFinite()) continue;
+      b.p_B.push_back(it->second);
+      b.uv_px.push_back(o.uv_px);
+    }
+    if (static_cast<int>(b.p_B.size()) < min_corners || t_imu < lo || t_imu > hi) {
+      ++*skipped;
+      continue;
+    }
+    frames.push_back(std::move(b));
+  }
+  return frames;
+}
+
+// The node states moved from their times `from_t_ns` to `to_t_ns` with the IMU: from the
+// last old node at or before the new time by preintegration (exact up to the IMU model),
+// before the first old node by first order.
+std::vector<NodeState> MoveNodes(const std::vector<ImuSample>& imu, const ImuNoise& noise,
+                                 const std::vector<NodeState>& nodes,
+                                 const std::vector<int64_t>& from_t_ns,
+                                 const std::vector<int64_t>& to_t_ns, const Eigen::Vector3d& g_B) {
+  std::vector<NodeState> out(nodes.size());
+  size_t j = 0;
+  for (size_t k = 0; k < nodes.size(); ++k) {
+    while (j + 1 < nodes.size() && from_t_ns[j + 1] <= to_t_ns[k]) ++j;
+    const NodeState& x = nodes[j];
+    NodeState y = x;
+    if (from_t_ns[j] == to_t_ns[k]) {
+      out[k] = y;
+      continue;
+    }
+    if (from_t_ns[j] < to_t_ns[k]) {
+      const calib::Preintegrated pre =
+          calib::Preintegrate(imu, from_t_ns[j], to_t_ns[k], x.bg_rad_s, x.ba_mps2, noise);
+      const Eigen::Matrix3d R = x.q_B_I.toRotationMatrix();
+      y.q_B_I = Eigen::Quaterniond(R * pre.dR).normalized();
+      y.v_B_I = x.v_B_I + g_B * pre.dt_s + R * pre.dv;
+      y.p_B_I = x.p_B_I + x.v_B_I * pre.dt_s + 0.5 * g_B * pre.dt_s * pre.dt_s + R * pre.dp;
+    } else {
+      const double dt = DtSeconds(to_t_ns[k], from_t_ns[j]);  // < 0
+      const ImuSample s = calib::InterpolateImu(imu, from_t_ns[j]);
+      const Eigen::Vector3d a_B = x.q_B_I * (s.a_I_mps2 - x.ba_mps2) + g_B;
+      y.q_B_I = (x.q_B_I * so3::ExpQuat((s.w_I_rad_s - x.bg_rad_s) * dt)).normalized();
+      y.p_B_I = x.p_B_I + x.v_B_I * dt + 0.5 * a_B * dt * dt;
+      y.v_B_I = x.v_B_I + a_B * dt;
+    }
+    out[k] = y;
+  }
+  return out;
+}
+
+std::unique_ptr<ceres::LossFunction> MakeLoss(const BatchCalibrationOptions& o) {
+  switch (o.robust_loss) {
+    case BatchRobustLoss::kHuber: return std::make_unique<ceres::HuberLoss>(o.robust_loss_sigmas);
+    case BatchRobustLoss::kCauchy: return std::make_unique<ceres::CauchyLoss>(o.robust_loss_sigmas);
+    case BatchRobustLoss::kNone: break;
+  }
+  return nullptr;
+}
+
+// The variables of one solve, in the blocks' ambient layouts (batch_ceres_terms.h).
+struct Blocks {
+  std::vector<std::array<double, 7>> pose;
+  std::vector<std::array<double, 9>> speed;
+  std::array<double, 7> extrinsics{};
+  std::array<double, 1> td{};
+  std::array<double, 4> gravity{};
+};
+
+Blocks ToBlocks(const std::vector<NodeState>& nodes, const Eigen::Quaterniond& q_C_I,
+                const Eigen::Vector3d& p_C_I, double td_s, const Eigen::Quaterniond& q_B_G) {
+  Blocks b;
+  b.pose.resize(nodes.size());
+  b.speed.resize(nodes.size());
+  for (size_t k = 0; k < nodes.size(); ++k) {
+    Eigen::Map<Eigen::Quaterniond>(b.pose[k].data()) = nodes[k].q_B_I;
+    Eigen::Map<Eigen::Vector3d>(b.pose[k].data() + 4) = nodes[k].p_B_I;
+    Eigen::Map<Eigen::Vector3d>(b.speed[k].data()) = nodes[k].v_B_I;
+    Eigen::Map<Eigen::Vector3d>(b.speed[k].data() + 3) = nodes[k].bg_rad_s;
+    Eigen::Map<Eigen::Vector3d>(b.speed[k].data() + 6) = nodes[k].ba_mps2;
+  }
+  Eigen::Map<Eigen::Quaterniond>(b.extrinsics.data()) = q_C_I;
+  Eigen::Map<Eigen::Vector3d>(b.extrinsics.data() + 4) = p_C_I;
+  b.td[0] = td_s;
+  Eigen::Map<Eigen::Quaterniond>(b.gravity.data()) = q_B_G;
+  return b;
+}
+
+}  // namespace
+
+BatchCalibrationResult CalibrateBatch(const Dataset& data, const ImuNoise& noise_in,
+                                      const BatchSeed& seed,
+                                      const BatchCalibrationOptions& options,
+                                      const BatchProgress& progress) {
+  const auto t_start = std::chrono::steady_clock::now();
+  auto say = [&](const std::string& s) { if (progress) progress(s); };
+  std::string why = options.validate();
+  if (!why.empty()) throw InputError("batch calibration options: " + why);
+  why = noise_in.validate();
+  if (!why.empty()) throw InputError("batch calibration IMU noise: " + why);
+  if (data.landmarks.empty()) throw InputError("batch calibration: no board corners (landmarks)");
+  if (data.imu.size() < 10) throw InputError("batch calibration: fewer than 10 IMU samples");
+  const CameraModel camera(seed.calib.intrinsics);
+
+  ImuNoise noise = noise_in;
+  noise.gyro_noise_density *= options.imu_noise_scale;
+  noise.accel_noise_density *= options.imu_noise_scale;
+  noise.gyro_random_walk *= options.imu_random_walk_scale;
+  noise.accel_random_walk *= options.imu_random_walk_scale;
+
+  BatchCalibrationResult result;
+  result.seed_calib = seed.calib;
+  const double margin_s = 0.2;
+  const std::vector<BoardFrame> frames = BoardFrames(
+      data, seed.calib.td_s, options.min_corners_per_frame, margin_s, &result.frames_skipped);
+  if (frames.size() < 3) {
+    throw InputError("batch calibration: " + std::to_string(frames.size()) +
+                     " frames with at least " + std::to_string(options.min_corners_per_frame) +
+                     " board corners inside the IMU's span; 3 needed");
+  }
+  result.frames_used = static_cast<int64_t>(frames.size());
+
+  double td_s = seed.calib.td_s;
+  Eigen::Quaterniond q_C_I = seed.calib.q_C_I.normalized();
+  Eigen::Vector3d p_C_I = seed.calib.p_C_I;
+  std::vector<int64_t> node_t(frames.size());
+  for (size_t k = 0; k < frames.size(); ++k) node_t[k] = frames[k].t_cam_ns + SecondsToNs(td_s);
+  int pnp_failures = 0;
+  std::vector<NodeState> nodes = calib::InitialNodes(camera, seed, frames, node_t, &pnp_failures);
+  const Eigen::Vector3d g0 = seed.g_B ? Eigen::Vector3d(seed.g_B->normalized() * options.gravity_mps2)
+                                      : calib::GravityFromSpecificForce(data.imu, nodes, node_t,
+                                                                        options.gravity_mps2);
+  Eigen::Quaterniond q_B_G = Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d(0, 0, -1),
+                                                                g0.normalized());
+  {
+    std::ostringstream os;
+    os << "seed (" << seed.source << "): " << frames.size() << " frames ("
+       << result.frames_skipped << " left out), td " << td_s * 1e3 << " ms, "
+       << (seed.trajectory.empty() ? "poses by PnP" : "poses from the seed trajectory");
+    if (pnp_failures > 0) os << " (" << pnp_failures << " PnP failures)";
+    say(os.str());
+  }
+
+  calib::PoseManifold pose_manifold;
+  calib::GravityManifold gravity_manifold;
+  const std::unique_ptr<ceres::LossFunction> loss = MakeLoss(options);
+
+  Blocks b;
+  std::unique_ptr<ceres::Problem> problem;
+  std::vector<std::pair<ceres::ResidualBlockId, size_t>> corner_ids;  // (block, frame)
+  std::vector<ceres::ResidualBlockId> imu_ids;
+  double solve_s = 0;
+  for (int solve = 0; solve < options.max_solves; ++solve) {
+    if (solve > 0) {
+      std::vector<int64_t> new_t(frames.size());
+      for (size_t k = 0; k < frames.size(); ++k) new_t[k] = frames[k].t_cam_ns + SecondsToNs(td_s);
+      const Eigen::Vector3d g_B = q_B_G * Eigen::Vector3d(0, 0, -options.gravity_mps2);
+      nodes = MoveNodes(data.imu, noise, nodes, node_t, new_t, g_B);
+      node_t = new_t;
+    }
+    const double td_lin_s = td_s;
+    b = ToBlocks(nodes, q_C_I, p_C_I, td_s, q_B_G);
+    ceres::Problem::Options po;
+    po.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+    po.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+    problem = std::make_unique<ceres::Problem>(po);
+    for (size_t k = 0; k < nodes.size(); ++k) {
+      problem->AddParameterBlock(b.pose[k].data(), 7, &pose_manifold);
+      problem->AddParameterBlock(b.speed[k].data(), 9);
+    }
+    problem->AddParameterBlock(b.extrinsics.data(), 7, &pose_manifold);
+    problem->AddParameterBlock(b.td.data(), 1);
+    problem->AddParameterBlock(b.gravity.data(), 4, &gravity_manifold);
+    if (!options.estimate_extrinsics) problem->SetParameterBlockConstant(b.extrinsics.data());
+    if (!options.estimate_td) problem->SetParameterBlockConstant(b.td.data());
+
+    corner_ids.clear();
+    imu_ids.clear();
+    for (size_t k = 0; k < frames.size(); ++k) {
+      const Eigen::Vector3d w_m = calib::InterpolateImu(data.imu, node_t[k]).w_I_rad_s;
+      for (size_t i = 0; i < frames[k].p_B.size(); ++i) {
+        calib::CornerMeasurement m;
+        m.p_B = frames[k].p_B[i];
+        m.uv_px = frames[k].uv_px[i];
+        m.w_m_rad_s = w_m;
+        m.td_lin_s = td_lin_s;
+        auto* cost = new calib::CornerCost(&camera, m, options.corner_sigma_px);
+        corner_ids.emplace_back(
+            problem->AddResidualBlock(cost, loss.get(), b.pose[k].data(), b.speed[k].data(),
+                                      b.extrinsics.data(), b.td.data()),
+            k);
+      }
+    }
+    for (size_t k = 0; k + 1 < frames.size(); ++k) {
+      calib::Preintegrated pre = calib::Preintegrate(data.imu, node_t[k], node_t[k + 1],
+                                                     nodes[k].bg_rad_s, nodes[k].ba_mps2, noise);
+      const double dt = pre.dt_s;
+      imu_ids.push_back(problem->AddResidualBlock(
+          new calib::ImuCost(std::move(pre), options.gravity_mps2), nullptr, b.pose[k].data(),
+          b.speed[k].data(), b.pose[k + 1].data(), b.speed[k + 1].data(), b.gravity.data()));
+      problem->AddResidualBlock(
+          new calib::BiasWalkCost(dt, noise.gyro_random_walk, noise.accel_random_walk), nullptr,
+          b.speed[k].data(), b.speed[k + 1].data());
+    }
+    if (solve == 0) {
+      result.reprojection_seed =
+          calib::CornerStats(*problem, corner_ids, options.corner_sigma_px,
+                             options.outlier_report_sigmas);
+    }
+
+    ceres::Solver::Options so;
+    so.linear_solver_type = options.linear_solver == BatchLinearSolver::kSparseSchur
+                                ? ceres::SPARSE_SCHUR
+                                : ceres::SPARSE_NORMAL_CHOLESKY;
+    so.sparse_linear_algebra_library_type = ceres::SUITE_SPARSE;
+    so.num_threads = options.threads;
+    so.max_num_iterations = options.max_iterations;
+    so.function_tolerance = 1e-9;
+    so.gradient_tolerance = 1e-12;
+    so.parameter_tolerance = 1e-10;
+    so.logging_type = ceres::SILENT;
+    ceres::Solver::Summary summary;
+    const auto t0 = std::chrono::steady_clock::now();
+    ceres::Solve(so, problem.get(), &summary);
+    solve_s += Seconds(t0, std::chrono::steady_clock::now());
+    if (solve == 0) result.cost_seed = summary.initial_cost;
+    result.cost_final = summary.final_cost;
+    result.iterations += static_cast<int>(summary.iterations.size()) - 1;
+    result.solves = solve + 1;
+    result.converged = summary.termination_type == ceres::CONVERGENCE;
+    result.message = summary.message;
+    const double dof = static_cast<double>(summary.num_residuals_reduced -
+                                           summary.num_effective_parameters_reduced);
+    result.reduced_chi2 = dof > 0 ? 2.0 * summary.final_cost / dof : 0.0;
+
+    for (size_t k = 0; k < nodes.size(); ++k) {
+      nodes[k] = calib::NodeFromBlocks(b.pose[k].data(), b.speed[k].data());
+    }
+    q_C_I = Eigen::Map<const Eigen::Quaterniond>(b.extrinsics.data()).normalized();
+    p_C_I = Eigen::Map<const Eigen::Vector3d>(b.extrinsics.data() + 4);
+    q_B_G = Eigen::Map<const Eigen::Quaterniond>(b.gravity.data()).normalized();
+    const double td_new = b.td[0];
+    std::ostringstream os;
+    os << "solve " << solve + 1 << ": cost " << summary.initial_cost << " -> "
+       << summary.final_cost << " in " << summary.iterations.size() - 1 << " iterations, "
+       << summary.total_time_in_seconds << " s; td " << td_new * 1e3 << " ms (moved "
+       << (td_new - td_lin_s) * 1e3 << " ms)";
+    say(os.str());
+    td_s = td_new;
+    if (std::abs(td_new - td_lin_s) < options.relinearize_td_s) break;
+  }
+  result.solve_s = solve_s;
+
+  result.calib = seed.calib;
+  result.calib.q_C_I = q_C_I;
+  result.calib.p_C_I = p_C_I;
+  result.calib.td_s = td_s;
+  result.g_B = q_B_G * Eigen::Vector3d(0, 0, -options.gravity_mps2);
+  result.reprojection = calib::CornerStats(*problem, corner_ids, options.corner_sigma_px,
+                                           options.outlier_report_sigmas);
+  result.imu = calib::WhitenedStats(*problem, imu_ids);
+  result.corners_used = static_cast<int64_t>(corner_ids.size());
+  result.trajectory.resize(nodes.size());
+  for (size_t k = 0; k < nodes.size(); ++k) {
+    BatchSeedState& s = result.trajectory[k];
+    s.t_ns = node_t[k];
+    s.q_B_I = nodes[k].q_B_I;
+    s.p_B_I = nodes[k].p_B_I;
+    s.v_B_I = nodes[k].v_B_I;
+    s.bg_rad_s = nodes[k].bg_rad_s;
+    s.ba_mps2 = nodes[k].ba_mps2;
+  }
+
+  if (options.compute_covariance) {
+    const auto t0 = std::chrono::steady_clock::now();
+    ceres::Covariance::Options co;
+    co.algorithm_type = ceres::SPARSE_QR;
+    co.sparse_linear_algebra_library_type = ceres::SUITE_SPARSE;
+    co.num_threads = options.threads;
+    ceres::Covariance covariance(co);
+    std::vector<std::pair<const double*, const double*>> pairs = {
+        {b.extrinsics.data(), b.extrinsics.data()},
+        {b.extrinsics.data(), b.td.data()},
+        {b.td.data(), b.td.data()}};
+    if (covariance.Compute(pairs, problem.get())) {
+      Eigen::Matrix<double, 7, 7, Eigen::RowMajor> C;
+      result.covariance_ok = covariance.GetCovarianceMatrixInTangentSpace(
+          {b.extrinsics.data(), b.td.data()}, C.data());
+      if (result.covariance_ok) {
+        result.covariance = C;
+        result.sigmas.rot_sigma_rad = C.diagonal().head<3>().cwiseSqrt();
+        result.sigmas.trans_sigma_m = C.diagonal().segment<3>(3).cwiseSqrt();
+        result.sigmas.td_sigma_s = std::sqrt(C(6, 6));
+      }
+    }
+    if (!result.covariance_ok) say("covariance: not computed (rank-deficient problem)");
+    result.covariance_s = Seconds(t0, std::chrono::steady_clock::now());
+  }
+  result.wall_s = Seconds(t_start, std::chrono::steady_clock::now());
+  return result;
+}
+
+}  // namespace tdvio

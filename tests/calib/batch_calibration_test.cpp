@@ -1,0 +1,107 @@
+// The batch calibration on simulated board recordings with known truth (the main oracle):
+// td, T_C_I recovered from a seed that is off, within a few of its own sigmas; bad input
+// and options refused with the reason.
+#include <gtest/gtest.h>
+
+#include "tdvio/calib/batch_calibration.h"
+#include "tdvio/core/constants.h"
+#include "tdvio/core/error.h"
+#include "math/so3.h"
+#include "sim/scenarios.h"
+#include "sim/sim_config.h"
+#include "sim/simulator.h"
+
+namespace tdvio {
+namespace {
+
+// The truth moved by 2 deg (about (1, -1, 1)), 3 cm, and td = 0 (the true td is 25 ms).
+BatchSeed OffSeed(const sim::SimTruth& truth) {
+  CameraImuCalibration c = truth.calib;
+  c.q_C_I = (so3::ExpQuat(Eigen::Vector3d(1, -1, 1).normalized() * 2.0 * kDegToRad) * c.q_C_I)
+                .normalized();
+  c.p_C_I += Eigen::Vector3d(0.03, -0.02, 0.01);
+  c.td_s = 0.0;
+  return BatchSeedFromCamchain(c);
+}
+
+struct Errors {
+  double rot_rad, trans_m, td_s;
+};
+Errors ErrorsOf(const BatchCalibrationResult& r, const sim::SimTruth& truth) {
+  return {so3::LogQuat(truth.calib.q_C_I.conjugate() * r.calib.q_C_I).norm(),
+          (r.calib.p_C_I - truth.calib.p_C_I).norm(), r.calib.td_s - truth.calib.td_s};
+}
+
+TEST(BatchCalibration, RecoversTdAndExtrinsicsOnSimulatedBoardRecordings) {
+  for (const char* scenario : {"ks-board1", "ks-board2"}) {
+    SCOPED_TRACE(scenario);
+    sim::SimulationConfig config = sim::ScenarioConfig(scenario);
+    config.duration_s = 20;
+    const sim::SimulatedRun run = sim::Simulate(config, 5);
+    BatchCalibrationOptions o;
+    o.corner_sigma_px = run.truth.pixel_noise_px;
+    const BatchCalibrationResult r = CalibrateBatch(run.dataset, run.truth.noise, OffSeed(run.truth), o);
+    const Errors e = ErrorsOf(r, run.truth);
+    ASSERT_TRUE(r.covariance_ok);
+    EXPECT_GT(r.frames_used, 250);
+    // Within 4 sigma of the truth, and the sigmas themselves small.
+    EXPECT_LT(std::abs(e.td_s), 4.0 * r.sigmas.td_sigma_s) << "td error " << e.td_s * 1e3 << " ms";
+    EXPECT_LT(r.sigmas.td_sigma_s, 0.3e-3);
+    EXPECT_LT(e.rot_rad, 4.0 * r.sigmas.rot_sigma_rad.norm()) << e.rot_rad * kRadToDeg << " deg";
+    EXPECT_LT(e.trans_m, 4.0 * r.sigmas.trans_sigma_m.norm()) << e.trans_m * 1e3 << " mm";
+    EXPECT_LT(e.rot_rad, 0.1 * kDegToRad);
+    EXPECT_LT(e.trans_m, 0.005);
+    // The corner residuals at the solution are the simulated noise (0.5 px per axis).
+    EXPECT_NEAR(r.reprojection.std_uv.x(), run.truth.pixel_noise_px, 0.1);
+    // (The seed's PnP poses fit the corners alone; its cost is the IMU's disagreement.)
+    EXPECT_LT(r.cost_final, 0.05 * r.cost_seed);
+    EXPECT_NEAR(r.reduced_chi2, 1.0, 0.2);
+    EXPECT_GT(r.solves, 1);  // td moved by 25 ms: the nodes were re-placed
+    // Gravity in B is the truth's.
+    const Eigen::Vector3d g_true =
+        run.truth.T_G_B.linear().transpose() * Eigen::Vector3d(0, 0, -run.truth.gravity_mps2);
+    EXPECT_LT(std::acos(std::min(1.0, g_true.normalized().dot(r.g_B.normalized()))), 0.01);
+  }
+}
+
+TEST(BatchCalibration, HoldsWhatItIsToldToHold) {
+  sim::SimulationConfig config = sim::ScenarioConfig("ks-board1");
+  const sim::SimulatedRun run = sim::Simulate(config, 2);
+  BatchSeed seed = BatchSeedFromCamchain(run.truth.calib);
+  seed.calib.td_s = 0.020;
+  BatchCalibrationOptions o;
+  o.estimate_td = false;
+  o.compute_covariance = false;
+  const BatchCalibrationResult r = CalibrateBatch(run.dataset, run.truth.noise, seed, o);
+  EXPECT_EQ(r.calib.td_s, 0.020);
+  EXPECT_EQ(r.solves, 1);
+  EXPECT_FALSE(r.covariance_ok);
+}
+
+TEST(BatchCalibration, RefusesBadInputAndOptionsWithTheReason) {
+  const sim::SimulatedRun run = sim::Simulate(sim::ScenarioConfig("ks-board1"), 1);
+  const BatchSeed seed = BatchSeedFromCamchain(run.truth.calib);
+  BatchCalibrationOptions o;
+  o.corner_sigma_px = -1;
+  EXPECT_NE(o.validate().find("corner_sigma_px"), std::string::npos) << o.validate();
+  EXPECT_THROW(CalibrateBatch(run.dataset, run.truth.noise, seed, o), InputError);
+  o = BatchCalibrationOptions{};
+  EXPECT_EQ(o.validate(), "");
+  Dataset no_board = run.dataset;
+  no_board.landmarks.clear();
+  try {
+    CalibrateBatch(no_board, run.truth.noise, seed, o);
+    ADD_FAILURE() << "no landmarks accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("landmarks"), std::string::npos) << e.what();
+  }
+  Dataset few = run.dataset;
+  few.frames.resize(2);
+  EXPECT_THROW(CalibrateBatch(few, run.truth.noise, seed, o), InputError);
+  ImuNoise bad_noise = run.truth.noise;
+  bad_noise.gyro_noise_density = 0;
+  EXPECT_THROW(CalibrateBatch(run.dataset, bad_noise, seed, o), InputError);
+}
+
+}  // namespace
+}  // namespace tdvio
