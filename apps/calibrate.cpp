@@ -1,0 +1,133 @@
+// tdvio_calibrate: batch (maximum-likelihood) camera-IMU calibration of a board recording:
+// td, T_cam_imu with sigmas, Kalibr-style report and camchain yaml (README, "Tools";
+// docs/math/batch_calibration.md). The logic is in the library (tdvio/calib/); this
+// program reads the inputs, seeds (camchain, or a map-filter replay), and writes the outputs.
+#include <iostream>
+#include <memory>
+#include <string>
+
+#include "tdvio/calib/batch_calibration.h"
+#include "tdvio/calib/batch_report.h"
+#include "tdvio/core/error.h"
+#include "tdvio/filter/estimator.h"
+#include "tdvio/filter/estimator_options.h"
+#include "tdvio/io/dataset.h"
+#include "tdvio/io/kalibr.h"
+#include "core/cli_args.h"
+#include "pipeline/image_frontend.h"
+#include "pipeline/replay.h"
+
+namespace {
+
+// --seed filter: the map-mode filter (board frame, static init) over the recording.
+tdvio::BatchSeed FilterSeed(const tdvio::Dataset& dataset, const tdvio::CameraImuCalibration& calib,
+                            const tdvio::ImuNoise& noise, const std::string& config) {
+  tdvio::EstimatorOptions options;
+  if (!config.empty()) options = tdvio::LoadEstimatorOptions(config);
+  options.mode = tdvio::FilterMode::kMap;
+  options.init.mode = tdvio::InitMode::kStatic;
+  const std::string why = options.validate();
+  if (!why.empty()) throw tdvio::InputError("--filter-config: " + why);
+  tdvio::Estimator estimator(options, calib, noise);
+  estimator.SetMapLandmarks(dataset.landmarks, tdvio::LandmarkFrame::kBoard);
+  const tdvio::ReplayResult replay = tdvio::RunReplay(dataset, &estimator);
+  std::vector<tdvio::EstimateSnapshot> states;
+  for (const tdvio::ReplayRecord& r : replay.records) states.push_back(r.estimate);
+  const std::string diagnosis = tdvio::DiagnoseRun(replay);
+  if (!diagnosis.empty()) std::cerr << "warning: filter seed: " << diagnosis << "\n";
+  std::cout << "filter seed: " << states.size() << " states in " << replay.wall_s << " s, td "
+            << (states.empty() ? 0.0 : states.back().td_s * 1e3) << " ms\n";
+  return tdvio::BatchSeedFromFilter(calib, states);
+}
+
+int Run(int argc, char** argv) {
+  tdvio::CliArgs args("tdvio_calibrate");
+  args.Option("dataset", "EuRoC-layout folder (IMU; cam0 features.csv or PNGs; landmarks.csv)", "", true)
+      .Option("camchain", "Kalibr camchain: intrinsics and (camchain seed) T_cam_imu, timeshift", "", true)
+      .Option("imu", "Kalibr imu.yaml (noise densities)", "", true)
+      .Option("target", "Kalibr aprilgrid yaml: the board (and, with PNGs, the detector's target)", "")
+      .Option("out", "calibration yaml to write (Kalibr camchain keys plus sigmas)", "", true)
+      .Option("summary", "JSON summary to write (optional)", "")
+      .Option("seed", "filter | camchain: where the batch starts", "filter")
+      .Option("filter-config", "estimator options yaml for --seed filter", "")
+      .Option("td-shift-ms", "add this shift to every camera stamp (injection tests)", "0")
+      .Option("corner-sigma-px", "corner noise per axis [px]", "1")
+      .Option("imu-noise-scale", "factor on the IMU white-noise densities", "1")
+      .Option("robust-loss", "none | huber | cauchy", "huber")
+      .Option("threads", "solver threads", "2")
+      .Flag("fix-td", "hold td at the seed's value")
+      .Flag("features", "use cam0/features.csv even when PNGs exist");
+  if (const std::optional<int> code = args.ParseForMain(argc, argv)) return *code;
+
+  bool has_T = false;
+  const tdvio::CameraImuCalibration calib =
+      tdvio::LoadKalibrCamchain(args.Get("camchain"), "cam0", &has_T);
+  if (!has_T) {
+    throw tdvio::InputError(args.Get("camchain") + ": key 'cam0/T_cam_imu': an initial guess is needed");
+  }
+  const tdvio::ImuNoise noise = tdvio::LoadKalibrImu(args.Get("imu"));
+  tdvio::BatchCalibrationOptions options;
+  options.corner_sigma_px = args.GetDouble("corner-sigma-px");
+  options.imu_noise_scale = args.GetDouble("imu-noise-scale");
+  options.threads = static_cast<int>(args.GetInt("threads"));
+  options.estimate_td = !args.FlagSet("fix-td");
+  if (!tdvio::ParseChoice(tdvio::kBatchRobustLossChoices, args.Get("robust-loss"), &options.robust_loss)) {
+    throw tdvio::InputError("--robust-loss: expected " + tdvio::ChoiceList(tdvio::kBatchRobustLossChoices));
+  }
+  const std::string why = options.validate();
+  if (!why.empty()) throw tdvio::InputError("options: " + why);
+  const std::string seed_kind = args.Get("seed");
+  if (seed_kind != "filter" && seed_kind != "camchain") {
+    throw tdvio::InputError("--seed: expected filter or camchain, got '" + seed_kind + "'");
+  }
+
+  tdvio::Dataset dataset = tdvio::ReadDataset(args.Get("dataset"));
+  for (const std::string& m : dataset.report.messages) std::cerr << "warning: " << m << "\n";
+  std::cout << "read " << dataset.imu.size() << " IMU samples, " << dataset.frames.size()
+            << " frames, " << dataset.landmarks.size() << " board corners\n";
+  if (!args.Get("target").empty()) {
+    const tdvio::AprilGridTarget target = tdvio::LoadAprilGrid(args.Get("target"));
+    dataset.landmarks = target.CornerLandmarks();
+    if (dataset.has_images && !args.FlagSet("features")) {
+      tdvio::ImageFrontend frontend(calib.intrinsics, target);
+      int64_t refused = 0;
+      for (tdvio::CameraFrame& f : dataset.frames) {
+        std::string why_frame;
+        if (!frontend.Process(&f, &why_frame)) ++refused;
+      }
+      std::cout << "AprilGrid front end on the images: " << refused << " frames without corners\n";
+    }
+  } else if (dataset.has_images && !dataset.has_features) {
+    throw tdvio::InputError(args.Get("dataset") + ": images without features.csv need --target");
+  }
+  const double shift_s = args.GetDouble("td-shift-ms") * 1e-3;
+  if (shift_s != 0.0) {
+    tdvio::ShiftCameraStamps(&dataset, shift_s);
+    std::cout << "injected a shift of " << shift_s * 1e3 << " ms into every camera stamp\n";
+  }
+  std::cout << "# effective options\n";
+  std::cout << "seed: " << seed_kind << "\ncorner_sigma_px: " << options.corner_sigma_px
+            << "\nimu_noise_scale: " << options.imu_noise_scale << "\nrobust_loss: "
+            << tdvio::ChoiceName(tdvio::kBatchRobustLossChoices, options.robust_loss)
+            << "\nestimate_td: " << options.estimate_td << "\n";
+
+  const tdvio::BatchSeed seed = seed_kind == "filter"
+                                    ? FilterSeed(dataset, calib, noise, args.Get("filter-config"))
+                                    : tdvio::BatchSeedFromCamchain(calib);
+  const tdvio::BatchCalibrationResult result = tdvio::CalibrateBatch(
+      dataset, noise, seed, options, [](const std::string& s) { std::cout << s << std::endl; });
+  tdvio::PrintBatchReport(std::cout, result);
+  tdvio::WriteBatchCalibrationYaml(args.Get("out"), result);
+  std::cout << "wrote " << args.Get("out") << "\n";
+  if (!args.Get("summary").empty()) {
+    tdvio::WriteBatchSummaryJson(args.Get("summary"), result);
+    std::cout << "wrote " << args.Get("summary") << "\n";
+  }
+  return result.converged ? 0 : 3;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  return tdvio::GuardedMain("tdvio_calibrate", [&] { return Run(argc, argv); });
+}
