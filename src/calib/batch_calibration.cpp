@@ -62,9 +62,11 @@ std::vector<BoardFrame> BoardFrames(const Dataset& data, double td_s, int min_co
   return frames;
 }
 
+constexpr double kFirstOrderMove_s = 0.005;
+
 // The node states moved from their times `from_t_ns` to `to_t_ns` with the IMU: from the
 // last old node at or before the new time by preintegration (exact up to the IMU model),
-// before the first old node by first order.
+// before the first old node (or by less than kFirstOrderMove_s) by first order from the node.
 std::vector<NodeState> MoveNodes(const std::vector<ImuSample>& imu, const ImuNoise& noise,
                                  const std::vector<NodeState>& nodes,
                                  const std::vector<int64_t>& from_t_ns,
@@ -73,13 +75,17 @@ std::vector<NodeState> MoveNodes(const std::vector<ImuSample>& imu, const ImuNoi
   size_t j = 0;
   for (size_t k = 0; k < nodes.size(); ++k) {
     while (j + 1 < nodes.size() && from_t_ns[j + 1] <= to_t_ns[k]) ++j;
+    // A small move stays with the node itself (first order: its own estimate beats the IMU
+    // integrated from a neighbour); a large one integrates the IMU from the node before.
+    const bool small = std::abs(DtSeconds(to_t_ns[k], from_t_ns[k])) < kFirstOrderMove_s;
+    if (small) j = k;
     const NodeState& x = nodes[j];
     NodeState y = x;
     if (from_t_ns[j] == to_t_ns[k]) {
       out[k] = y;
       continue;
     }
-    if (from_t_ns[j] < to_t_ns[k]) {
+    if (!small && from_t_ns[j] < to_t_ns[k]) {
       const calib::Preintegrated pre =
           calib::Preintegrate(imu, from_t_ns[j], to_t_ns[k], x.bg_rad_s, x.ba_mps2, noise);
       const Eigen::Matrix3d R = x.q_B_I.toRotationMatrix();
@@ -87,7 +93,7 @@ std::vector<NodeState> MoveNodes(const std::vector<ImuSample>& imu, const ImuNoi
       y.v_B_I = x.v_B_I + g_B * pre.dt_s + R * pre.dv;
       y.p_B_I = x.p_B_I + x.v_B_I * pre.dt_s + 0.5 * g_B * pre.dt_s * pre.dt_s + R * pre.dp;
     } else {
-      const double dt = DtSeconds(to_t_ns[k], from_t_ns[j]);  // < 0
+      const double dt = DtSeconds(to_t_ns[k], from_t_ns[j]);
       const ImuSample s = calib::InterpolateImu(imu, from_t_ns[j]);
       const Eigen::Vector3d a_B = x.q_B_I * (s.a_I_mps2 - x.ba_mps2) + g_B;
       y.q_B_I = (x.q_B_I * so3::ExpQuat((s.w_I_rad_s - x.bg_rad_s) * dt)).normalized();
