@@ -54,6 +54,8 @@ int Run(int argc, char** argv) {
       .Option("corner-sigma-px", "corner noise per axis [px]", "1")
       .Option("imu-noise-scale", "factor on the IMU white-noise densities", "1")
       .Option("robust-loss", "none | huber | cauchy", "huber")
+      .Option("imu-model", "calibrated | scale-misalignment | scale-misalignment-size-effect",
+              "calibrated")
       .Option("threads", "solver threads", "2")
       .Flag("fix-td", "hold td at the seed's value")
       .Flag("features", "use cam0/features.csv even when PNGs exist");
@@ -73,6 +75,12 @@ int Run(int argc, char** argv) {
   options.estimate_td = !args.FlagSet("fix-td");
   if (!tdvio::ParseChoice(tdvio::kBatchRobustLossChoices, args.Get("robust-loss"), &options.robust_loss)) {
     throw tdvio::InputError("--robust-loss: expected " + tdvio::ChoiceList(tdvio::kBatchRobustLossChoices));
+  }
+  if (!tdvio::ParseChoice(tdvio::kBatchImuModelChoices, args.Get("imu-model"), &options.imu_model)) {
+    throw tdvio::InputError("--imu-model: expected " + tdvio::ChoiceList(tdvio::kBatchImuModelChoices));
+  }
+  if (!tdvio::ParseChoice(tdvio::kBatchImuModelChoices, args.Get("imu-model"), &options.imu_model)) {
+    throw tdvio::InputError("--imu-model: expected " + tdvio::ChoiceList(tdvio::kBatchImuModelChoices));
   }
   const std::string why = options.validate();
   if (!why.empty()) throw tdvio::InputError("options: " + why);
@@ -109,6 +117,7 @@ int Run(int argc, char** argv) {
   std::cout << "seed: " << seed_kind << "\ncorner_sigma_px: " << options.corner_sigma_px
             << "\nimu_noise_scale: " << options.imu_noise_scale << "\nrobust_loss: "
             << tdvio::ChoiceName(tdvio::kBatchRobustLossChoices, options.robust_loss)
+            << "\nimu_model: " << tdvio::ChoiceName(tdvio::kBatchImuModelChoices, options.imu_model)
             << "\nestimate_td: " << options.estimate_td << "\n";
 
   const tdvio::BatchSeed seed = seed_kind == "filter"

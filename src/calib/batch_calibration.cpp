@@ -68,6 +68,7 @@ constexpr double kFirstOrderMove_s = 0.005;
 // last old node at or before the new time by preintegration (exact up to the IMU model),
 // before the first old node (or by less than kFirstOrderMove_s) by first order from the node.
 std::vector<NodeState> MoveNodes(const std::vector<ImuSample>& imu, const ImuNoise& noise,
+                                 const ImuIntrinsicsVector& intrinsics,
                                  const std::vector<NodeState>& nodes,
                                  const std::vector<int64_t>& from_t_ns,
                                  const std::vector<int64_t>& to_t_ns, const Eigen::Vector3d& g_B) {
@@ -87,7 +88,7 @@ std::vector<NodeState> MoveNodes(const std::vector<ImuSample>& imu, const ImuNoi
     }
     if (!small && from_t_ns[j] < to_t_ns[k]) {
       const calib::Preintegrated pre =
-          calib::Preintegrate(imu, from_t_ns[j], to_t_ns[k], x.bg_rad_s, x.ba_mps2, noise);
+          calib::Preintegrate(imu, from_t_ns[j], to_t_ns[k], x.bg_rad_s, x.ba_mps2, noise, intrinsics);
       const Eigen::Matrix3d R = x.q_B_I.toRotationMatrix();
       y.q_B_I = Eigen::Quaterniond(R * pre.dR).normalized();
       y.v_B_I = x.v_B_I + g_B * pre.dt_s + R * pre.dv;
@@ -121,10 +122,12 @@ struct Blocks {
   std::array<double, 7> extrinsics{};
   std::array<double, 1> td{};
   std::array<double, 4> gravity{};
+  std::array<double, kImuIntrinsicsDim> intrinsics{};
 };
 
 Blocks ToBlocks(const std::vector<NodeState>& nodes, const Eigen::Quaterniond& q_C_I,
-                const Eigen::Vector3d& p_C_I, double td_s, const Eigen::Quaterniond& q_B_G) {
+                const Eigen::Vector3d& p_C_I, double td_s, const Eigen::Quaterniond& q_B_G,
+                const ImuIntrinsicsVector& intrinsics) {
   Blocks b;
   b.pose.resize(nodes.size());
   b.speed.resize(nodes.size());
@@ -139,6 +142,7 @@ Blocks ToBlocks(const std::vector<NodeState>& nodes, const Eigen::Quaterniond& q
   Eigen::Map<Eigen::Vector3d>(b.extrinsics.data() + 4) = p_C_I;
   b.td[0] = td_s;
   Eigen::Map<Eigen::Quaterniond>(b.gravity.data()) = q_B_G;
+  Eigen::Map<ImuIntrinsicsVector>(b.intrinsics.data()) = intrinsics;
   return b;
 }
 
@@ -199,6 +203,15 @@ BatchCalibrationResult CalibrateBatch(const Dataset& data, const ImuNoise& noise
 
   calib::PoseManifold pose_manifold;
   calib::GravityManifold gravity_manifold;
+  std::vector<int> size_effect_indices;
+  for (int i = kSizeEffectOffset; i < kImuIntrinsicsDim; ++i) size_effect_indices.push_back(i);
+  ceres::SubsetManifold no_size_effect(kImuIntrinsicsDim, size_effect_indices);
+  const bool estimate_intrinsics = options.imu_model != BatchImuModel::kCalibrated;
+  ImuIntrinsicsVector intrinsics = ImuIntrinsicsVector::Zero();
+  ImuIntrinsicsVector prior_sigma;
+  prior_sigma.head<kSizeEffectOffset>().setConstant(options.intrinsics_prior_sigma);
+  prior_sigma.tail<kImuIntrinsicsDim - kSizeEffectOffset>().setConstant(
+      options.size_effect_prior_sigma_m);
   const std::unique_ptr<ceres::LossFunction> loss = MakeLoss(options);
 
   Blocks b;
@@ -211,11 +224,11 @@ BatchCalibrationResult CalibrateBatch(const Dataset& data, const ImuNoise& noise
       std::vector<int64_t> new_t(frames.size());
       for (size_t k = 0; k < frames.size(); ++k) new_t[k] = frames[k].t_cam_ns + SecondsToNs(td_s);
       const Eigen::Vector3d g_B = q_B_G * Eigen::Vector3d(0, 0, -options.gravity_mps2);
-      nodes = MoveNodes(data.imu, noise, nodes, node_t, new_t, g_B);
+      nodes = MoveNodes(data.imu, noise, intrinsics, nodes, node_t, new_t, g_B);
       node_t = new_t;
     }
     const double td_lin_s = td_s;
-    b = ToBlocks(nodes, q_C_I, p_C_I, td_s, q_B_G);
+    b = ToBlocks(nodes, q_C_I, p_C_I, td_s, q_B_G, intrinsics);
     ceres::Problem::Options po;
     po.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
     po.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
@@ -229,6 +242,16 @@ BatchCalibrationResult CalibrateBatch(const Dataset& data, const ImuNoise& noise
     problem->AddParameterBlock(b.gravity.data(), 4, &gravity_manifold);
     if (!options.estimate_extrinsics) problem->SetParameterBlockConstant(b.extrinsics.data());
     if (!options.estimate_td) problem->SetParameterBlockConstant(b.td.data());
+    problem->AddParameterBlock(b.intrinsics.data(), kImuIntrinsicsDim,
+                               options.imu_model == BatchImuModel::kScaleMisalignment
+                                   ? &no_size_effect
+                                   : nullptr);
+    if (estimate_intrinsics) {
+      problem->AddResidualBlock(new calib::IntrinsicsPriorCost(prior_sigma), nullptr,
+                                b.intrinsics.data());
+    } else {
+      problem->SetParameterBlockConstant(b.intrinsics.data());
+    }
 
     corner_ids.clear();
     imu_ids.clear();
@@ -249,11 +272,13 @@ BatchCalibrationResult CalibrateBatch(const Dataset& data, const ImuNoise& noise
     }
     for (size_t k = 0; k + 1 < frames.size(); ++k) {
       calib::Preintegrated pre = calib::Preintegrate(data.imu, node_t[k], node_t[k + 1],
-                                                     nodes[k].bg_rad_s, nodes[k].ba_mps2, noise);
+                                                     nodes[k].bg_rad_s, nodes[k].ba_mps2, noise,
+                                                     intrinsics);
       const double dt = pre.dt_s;
       imu_ids.push_back(problem->AddResidualBlock(
           new calib::ImuCost(std::move(pre), options.gravity_mps2), nullptr, b.pose[k].data(),
-          b.speed[k].data(), b.pose[k + 1].data(), b.speed[k + 1].data(), b.gravity.data()));
+          b.speed[k].data(), b.pose[k + 1].data(), b.speed[k + 1].data(), b.gravity.data(),
+          b.intrinsics.data()));
       problem->AddResidualBlock(
           new calib::BiasWalkCost(dt, noise.gyro_random_walk, noise.accel_random_walk), nullptr,
           b.speed[k].data(), b.speed[k + 1].data());
@@ -295,6 +320,7 @@ BatchCalibrationResult CalibrateBatch(const Dataset& data, const ImuNoise& noise
     q_C_I = Eigen::Map<const Eigen::Quaterniond>(b.extrinsics.data()).normalized();
     p_C_I = Eigen::Map<const Eigen::Vector3d>(b.extrinsics.data() + 4);
     q_B_G = Eigen::Map<const Eigen::Quaterniond>(b.gravity.data()).normalized();
+    intrinsics = Eigen::Map<const ImuIntrinsicsVector>(b.intrinsics.data());
     const double td_new = b.td[0];
     std::ostringstream os;
     os << "solve " << solve + 1 << ": cost " << summary.initial_cost << " -> "
@@ -303,7 +329,10 @@ BatchCalibrationResult CalibrateBatch(const Dataset& data, const ImuNoise& noise
        << (td_new - td_lin_s) * 1e3 << " ms)";
     say(os.str());
     td_s = td_new;
-    if (std::abs(td_new - td_lin_s) < options.relinearize_td_s) break;
+    // Done when td has settled; with intrinsics, re-preintegrate at least once at the new
+    // intrinsics (their first-order correction is exact only at the linearisation point).
+    const bool intrinsics_settled = !estimate_intrinsics || solve > 0;
+    if (std::abs(td_new - td_lin_s) < options.relinearize_td_s && intrinsics_settled) break;
   }
   result.solve_s = solve_s;
 
@@ -312,6 +341,8 @@ BatchCalibrationResult CalibrateBatch(const Dataset& data, const ImuNoise& noise
   result.calib.p_C_I = p_C_I;
   result.calib.td_s = td_s;
   result.g_B = q_B_G * Eigen::Vector3d(0, 0, -options.gravity_mps2);
+  result.imu_model = options.imu_model;
+  result.imu_intrinsics = intrinsics;
   result.reprojection = calib::CornerStats(*problem, corner_ids, options.corner_sigma_px,
                                            options.outlier_report_sigmas);
   result.imu = calib::WhitenedStats(*problem, imu_ids);
@@ -338,6 +369,7 @@ BatchCalibrationResult CalibrateBatch(const Dataset& data, const ImuNoise& noise
         {b.extrinsics.data(), b.extrinsics.data()},
         {b.extrinsics.data(), b.td.data()},
         {b.td.data(), b.td.data()}};
+    if (estimate_intrinsics) pairs.emplace_back(b.intrinsics.data(), b.intrinsics.data());
     if (covariance.Compute(pairs, problem.get())) {
       Eigen::Matrix<double, 7, 7, Eigen::RowMajor> C;
       result.covariance_ok = covariance.GetCovarianceMatrixInTangentSpace(
@@ -347,6 +379,17 @@ BatchCalibrationResult CalibrateBatch(const Dataset& data, const ImuNoise& noise
         result.sigmas.rot_sigma_rad = C.diagonal().head<3>().cwiseSqrt();
         result.sigmas.trans_sigma_m = C.diagonal().segment<3>(3).cwiseSqrt();
         result.sigmas.td_sigma_s = std::sqrt(C(6, 6));
+      }
+      if (result.covariance_ok && estimate_intrinsics) {
+        const int n = options.imu_model == BatchImuModel::kScaleMisalignment ? kSizeEffectOffset
+                                                                             : kImuIntrinsicsDim;
+        Eigen::MatrixXd Ci(n, n);
+        Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> Cr(n, n);
+        if (covariance.GetCovarianceBlockInTangentSpace(b.intrinsics.data(), b.intrinsics.data(),
+                                                        Cr.data())) {
+          Ci = Cr;
+          result.imu_intrinsics_sigma.head(n) = Ci.diagonal().cwiseMax(0.0).cwiseSqrt();
+        }
       }
     }
     if (!result.covariance_ok) say("covariance: not computed (rank-deficient problem)");

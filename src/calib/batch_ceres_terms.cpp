@@ -156,9 +156,13 @@ bool ImuCost::Evaluate(double const* const* parameters, double* residuals,
   Matrix<double, 9, 6> J_pi, J_pj;
   Matrix<double, 9, 9> J_si, J_sj;
   Matrix<double, 9, 3> J_g;
+  Matrix<double, 9, kImuIntrinsicsDim> J_in;
+  const ImuIntrinsicsVector intrinsics = Map<const ImuIntrinsicsVector>(parameters[5]);
+  const bool want_in = want && jacobians[5] != nullptr;
   const Matrix<double, 9, 1> r =
-      ImuResidual(pre_, xi, xj, g_B, want ? &J_pi : nullptr, want ? &J_si : nullptr,
-                  want ? &J_pj : nullptr, want ? &J_sj : nullptr, want ? &J_g : nullptr);
+      ImuResidual(pre_, xi, xj, g_B, intrinsics, want ? &J_pi : nullptr, want ? &J_si : nullptr,
+                  want ? &J_pj : nullptr, want ? &J_sj : nullptr, want ? &J_g : nullptr,
+                  want_in ? &J_in : nullptr);
   Map<Matrix<double, 9, 1>> res(residuals);
   res = sqrt_info_ * r;
   if (!want) return true;
@@ -181,6 +185,21 @@ bool ImuCost::Evaluate(double const* const* parameters, double* residuals,
     Map<Matrix<double, 9, 4, RowMajor>> J(jacobians[4]);
     J.setZero();
     J.leftCols<2>() = sqrt_info_ * J_g * d_g_d_delta;
+  }
+  if (want_in) {
+    Map<Matrix<double, 9, kImuIntrinsicsDim, RowMajor>> J(jacobians[5]);
+    J = sqrt_info_ * J_in;
+  }
+  return true;
+}
+
+bool IntrinsicsPriorCost::Evaluate(double const* const* parameters, double* residuals,
+                                   double** jacobians) const {
+  Map<ImuIntrinsicsVector> res(residuals);
+  res = inv_sigma_.cwiseProduct(Map<const ImuIntrinsicsVector>(parameters[0]));
+  if (jacobians != nullptr && jacobians[0] != nullptr) {
+    Map<Matrix<double, kImuIntrinsicsDim, kImuIntrinsicsDim, RowMajor>> J(jacobians[0]);
+    J = inv_sigma_.asDiagonal();
   }
   return true;
 }

@@ -9,6 +9,7 @@
 //   extrinsics [q_C_I (x y z w), p_C_I]        PoseManifold, tangent [dphi_I, dp_C]
 //   td         [td_s]                          Euclidean 1
 //   gravity    [q_B_G (x y z w)]               GravityManifold, g_B = R_B_G (0, 0, -g)
+//   intrinsics [S_g, S_a, r_y, r_z]            Euclidean 21 (batch_preintegration.h)
 // The manifolds' PlusJacobian is [I; 0] in the tangent's leading rows ("lifted"), so a
 // cost function writes its tangent Jacobian into the leading columns of the ambient one.
 #pragma once
@@ -67,8 +68,8 @@ class CornerCost final : public ceres::SizedCostFunction<2, 7, 9, 7, 1> {
 };
 
 /// Preintegrated IMU between nodes i and j: blocks pose_i, speed_i, pose_j, speed_j,
-/// gravity; 9 residuals whitened by the preintegration covariance.
-class ImuCost final : public ceres::SizedCostFunction<9, 7, 9, 7, 9, 4> {
+/// gravity, IMU intrinsics; 9 residuals whitened by the preintegration covariance.
+class ImuCost final : public ceres::SizedCostFunction<9, 7, 9, 7, 9, 4, kImuIntrinsicsDim> {
  public:
   ImuCost(Preintegrated pre, double gravity_mps2);
   bool Evaluate(double const* const* parameters, double* residuals,
@@ -90,6 +91,17 @@ class BiasWalkCost final : public ceres::SizedCostFunction<6, 9, 9> {
 
  private:
   Eigen::Matrix<double, 6, 1> inv_sigma_;
+};
+
+/// Zero-mean prior on the IMU intrinsics: r = x / sigma per component.
+class IntrinsicsPriorCost final : public ceres::SizedCostFunction<kImuIntrinsicsDim, kImuIntrinsicsDim> {
+ public:
+  explicit IntrinsicsPriorCost(const ImuIntrinsicsVector& sigma) : inv_sigma_(sigma.cwiseInverse()) {}
+  bool Evaluate(double const* const* parameters, double* residuals,
+                double** jacobians) const override;
+
+ private:
+  ImuIntrinsicsVector inv_sigma_;
 };
 
 /// NodeState of blocks pose (7) and speed (9).

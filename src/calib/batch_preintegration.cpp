@@ -29,7 +29,7 @@ ImuSample InterpolateImu(const std::vector<ImuSample>& imu, int64_t t_ns) {
 
 Preintegrated Preintegrate(const std::vector<ImuSample>& imu, int64_t t_i_ns, int64_t t_j_ns,
                            const Eigen::Vector3d& bg_lin, const Eigen::Vector3d& ba_lin,
-                           const ImuNoise& noise) {
+                           const ImuNoise& noise, const ImuIntrinsicsVector& intrinsics) {
   if (!(t_j_ns > t_i_ns)) {
     throw InputError("preintegration: end time " + std::to_string(t_j_ns) +
                      " ns is not after start " + std::to_string(t_i_ns) + " ns");
@@ -45,15 +45,62 @@ Preintegrated Preintegrate(const std::vector<ImuSample>& imu, int64_t t_i_ns, in
   Preintegrated pre;
   pre.bg_lin = bg_lin;
   pre.ba_lin = ba_lin;
+  pre.intrinsics_lin = intrinsics;
+  // The corrections of the readings (batch_preintegration.h).
+  Eigen::Matrix3d S_g, S_a = Eigen::Matrix3d::Zero();
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 3; ++c) S_g(r, c) = intrinsics[3 * r + c];
+  }
+  S_a(0, 0) = intrinsics[9];
+  S_a(0, 1) = intrinsics[10];
+  S_a(0, 2) = intrinsics[11];
+  S_a(1, 1) = intrinsics[12];
+  S_a(1, 2) = intrinsics[13];
+  S_a(2, 2) = intrinsics[14];
+  const Eigen::Vector3d r_y = intrinsics.segment<3>(kSizeEffectOffset);
+  const Eigen::Vector3d r_z = intrinsics.segment<3>(kSizeEffectOffset + 3);
   const double sg2 = noise.gyro_noise_density * noise.gyro_noise_density;
   const double sa2 = noise.accel_noise_density * noise.accel_noise_density;
   const Eigen::Matrix3d I = Eigen::Matrix3d::Identity();
   for (size_t k = 0; k + 1 < s.size(); ++k) {
     const double dt = DtSeconds(s[k + 1].t_ns, s[k].t_ns);
     if (dt <= 0) continue;
-    // Midpoint rule: the bias-corrected mean rate and specific force of the interval.
-    const Eigen::Vector3d w = 0.5 * (s[k].w_I_rad_s + s[k + 1].w_I_rad_s) - bg_lin;
-    const Eigen::Vector3d a = 0.5 * (s[k].a_I_mps2 + s[k + 1].a_I_mps2) - ba_lin;
+    // Midpoint rule: the corrected mean rate and specific force of the interval.
+    const Eigen::Vector3d w_m = 0.5 * (s[k].w_I_rad_s + s[k + 1].w_I_rad_s);
+    const Eigen::Vector3d a_m = 0.5 * (s[k].a_I_mps2 + s[k + 1].a_I_mps2);
+    const Eigen::Vector3d w = w_m + S_g * w_m - bg_lin;
+    const Eigen::Vector3d w_dot = (I + S_g) * (s[k + 1].w_I_rad_s - s[k].w_I_rad_s) / dt;
+    // Size effect: an accelerometer at r from the origin also senses w_dot x r + w x (w x r).
+    const Eigen::Matrix3d K = so3::Skew(w_dot) + so3::Skew(w) * so3::Skew(w);
+    Eigen::Vector3d size = Eigen::Vector3d::Zero();
+    size.y() = K.row(1).dot(r_y);
+    size.z() = K.row(2).dot(r_z);
+    const Eigen::Vector3d a = a_m + S_a * a_m - ba_lin - size;
+    // d w / d x and d a / d x at the linearisation point, x = [bg, ba, intrinsics].
+    const Eigen::Vector3d dw_m_dt = (s[k + 1].w_I_rad_s - s[k].w_I_rad_s) / dt;
+    Eigen::Matrix<double, 3, kPreintCols> Gw = Eigen::Matrix<double, 3, kPreintCols>::Zero();
+    Eigen::Matrix<double, 3, kPreintCols> Gw_dot = Eigen::Matrix<double, 3, kPreintCols>::Zero();
+    Eigen::Matrix<double, 3, kPreintCols> Ga = Eigen::Matrix<double, 3, kPreintCols>::Zero();
+    Gw.leftCols<3>() = -I;
+    Ga.middleCols<3>(3) = -I;
+    for (int r = 0; r < 3; ++r) {
+      Gw.block<1, 3>(r, 6 + 3 * r) = w_m.transpose();
+      Gw_dot.block<1, 3>(r, 6 + 3 * r) = dw_m_dt.transpose();
+    }
+    Ga.block<1, 3>(0, 6 + 9) = a_m.transpose();
+    Ga.block<1, 2>(1, 6 + 12) = a_m.tail<2>().transpose();
+    Ga(2, 6 + 14) = a_m.z();
+    Ga.block<1, 3>(1, 6 + kSizeEffectOffset) = -K.row(1);
+    Ga.block<1, 3>(2, 6 + kSizeEffectOffset + 3) = -K.row(2);
+    // The size effect moves with w and dw/dt: d (w x (w x r)) / d w = (w.r) I + w r^T - 2 r w^T,
+    // d (dw/dt x r) / d (dw/dt) = -[r]x.
+    for (int i = 1; i < 3; ++i) {
+      const Eigen::Vector3d& r = i == 1 ? r_y : r_z;
+      const Eigen::Matrix3d d_s_d_w =
+          w.dot(r) * I + w * r.transpose() - 2.0 * r * w.transpose();
+      Ga.row(i) -= d_s_d_w.row(i) * Gw - so3::Skew(r).row(i) * Gw_dot;
+    }
+
     const Eigen::Vector3d phi = w * dt;
     const Eigen::Matrix3d dRk = so3::Exp(phi);
     const Eigen::Matrix3d Jr = so3::RightJacobian(phi);
@@ -63,8 +110,9 @@ Preintegrated Preintegrate(const std::vector<ImuSample>& imu, int64_t t_i_ns, in
     const Eigen::Matrix3d Exp_half_T = so3::Exp(0.5 * phi).transpose();
     const Eigen::Matrix3d Rm = pre.dR * Exp_half_T.transpose();
     const Eigen::Matrix3d Rma_x = Rm * so3::Skew(a);
-    // d Log(R_m) / d bg (right tangent), from dR's and from phi / 2.
-    const Eigen::Matrix3d D = Exp_half_T * pre.dR_dbg - 0.5 * so3::RightJacobian(0.5 * phi) * dt;
+    // d Log(R_m) / d x (right tangent), through dR and through phi / 2.
+    const PreintJacobian D =
+        Exp_half_T * pre.dR_dx + 0.5 * so3::RightJacobian(0.5 * phi) * dt * Gw;
 
     // Noise propagation (Forster et al. 2017, eq. 62-63, with R_m), order [dphi, dv, dp].
     Eigen::Matrix<double, 9, 9> A = Eigen::Matrix<double, 9, 9>::Identity();
@@ -81,12 +129,12 @@ Preintegrated Preintegrate(const std::vector<ImuSample>& imu, int64_t t_i_ns, in
     pre.covariance = A * pre.covariance * A.transpose() + (sg2 / dt) * Bg * Bg.transpose() +
                      (sa2 / dt) * Ba * Ba.transpose();
 
-    // Bias Jacobians (Forster et al. 2017, appendix B, with R_m), p before v before R.
-    pre.dp_dba += pre.dv_dba * dt - 0.5 * Rm * dt * dt;
-    pre.dp_dbg += pre.dv_dbg * dt - 0.5 * Rma_x * D * dt * dt;
-    pre.dv_dba -= Rm * dt;
-    pre.dv_dbg -= Rma_x * D * dt;
-    pre.dR_dbg = dRk.transpose() * pre.dR_dbg - Jr * dt;
+    // Jacobians in x (Forster et al. 2017, appendix B, generalised to d w / d x and
+    // d a / d x, with R_m), p before v before R.
+    const PreintJacobian M = Rm * Ga - Rma_x * D;
+    pre.dp_dx += pre.dv_dx * dt + 0.5 * M * dt * dt;
+    pre.dv_dx += M * dt;
+    pre.dR_dx = dRk.transpose() * pre.dR_dx + Jr * dt * Gw;
 
     // Increments (eq. 33 with R_m), p before v before R.
     pre.dp += pre.dv * dt + 0.5 * Rm * a * dt * dt;

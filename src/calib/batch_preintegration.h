@@ -12,29 +12,39 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
+#include "tdvio/calib/batch_calibration.h"
 #include "tdvio/core/calibration.h"
 #include "tdvio/core/types.h"
 
 namespace tdvio {
 namespace calib {
 
-/// The preintegrated increments over [t_i, t_j] (seconds relative to nothing: only dt_s
-/// is kept), computed with the bias linearisation point (bg_lin, ba_lin):
-///   R_j = R_i dR Exp(dR_dbg dbg),  v_j = v_i + g dt + R_i (dv + dv_dbg dbg + dv_dba dba),
-///   p_j = p_i + v_i dt + g dt^2 / 2 + R_i (dp + dp_dbg dbg + dp_dba dba),
-/// with dbg = bg_i - bg_lin, dba = ba_i - ba_lin.
+// The corrections of the raw readings (tdvio/calib/batch_calibration.h, BatchImuModel):
+//   w = (I + S_g) w_m - bg,
+//   a = (I + S_a) a_m - ba - s,  s_i = e_i^T ([dw/dt]x + [w]x^2) r_i  (i = y, z; r_x = 0).
+
+/// Columns of the increments' Jacobians: [bg (3), ba (3), intrinsics (21)].
+inline constexpr int kPreintCols = 6 + kImuIntrinsicsDim;
+using PreintJacobian = Eigen::Matrix<double, 3, kPreintCols>;
+
+/// The preintegrated increments over [t_i, t_j], computed at the linearisation point
+/// x_lin = (bg_lin, ba_lin, intrinsics_lin):
+///   R_j = R_i dR Exp(dR_dx dx),  v_j = v_i + g dt + R_i (dv + dv_dx dx),
+///   p_j = p_i + v_i dt + g dt^2 / 2 + R_i (dp + dp_dx dx),
+/// with dx = x_i - x_lin (x_i: node i's biases and the intrinsics).
 struct Preintegrated {
   double dt_s = 0;
   Eigen::Matrix3d dR = Eigen::Matrix3d::Identity();
   Eigen::Vector3d dv = Eigen::Vector3d::Zero();
   Eigen::Vector3d dp = Eigen::Vector3d::Zero();
-  Eigen::Matrix3d dR_dbg = Eigen::Matrix3d::Zero();
-  Eigen::Matrix3d dv_dbg = Eigen::Matrix3d::Zero(), dv_dba = Eigen::Matrix3d::Zero();
-  Eigen::Matrix3d dp_dbg = Eigen::Matrix3d::Zero(), dp_dba = Eigen::Matrix3d::Zero();
+  PreintJacobian dR_dx = PreintJacobian::Zero();
+  PreintJacobian dv_dx = PreintJacobian::Zero();
+  PreintJacobian dp_dx = PreintJacobian::Zero();
   /// Covariance of the increments' errors, order [dphi (right, in dR's tangent), dv, dp].
   Eigen::Matrix<double, 9, 9> covariance = Eigen::Matrix<double, 9, 9>::Zero();
   Eigen::Vector3d bg_lin = Eigen::Vector3d::Zero();
   Eigen::Vector3d ba_lin = Eigen::Vector3d::Zero();
+  ImuIntrinsicsVector intrinsics_lin = ImuIntrinsicsVector::Zero();
   int samples = 0;  ///< IMU intervals integrated
 };
 
@@ -43,11 +53,14 @@ ImuSample InterpolateImu(const std::vector<ImuSample>& imu, int64_t t_ns);
 
 /// Preintegrates `imu` (sorted by t_ns) from t_i_ns to t_j_ns (t_i < t_j, both inside the
 /// samples' span; the ends are interpolated), midpoint rule per interval. `noise` gives the
-/// covariance (white noise densities; the random walks are the bias factor's).
+/// covariance (white noise densities; the random walks are the bias factor's); the
+/// readings are corrected by `intrinsics` (the angular acceleration of the size effect from
+/// the difference of the interval's two gyro samples).
 /// Throws InputError when the span is not covered by the samples.
 Preintegrated Preintegrate(const std::vector<ImuSample>& imu, int64_t t_i_ns, int64_t t_j_ns,
                            const Eigen::Vector3d& bg_lin, const Eigen::Vector3d& ba_lin,
-                           const ImuNoise& noise);
+                           const ImuNoise& noise,
+                           const ImuIntrinsicsVector& intrinsics = ImuIntrinsicsVector::Zero());
 
 }  // namespace calib
 }  // namespace tdvio

@@ -64,6 +64,20 @@ void PrintBatchReport(std::ostream& os, const BatchCalibrationResult& r) {
      << " ms, rotation " << Eigen::AngleAxisd(dT.linear()).angle() * kRadToDeg
      << " deg, p_C_I " << (r.calib.p_C_I - r.seed_calib.p_C_I).norm() * 1e3 << " mm\n";
   os << "gravity in the board frame: " << r.g_B.transpose() << " m/s^2\n";
+  if (r.imu_model != BatchImuModel::kCalibrated) {
+    const ImuIntrinsicsVector& x = r.imu_intrinsics;
+    const ImuIntrinsicsVector& e = r.imu_intrinsics_sigma;
+    os << "IMU model " << ChoiceName(kBatchImuModelChoices, r.imu_model)
+       << " (value +- sigma):\n  S_g (w = (I + S_g) w_m - bg), 1e-3:";
+    for (int i = 0; i < 9; ++i) os << " " << 1e3 * x[i] << "+-" << 1e3 * e[i];
+    os << "\n  S_a (upper: 00 01 02 11 12 22), 1e-3:";
+    for (int i = 9; i < 15; ++i) os << " " << 1e3 * x[i] << "+-" << 1e3 * e[i];
+    if (r.imu_model == BatchImuModel::kScaleMisalignmentSizeEffect) {
+      os << "\n  r_y, r_z (accelerometer positions from the x one) [mm]:";
+      for (int i = 15; i < 21; ++i) os << " " << 1e3 * x[i] << "+-" << 1e3 * e[i];
+    }
+    os << "\n";
+  }
   os << "wall " << r.wall_s << " s (solves " << r.solve_s << " s, covariance " << r.covariance_s
      << " s)\n";
   os.precision(old);
@@ -94,6 +108,12 @@ void WriteBatchSummaryJson(const std::string& path, const BatchCalibrationResult
   w.NumberArray("covariance_phi_p_td", c);
   w.Bool("covariance_ok", r.covariance_ok);
   w.NumberArray("g_B", {r.g_B.x(), r.g_B.y(), r.g_B.z()});
+  w.String("imu_model", ChoiceName(kBatchImuModelChoices, r.imu_model));
+  w.NumberArray("imu_intrinsics",
+                std::vector<double>(r.imu_intrinsics.data(), r.imu_intrinsics.data() + kImuIntrinsicsDim));
+  w.NumberArray("imu_intrinsics_sigma",
+                std::vector<double>(r.imu_intrinsics_sigma.data(),
+                                    r.imu_intrinsics_sigma.data() + kImuIntrinsicsDim));
   WriteStats(&w, "reprojection_seed_px", r.reprojection_seed);
   WriteStats(&w, "reprojection_px", r.reprojection);
   WriteStats(&w, "imu_whitened", r.imu);

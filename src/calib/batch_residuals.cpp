@@ -55,19 +55,18 @@ bool ReprojectionResidual(const CameraModel& camera, const CornerMeasurement& m,
   return true;
 }
 
-Eigen::Matrix<double, 9, 1> ImuResidual(const Preintegrated& pre, const NodeState& xi,
-                                        const NodeState& xj, const Vector3d& g_B,
-                                        Eigen::Matrix<double, 9, 6>* d_r_d_pose_i,
-                                        Eigen::Matrix<double, 9, 9>* d_r_d_speed_i,
-                                        Eigen::Matrix<double, 9, 6>* d_r_d_pose_j,
-                                        Eigen::Matrix<double, 9, 9>* d_r_d_speed_j,
-                                        Eigen::Matrix<double, 9, 3>* d_r_d_g) {
+Eigen::Matrix<double, 9, 1> ImuResidual(
+    const Preintegrated& pre, const NodeState& xi, const NodeState& xj, const Vector3d& g_B,
+    const ImuIntrinsicsVector& intrinsics, Eigen::Matrix<double, 9, 6>* d_r_d_pose_i,
+    Eigen::Matrix<double, 9, 9>* d_r_d_speed_i, Eigen::Matrix<double, 9, 6>* d_r_d_pose_j,
+    Eigen::Matrix<double, 9, 9>* d_r_d_speed_j, Eigen::Matrix<double, 9, 3>* d_r_d_g,
+    Eigen::Matrix<double, 9, kImuIntrinsicsDim>* d_r_d_intrinsics) {
   const double dt = pre.dt_s;
-  const Vector3d dbg = xi.bg_rad_s - pre.bg_lin;
-  const Vector3d dba = xi.ba_mps2 - pre.ba_lin;
+  Eigen::Matrix<double, kPreintCols, 1> dx;
+  dx << xi.bg_rad_s - pre.bg_lin, xi.ba_mps2 - pre.ba_lin, intrinsics - pre.intrinsics_lin;
   const Matrix3d Ri = xi.q_B_I.toRotationMatrix();
   const Matrix3d Rj = xj.q_B_I.toRotationMatrix();
-  const Vector3d corr = pre.dR_dbg * dbg;
+  const Vector3d corr = pre.dR_dx * dx;
   const Matrix3d dR_corr = pre.dR * so3::Exp(corr);
   const Matrix3d E = dR_corr.transpose() * Ri.transpose() * Rj;
   const Vector3d wv = xj.v_B_I - xi.v_B_I - g_B * dt;
@@ -75,10 +74,15 @@ Eigen::Matrix<double, 9, 1> ImuResidual(const Preintegrated& pre, const NodeStat
 
   Eigen::Matrix<double, 9, 1> r;
   r.segment<3>(0) = so3::Log(E);
-  r.segment<3>(3) = Ri.transpose() * wv - (pre.dv + pre.dv_dbg * dbg + pre.dv_dba * dba);
-  r.segment<3>(6) = Ri.transpose() * wp - (pre.dp + pre.dp_dbg * dbg + pre.dp_dba * dba);
+  r.segment<3>(3) = Ri.transpose() * wv - (pre.dv + pre.dv_dx * dx);
+  r.segment<3>(6) = Ri.transpose() * wp - (pre.dp + pre.dp_dx * dx);
 
   const Matrix3d Jr_inv = so3::RightJacobianInverse(r.segment<3>(0));
+  // d r / d x for x = [bg, ba, intrinsics] of node i.
+  Eigen::Matrix<double, 9, kPreintCols> d_r_d_x;
+  d_r_d_x.topRows<3>() = -Jr_inv * E.transpose() * so3::RightJacobian(corr) * pre.dR_dx;
+  d_r_d_x.middleRows<3>(3) = -pre.dv_dx;
+  d_r_d_x.bottomRows<3>() = -pre.dp_dx;
   if (d_r_d_pose_i != nullptr) {
     d_r_d_pose_i->setZero();
     d_r_d_pose_i->block<3, 3>(0, 0) = -Jr_inv * Rj.transpose() * Ri;
@@ -88,14 +92,9 @@ Eigen::Matrix<double, 9, 1> ImuResidual(const Preintegrated& pre, const NodeStat
   }
   if (d_r_d_speed_i != nullptr) {
     d_r_d_speed_i->setZero();
-    d_r_d_speed_i->block<3, 3>(0, 3) =
-        -Jr_inv * E.transpose() * so3::RightJacobian(corr) * pre.dR_dbg;
+    d_r_d_speed_i->rightCols<6>() = d_r_d_x.leftCols<6>();
     d_r_d_speed_i->block<3, 3>(3, 0) = -Ri.transpose();
-    d_r_d_speed_i->block<3, 3>(3, 3) = -pre.dv_dbg;
-    d_r_d_speed_i->block<3, 3>(3, 6) = -pre.dv_dba;
     d_r_d_speed_i->block<3, 3>(6, 0) = -Ri.transpose() * dt;
-    d_r_d_speed_i->block<3, 3>(6, 3) = -pre.dp_dbg;
-    d_r_d_speed_i->block<3, 3>(6, 6) = -pre.dp_dba;
   }
   if (d_r_d_pose_j != nullptr) {
     d_r_d_pose_j->setZero();
@@ -111,6 +110,7 @@ Eigen::Matrix<double, 9, 1> ImuResidual(const Preintegrated& pre, const NodeStat
     d_r_d_g->block<3, 3>(3, 0) = -Ri.transpose() * dt;
     d_r_d_g->block<3, 3>(6, 0) = -0.5 * Ri.transpose() * dt * dt;
   }
+  if (d_r_d_intrinsics != nullptr) *d_r_d_intrinsics = d_r_d_x.rightCols<kImuIntrinsicsDim>();
   return r;
 }
 

@@ -53,18 +53,20 @@ bool ReprojectionResidual(const CameraModel& camera, const CornerMeasurement& m,
 
 /// Preintegrated-IMU residual between nodes i and j (Forster et al. 2017, eq. 45), order
 /// [r_R (3), r_v (3), r_p (3)], not whitened:
-///   r_R = Log((dR Exp(dR_dbg dbg))^T R_i^T R_j)
-///   r_v = R_i^T (v_j - v_i - g dt) - (dv + dv_dbg dbg + dv_dba dba)
-///   r_p = R_i^T (p_j - p_i - v_i dt - g dt^2 / 2) - (dp + dp_dbg dbg + dp_dba dba)
-/// with dbg = bg_i - bg_lin, dba = ba_i - ba_lin. The speed Jacobian of j is zero in its
-/// bias columns (the biases of j enter only the random-walk factor).
-Eigen::Matrix<double, 9, 1> ImuResidual(const Preintegrated& pre, const NodeState& xi,
-                                        const NodeState& xj, const Eigen::Vector3d& g_B,
-                                        Eigen::Matrix<double, 9, 6>* d_r_d_pose_i = nullptr,
-                                        Eigen::Matrix<double, 9, 9>* d_r_d_speed_i = nullptr,
-                                        Eigen::Matrix<double, 9, 6>* d_r_d_pose_j = nullptr,
-                                        Eigen::Matrix<double, 9, 9>* d_r_d_speed_j = nullptr,
-                                        Eigen::Matrix<double, 9, 3>* d_r_d_g = nullptr);
+///   r_R = Log((dR Exp(dR_dx dx))^T R_i^T R_j)
+///   r_v = R_i^T (v_j - v_i - g dt) - (dv + dv_dx dx)
+///   r_p = R_i^T (p_j - p_i - v_i dt - g dt^2 / 2) - (dp + dp_dx dx)
+/// with dx = [bg_i - bg_lin, ba_i - ba_lin, intrinsics - intrinsics_lin]. The speed
+/// Jacobian of j is zero in its bias columns (the biases of j enter only the random-walk
+/// factor).
+Eigen::Matrix<double, 9, 1> ImuResidual(
+    const Preintegrated& pre, const NodeState& xi, const NodeState& xj, const Eigen::Vector3d& g_B,
+    const ImuIntrinsicsVector& intrinsics, Eigen::Matrix<double, 9, 6>* d_r_d_pose_i = nullptr,
+    Eigen::Matrix<double, 9, 9>* d_r_d_speed_i = nullptr,
+    Eigen::Matrix<double, 9, 6>* d_r_d_pose_j = nullptr,
+    Eigen::Matrix<double, 9, 9>* d_r_d_speed_j = nullptr,
+    Eigen::Matrix<double, 9, 3>* d_r_d_g = nullptr,
+    Eigen::Matrix<double, 9, kImuIntrinsicsDim>* d_r_d_intrinsics = nullptr);
 
 }  // namespace calib
 }  // namespace tdvio

@@ -141,26 +141,55 @@ ImuNoise TestNoise() {
   return n;
 }
 
-TEST(BatchPreintegration, BiasJacobiansMatchReintegration) {
+ImuIntrinsicsVector SomeIntrinsics() {
+  ImuIntrinsicsVector x;
+  for (int i = 0; i < kImuIntrinsicsDim; ++i) x[i] = 0.003 * std::sin(1.0 + 2.0 * i);
+  x.tail<6>() << 0.0, 0.01, 0.002, -0.005, 0.0, 0.015;  // r_y, r_z [m]
+  return x;
+}
+
+TEST(BatchPreintegration, BiasAndIntrinsicsJacobiansMatchReintegration) {
   const std::vector<ImuSample> imu = SyntheticImu();
   const int64_t ti = imu.front().t_ns + 2500000, tj = imu.back().t_ns - 1000000;  // mid-sample ends
   const Vector3d bg(0.01, -0.02, 0.005), ba(0.1, 0.05, -0.2);
-  const Preintegrated p0 = Preintegrate(imu, ti, tj, bg, ba, TestNoise());
+  const ImuIntrinsicsVector in0 = SomeIntrinsics();
+  const Preintegrated p0 = Preintegrate(imu, ti, tj, bg, ba, TestNoise(), in0);
   EXPECT_NEAR(p0.dt_s, DtSeconds(tj, ti), 1e-12);
-  auto increments = [&](const VectorXd& b) {
-    const Preintegrated p = Preintegrate(imu, ti, tj, bg + b.head<3>(), ba + b.tail<3>(), TestNoise());
+  auto increments = [&](const VectorXd& x) {
+    const Preintegrated p = Preintegrate(imu, ti, tj, bg + x.head<3>(), ba + x.segment<3>(3),
+                                         TestNoise(), in0 + x.tail<kImuIntrinsicsDim>());
     VectorXd out(9);
     out << so3::Log(p0.dR.transpose() * p.dR), p.dv, p.dp;
     return out;
   };
-  const Eigen::MatrixXd N = testing::NumericJacobian(increments, VectorXd(VectorXd::Zero(6)), 1e-6);
-  Eigen::Matrix<double, 9, 6> J = Eigen::Matrix<double, 9, 6>::Zero();
-  J.block<3, 3>(0, 0) = p0.dR_dbg;
-  J.block<3, 3>(3, 0) = p0.dv_dbg;
-  J.block<3, 3>(3, 3) = p0.dv_dba;
-  J.block<3, 3>(6, 0) = p0.dp_dbg;
-  J.block<3, 3>(6, 3) = p0.dp_dba;
+  const Eigen::MatrixXd N =
+      testing::NumericJacobian(increments, VectorXd(VectorXd::Zero(kPreintCols)), 1e-6);
+  Eigen::MatrixXd J(9, kPreintCols);
+  J << p0.dR_dx, p0.dv_dx, p0.dp_dx;
   EXPECT_TRUE(testing::JacobianNear(J, N, 1e-6, 1e-4)) << testing::CompareJacobians(J, N);
+  // Without the size effect the Jacobians are exact to the differences' accuracy.
+  ImuIntrinsicsVector in_sm = in0;
+  in_sm.tail<6>().setZero();
+  const Preintegrated q0 = Preintegrate(imu, ti, tj, bg, ba, TestNoise(), in_sm);
+  auto increments_sm = [&](const VectorXd& x) {
+    ImuIntrinsicsVector in = in_sm + x.tail<kImuIntrinsicsDim>();
+    const Preintegrated p = Preintegrate(imu, ti, tj, bg + x.head<3>(), ba + x.segment<3>(3),
+                                         TestNoise(), in);
+    VectorXd out(9);
+    out << so3::Log(q0.dR.transpose() * p.dR), p.dv, p.dp;
+    return out;
+  };
+  const Eigen::MatrixXd Nsm =
+      testing::NumericJacobian(increments_sm, VectorXd(VectorXd::Zero(kPreintCols)), 1e-6);
+  Eigen::MatrixXd Jsm(9, kPreintCols);
+  Jsm << q0.dR_dx, q0.dv_dx, q0.dp_dx;
+  EXPECT_TRUE(testing::JacobianNear(Jsm.leftCols(6 + kSizeEffectOffset),
+                                    Nsm.leftCols(6 + kSizeEffectOffset), 1e-6, 1e-4))
+      << testing::CompareJacobians(Jsm.leftCols(6 + kSizeEffectOffset),
+                                   Nsm.leftCols(6 + kSizeEffectOffset));
+  EXPECT_TRUE(testing::JacobianNear(Jsm.rightCols(6), Nsm.rightCols(6), 1e-6, 1e-4))
+      << testing::CompareJacobians(Jsm.rightCols(6), Nsm.rightCols(6));
+  EXPECT_GT(Jsm.rightCols(6).norm(), 1e-3);  // the size effect is excited
   // The covariance is symmetric positive definite and grows with the span.
   const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 9, 9>> es(p0.covariance);
   EXPECT_GT(es.eigenvalues().minCoeff(), 0.0);
@@ -181,18 +210,21 @@ TEST(BatchPreintegration, RejectsSpansTheImuDoesNotCover) {
 TEST(BatchResiduals, ImuJacobiansMatchCentralDifferences) {
   const std::vector<ImuSample> imu = SyntheticImu();
   sim::SimRng rng = testing::TestRng(7);
-  const Preintegrated pre = Preintegrate(imu, imu.front().t_ns, imu.back().t_ns,
-                                         Vector3d(0.01, 0, 0), Vector3d(0, 0.1, 0), TestNoise());
+  const Preintegrated pre =
+      Preintegrate(imu, imu.front().t_ns, imu.back().t_ns, Vector3d(0.01, 0, 0),
+                   Vector3d(0, 0.1, 0), TestNoise(), SomeIntrinsics());
+  const ImuIntrinsicsVector in = SomeIntrinsics() + 0.002 * ImuIntrinsicsVector::Ones();
   for (int trial = 0; trial < 10; ++trial) {
     const NodeState xi = RandomNode(&rng), xj = RandomNode(&rng);
     const Vector3d g = 9.81 * testing::RandomUnitVector(&rng);
     Eigen::Matrix<double, 9, 6> J_pi, J_pj;
     Eigen::Matrix<double, 9, 9> J_si, J_sj;
     Eigen::Matrix<double, 9, 3> J_g;
-    ImuResidual(pre, xi, xj, g, &J_pi, &J_si, &J_pj, &J_sj, &J_g);
+    Eigen::Matrix<double, 9, kImuIntrinsicsDim> J_in;
+    ImuResidual(pre, xi, xj, g, in, &J_pi, &J_si, &J_pj, &J_sj, &J_g, &J_in);
     const double h = 1e-6;
     auto f = [&](const NodeState& a, const NodeState& b, const Vector3d& gg) {
-      return VectorXd(ImuResidual(pre, a, b, gg));
+      return VectorXd(ImuResidual(pre, a, b, gg, in));
     };
     const Eigen::MatrixXd N_pi = testing::NumericJacobian(
         [&](const NodeState& y) { return f(y, xj, g); }, xi, 6, PlusPose, h);
@@ -209,6 +241,12 @@ TEST(BatchResiduals, ImuJacobiansMatchCentralDifferences) {
     EXPECT_TRUE(testing::JacobianNear(J_pj, N_pj, 1e-5, 1e-4)) << testing::CompareJacobians(J_pj, N_pj);
     EXPECT_TRUE(testing::JacobianNear(J_sj, N_sj, 1e-5, 1e-4)) << testing::CompareJacobians(J_sj, N_sj);
     EXPECT_TRUE(testing::JacobianNear(J_g, N_g, 1e-5, 1e-4)) << testing::CompareJacobians(J_g, N_g);
+    const Eigen::MatrixXd N_in = testing::NumericJacobian(
+        [&](const VectorXd& x) {
+          return VectorXd(ImuResidual(pre, xi, xj, g, ImuIntrinsicsVector(in + x)));
+        },
+        VectorXd(VectorXd::Zero(kImuIntrinsicsDim)), h);
+    EXPECT_TRUE(testing::JacobianNear(J_in, N_in, 1e-5, 1e-4)) << testing::CompareJacobians(J_in, N_in);
   }
 }
 
@@ -237,7 +275,8 @@ TEST(BatchResiduals, ImuResidualVanishesAtTheTruthOfANoiselessSimulation) {
     const size_t j = k + 27;  // ~0.054 s at 500 Hz
     const Preintegrated pre = Preintegrate(run.dataset.imu, gt[k].t_ns, gt[j].t_ns,
                                            gt[k].bg_rad_s, gt[k].ba_mps2, TestNoise());
-    const Eigen::Matrix<double, 9, 1> r = ImuResidual(pre, node(gt[k]), node(gt[j]), g_B);
+    const Eigen::Matrix<double, 9, 1> r =
+        ImuResidual(pre, node(gt[k]), node(gt[j]), g_B, ImuIntrinsicsVector::Zero());
     EXPECT_LT(r.head<3>().norm(), 2e-4) << "rotation residual at sample " << k;
     EXPECT_LT(r.segment<3>(3).norm(), 2e-3) << "velocity residual at sample " << k;
     EXPECT_LT(r.tail<3>().norm(), 1e-4) << "position residual at sample " << k;

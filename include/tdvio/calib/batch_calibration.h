@@ -33,6 +33,20 @@ inline constexpr OptionChoice<BatchLinearSolver> kBatchLinearSolverChoices[] = {
     {BatchLinearSolver::kSparseNormalCholesky, "sparse_normal_cholesky"},
     {BatchLinearSolver::kSparseSchur, "sparse_schur"}};
 
+/// The IMU model (Kalibr's names): white noise and bias random walk only ("calibrated"), plus
+/// scale and misalignment of both sensors, plus the accelerometers' size effect. Layout of the
+/// intrinsics (ImuIntrinsicsVector): S_g row-major (9; w = (I + S_g) w_m - bg), S_a upper
+/// triangular (0,0) (0,1) (0,2) (1,1) (1,2) (2,2) (6; a = (I + S_a) a_m - ba - size effect),
+/// r_y (3), r_z (3): the y and z accelerometers' positions relative to the x one [m].
+enum class BatchImuModel { kCalibrated, kScaleMisalignment, kScaleMisalignmentSizeEffect };
+inline constexpr OptionChoice<BatchImuModel> kBatchImuModelChoices[] = {
+    {BatchImuModel::kCalibrated, "calibrated"},
+    {BatchImuModel::kScaleMisalignment, "scale-misalignment"},
+    {BatchImuModel::kScaleMisalignmentSizeEffect, "scale-misalignment-size-effect"}};
+inline constexpr int kImuIntrinsicsDim = 21;
+inline constexpr int kSizeEffectOffset = 15;
+using ImuIntrinsicsVector = Eigen::Matrix<double, kImuIntrinsicsDim, 1>;
+
 enum class BatchRobustLoss { kNone, kHuber, kCauchy };
 inline constexpr OptionChoice<BatchRobustLoss> kBatchRobustLossChoices[] = {
     {BatchRobustLoss::kNone, "none"}, {BatchRobustLoss::kHuber, "huber"},
@@ -50,6 +64,10 @@ struct BatchCalibrationOptions {
   double gravity_mps2 = 9.81;
   bool estimate_td = true;
   bool estimate_extrinsics = true;
+  BatchImuModel imu_model = BatchImuModel::kCalibrated;
+  /// Zero-mean priors of the intrinsics (keep weakly excited components near nominal).
+  double intrinsics_prior_sigma = 0.02;    ///< of each S_g, S_a entry
+  double size_effect_prior_sigma_m = 0.05; ///< of each r_y, r_z component [m]
   int min_corners_per_frame = 6;      ///< frames with fewer corners are left out
   int max_iterations = 50;            ///< Levenberg-Marquardt iterations per solve
   /// Solves with the nodes re-placed at t_cam + td after each (the first-order motion of a
@@ -81,6 +99,12 @@ struct BatchCalibrationOptions {
     t.Field("estimate_td", s.estimate_td, OptionRange::Any(), "estimate the time offset");
     t.Field("estimate_extrinsics", s.estimate_extrinsics, OptionRange::Any(),
             "estimate T_cam_imu");
+    t.Choice("imu_model", s.imu_model, kBatchImuModelChoices,
+             "IMU intrinsics estimated (Kalibr's IMU models)");
+    t.Field("intrinsics_prior_sigma", s.intrinsics_prior_sigma, OptionRange::Positive(),
+            "prior sigma of each scale / misalignment entry");
+    t.Field("size_effect_prior_sigma_m", s.size_effect_prior_sigma_m, OptionRange::Positive(),
+            "prior sigma of each accelerometer position component [m]");
     t.Field("min_corners_per_frame", s.min_corners_per_frame, OptionRange::AtLeast(4),
             "frames with fewer corners are left out");
     t.Field("max_iterations", s.max_iterations, OptionRange::AtLeast(1),
@@ -146,6 +170,9 @@ struct BatchCalibrationResult {
   Eigen::Matrix<double, 7, 7> covariance = Eigen::Matrix<double, 7, 7>::Zero();
   bool covariance_ok = false;
   Eigen::Vector3d g_B = Eigen::Vector3d::Zero();
+  BatchImuModel imu_model = BatchImuModel::kCalibrated;
+  ImuIntrinsicsVector imu_intrinsics = ImuIntrinsicsVector::Zero();  ///< zero when not estimated
+  ImuIntrinsicsVector imu_intrinsics_sigma = ImuIntrinsicsVector::Zero();
   std::vector<BatchSeedState> trajectory;  ///< the estimated IMU states at t_cam + td
   BatchResidualStats reprojection_seed;    ///< corners at the seed [px]
   BatchResidualStats reprojection;         ///< corners at the solution [px]
