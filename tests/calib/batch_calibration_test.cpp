@@ -64,6 +64,47 @@ TEST(BatchCalibration, RecoversTdAndExtrinsicsOnSimulatedBoardRecordings) {
   }
 }
 
+// Readings distorted by known scale and misalignment (the inverse of the model's correction,
+// batch_calibration.h): the scale-misalignment model recovers them within its sigmas and
+// keeps td and the extrinsics.
+TEST(BatchCalibration, RecoversImuScaleAndMisalignment) {
+  sim::SimulationConfig config = sim::ScenarioConfig("ks-board2");
+  config.duration_s = 30;
+  sim::SimulatedRun run = sim::Simulate(config, 8);
+  ImuIntrinsicsVector truth = ImuIntrinsicsVector::Zero();
+  for (int i = 0; i < kSizeEffectOffset; ++i) truth[i] = 4e-3 * std::sin(0.7 + 1.9 * i);
+  Eigen::Matrix3d S_g, S_a = Eigen::Matrix3d::Zero();
+  for (int r = 0; r < 3; ++r) for (int c = 0; c < 3; ++c) S_g(r, c) = truth[3 * r + c];
+  S_a(0, 0) = truth[9]; S_a(0, 1) = truth[10]; S_a(0, 2) = truth[11];
+  S_a(1, 1) = truth[12]; S_a(1, 2) = truth[13]; S_a(2, 2) = truth[14];
+  const Eigen::Matrix3d Mg = (Eigen::Matrix3d::Identity() + S_g).inverse();
+  const Eigen::Matrix3d Ma = (Eigen::Matrix3d::Identity() + S_a).inverse();
+  for (ImuSample& x : run.dataset.imu) {
+    x.w_I_rad_s = Mg * x.w_I_rad_s;
+    x.a_I_mps2 = Ma * x.a_I_mps2;
+  }
+  BatchCalibrationOptions o;
+  o.corner_sigma_px = run.truth.pixel_noise_px;
+  const BatchCalibrationResult plain =
+      CalibrateBatch(run.dataset, run.truth.noise, OffSeed(run.truth), o);
+  o.imu_model = BatchImuModel::kScaleMisalignment;
+  const BatchCalibrationResult r = CalibrateBatch(run.dataset, run.truth.noise, OffSeed(run.truth), o);
+  ASSERT_TRUE(r.covariance_ok);
+  double worst = 0;
+  for (int i = 0; i < kSizeEffectOffset; ++i) {
+    ASSERT_GT(r.imu_intrinsics_sigma[i], 0.0) << i;
+    worst = std::max(worst, std::abs(r.imu_intrinsics[i] - truth[i]) / r.imu_intrinsics_sigma[i]);
+  }
+  EXPECT_LT(worst, 4.5) << "largest error of an intrinsic in its sigmas";
+  EXPECT_TRUE(r.imu_intrinsics.tail<6>().isZero()) << "the size effect is held at 0";
+  const Errors e = ErrorsOf(r, run.truth);
+  EXPECT_LT(std::abs(e.td_s), 4.0 * r.sigmas.td_sigma_s) << e.td_s * 1e3 << " ms";
+  EXPECT_LT(e.rot_rad, 4.0 * r.sigmas.rot_sigma_rad.norm()) << e.rot_rad * kRadToDeg << " deg";
+  EXPECT_LT(e.trans_m, 4.0 * r.sigmas.trans_sigma_m.norm()) << e.trans_m * 1e3 << " mm";
+  // The IMU factors fit better than without the intrinsics.
+  EXPECT_LT(r.imu.rms, plain.imu.rms);
+}
+
 TEST(BatchCalibration, HoldsWhatItIsToldToHold) {
   sim::SimulationConfig config = sim::ScenarioConfig("ks-board1");
   const sim::SimulatedRun run = sim::Simulate(config, 2);
