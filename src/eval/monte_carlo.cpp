@@ -122,38 +122,55 @@ MonteCarloOptions MonteCarloDefaults(const std::string& scenario) {
   return o;
 }
 
-TrialResult RunMonteCarloTrial(const MonteCarloOptions& options, int index) {
-  TrialResult out;
-  out.index = index;
-  const auto start = std::chrono::steady_clock::now();
+MonteCarloTrialSetup SetUpMonteCarloTrial(const MonteCarloOptions& options, int index) {
+  MonteCarloTrialSetup setup;
   const uint64_t trial_seed = sim::SplitMix64(options.seed * 0x9E3779B97F4A7C15ULL + index);
-  sim::SimRng rng(trial_seed, kPerturbationStream);
+  setup.rng = sim::SimRng(trial_seed, kPerturbationStream);
+  sim::SimRng& rng = setup.rng;
 
-  sim::SimulationConfig cfg = options.sim;
+  setup.sim = options.sim;
+  sim::SimulationConfig& cfg = setup.sim;
   if (cfg.time_offset.model == sim::TimeOffsetConfig::Model::kConstant) {
     cfg.time_offset.td0_s =
         options.fixed_td ? options.fixed_td_s : options.td_mean_s + options.td_sigma_s * rng.Normal();
   }
-  sim::SimulatedRun run;
   try {
-    run = sim::Simulate(cfg, trial_seed);
+    setup.run = sim::Simulate(cfg, trial_seed);
   } catch (const std::exception& e) {
-    out.failure = std::string("simulation failed: ") + e.what();
-    return out;
+    setup.failure = std::string("simulation failed: ") + e.what();
+    return setup;
   }
-  const Dataset& ds = run.dataset;
+  const Dataset& ds = setup.run.dataset;
   if (ds.frames.empty() || ds.groundtruth.empty()) {
-    out.failure = "simulation produced no frames or no ground truth";
-    return out;
+    setup.failure = "simulation produced no frames or no ground truth";
+    return setup;
   }
 
   // The initial guess: truth perturbed; the priors match the perturbation.
-  CameraImuCalibration guess = run.truth.calib;
+  CameraImuCalibration& guess = setup.guess;
+  guess = setup.run.truth.calib;
   const Eigen::Vector3d dphi = options.extrinsic_rotation_sigma_rad * rng.Normal3();
   const Eigen::Vector3d dp = options.extrinsic_translation_sigma_m * rng.Normal3();
-  guess.q_C_I = (so3::ExpQuat(dphi) * run.truth.calib.q_C_I).normalized();
-  guess.p_C_I = run.truth.calib.p_C_I + dp;
+  guess.q_C_I = (so3::ExpQuat(dphi) * setup.run.truth.calib.q_C_I).normalized();
+  guess.p_C_I = setup.run.truth.calib.p_C_I + dp;
   guess.td_s = options.initial_td_s;
+  return setup;
+}
+
+TrialResult RunMonteCarloTrial(const MonteCarloOptions& options, int index) {
+  TrialResult out;
+  out.index = index;
+  const auto start = std::chrono::steady_clock::now();
+  MonteCarloTrialSetup setup = SetUpMonteCarloTrial(options, index);
+  if (!setup.failure.empty()) {
+    out.failure = setup.failure;
+    return out;
+  }
+  sim::SimRng& rng = setup.rng;
+  const sim::SimulationConfig& cfg = setup.sim;
+  const sim::SimulatedRun& run = setup.run;
+  const Dataset& ds = run.dataset;
+  const CameraImuCalibration& guess = setup.guess;
 
   EstimatorOptions eo = options.estimator;
   eo.update.pixel_sigma_px = std::max(cfg.camera.pixel_noise_px, 1e-3);

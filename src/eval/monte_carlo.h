@@ -17,7 +17,9 @@
 
 #include "tdvio/core/constants.h"
 #include "tdvio/filter/estimator_options.h"
+#include "sim/random.h"
 #include "sim/sim_config.h"
+#include "sim/simulator.h"
 
 namespace tdvio {
 
@@ -148,6 +150,20 @@ struct MonteCarloSummary {
   double final_td_rmse_ms = 0;
   double wall_s = 0;
 };
+
+/// What a trial runs on: the simulated run (td drawn for the trial), the initial calibration
+/// guess (truth perturbed by the options' sigmas, td = initial_td_s), and the trial's
+/// perturbation stream after those draws; failure non-empty when the simulation failed.
+/// The filter's trials (RunMonteCarloTrial) and the batch calibration's
+/// (eval/batch_monte_carlo.h) start from the same setup.
+struct MonteCarloTrialSetup {
+  sim::SimulationConfig sim;
+  sim::SimulatedRun run;
+  CameraImuCalibration guess;
+  sim::SimRng rng{0, sim::RngStream::kImuNoise};
+  std::string failure;
+};
+MonteCarloTrialSetup SetUpMonteCarloTrial(const MonteCarloOptions& options, int index);
 
 /// Runs one trial (deterministic in options and index).
 TrialResult RunMonteCarloTrial(const MonteCarloOptions& options, int index);
