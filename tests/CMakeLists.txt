@@ -22,6 +22,7 @@ set(TDVIO_TEST_TIMEOUT_integration 300)
 set(TDVIO_TEST_TIMEOUT_slow 900)
 set(TDVIO_TEST_LABELS
   # They run the command-line programs.
+  "calib/batch_euroc integration"
   "eval/eval_cli integration"
   "pipeline/replay_cli integration"
   "pipeline/rendered_replay integration"
