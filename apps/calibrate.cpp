@@ -56,6 +56,8 @@ int Run(int argc, char** argv) {
       .Option("robust-loss", "none | huber | cauchy", "huber")
       .Option("imu-model", "calibrated | scale-misalignment | scale-misalignment-size-effect",
               "calibrated")
+      .Option("linear-solver", "sparse_normal_cholesky | sparse_schur (Ceres, SuiteSparse)",
+              "sparse_normal_cholesky")
       .Option("threads", "solver threads", "2")
       .Flag("fix-td", "hold td at the seed's value")
       .Flag("features", "use cam0/features.csv even when PNGs exist");
@@ -76,8 +78,18 @@ int Run(int argc, char** argv) {
   if (!tdvio::ParseChoice(tdvio::kBatchRobustLossChoices, args.Get("robust-loss"), &options.robust_loss)) {
     throw tdvio::InputError("--robust-loss: expected " + tdvio::ChoiceList(tdvio::kBatchRobustLossChoices));
   }
+  if (!tdvio::ParseChoice(tdvio::kBatchLinearSolverChoices, args.Get("linear-solver"),
+                          &options.linear_solver)) {
+    throw tdvio::InputError("--linear-solver: expected " +
+                            tdvio::ChoiceList(tdvio::kBatchLinearSolverChoices));
+  }
   if (!tdvio::ParseChoice(tdvio::kBatchImuModelChoices, args.Get("imu-model"), &options.imu_model)) {
     throw tdvio::InputError("--imu-model: expected " + tdvio::ChoiceList(tdvio::kBatchImuModelChoices));
+  }
+  if (!tdvio::ParseChoice(tdvio::kBatchLinearSolverChoices, args.Get("linear-solver"),
+                          &options.linear_solver)) {
+    throw tdvio::InputError("--linear-solver: expected " +
+                            tdvio::ChoiceList(tdvio::kBatchLinearSolverChoices));
   }
   if (!tdvio::ParseChoice(tdvio::kBatchImuModelChoices, args.Get("imu-model"), &options.imu_model)) {
     throw tdvio::InputError("--imu-model: expected " + tdvio::ChoiceList(tdvio::kBatchImuModelChoices));
