@@ -58,6 +58,8 @@ int Run(int argc, char** argv) {
               "calibrated")
       .Option("linear-solver", "sparse_normal_cholesky | sparse_schur (Ceres, SuiteSparse)",
               "sparse_normal_cholesky")
+      .Option("imu-samples", "point | average: an IMU sample is the value at its stamp or its "
+                             "period's mean", "point")
       .Option("threads", "solver threads", "2")
       .Flag("fix-td", "hold td at the seed's value")
       .Flag("features", "use cam0/features.csv even when PNGs exist");
@@ -83,6 +85,10 @@ int Run(int argc, char** argv) {
     throw tdvio::InputError("--linear-solver: expected " +
                             tdvio::ChoiceList(tdvio::kBatchLinearSolverChoices));
   }
+  if (!tdvio::ParseChoice(tdvio::kBatchImuSamplesChoices, args.Get("imu-samples"),
+                          &options.imu_samples)) {
+    throw tdvio::InputError("--imu-samples: expected " + tdvio::ChoiceList(tdvio::kBatchImuSamplesChoices));
+  }
   if (!tdvio::ParseChoice(tdvio::kBatchImuModelChoices, args.Get("imu-model"), &options.imu_model)) {
     throw tdvio::InputError("--imu-model: expected " + tdvio::ChoiceList(tdvio::kBatchImuModelChoices));
   }
@@ -90,6 +96,10 @@ int Run(int argc, char** argv) {
                           &options.linear_solver)) {
     throw tdvio::InputError("--linear-solver: expected " +
                             tdvio::ChoiceList(tdvio::kBatchLinearSolverChoices));
+  }
+  if (!tdvio::ParseChoice(tdvio::kBatchImuSamplesChoices, args.Get("imu-samples"),
+                          &options.imu_samples)) {
+    throw tdvio::InputError("--imu-samples: expected " + tdvio::ChoiceList(tdvio::kBatchImuSamplesChoices));
   }
   if (!tdvio::ParseChoice(tdvio::kBatchImuModelChoices, args.Get("imu-model"), &options.imu_model)) {
     throw tdvio::InputError("--imu-model: expected " + tdvio::ChoiceList(tdvio::kBatchImuModelChoices));

@@ -69,6 +69,7 @@ constexpr double kFirstOrderMove_s = 0.005;
 // before the first old node (or by less than kFirstOrderMove_s) by first order from the node.
 std::vector<NodeState> MoveNodes(const std::vector<ImuSample>& imu, const ImuNoise& noise,
                                  const ImuIntrinsicsVector& intrinsics,
+                                 const calib::ImuInterpolation& interp,
                                  const std::vector<NodeState>& nodes,
                                  const std::vector<int64_t>& from_t_ns,
                                  const std::vector<int64_t>& to_t_ns, const Eigen::Vector3d& g_B) {
@@ -88,7 +89,8 @@ std::vector<NodeState> MoveNodes(const std::vector<ImuSample>& imu, const ImuNoi
     }
     if (!small && from_t_ns[j] < to_t_ns[k]) {
       const calib::Preintegrated pre =
-          calib::Preintegrate(imu, from_t_ns[j], to_t_ns[k], x.bg_rad_s, x.ba_mps2, noise, intrinsics);
+          calib::Preintegrate(imu, from_t_ns[j], to_t_ns[k], x.bg_rad_s, x.ba_mps2, noise,
+                              intrinsics, interp);
       const Eigen::Matrix3d R = x.q_B_I.toRotationMatrix();
       y.q_B_I = Eigen::Quaterniond(R * pre.dR).normalized();
       y.v_B_I = x.v_B_I + g_B * pre.dt_s + R * pre.dv;
@@ -207,6 +209,10 @@ BatchCalibrationResult CalibrateBatch(const Dataset& data, const ImuNoise& noise
   for (int i = kSizeEffectOffset; i < kImuIntrinsicsDim; ++i) size_effect_indices.push_back(i);
   ceres::SubsetManifold no_size_effect(kImuIntrinsicsDim, size_effect_indices);
   const bool estimate_intrinsics = options.imu_model != BatchImuModel::kCalibrated;
+  calib::ImuInterpolation interp;
+  interp.cubic = options.imu_interpolation == BatchImuInterpolation::kCubic;
+  interp.substeps = options.imu_substeps;
+  interp.box_averaged = options.imu_samples == BatchImuSamples::kAverage;
   ImuIntrinsicsVector intrinsics = ImuIntrinsicsVector::Zero();
   ImuIntrinsicsVector prior_sigma;
   prior_sigma.head<kSizeEffectOffset>().setConstant(options.intrinsics_prior_sigma);
@@ -224,7 +230,7 @@ BatchCalibrationResult CalibrateBatch(const Dataset& data, const ImuNoise& noise
       std::vector<int64_t> new_t(frames.size());
       for (size_t k = 0; k < frames.size(); ++k) new_t[k] = frames[k].t_cam_ns + SecondsToNs(td_s);
       const Eigen::Vector3d g_B = q_B_G * Eigen::Vector3d(0, 0, -options.gravity_mps2);
-      nodes = MoveNodes(data.imu, noise, intrinsics, nodes, node_t, new_t, g_B);
+      nodes = MoveNodes(data.imu, noise, intrinsics, interp, nodes, node_t, new_t, g_B);
       node_t = new_t;
     }
     const double td_lin_s = td_s;
@@ -273,7 +279,7 @@ BatchCalibrationResult CalibrateBatch(const Dataset& data, const ImuNoise& noise
     for (size_t k = 0; k + 1 < frames.size(); ++k) {
       calib::Preintegrated pre = calib::Preintegrate(data.imu, node_t[k], node_t[k + 1],
                                                      nodes[k].bg_rad_s, nodes[k].ba_mps2, noise,
-                                                     intrinsics);
+                                                     intrinsics, interp);
       const double dt = pre.dt_s;
       imu_ids.push_back(problem->AddResidualBlock(
           new calib::ImuCost(std::move(pre), options.gravity_mps2), nullptr, b.pose[k].data(),

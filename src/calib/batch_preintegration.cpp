@@ -27,20 +27,67 @@ ImuSample InterpolateImu(const std::vector<ImuSample>& imu, int64_t t_ns) {
   return out;
 }
 
+ImuSample ImuReadingAt(const std::vector<ImuSample>& imu, int64_t t_ns,
+                       const ImuInterpolation& interp) {
+  if (!interp.cubic) return InterpolateImu(imu, t_ns);
+  auto it = std::upper_bound(imu.begin(), imu.end(), t_ns,
+                             [](int64_t t, const ImuSample& x) { return t < x.t_ns; });
+  const size_t b = static_cast<size_t>(it - imu.begin());
+  if (b == 0 || b >= imu.size()) return InterpolateImu(imu, t_ns);  // at or past the ends
+  const size_t a = b - 1;
+  // The point value of sample i: the sample itself, or its box average undone.
+  auto point = [&](size_t i, Eigen::Vector3d* w, Eigen::Vector3d* f) {
+    *w = imu[i].w_I_rad_s;
+    *f = imu[i].a_I_mps2;
+    if (!interp.box_averaged) return;
+    const size_t l = i == 0 ? i : i - 1, r = i + 1 < imu.size() ? i + 1 : i;
+    *w -= (imu[l].w_I_rad_s - 2.0 * imu[i].w_I_rad_s + imu[r].w_I_rad_s) / 24.0;
+    *f -= (imu[l].a_I_mps2 - 2.0 * imu[i].a_I_mps2 + imu[r].a_I_mps2) / 24.0;
+  };
+  const size_t idx[4] = {a == 0 ? a : a - 1, a, b, b + 1 < imu.size() ? b + 1 : b};
+  const double u = DtSeconds(t_ns, imu[a].t_ns) / DtSeconds(imu[b].t_ns, imu[a].t_ns);
+  const double u2 = u * u, u3 = u2 * u;
+  // Catmull-Rom weights of the four samples (uniform spacing).
+  const double c[4] = {-0.5 * u3 + u2 - 0.5 * u, 1.5 * u3 - 2.5 * u2 + 1.0,
+                       -1.5 * u3 + 2.0 * u2 + 0.5 * u, 0.5 * u3 - 0.5 * u2};
+  ImuSample x;
+  x.t_ns = t_ns;
+  for (int k = 0; k < 4; ++k) {
+    Eigen::Vector3d w, f;
+    point(idx[k], &w, &f);
+    x.w_I_rad_s += c[k] * w;
+    x.a_I_mps2 += c[k] * f;
+  }
+  return x;
+}
+
 Preintegrated Preintegrate(const std::vector<ImuSample>& imu, int64_t t_i_ns, int64_t t_j_ns,
                            const Eigen::Vector3d& bg_lin, const Eigen::Vector3d& ba_lin,
-                           const ImuNoise& noise, const ImuIntrinsicsVector& intrinsics) {
+                           const ImuNoise& noise, const ImuIntrinsicsVector& intrinsics,
+                           const ImuInterpolation& interp) {
   if (!(t_j_ns > t_i_ns)) {
     throw InputError("preintegration: end time " + std::to_string(t_j_ns) +
                      " ns is not after start " + std::to_string(t_i_ns) + " ns");
   }
-  // The samples of the interval, its ends interpolated.
-  std::vector<ImuSample> s;
-  s.push_back(InterpolateImu(imu, t_i_ns));
+  // The times of the interval: its ends, the samples between, each sample interval split
+  // into interp.substeps; the readings there reconstructed by `interp`.
+  InterpolateImu(imu, t_i_ns);  // throws InputError when the samples do not cover the ends
+  InterpolateImu(imu, t_j_ns);
+  std::vector<int64_t> grid = {t_i_ns};
   auto it = std::upper_bound(imu.begin(), imu.end(), t_i_ns,
                              [](int64_t t, const ImuSample& x) { return t < x.t_ns; });
-  for (; it != imu.end() && it->t_ns < t_j_ns; ++it) s.push_back(*it);
-  s.push_back(InterpolateImu(imu, t_j_ns));
+  for (; it != imu.end() && it->t_ns < t_j_ns; ++it) grid.push_back(it->t_ns);
+  grid.push_back(t_j_ns);
+  const int n_sub = std::max(1, interp.substeps);
+  std::vector<ImuSample> s;
+  s.reserve(grid.size() * static_cast<size_t>(n_sub));
+  for (size_t g = 0; g + 1 < grid.size(); ++g) {
+    for (int q = 0; q < n_sub; ++q) {
+      const int64_t t = grid[g] + (grid[g + 1] - grid[g]) * q / n_sub;
+      if (s.empty() || t > s.back().t_ns) s.push_back(ImuReadingAt(imu, t, interp));
+    }
+  }
+  s.push_back(ImuReadingAt(imu, t_j_ns, interp));
 
   Preintegrated pre;
   pre.bg_lin = bg_lin;

@@ -51,8 +51,29 @@ struct Preintegrated {
 /// The IMU sample linearly interpolated at t_ns (t_ns within the samples' span).
 ImuSample InterpolateImu(const std::vector<ImuSample>& imu, int64_t t_ns);
 
+/// How the readings between samples are reconstructed for the integration
+/// (docs/math/batch_calibration.md, "The readings between samples").
+struct ImuInterpolation {
+  /// Sub-steps per sample interval (1: the samples themselves).
+  int substeps = 1;
+  /// Catmull-Rom cubic through the four nearest samples (else linear). A linear signal
+  /// between samples is wrong by O(dt^2 f''), which the board fits turn into a lever-arm
+  /// error (0.6 mm in p_C_I on a noiseless 100 Hz simulation; 0.04 mm cubic).
+  bool cubic = false;
+  /// Each sample is the mean of the signal over its period [t - dt/2, t + dt/2] (an
+  /// averaging IMU; the simulator's default), not its value at t: the point value is
+  /// recovered to O(dt^4) as s_k - (s_{k-1} - 2 s_k + s_{k+1}) / 24. Only with cubic.
+  bool box_averaged = false;
+};
+
+/// The reading at t_ns by `interp` (cubic and box_averaged as described there; linear
+/// otherwise). t_ns within the samples' span.
+ImuSample ImuReadingAt(const std::vector<ImuSample>& imu, int64_t t_ns,
+                       const ImuInterpolation& interp);
+
 /// Preintegrates `imu` (sorted by t_ns) from t_i_ns to t_j_ns (t_i < t_j, both inside the
-/// samples' span; the ends are interpolated), midpoint rule per interval. `noise` gives the
+/// samples' span; the ends are interpolated), midpoint rule per interval (each sample
+/// interval split into interp.substeps, the readings reconstructed by `interp`). `noise` gives the
 /// covariance (white noise densities; the random walks are the bias factor's); the
 /// readings are corrected by `intrinsics` (the angular acceleration of the size effect from
 /// the difference of the interval's two gyro samples).
@@ -60,7 +81,8 @@ ImuSample InterpolateImu(const std::vector<ImuSample>& imu, int64_t t_ns);
 Preintegrated Preintegrate(const std::vector<ImuSample>& imu, int64_t t_i_ns, int64_t t_j_ns,
                            const Eigen::Vector3d& bg_lin, const Eigen::Vector3d& ba_lin,
                            const ImuNoise& noise,
-                           const ImuIntrinsicsVector& intrinsics = ImuIntrinsicsVector::Zero());
+                           const ImuIntrinsicsVector& intrinsics = ImuIntrinsicsVector::Zero(),
+                           const ImuInterpolation& interp = ImuInterpolation{});
 
 }  // namespace calib
 }  // namespace tdvio

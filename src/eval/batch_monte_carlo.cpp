@@ -40,6 +40,8 @@ CalibrationTrialError BatchTrial(const MonteCarloTrialSetup& setup, BatchCalibra
   CalibrationTrialError out;
   const sim::SimTruth& truth = setup.run.truth;
   o.corner_sigma_px = std::max(setup.sim.camera.pixel_noise_px, 1e-3);
+  // The simulator's IMU samples are period means (sim_config.h, ImuSimConfig::average).
+  o.imu_samples = setup.sim.imu.average ? BatchImuSamples::kAverage : BatchImuSamples::kPoint;
   const auto t0 = std::chrono::steady_clock::now();
   try {
     const BatchCalibrationResult r =

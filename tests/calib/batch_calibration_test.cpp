@@ -105,6 +105,35 @@ TEST(BatchCalibration, RecoversImuScaleAndMisalignment) {
   EXPECT_LT(r.imu.rms, plain.imu.rms);
 }
 
+// Noiseless, started at the truth: what is left is model error. The cubic readings with the
+// samples' box average undone (the simulator's IMU output) leave a small fraction of the
+// linear interpolation's lever-arm error (docs/RESULTS.md §13: 0.9 mm at 100 Hz).
+TEST(BatchCalibration, NoiselessRunLeavesLittleModelError) {
+  sim::SimulationConfig config = sim::Noiseless(sim::ScenarioConfig("ks-board1"));
+  config.duration_s = 40;
+  const sim::SimulatedRun run = sim::Simulate(config, 5);
+  const ImuNoise weights = sim::ScenarioConfig("ks-board1").imu.noise;  // noiseless has 0
+  BatchCalibrationOptions o;
+  o.corner_sigma_px = 0.5;
+  o.compute_covariance = false;
+  auto p_error_mm = [&](const BatchCalibrationOptions& opt, double* td_error_ms) {
+    const BatchCalibrationResult r =
+        CalibrateBatch(run.dataset, weights, BatchSeedFromCamchain(run.truth.calib), opt);
+    *td_error_ms = (r.calib.td_s - run.truth.calib.td_s) * 1e3;
+    return (r.calib.p_C_I - run.truth.calib.p_C_I).norm() * 1e3;
+  };
+  double td_cubic = 0, td_linear = 0;
+  o.imu_samples = BatchImuSamples::kAverage;
+  const double cubic = p_error_mm(o, &td_cubic);
+  o.imu_samples = BatchImuSamples::kPoint;
+  o.imu_interpolation = BatchImuInterpolation::kLinear;
+  o.imu_substeps = 1;
+  const double linear = p_error_mm(o, &td_linear);
+  EXPECT_LT(cubic, 0.15) << "mm";
+  EXPECT_LT(std::abs(td_cubic), 0.002) << "ms";
+  EXPECT_GT(linear, 3.0 * cubic) << "linear " << linear << " mm, cubic " << cubic << " mm";
+}
+
 TEST(BatchCalibration, HoldsWhatItIsToldToHold) {
   sim::SimulationConfig config = sim::ScenarioConfig("ks-board1");
   const sim::SimulatedRun run = sim::Simulate(config, 2);
@@ -125,6 +154,10 @@ TEST(BatchCalibration, RefusesBadInputAndOptionsWithTheReason) {
   BatchCalibrationOptions o;
   o.corner_sigma_px = -1;
   EXPECT_NE(o.validate().find("corner_sigma_px"), std::string::npos) << o.validate();
+  BatchCalibrationOptions bad_interp;
+  bad_interp.imu_interpolation = BatchImuInterpolation::kLinear;
+  bad_interp.imu_samples = BatchImuSamples::kAverage;
+  EXPECT_NE(bad_interp.validate().find("imu_samples"), std::string::npos) << bad_interp.validate();
   EXPECT_THROW(CalibrateBatch(run.dataset, run.truth.noise, seed, o), InputError);
   o = BatchCalibrationOptions{};
   EXPECT_EQ(o.validate(), "");

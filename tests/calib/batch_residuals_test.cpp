@@ -197,6 +197,36 @@ TEST(BatchPreintegration, BiasAndIntrinsicsJacobiansMatchReintegration) {
   EXPECT_LT(half.covariance.trace(), p0.covariance.trace());
 }
 
+// A quadratic signal is reconstructed exactly between samples by the cubic, from point samples
+// and from period means (the box average undone); the linear interpolation is not.
+TEST(BatchPreintegration, CubicReadingsReconstructQuadraticSignals) {
+  const double dt = 0.01;
+  auto f = [](double t) { return Vector3d(3 * t * t - t, -2 * t * t, 0.5 + t * t); };
+  // Mean of f over [t - dt/2, t + dt/2] = f(t) + f'' dt^2 / 24.
+  auto mean = [&](double t) { return Vector3d(f(t) + Vector3d(6, -4, 2) * dt * dt / 24.0); };
+  std::vector<ImuSample> points, means;
+  for (int k = 0; k <= 20; ++k) {
+    ImuSample s;
+    s.t_ns = SecondsToNs(k * dt);
+    s.w_I_rad_s = s.a_I_mps2 = f(k * dt);
+    points.push_back(s);
+    s.w_I_rad_s = s.a_I_mps2 = mean(k * dt);
+    means.push_back(s);
+  }
+  ImuInterpolation cubic;
+  cubic.cubic = true;
+  ImuInterpolation cubic_avg = cubic;
+  cubic_avg.box_averaged = true;
+  for (double t : {0.0333, 0.0571, 0.1249}) {
+    const int64_t t_ns = SecondsToNs(t);
+    const Vector3d truth = f(NsToSeconds(t_ns));
+    EXPECT_LT((ImuReadingAt(points, t_ns, cubic).w_I_rad_s - truth).norm(), 1e-12);
+    EXPECT_LT((ImuReadingAt(means, t_ns, cubic_avg).a_I_mps2 - truth).norm(), 1e-12);
+    EXPECT_GT((ImuReadingAt(points, t_ns, ImuInterpolation{}).w_I_rad_s - truth).norm(), 1e-6);
+    EXPECT_GT((ImuReadingAt(means, t_ns, cubic).a_I_mps2 - truth).norm(), 1e-5);
+  }
+}
+
 TEST(BatchPreintegration, RejectsSpansTheImuDoesNotCover) {
   const std::vector<ImuSample> imu = SyntheticImu();
   EXPECT_THROW(Preintegrate(imu, imu.front().t_ns - 1, imu.back().t_ns, Vector3d::Zero(),

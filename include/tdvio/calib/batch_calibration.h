@@ -47,6 +47,16 @@ inline constexpr int kImuIntrinsicsDim = 21;
 inline constexpr int kSizeEffectOffset = 15;
 using ImuIntrinsicsVector = Eigen::Matrix<double, kImuIntrinsicsDim, 1>;
 
+/// What an IMU sample is: the signal at its stamp, or its mean over the sample period
+/// (an averaging IMU, the simulator's default output).
+enum class BatchImuSamples { kPoint, kAverage };
+inline constexpr OptionChoice<BatchImuSamples> kBatchImuSamplesChoices[] = {
+    {BatchImuSamples::kPoint, "point"}, {BatchImuSamples::kAverage, "average"}};
+
+enum class BatchImuInterpolation { kLinear, kCubic };
+inline constexpr OptionChoice<BatchImuInterpolation> kBatchImuInterpolationChoices[] = {
+    {BatchImuInterpolation::kLinear, "linear"}, {BatchImuInterpolation::kCubic, "cubic"}};
+
 enum class BatchRobustLoss { kNone, kHuber, kCauchy };
 inline constexpr OptionChoice<BatchRobustLoss> kBatchRobustLossChoices[] = {
     {BatchRobustLoss::kNone, "none"}, {BatchRobustLoss::kHuber, "huber"},
@@ -65,6 +75,12 @@ struct BatchCalibrationOptions {
   bool estimate_td = true;
   bool estimate_extrinsics = true;
   BatchImuModel imu_model = BatchImuModel::kCalibrated;
+  /// The readings between samples (docs/math/batch_calibration.md): a Catmull-Rom cubic
+  /// through the samples, integrated in imu_substeps sub-steps per sample interval; with
+  /// imu_samples average, the samples' box average is undone first.
+  BatchImuInterpolation imu_interpolation = BatchImuInterpolation::kCubic;
+  int imu_substeps = 4;
+  BatchImuSamples imu_samples = BatchImuSamples::kPoint;
   /// Zero-mean priors of the intrinsics (keep weakly excited components near nominal).
   double intrinsics_prior_sigma = 0.02;    ///< of each S_g, S_a entry
   double size_effect_prior_sigma_m = 0.05; ///< of each r_y, r_z component [m]
@@ -101,6 +117,15 @@ struct BatchCalibrationOptions {
             "estimate T_cam_imu");
     t.Choice("imu_model", s.imu_model, kBatchImuModelChoices,
              "IMU intrinsics estimated (Kalibr's IMU models)");
+    t.Choice("imu_interpolation", s.imu_interpolation, kBatchImuInterpolationChoices,
+             "IMU readings between samples");
+    t.Field("imu_substeps", s.imu_substeps, OptionRange::Closed(1, 32),
+            "integration sub-steps per IMU sample interval");
+    t.Choice("imu_samples", s.imu_samples, kBatchImuSamplesChoices,
+             "an IMU sample is the value at its stamp (point) or its period's mean (average)");
+    t.Require(s.imu_samples == BatchImuSamples::kPoint ||
+                  s.imu_interpolation == BatchImuInterpolation::kCubic,
+              "imu_samples", "be point with imu_interpolation linear");
     t.Field("intrinsics_prior_sigma", s.intrinsics_prior_sigma, OptionRange::Positive(),
             "prior sigma of each scale / misalignment entry");
     t.Field("size_effect_prior_sigma_m", s.size_effect_prior_sigma_m, OptionRange::Positive(),
@@ -171,6 +196,12 @@ struct BatchCalibrationResult {
   bool covariance_ok = false;
   Eigen::Vector3d g_B = Eigen::Vector3d::Zero();
   BatchImuModel imu_model = BatchImuModel::kCalibrated;
+  /// The readings between samples (docs/math/batch_calibration.md): a Catmull-Rom cubic
+  /// through the samples, integrated in imu_substeps sub-steps per sample interval; with
+  /// imu_samples average, the samples' box average is undone first.
+  BatchImuInterpolation imu_interpolation = BatchImuInterpolation::kCubic;
+  int imu_substeps = 4;
+  BatchImuSamples imu_samples = BatchImuSamples::kPoint;
   ImuIntrinsicsVector imu_intrinsics = ImuIntrinsicsVector::Zero();  ///< zero when not estimated
   ImuIntrinsicsVector imu_intrinsics_sigma = ImuIntrinsicsVector::Zero();
   std::vector<BatchSeedState> trajectory;  ///< the estimated IMU states at t_cam + td
