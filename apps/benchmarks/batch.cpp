@@ -1,5 +1,6 @@
 // Batch calibration benchmarks: one corner residual with its Jacobians, one preintegration
-// of an inter-frame interval (10 IMU samples), and the whole calibration of the real
+// of an inter-frame interval (10 IMU samples; linear readings / the default cubic in 4
+// sub-steps), and the whole calibration of the real
 // imu_april recording (1,406 frames, 178,088 corners; seeded 5 deg / 5 cm off the published
 // calibration, as the demo's initial guess) with each sparse linear solver.
 // Data: ../shared/data/euroc_imu_april (skipped with a message when absent).
@@ -57,13 +58,18 @@ void BM_PreintegrateFrameInterval(benchmark::State& state) {
   tdvio::ImuNoise n;
   n.gyro_noise_density = 1.7e-4;
   n.accel_noise_density = 2e-3;
+  tdvio::calib::ImuInterpolation interp;  // 0: linear, 1 step; 1: cubic, 4 sub-steps (default)
+  if (state.range(0) == 1) {
+    interp.cubic = true;
+    interp.substeps = 4;
+  }
   for (auto _ : state) {
-    benchmark::DoNotOptimize(tdvio::calib::Preintegrate(imu, 2500000, 52500000,
-                                                        Eigen::Vector3d::Zero(),
-                                                        Eigen::Vector3d::Zero(), n));
+    benchmark::DoNotOptimize(tdvio::calib::Preintegrate(
+        imu, 2500000, 52500000, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), n,
+        tdvio::ImuIntrinsicsVector::Zero(), interp));
   }
 }
-BENCHMARK(BM_PreintegrateFrameInterval);
+BENCHMARK(BM_PreintegrateFrameInterval)->Arg(0)->Arg(1);
 
 void BM_CalibrateImuApril(benchmark::State& state) {
   if (!std::filesystem::exists(kImuApril)) {
