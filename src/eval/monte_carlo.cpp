@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <fstream>
 #include <iomanip>
+#include <map>
 #include <sstream>
 
 #include "tdvio/core/constants.h"
@@ -205,6 +206,11 @@ TrialResult RunMonteCarloTrial(const MonteCarloOptions& options, int index) {
                "tracks,tracks_used,tracks_gated,triangulation_failed,triangulation_behind,"
                "triangulation_large_error,linearisations,nis_per_dof\n";
     }
+    // True landmark positions (G), for the SLAM landmarks' errors.
+    std::map<int64_t, Eigen::Vector3d> true_landmarks;
+    if (eo.mode == FilterMode::kSlam && !board) {
+      for (const Landmark& l : ds.landmarks) true_landmarks.emplace(l.id, l.p_m);
+    }
     DivergenceTracker divergence(options.diverged_hold_s);
     const bool vio = eo.mode != FilterMode::kMap;
     int losses_seen = 0;
@@ -273,6 +279,18 @@ TrialResult RunMonteCarloTrial(const MonteCarloOptions& options, int index) {
       if (err.td_estimated) out.nees_td += err.td_s * err.td_s / err.P_td;
       const std::array<double, kNeesBlocks> b = BlockNeesOf(err);
       for (int k = 0; k < kNeesBlocks; ++k) out.nees_block[k] += b[k];
+      if (!true_landmarks.empty()) {
+        for (const LandmarkEstimate& l : e.landmarks()) {
+          auto it = true_landmarks.find(l.feature_id);
+          if (it == true_landmarks.end()) continue;
+          const Eigen::Vector3d dp = it->second - l.p_G_f;
+          const double nees = NeesOf(dp, l.P);
+          if (!std::isfinite(nees)) continue;
+          ++out.landmark_samples;
+          out.sq_pf_m2 += dp.squaredNorm();
+          out.nees_landmarks += nees;
+        }
+      }
     };
     const ReplayResult rr = RunReplay(ds, &est, ro);
     take_losses(est);
@@ -349,6 +367,7 @@ MonteCarloSummary RunMonteCarlo(const MonteCarloOptions& options) {
   ParallelFor(options.trials, options.threads,
               [&](int i) { sum.trials[i] = RunMonteCarloTrial(options, options.first_trial + i); });
   double n = 0, td = 0, p = 0, q = 0, v = 0, pci = 0, qci = 0, ni = 0, ne = 0, nt = 0, ftd = 0;
+  double nf = 0, pf = 0, nnf = 0;
   std::vector<double> delays;
   for (const TrialResult& t : sum.trials) {
     switch (t.outcome) {
@@ -368,6 +387,13 @@ MonteCarloSummary RunMonteCarlo(const MonteCarloOptions& options) {
     ni += t.nees_imu; ne += t.nees_ext; nt += t.nees_td;
     ftd += t.final_td_error_s * t.final_td_error_s;
     for (int k = 0; k < kNeesBlocks; ++k) sum.nees_block[k] += t.nees_block[k];
+    nf += static_cast<double>(t.landmark_samples);
+    pf += t.sq_pf_m2;
+    nnf += t.nees_landmarks;
+  }
+  if (nf > 0) {
+    sum.rmse_p_f_m = std::sqrt(pf / nf);
+    sum.nees_landmarks = nnf / nf;
   }
   if (n > 0) {
     sum.rmse_td_ms = 1e3 * std::sqrt(td / n);
@@ -396,6 +422,7 @@ namespace {
 struct PaperRow {
   const char* source;
   double td_ms, p_m, q_deg, v_mps, pci_m, qci_deg, nees_imu, nees_ext, nees_td;
+  double pf_m = std::nan(""), nees_lm = std::nan("");  ///< SLAM landmarks (Table 2)
 };
 
 // Li & Mourikis 2014: Table 1 (map-based) and the NEES values of sec. 7.2.1.
@@ -403,6 +430,12 @@ bool PaperReference(const MonteCarloOptions& o, PaperRow* row) {
   if (o.scenario == "lm-map") {
     *row = {"Li & Mourikis 2014, Table 1", 1.519, 0.096, 0.10, 0.021, 0.088, 0.036, 15.32, 6.6,
             0.99};
+    return true;
+  }
+  if (o.scenario == "lm-room" && o.estimator.mode == FilterMode::kSlam) {
+    // Table 2 (RMSE) and the NEES of sec. 7.2.2.
+    *row = {"Li & Mourikis 2014, Table 2 and sec. 7.2.2", 0.1, 0.078, 0.26, 0.017, 0.01, 0.07,
+            17.00, 6.66, 0.87, 0.094, 4.48};
     return true;
   }
   if (o.scenario == "qs-vio" && o.fixed_td) {
@@ -442,6 +475,8 @@ void PrintMonteCarloTable(const MonteCarloSummary& s, std::ostream& os) {
       {"NEES IMU (15)", s.nees_imu, has_paper ? paper.nees_imu : nan, 2},
       {"NEES T_C_I (6)", s.nees_extrinsics, has_paper ? paper.nees_ext : nan, 2},
       {"NEES td (1)", s.nees_td, has_paper ? paper.nees_td : nan, 2},
+      {"RMSE p_G_f [m]", s.rmse_p_f_m, has_paper ? paper.pf_m : nan, 3},
+      {"NEES landmark (3)", s.nees_landmarks, has_paper ? paper.nees_lm : nan, 2},
       {"final td RMSE [ms]", s.final_td_rmse_ms, nan, 4},
   };
   os << "Monte Carlo: scenario " << s.options.scenario << ", mode "
@@ -490,10 +525,11 @@ void WriteMonteCarloJson(const MonteCarloSummary& s, std::ostream& os) {
   w.BeginObject("rmse");
   w.Number("td_ms", s.rmse_td_ms).Number("p_I_m", s.rmse_p_I_m).Number("q_I_deg", s.rmse_q_I_deg);
   w.Number("v_I_mps", s.rmse_v_I_mps).Number("p_CI_m", s.rmse_p_CI_m);
-  w.Number("q_CI_deg", s.rmse_q_CI_deg);
+  w.Number("q_CI_deg", s.rmse_q_CI_deg).Number("p_f_m", s.rmse_p_f_m);
   w.EndObject();
   w.BeginObject("nees");
   w.Number("imu", s.nees_imu).Number("extrinsics", s.nees_extrinsics).Number("td", s.nees_td);
+  w.Number("landmarks", s.nees_landmarks);
   w.EndObject();
   w.BeginObject("nees_blocks");
   for (int k = 0; k < kNeesBlocks; ++k) w.Number(NeesBlockName(k), s.nees_block[k]);

@@ -125,6 +125,10 @@ struct TrialResult {
   double sq_td_s2 = 0, sq_p_m2 = 0, sq_q_rad2 = 0, sq_v_mps2 = 0, sq_pci_m2 = 0, sq_qci_rad2 = 0;
   double nees_imu = 0, nees_ext = 0, nees_td = 0;
   std::array<double, kNeesBlocks> nees_block{};  ///< sums over the second half
+  /// SLAM landmarks (mode slam): sums over the landmarks in the state at each frame of the
+  /// second half, of |p_G_f error|^2 and of each landmark's 3-dof NEES.
+  int64_t landmark_samples = 0;
+  double sq_pf_m2 = 0, nees_landmarks = 0;
   double wall_s = 0;
 };
 
@@ -145,6 +149,9 @@ struct MonteCarloSummary {
   double nees_imu = 0, nees_extrinsics = 0, nees_td = 0;
   /// Per-block NEES averages (kNeesBlocks; expected value: the block's dimension).
   std::array<double, kNeesBlocks> nees_block{};
+  /// SLAM landmarks (mode slam; nan otherwise): position RMSE and mean 3-dof NEES over the
+  /// landmarks in the state at the frames of the second halves.
+  double rmse_p_f_m = std::nan(""), nees_landmarks = std::nan("");
   double final_td_rmse_ms = 0;
   double wall_s = 0;
 };
@@ -159,7 +166,8 @@ MonteCarloSummary RunMonteCarlo(const MonteCarloOptions& options);
 void PrintMonteCarloTable(const MonteCarloSummary& summary, std::ostream& os);
 
 /// JSON with keys rmse.td_ms, rmse.p_I_m, rmse.q_I_deg, rmse.v_I_mps, rmse.p_CI_m,
-/// rmse.q_CI_deg, nees.imu, nees.extrinsics, nees.td, per-trial final td errors.
+/// rmse.q_CI_deg, rmse.p_f_m, nees.imu, nees.extrinsics, nees.td, nees.landmarks, per-trial
+/// final td errors.
 void WriteMonteCarloJson(const MonteCarloSummary& summary, std::ostream& os);
 
 }  // namespace tdvio

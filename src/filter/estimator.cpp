@@ -663,4 +663,20 @@ EstimateSnapshot Estimator::estimate() const {
   return e;
 }
 
+std::vector<LandmarkEstimate> Estimator::landmarks() const {
+  std::vector<LandmarkEstimate> out;
+  if (!impl_->state) return out;
+  const State& s = *impl_->state;
+  out.reserve(s.landmarks().size());
+  for (const auto& [id, lm] : s.landmarks()) {
+    if (!lm->estimated()) continue;
+    LandmarkEstimate e;
+    e.feature_id = id;
+    e.p_G_f = lm->p_G_f();
+    e.P = s.Covariance(*lm);
+    out.push_back(e);
+  }
+  return out;
+}
+
 }  // namespace tdvio

@@ -3,6 +3,7 @@
 #include "tdvio/core/error.h"
 #include "filter/map_mode.h"
 #include "filter/msckf_mode.h"
+#include "filter/slam_mode.h"
 
 namespace tdvio {
 
@@ -16,10 +17,10 @@ std::unique_ptr<EstimatorMode> MakeEstimatorMode(const EstimatorOptions& options
   switch (options.mode) {
     case FilterMode::kMap: return std::make_unique<MapMode>(options, intrinsics);
     case FilterMode::kMsckf: return std::make_unique<MsckfMode>(options, intrinsics);
-    case FilterMode::kSlam: break;
+    case FilterMode::kSlam: return std::make_unique<SlamMode>(options, intrinsics);
   }
-  throw InputError("Estimator: mode '" + FilterModeName(options.mode) +
-                   "' is not implemented (map or msckf)");
+  throw InputError("Estimator: unknown mode " +
+                   std::to_string(static_cast<int>(options.mode)));
 }
 
 }  // namespace tdvio

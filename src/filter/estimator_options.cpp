@@ -181,6 +181,7 @@ Eigen::Matrix<double, 15, 1> InitOptions::PriorSigmas(bool ground_truth, bool ha
 
 std::string InitOptions::validate() const { return CheckOptions(*this, "init"); }
 std::string MsckfModeOptions::validate() const { return CheckOptions(*this, "msckf"); }
+std::string SlamOptions::validate() const { return CheckOptions(*this, "slam"); }
 std::string EstimatorOptions::validate() const { return CheckOptions(*this); }
 
 void EstimatorOptions::Print(std::ostream& os) const {

@@ -20,15 +20,15 @@ MsckfOptions UpdaterOptions(const EstimatorOptions& o) {
 
 MsckfMode::MsckfMode(const EstimatorOptions& options, const CameraIntrinsics& intrinsics)
     : options_(options),
-      first_update_clones_(options.msckf.first_update_clones > 0
-                               ? std::min(options.msckf.first_update_clones,
-                                          options.msckf.max_clones)
-                               : options.msckf.max_clones),
       updater_(UpdaterOptions(options), intrinsics),
       // The update sees max_clones + 1 clones (the new one and the window); with
       // max_track_length = max_clones + 1 a track may span them all.
       tracks_(options.msckf.max_track_length > 0 ? options.msckf.max_track_length
-                                                 : options.msckf.max_clones) {}
+                                                 : options.msckf.max_clones),
+      first_update_clones_(options.msckf.first_update_clones > 0
+                               ? std::min(options.msckf.first_update_clones,
+                                          options.msckf.max_clones)
+                               : options.msckf.max_clones) {}
 
 std::unique_ptr<EstimatorMode> MsckfMode::Fresh() const {
   return std::make_unique<MsckfMode>(options_, updater_.camera().intrinsics());
@@ -45,21 +45,35 @@ bool MsckfMode::StaticGuess(const CameraFrame& /*frame*/, int64_t t_ns, const Im
   return ImuStaticInit(imu, t_ns, options_.init, options_.propagation.gravity_mps2, guess, why);
 }
 
-ModeUpdate MsckfMode::Update(State* state, const CameraFrame& frame, const FrameContext& ctx) {
-  const MsckfModeOptions& k = options_.msckf;
-  ModeUpdate out;
+std::vector<FeatureObservation> MsckfMode::FiniteFeatures(const CameraFrame& frame,
+                                                          ModeUpdate* out) {
   std::vector<FeatureObservation> features;
   features.reserve(frame.features.size());
   for (const FeatureObservation& f : frame.features) {
     if (f.uv_px.allFinite()) {
       features.push_back(f);
     } else {
-      ++out.observations.non_finite;
+      ++out->observations.non_finite;
     }
   }
+  return features;
+}
+
+ModeUpdate MsckfMode::Update(State* state, const CameraFrame& frame, const FrameContext& ctx) {
+  ModeUpdate out;
+  const std::vector<FeatureObservation> features = FiniteFeatures(frame, &out);
   // Clone of the IMU pose at t_cam + td_hat (eq. 36-37: td column [R_G_I w_I; v_G_I]).
   StateHelper::AugmentClone(state, frame.t_ns, ctx.w_I_rad_s);
-  std::vector<MsckfTrack> ended = tracks_.AddFrame(frame.t_ns, features);
+  std::vector<MsckfTrack> ended = EndedTracks(state, frame.t_ns, features);
+  UpdateWithTracks(state, ended, &out);
+  MarginalizeOldClones(state);
+  return out;
+}
+
+std::vector<MsckfTrack> MsckfMode::EndedTracks(State* state, int64_t t_cam_ns,
+                                               const std::vector<FeatureObservation>& features) {
+  const MsckfModeOptions& k = options_.msckf;
+  std::vector<MsckfTrack> ended = tracks_.AddFrame(t_cam_ns, features);
   // First window (docs/math/msckf.md, "First window"): keep the tracks that end before the
   // first window is full and use them all in the first update, at first_update_clones_
   // clones (msckf.first_update_clones, at most max_clones).
@@ -80,7 +94,13 @@ ModeUpdate MsckfMode::Update(State* state, const CameraFrame& frame, const Frame
       first_update_done_ = true;
     }
   }
-  out.status = FrameStatus::kNoUpdate;
+  return ended;
+}
+
+void MsckfMode::UpdateWithTracks(State* state, const std::vector<MsckfTrack>& ended,
+                                 ModeUpdate* update) {
+  const MsckfModeOptions& k = options_.msckf;
+  ModeUpdate& out = *update;
   if (!ended.empty()) {
     // Iterated EKF for the first updates (docs/math/msckf.md, "Iterated update").
     MsckfIterationOptions iter;
@@ -108,13 +128,13 @@ ModeUpdate MsckfMode::Update(State* state, const CameraFrame& frame, const Frame
       out.message = std::string("update rejected: ") + e.what();
     }
     if (r.updated) ++updates_done_;
-    out.linearisations = r.linearisations;
-    out.msckf = r.counts;
+    out.linearisations += r.linearisations;
+    out.msckf.Add(r.counts);
     int64_t given = 0;
     for (const MsckfTrack& t : ended) given += static_cast<int64_t>(t.observations.size());
     const MsckfCounters& c = r.counts;
-    out.observations.used = c.observations_used;
-    out.observations.unused_track = given - c.observations_used - c.observations_without_clone -
+    out.observations.used += c.observations_used;
+    out.observations.unused_track += given - c.observations_used - c.observations_without_clone -
                                     c.observations_undistort_failed - c.observations_duplicate;
     out.observations.non_finite += c.observations_undistort_failed;
     if (r.updated) out.status = FrameStatus::kUpdated;
@@ -149,6 +169,10 @@ ModeUpdate MsckfMode::Update(State* state, const CameraFrame& frame, const Frame
       }
     }
   }
+}
+
+void MsckfMode::MarginalizeOldClones(State* state) {
+  const MsckfModeOptions& k = options_.msckf;
   // Marginalise the oldest clones beyond the window and forget their observations (a
   // track as long as max_track_length <= max_clones + 1 ended above, so nothing observed
   // is lost).
@@ -157,7 +181,6 @@ ModeUpdate MsckfMode::Update(State* state, const CameraFrame& frame, const Frame
     StateHelper::Marginalize(state, state->clone(oldest));
     tracks_.RemoveFrame(oldest);
   }
-  return out;
 }
 
 }  // namespace tdvio

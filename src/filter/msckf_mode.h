@@ -51,14 +51,30 @@ class MsckfMode : public EstimatorMode {
   const MsckfCounters& counters() const { return updater_.counters(); }
   size_t live_tracks() const { return tracks_.size(); }
 
- private:
+ protected:
+  // The steps of Update, shared with the SLAM mode (filter/slam_mode.h).
+  /// The frame's finite observations (the others counted in out->observations.non_finite).
+  static std::vector<FeatureObservation> FiniteFeatures(const CameraFrame& frame,
+                                                        ModeUpdate* out);
+  /// Extends the tracks with the frame's features (the clone of t_cam_ns augmented) and
+  /// returns those that end, with the first window's deferral.
+  std::vector<MsckfTrack> EndedTracks(State* state, int64_t t_cam_ns,
+                                      const std::vector<FeatureObservation>& features);
+  /// The MSCKF update with the ended tracks (iterated, FEJ re-anchoring), adding its counts
+  /// and status to *out.
+  void UpdateWithTracks(State* state, const std::vector<MsckfTrack>& ended, ModeUpdate* out);
+  /// Marginalises the oldest clones beyond msckf.max_clones.
+  void MarginalizeOldClones(State* state);
+
   EstimatorOptions options_;
-  int first_update_clones_;  ///< clones the deferred first update waits for
-  bool first_update_done_ = false;
-  int updates_done_ = 0;    ///< MSCKF updates so far
-  std::vector<MsckfTrack> deferred_;  ///< tracks ended before the window was first full
+  int updates_done_ = 0;    ///< MSCKF updates so far (the SLAM mode counts its own too)
   MsckfUpdater updater_;
   MsckfTrackCollector tracks_;
+
+ private:
+  int first_update_clones_;  ///< clones the deferred first update waits for
+  bool first_update_done_ = false;
+  std::vector<MsckfTrack> deferred_;  ///< tracks ended before the window was first full
 };
 
 }  // namespace tdvio

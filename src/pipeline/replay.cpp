@@ -124,6 +124,7 @@ ReplayResult RunReplay(const Dataset& dataset, Estimator* estimator,
   result.stopped = estimator->stopped();
   result.stop_reason = estimator->stop_reason();
   result.health = estimator->health();
+  result.landmarks = estimator->landmarks();
   result.identifiability = estimator->identifiability_segments();
   result.identifiability_td_variance_reduction =
       estimator->identifiability().td_variance_reduction;

@@ -50,6 +50,8 @@ struct ReplayResult {
   double msckf_gating_probability = 0;
   /// Histogram of drop/not-initialised messages by kind (numbers shown as '#') -> count.
   std::vector<std::pair<std::string, int64_t>> frame_messages;
+  /// The SLAM landmarks in the state at the end (mode slam; Estimator::landmarks()).
+  std::vector<LandmarkEstimate> landmarks;
 };
 
 struct ReplayOptions {

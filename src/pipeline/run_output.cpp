@@ -216,6 +216,20 @@ void WriteRunOutputs(const std::string& dir, const RunInfo& info, const Dataset&
   WriteCalibrationYaml(dir + "/calibration.yaml", initial, result);
   WriteSummaryJson(dir + "/summary.json", info, dataset, result);
   WriteTimingCsv(dir + "/timing.csv", result);
+  if (info.mode == "slam") WriteLandmarksCsv(dir + "/landmarks_estimated.csv", result);
+}
+
+void WriteLandmarksCsv(const std::string& path, const ReplayResult& result) {
+  std::ofstream f(path);
+  if (!f) throw InputError(path + ": cannot open for writing");
+  f << "feature_id,x_m,y_m,z_m,sigma_x_m,sigma_y_m,sigma_z_m\n";
+  f << std::setprecision(9);
+  for (const LandmarkEstimate& l : result.landmarks) {
+    const Eigen::Vector3d s = l.sigma_m();
+    f << l.feature_id << "," << l.p_G_f.x() << "," << l.p_G_f.y() << "," << l.p_G_f.z() << ","
+      << s.x() << "," << s.y() << "," << s.z() << "\n";
+  }
+  if (!f) throw InputError(path + ": write failed");
 }
 
 namespace {

@@ -3,6 +3,8 @@
 //   td.csv              t_ns,td_s,td_sigma_s (t_ns: IMU time of the state)
 //   extrinsics.csv      t_ns, q_C_I (x y z w), p_C_I, rotation sigmas [rad], translation sigmas [m]
 //   calibration.yaml    Kalibr camchain keys (T_cam_imu, timeshift_cam_imu, ...) + sigmas
+//   landmarks_estimated.csv  (mode slam) feature_id, p_G_f [m], its sigmas [m]: the final
+//                       SLAM landmarks
 //   summary.json        td_s, td_sigma_s, T_cam_imu (4x4 row-major), frames_used,
 //                       observations_rejected, wall_s, and the rest of the run's counts
 // Every writer throws InputError naming the file when it cannot be written.
@@ -28,10 +30,13 @@ void WriteExtrinsicsCsv(const std::string& path, const ReplayResult& result);
 /// The final calibration: intrinsics from `initial`, T_C_I and td from the last record.
 void WriteCalibrationYaml(const std::string& path, const CameraImuCalibration& initial,
                           const ReplayResult& result);
+/// feature_id,x_m,y_m,z_m,sigma_x_m,sigma_y_m,sigma_z_m per landmark of the state at the end.
+void WriteLandmarksCsv(const std::string& path, const ReplayResult& result);
 void WriteSummaryJson(const std::string& path, const RunInfo& info, const Dataset& dataset,
                       const ReplayResult& result);
 
-/// All of the above into `dir` (created if needed).
+/// All of the above into `dir` (created if needed); landmarks_estimated.csv when the run's
+/// mode is slam.
 void WriteRunOutputs(const std::string& dir, const RunInfo& info, const Dataset& dataset,
                      const CameraImuCalibration& initial, const ReplayResult& result);
 

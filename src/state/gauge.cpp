@@ -6,6 +6,7 @@
 
 #include "tdvio/core/error.h"
 #include "state/imu_state.h"
+#include "state/landmark_variable.h"
 
 namespace tdvio {
 
@@ -27,6 +28,13 @@ Eigen::Matrix<double, 15, 4> ImuGaugeRows(const Eigen::Vector3d& p_G_I,
   return N;
 }
 
+Eigen::Matrix<double, 3, 4> LandmarkGaugeRows(const Eigen::Vector3d& p_G_f) {
+  Eigen::Matrix<double, 3, 4> N;
+  N.leftCols<3>().setIdentity();                      // translation: dp_f = t
+  N.col(3) = Eigen::Vector3d::UnitZ().cross(p_G_f);   // yaw: dp_f = e_z x p_f
+  return N;
+}
+
 Eigen::MatrixXd GaugeAtFirstEstimates(const std::vector<Variable*>& vars, const ImuState* imu) {
   int n = 0;
   for (const Variable* v : vars) n += v->size();
@@ -37,6 +45,8 @@ Eigen::MatrixXd GaugeAtFirstEstimates(const std::vector<Variable*>& vars, const 
       N.middleRows<15>(row) = ImuGaugeRows(imu->fej().p_G_I, imu->fej().v_G_I);
     } else if (const auto* c = dynamic_cast<const PoseVariable*>(v)) {
       N.middleRows<6>(row) = PoseGaugeRows(c->p_G_I_fej());
+    } else if (const auto* f = dynamic_cast<const LandmarkVariable*>(v)) {
+      N.middleRows<3>(row) = LandmarkGaugeRows(f->p_G_f_fej());
     }
     row += v->size();
   }

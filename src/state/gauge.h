@@ -25,12 +25,16 @@ Eigen::Matrix<double, 6, 4> PoseGaugeRows(const Eigen::Vector3d& p_G_I);
 Eigen::Matrix<double, 15, 4> ImuGaugeRows(const Eigen::Vector3d& p_G_I,
                                           const Eigen::Vector3d& v_G_I);
 
+/// The rows of N for a landmark position error dp_G_f at p_G_f: dp_f = t + ε e_z x p_G_f.
+Eigen::Matrix<double, 3, 4> LandmarkGaugeRows(const Eigen::Vector3d& p_G_f);
+
 /// The gauge N (rows: the error components of `vars`, in that order; columns: translation
 /// x, y, z and yaw) at the variables' FIRST estimates, in the left-perturbation error
 /// convention of docs/math/error_state.md:
 ///   IMU state:  dθ = ε e_z,  dp = t + ε e_z x p_fej,  dv = ε e_z x v_fej,  biases 0;
 ///   clone:      dθ = ε e_z,  dp = t + ε e_z x p_fej;
-///   any other variable (extrinsics, td, landmarks): 0.
+///   landmark:   dp_f = t + ε e_z x p_f_fej;
+///   any other variable (extrinsics, td): 0.
 /// `imu` identifies the IMU state among `vars` (may be null); clones are recognised as
 /// PoseVariable.
 Eigen::MatrixXd GaugeAtFirstEstimates(const std::vector<Variable*>& vars, const ImuState* imu);

@@ -38,6 +38,16 @@ const PoseVariable* State::clone(int64_t t_cam_ns) const {
   return it == clones_.end() ? nullptr : it->second.get();
 }
 
+LandmarkVariable* State::landmark(int64_t feature_id) {
+  auto it = landmarks_.find(feature_id);
+  return it == landmarks_.end() ? nullptr : it->second.get();
+}
+
+const LandmarkVariable* State::landmark(int64_t feature_id) const {
+  auto it = landmarks_.find(feature_id);
+  return it == landmarks_.end() ? nullptr : it->second.get();
+}
+
 Eigen::MatrixXd State::Covariance(const std::vector<const Variable*>& vars) const {
   std::vector<int> idx;
   for (const Variable* v : vars) {

@@ -1,5 +1,5 @@
 // The filter state: IMU state, camera-IMU extrinsics, time offset, optional board gravity,
-// IMU-pose clones keyed by the camera stamp of their frame, and the covariance of the
+// IMU-pose clones keyed by the camera stamp of their frame, SLAM landmarks, and the covariance of the
 // estimated variables (private; only StateHelper changes it). Li & Mourikis eq. 1, 35.
 // Error conventions: docs/math/error_state.md.
 #pragma once
@@ -15,6 +15,7 @@
 #include "state/calibration_variables.h"
 #include "state/covariance_check.h"
 #include "state/imu_state.h"
+#include "state/landmark_variable.h"
 #include "state/variable.h"
 
 namespace tdvio {
@@ -51,6 +52,15 @@ class State {
   PoseVariable* clone(int64_t t_cam_ns);
   const PoseVariable* clone(int64_t t_cam_ns) const;
 
+  /// SLAM landmarks keyed by their feature id (StateHelper::InitializeLandmark adds them,
+  /// StateHelper::Marginalize removes them).
+  using LandmarkPtr = std::experimental::propagate_const<std::unique_ptr<LandmarkVariable>>;
+  using Landmarks = std::map<int64_t, LandmarkPtr>;
+  const Landmarks& landmarks() const { return landmarks_; }
+  Landmarks& landmarks() { return landmarks_; }
+  LandmarkVariable* landmark(int64_t feature_id);
+  const LandmarkVariable* landmark(int64_t feature_id) const;
+
   /// Dimension of the covariance.
   int dim() const { return static_cast<int>(P_.rows()); }
   const Eigen::MatrixXd& covariance() const { return P_; }
@@ -84,6 +94,7 @@ class State {
   std::unique_ptr<TimeOffset> td_;
   std::unique_ptr<BoardGravity> board_;
   Clones clones_;
+  Landmarks landmarks_;
   std::vector<Variable*> order_;
   Eigen::MatrixXd P_;
   CovarianceCheckOptions check_options_;

@@ -7,6 +7,7 @@
 #include <utility>
 
 #include <Eigen/Cholesky>
+#include <Eigen/LU>
 
 #include "tdvio/core/error.h"
 #include "math/so3.h"
@@ -283,10 +284,61 @@ PoseVariable* StateHelper::AugmentClone(State* state, int64_t t_cam_ns,
   return raw;
 }
 
+LandmarkVariable* StateHelper::InitializeLandmark(State* state, int64_t feature_id,
+                                                  const Eigen::Vector3d& p_G_f,
+                                                  const std::vector<Variable*>& vars,
+                                                  const Eigen::MatrixXd& H_x1,
+                                                  const Eigen::Matrix3d& H_f1,
+                                                  const Eigen::Vector3d& r1, double sigma2) {
+  const char* where = "StateHelper::InitializeLandmark";
+  if (state->landmarks_.count(feature_id) != 0) {
+    throw FilterError(std::string(where) + ": landmark " + std::to_string(feature_id) +
+                      " exists");
+  }
+  const std::vector<int> idx = Indices(vars, where);
+  const int m = static_cast<int>(idx.size());
+  if (H_x1.rows() != 3 || H_x1.cols() != m || !(sigma2 > 0.0)) {
+    throw FilterError(std::string(where) + ": H_x1 must be 3x" + std::to_string(m) +
+                      " and sigma2 > 0");
+  }
+  const Eigen::FullPivLU<Eigen::Matrix3d> lu(H_f1);
+  if (!H_f1.allFinite() || !H_x1.allFinite() || !r1.allFinite() || !lu.isInvertible()) {
+    throw FilterError(std::string(where) + ": H_f1 singular or non-finite input");
+  }
+  const Eigen::Matrix3d Hinv = lu.inverse();
+  const Eigen::MatrixXd A = Hinv * H_x1;                       // 3 x m
+  const Eigen::MatrixXd Pxa = state->P_(idx, Eigen::all);     // m x n
+  const Eigen::MatrixXd Pfa = -A * Pxa;                        // 3 x n
+  Eigen::Matrix3d Pff = -Pfa(Eigen::all, idx) * A.transpose();
+  Pff.noalias() += sigma2 * Hinv * Hinv.transpose();
+  Pff = (0.5 * (Pff + Pff.transpose())).eval();
+  if (!IsSymmetricPd(Pff)) {
+    throw FilterError(std::string(where) + ": landmark covariance not positive definite");
+  }
+  const int n = state->dim();
+  Eigen::MatrixXd P(n + 3, n + 3);
+  P.topLeftCorner(n, n) = state->P_;
+  P.block(n, 0, 3, n) = Pfa;
+  P.block(0, n, n, 3) = Pfa.transpose();
+  P.block<3, 3>(n, n) = Pff;
+  state->P_ = std::move(P);
+  auto lm = std::make_unique<LandmarkVariable>(feature_id, p_G_f);  // first estimate p_G_f
+  lm->set(p_G_f + Hinv * r1);
+  lm->id_ = n;
+  LandmarkVariable* raw = lm.get();
+  state->order_.push_back(raw);
+  state->landmarks_.emplace(feature_id, std::move(lm));
+  return raw;
+}
+
 void StateHelper::ReanchorFirstEstimates(State* state, bool imu, bool clones, bool keep_gauge) {
   std::vector<Variable*> vars;
   if (state->imu().estimated()) vars.push_back(&state->imu());
   for (auto& kv : state->clones()) {
+    if (kv.second->estimated()) vars.push_back(kv.second.get());
+  }
+  // Landmarks keep their first estimates; their gauge rows enter the transport unchanged.
+  for (auto& kv : state->landmarks()) {
     if (kv.second->estimated()) vars.push_back(kv.second.get());
   }
   const bool transport = keep_gauge && !vars.empty();
@@ -324,7 +376,13 @@ void StateHelper::Marginalize(State* state, Variable* var) {
   for (auto it = state->clones_.begin(); it != state->clones_.end(); ++it) {
     if (it->second.get() == var) {
       state->clones_.erase(it);
-      break;
+      return;
+    }
+  }
+  for (auto it = state->landmarks_.begin(); it != state->landmarks_.end(); ++it) {
+    if (it->second.get() == var) {
+      state->landmarks_.erase(it);
+      return;
     }
   }
 }

@@ -107,8 +107,25 @@ class StateHelper {
   /// "Re-anchoring the first estimates"). Without it only the first estimates change.
   static void ReanchorFirstEstimates(State* state, bool imu, bool clones, bool keep_gauge);
 
-  /// Removes an estimated variable from the covariance (rows/cols) and, for a clone or
-  /// the board gravity, from the state. The IMU state cannot be marginalised.
+  /// Delayed initialisation of a SLAM landmark (docs/math/slam.md, "Delayed
+  /// initialisation"; OpenVINS StateHelper::initialize_invertible): from the 3 rows of a
+  /// track's linearised system that involve the feature error,
+  ///   r1 = H_x1 dx + H_f1 df + n1,  n1 ~ N(0, sigma2 I),  H_f1 3x3 invertible,
+  /// (FeatureQrInPlace's top rows; H_x1 over the listed, estimated `vars`) the landmark
+  /// p_G_f + H_f1^-1 r1 is added with
+  ///   P_ff = H_f1^-1 (H_x1 P_xx H_x1^T + sigma2 I) H_f1^-T,  P_f. = -H_f1^-1 H_x1 P_x. .
+  /// Its first estimate is p_G_f (the point its OC gauge rows were taken at). The rest of
+  /// the track (the null-space rows) is then an ordinary update. Throws FilterError if a
+  /// landmark with that id exists, sizes disagree, H_f1 is singular or P_ff is not PD.
+  static LandmarkVariable* InitializeLandmark(State* state, int64_t feature_id,
+                                              const Eigen::Vector3d& p_G_f,
+                                              const std::vector<Variable*>& vars,
+                                              const Eigen::MatrixXd& H_x1,
+                                              const Eigen::Matrix3d& H_f1,
+                                              const Eigen::Vector3d& r1, double sigma2);
+
+  /// Removes an estimated variable from the covariance (rows/cols) and, for a clone, a
+  /// landmark or the board gravity, from the state. The IMU state cannot be marginalised.
   static void Marginalize(State* state, Variable* var);
 
   /// The full tolerant test on request: throws FilterError("<where>: covariance not positive

@@ -73,6 +73,12 @@ class PoseVariable : public Variable {
     q_ = q_G_I.normalized();
     p_ = p_G_I;
   }
+  /// Sets the first estimate alone (a clone augmented after an update in the same frame
+  /// takes the IMU's first estimate, so both share one gauge: docs/math/slam.md).
+  void set_first_estimate(const Eigen::Quaterniond& q_G_I, const Eigen::Vector3d& p_G_I) {
+    q_fej_ = q_G_I.normalized();
+    p_fej_ = p_G_I;
+  }
 
  private:
   Eigen::Quaterniond q_;

@@ -27,12 +27,9 @@ void ApplyObservabilityConstraint(const std::vector<Eigen::Vector3d>& p_G_I_fej,
                      ", " + std::to_string(H_f->cols()) + ", rows " +
                      std::to_string(H_x->rows()) + "/" + std::to_string(H_f->rows()) + ")");
   }
-  const Eigen::Vector3d ez = Eigen::Vector3d::UnitZ();
   Eigen::MatrixXd N_x = Eigen::MatrixXd::Zero(nx, 4);  // extrinsic rows stay 0
   for (int k = 0; k < m; ++k) N_x.middleRows<6>(6 * k) = PoseGaugeRows(p_G_I_fej[k]);
-  Eigen::Matrix<double, 3, 4> N_f;
-  N_f.leftCols<3>().setIdentity();  // dp_f = t
-  N_f.col(3) = ez.cross(p_G_f);     // dp_f = e_z x p_f (current triangulation)
+  const Eigen::Matrix<double, 3, 4> N_f = LandmarkGaugeRows(p_G_f);  // at the triangulation
   const Eigen::MatrixXd HN = (*H_x) * N_x + (*H_f) * N_f;  // rows x 4
   const Eigen::Matrix4d NtN = N_x.transpose() * N_x + N_f.transpose() * N_f;
   const Eigen::MatrixXd C = NtN.ldlt().solve(HN.transpose()).transpose();  // H N (N^T N)^-1

@@ -1,6 +1,8 @@
 #include "update/msckf_tracks.h"
 
+#include <algorithm>
 #include <set>
+#include <utility>
 #include <string>
 
 #include "tdvio/core/error.h"
@@ -48,6 +50,11 @@ std::vector<MsckfTrack> MsckfTrackCollector::EndTracksWithAtLeast(int min_observ
     }
   }
   return ended;
+}
+
+void MsckfTrackCollector::Restore(MsckfTrack track) {
+  const int64_t id = track.feature_id;
+  tracks_[id] = std::move(track);
 }
 
 void MsckfTrackCollector::RemoveFrame(int64_t t_cam_ns) {

@@ -42,6 +42,10 @@ class MsckfTrackCollector {
   /// as if they had reached max_track_length (the msckf mode's first update, when it spans
   /// fewer clones than the window: msckf.first_update_clones).
   std::vector<MsckfTrack> EndTracksWithAtLeast(int min_observations);
+  /// Puts a track ended by EndTracksWithAtLeast back, live again (the SLAM mode, for a
+  /// track not yet fit to become a landmark; filter/slam_mode.h). Replaces a live track of
+  /// the same feature.
+  void Restore(MsckfTrack track);
   /// Live tracks.
   size_t size() const { return tracks_.size(); }
   int max_track_length() const { return max_track_length_; }

@@ -74,6 +74,7 @@ struct StateValues {
   double td_s = 0.0;
   Eigen::Matrix3d R_G_B = Eigen::Matrix3d::Identity();
   std::map<int64_t, std::pair<Eigen::Quaterniond, Eigen::Vector3d>> clones;
+  std::map<int64_t, Eigen::Vector3d> landmarks;  // SLAM landmarks (filter/slam_mode.h)
 
   explicit StateValues(const State& s)
       : imu(s.imu().value()),
@@ -82,6 +83,7 @@ struct StateValues {
         td_s(s.td().td_s()) {
     if (s.board_gravity()) R_G_B = s.board_gravity()->R_G_B();
     for (const auto& [t, c] : s.clones()) clones.emplace(t, std::make_pair(c->q_G_I(), c->p_G_I()));
+    for (const auto& [id, f] : s.landmarks()) landmarks.emplace(id, f->p_G_f());
   }
   void RestoreTo(State* s) const {
     s->imu().set_value(imu);
@@ -89,6 +91,7 @@ struct StateValues {
     s->td().set(td_s);
     if (s->board_gravity()) s->board_gravity()->set(R_G_B);
     for (const auto& [t, qp] : clones) s->clone(t)->set(qp.first, qp.second);
+    for (const auto& [id, p] : landmarks) s->landmark(id)->set(p);
   }
 };
 

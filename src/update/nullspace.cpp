@@ -22,14 +22,14 @@ void RotateRows(Eigen::MatrixBase<Derived>& M, int i, int col0, double c, double
 
 }  // namespace
 
-void NullspaceProjectInPlace(Eigen::MatrixXd* H_f, Eigen::MatrixXd* H_x, Eigen::VectorXd* r) {
+void FeatureQrInPlace(Eigen::MatrixXd* H_f, Eigen::MatrixXd* H_x, Eigen::VectorXd* r) {
   if (H_f == nullptr || H_x == nullptr || r == nullptr) {
     throw InputError("NullspaceProjectInPlace: null argument");
   }
   const int rows = static_cast<int>(H_f->rows());
   if (H_f->cols() != 3 || H_x->rows() != rows || r->rows() != rows || rows <= 3) {
     std::ostringstream os;
-    os << "NullspaceProjectInPlace: expected H_f (2M x 3) with 2M > 3, H_x and r with the same "
+    os << "FeatureQrInPlace / NullspaceProjectInPlace: expected H_f (2M x 3) with 2M > 3, H_x and r with the same "
           "rows; got H_f "
        << H_f->rows() << "x" << H_f->cols() << ", H_x " << H_x->rows() << "x" << H_x->cols()
        << ", r " << r->rows();
@@ -55,6 +55,13 @@ void NullspaceProjectInPlace(Eigen::MatrixXd* H_f, Eigen::MatrixXd* H_x, Eigen::
       res(m) = -s * ra + c * rb;
     }
   }
+}
+
+void NullspaceProjectInPlace(Eigen::MatrixXd* H_f, Eigen::MatrixXd* H_x, Eigen::VectorXd* r) {
+  FeatureQrInPlace(H_f, H_x, r);
+  Eigen::MatrixXd& Hx = *H_x;
+  Eigen::VectorXd& res = *r;
+  const int rows = static_cast<int>(Hx.rows());
   // Rows 3.. of Q^T H_f are zero: they are the left null-space projection.
   Hx = Hx.bottomRows(rows - 3).eval();
   res = res.tail(rows - 3).eval();

@@ -25,4 +25,11 @@ namespace tdvio {
 /// null space is then simply not used).
 void NullspaceProjectInPlace(Eigen::MatrixXd* H_f, Eigen::MatrixXd* H_x, Eigen::VectorXd* r);
 
+/// The same Givens rotations Q^T applied to H_f, H_x and r in place, keeping every row: on
+/// return H_f is upper triangular (its top 3 rows are R1, the rest zero), the top 3 rows of
+/// H_x and r are Q1^T H_x and Q1^T r (they involve the feature error: the rows of a delayed
+/// landmark initialisation, docs/math/slam.md) and the rows below are the null-space
+/// projection of NullspaceProjectInPlace. Same size checks.
+void FeatureQrInPlace(Eigen::MatrixXd* H_f, Eigen::MatrixXd* H_x, Eigen::VectorXd* r);
+
 }  // namespace tdvio

@@ -101,7 +101,12 @@ TEST(EstimatorOptions, RangesAndConditionsComeFromTheTable) {
   o.msckf.updater.jacobians = MsckfJacobians::kCurrent;
   EXPECT_EQ(o.validate(), "");
   o.mode = FilterMode::kSlam;
-  EXPECT_NE(o.validate().find("mode must be map or msckf"), std::string::npos);
+  EXPECT_EQ(o.validate(), "");
+  o.slam.max_landmarks = 0;
+  EXPECT_NE(o.validate().find("slam.max_landmarks"), std::string::npos) << o.validate();
+  o.slam.max_landmarks = 10;
+  o.slam.init_observations = 2;
+  EXPECT_NE(o.validate().find("slam.init_observations"), std::string::npos) << o.validate();
 }
 
 TEST(EstimatorOptions, MovedAndUnknownKeysAreNamed) {

@@ -151,6 +151,8 @@ TEST(Estimator, ConstructorRejectsBadInput) {
   EXPECT_THROW(Estimator(EstimatorOptions(), c, bad), InputError);
   EstimatorOptions o;
   o.mode = FilterMode::kSlam;
+  EXPECT_NO_THROW(Estimator(o, c, Noise()));
+  o.slam.max_landmarks = 0;
   EXPECT_THROW(Estimator(o, c, Noise()), InputError);
   c.intrinsics.fu_px = 0;
   EXPECT_THROW(Estimator(EstimatorOptions(), c, Noise()), InputError);

@@ -82,12 +82,21 @@ struct EstimateSnapshot {
   Eigen::Vector2d sigma_board_rad() const { return Sigma<2>(kBoard); }
 };
 
+/// A SLAM landmark of the state (mode slam): its feature id, position in G and the marginal
+/// covariance of that position.
+struct LandmarkEstimate {
+  int64_t feature_id = 0;
+  Eigen::Vector3d p_G_f = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d P = Eigen::Matrix3d::Zero();
+  Eigen::Vector3d sigma_m() const { return P.diagonal().cwiseMax(0.0).cwiseSqrt(); }
+};
+
 class Estimator {
  public:
   /// Throws InputError if the options, intrinsics or IMU noise are invalid (the message
-  /// says which and why), or if the mode is not implemented (slam).
-  /// Modes: kMap (filter/map_mode.h) and kMsckf (filter/msckf_mode.h; init static from the
-  /// IMU at rest, filter/static_init.h, or ground truth).
+  /// says which and why).
+  /// Modes: kMap (filter/map_mode.h), kMsckf (filter/msckf_mode.h; init static from the
+  /// IMU at rest, filter/static_init.h, or ground truth) and kSlam (filter/slam_mode.h).
   Estimator(const EstimatorOptions& options, const CameraImuCalibration& initial_calibration,
             const ImuNoise& imu_noise);
   ~Estimator();
@@ -140,6 +149,8 @@ class Estimator {
   const std::vector<IdentifiabilitySegment>& identifiability_segments() const;
 
   EstimateSnapshot estimate() const;  ///< meaningful once initialized()
+  /// The SLAM landmarks in the state now, by feature id (empty in the other modes).
+  std::vector<LandmarkEstimate> landmarks() const;
 
   const EstimatorCounters& counters() const;
   const EstimatorOptions& options() const;

@@ -7,6 +7,7 @@
 //   propagation:  PropagatorOptions    (tdvio/propagation/propagator_options.h)
 //   update:       MapUpdaterOptions    (tdvio/update/update_options.h), with update.pnp
 //   msckf:        MsckfModeOptions     (tdvio/filter/msckf_options.h), with msckf.triangulation
+//   slam:         SlamOptions          (tdvio/filter/slam_options.h)
 //   health:       HealthOptions        (tdvio/filter/health.h)
 //
 // Defaults are in code; every key is listed once, in the structs' Fields() tables
@@ -24,6 +25,7 @@
 #include "tdvio/filter/identifiability.h"
 #include "tdvio/filter/init_options.h"
 #include "tdvio/filter/msckf_options.h"
+#include "tdvio/filter/slam_options.h"
 #include "tdvio/propagation/propagator_options.h"
 #include "tdvio/update/update_options.h"
 
@@ -38,7 +40,7 @@ inline bool ParseFilterMode(const std::string& s, FilterMode* m) {
 }
 
 struct EstimatorOptions {
-  FilterMode mode = FilterMode::kMap;  ///< kMap or kMsckf (kSlam not implemented)
+  FilterMode mode = FilterMode::kMap;  ///< kMap, kMsckf or kSlam
 
   // What is estimated (a variable not estimated is held at its initial value).
   bool estimate_td = true;
@@ -53,14 +55,15 @@ struct EstimatorOptions {
   PropagatorOptions propagation;
   MapUpdaterOptions update;
   MsckfModeOptions msckf;
+  SlamOptions slam;
   HealthOptions health;
   IdentifiabilityOptions identifiability;
 
   template <class Self, class Table>
   static void Fields(Self& s, Table& t) {
     t.Choice("mode", s.mode, kFilterModeChoices,
-             "map: known landmarks (a board); msckf: visual-inertial odometry; slam: not yet");
-    t.Require(s.mode != FilterMode::kSlam, "mode", "be map or msckf (slam is not implemented)");
+             "map: known landmarks (a board); msckf: visual-inertial odometry; slam: "
+             "landmarks in the state (slam.hybrid: with MSCKF tracks)");
     t.Field("estimate_td", s.estimate_td, OptionRange::Any(), "estimate the time offset td");
     t.Field("estimate_extrinsics", s.estimate_extrinsics, OptionRange::Any(),
             "estimate the camera-IMU extrinsics");
@@ -71,6 +74,7 @@ struct EstimatorOptions {
     t.Section("propagation", s.propagation);
     t.Section("update", s.update);
     t.Section("msckf", s.msckf);
+    t.Section("slam", s.slam);
     t.Section("health", s.health);
     t.Section("identifiability", s.identifiability);
   }
