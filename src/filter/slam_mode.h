@@ -6,15 +6,15 @@
 //  2. a clone of the IMU pose is augmented (as in the MSCKF: the window of the delayed
 //     initialisation), with the IMU's first estimate;
 //  3. the other features extend the MSCKF tracks (filter/msckf_mode.h, shared);
-//  4. hybrid (slam.hybrid): the tracks that ended because they were lost are MSCKF
-//     constraints (the MSCKF mode's update, shared);
-//  5. temporary landmarks not seen in this frame are marginalised; persistent ones
-//     (seen in slam.persistent_min_observations frames) stay until the cap needs their room;
-//  6. the tracks that outlived the window (hybrid: msckf.max_track_length; pure EKF-SLAM:
-//     slam.init_observations) and are still tracked become landmarks, up to
-//     slam.max_landmarks (delayed initialisation from the window's triangulation); in the
-//     hybrid those beyond the cap are MSCKF constraints (step 4) instead;
-//  7. the oldest clones beyond the window are marginalised.
+//  4. temporary landmarks not seen in this frame are marginalised; persistent ones (seen in
+//     slam.persistent_min_observations frames) stay until the cap needs their room;
+//  5. candidates: tracks still tracked that reached the track length (hybrid) or
+//     slam.init_observations (pure EKF-SLAM), up to slam.max_landmarks;
+//  6. their delayed initialisation from the window's triangulation, if well conditioned
+//     (slam.max_init_relative_sigma);
+//  7. hybrid (slam.hybrid), and the first window of both: the other ended tracks are MSCKF
+//     constraints (the MSCKF mode's update, shared); pure: tracked on or dropped;
+//  8. the oldest clones beyond the window are marginalised.
 #pragma once
 
 #include <cstdint>

@@ -12,8 +12,9 @@ namespace tdvio {
 
 struct SlamOptions {
   /// true: the SLAM + MSCKF hybrid (tracks that outlive the clone window become landmarks,
-  /// the rest are MSCKF constraints); false: pure EKF-SLAM (every track becomes a landmark
-  /// after init_observations frames; shorter tracks are not used).
+  /// the rest are MSCKF constraints); false: pure EKF-SLAM (after the first window, every
+  /// well-conditioned track becomes a landmark once it spans init_observations frames; the
+  /// rest are not used). Both keep the MSCKF mode's first window (docs/math/slam.md).
   bool hybrid = true;
   /// Landmarks in the state at most. At the cap a new landmark replaces the persistent one
   /// unseen the longest, or (none out of view) is not initialised: in the hybrid its track

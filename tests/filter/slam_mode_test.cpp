@@ -1,0 +1,139 @@
+// SLAM mode through the Estimator (filter/slam_mode.h): on 20 s (pure: 55 s) of lm-room (the seeded
+// simulator: 50 wall landmarks re-observed around the room, 100 temporary points per frame,
+// true td 20 ms, estimate started at 0), both variants keep the landmark cap, keep persistent
+// landmarks out of view and update them again when they come back, marginalise temporary
+// ones, and end with td and the landmarks consistent with the truth.
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <set>
+
+#include <gtest/gtest.h>
+
+#include "tdvio/core/error.h"
+#include "tdvio/filter/estimator.h"
+#include "math/so3.h"
+#include "pipeline/replay.h"
+#include "sim/scenarios.h"
+#include "sim/simulator.h"
+
+namespace tdvio {
+namespace {
+
+struct SlamRun {
+  int max_landmarks_seen = 0;
+  int kept_out_of_view = 0;   ///< (frame, landmark) pairs: in the state, not in the frame
+  int reobserved = 0;         ///< landmarks seen again after at least one frame out of view
+  int temporary_removed = 0;  ///< landmarks gone from the state after one unseen frame
+  double final_td_error_s = 0, final_td_sigma_s = 0;
+  double landmark_nees = 0;
+  int landmarks_at_end = 0;
+  bool stopped = false;
+};
+
+SlamRun RunRoom(bool hybrid, int max_landmarks, double duration_s) {
+  sim::SimulationConfig cfg = sim::ScenarioConfig("lm-room");
+  cfg.duration_s = duration_s;
+  cfg.time_offset.td0_s = 0.020;
+  const sim::SimulatedRun run = sim::Simulate(cfg, 3);
+  const Dataset& ds = run.dataset;
+  CameraImuCalibration guess = run.truth.calib;
+  guess.td_s = 0.0;
+  guess.q_C_I = Eigen::Quaterniond(so3::Exp(Eigen::Vector3d(0.004, -0.005, 0.003)) *
+                                   run.truth.calib.q_C_I.toRotationMatrix());
+  guess.p_C_I = run.truth.calib.p_C_I + Eigen::Vector3d(0.01, -0.01, 0.005);
+  EstimatorOptions o;
+  o.mode = FilterMode::kSlam;
+  o.slam.hybrid = hybrid;
+  o.slam.max_landmarks = max_landmarks;
+  o.init.mode = InitMode::kGroundTruth;
+  o.update.pixel_sigma_px = run.truth.pixel_noise_px;
+  o.prior.td_sigma_s = 0.03;
+  o.prior.extrinsic_rotation_sigma_rad = 0.01;
+  o.prior.extrinsic_translation_sigma_m = 0.02;
+  Estimator est(o, guess, run.truth.noise);
+  GroundTruthSample g0;
+  EXPECT_TRUE(InterpolateGroundTruth(ds.groundtruth, ds.frames.front().t_ns, &g0));
+  est.SetGroundTruthInit(g0);
+  std::map<int64_t, Eigen::Vector3d> truth;
+  for (const Landmark& l : ds.landmarks) truth.emplace(l.id, l.p_m);
+  std::map<int64_t, const CameraFrame*> frame_of;
+  for (const CameraFrame& f : ds.frames) frame_of[f.t_ns] = &f;
+
+  SlamRun out;
+  std::set<int64_t> prev_ids, was_out_of_view;
+  ReplayOptions ro;
+  ro.on_processed = [&](const FrameResult& fr, const Estimator& e) {
+    const std::vector<LandmarkEstimate> lms = e.landmarks();
+    out.max_landmarks_seen = std::max(out.max_landmarks_seen, static_cast<int>(lms.size()));
+    std::set<int64_t> in_frame, ids;
+    for (const FeatureObservation& f : frame_of.at(fr.t_cam_ns)->features) in_frame.insert(f.feature_id);
+    for (const LandmarkEstimate& l : lms) {
+      ids.insert(l.feature_id);
+      if (in_frame.count(l.feature_id) == 0) {
+        ++out.kept_out_of_view;
+        was_out_of_view.insert(l.feature_id);
+      } else if (was_out_of_view.erase(l.feature_id) > 0) {
+        ++out.reobserved;
+      }
+    }
+    for (int64_t id : prev_ids) {
+      if (ids.count(id) == 0 && in_frame.count(id) == 0) ++out.temporary_removed;
+    }
+    prev_ids = ids;
+  };
+  const ReplayResult rr = RunReplay(ds, &est, ro);
+  out.stopped = rr.stopped;
+  out.final_td_error_s = est.estimate().td_s - cfg.time_offset.td0_s;
+  out.final_td_sigma_s = est.estimate().sigma_td_s();
+  const std::vector<LandmarkEstimate> lms = est.landmarks();
+  out.landmarks_at_end = static_cast<int>(lms.size());
+  for (const LandmarkEstimate& l : lms) {
+    const Eigen::Vector3d d = truth.at(l.feature_id) - l.p_G_f;
+    out.landmark_nees += d.dot(l.P.ldlt().solve(d));
+  }
+  if (!lms.empty()) out.landmark_nees /= static_cast<double>(lms.size());
+  return out;
+}
+
+void ExpectSound(const SlamRun& r, int max_landmarks) {
+  EXPECT_FALSE(r.stopped);
+  EXPECT_LE(r.max_landmarks_seen, max_landmarks);
+  EXPECT_GT(r.max_landmarks_seen, max_landmarks / 2);
+  EXPECT_GT(r.kept_out_of_view, 0);    // persistent landmarks stay out of view
+  EXPECT_GT(r.reobserved, 0);          // ... and are updated again when they come back
+  EXPECT_GT(r.temporary_removed, 0);   // temporary ones are marginalised
+  EXPECT_LT(std::abs(r.final_td_error_s), 4.0 * r.final_td_sigma_s)
+      << r.final_td_error_s << " +- " << r.final_td_sigma_s;
+  EXPECT_LT(std::abs(r.final_td_error_s), 0.5e-3);
+  EXPECT_GT(r.landmarks_at_end, 0);
+  EXPECT_LT(r.landmark_nees, 9.0);  // 3 expected; a consistent filter is far below 9
+}
+
+TEST(SlamMode, HybridKeepsTheCapAndPersistentLandmarksAndFindsTd) {
+  const SlamRun r = RunRoom(true, 40, 20.0);
+  ExpectSound(r, 40);
+}
+
+TEST(SlamMode, PureEkfSlamKeepsTheCapAndPersistentLandmarksAndFindsTd) {
+  // Pure EKF-SLAM fills the cap with temporary points: the walls come back after a lap
+  // (47.5 s).
+  const SlamRun r = RunRoom(false, 60, 55.0);
+  ExpectSound(r, 60);
+}
+
+TEST(SlamMode, InvalidSlamOptionsAreRejected) {
+  CameraImuCalibration c;
+  c.intrinsics = sim::ScenarioConfig("lm-room").camera.intrinsics;
+  ImuNoise n;
+  n.gyro_noise_density = n.accel_noise_density = 1e-3;
+  n.gyro_random_walk = n.accel_random_walk = 1e-4;
+  n.rate_hz = 100;
+  EstimatorOptions o;
+  o.mode = FilterMode::kSlam;
+  o.slam.max_init_relative_sigma = -0.1;
+  EXPECT_THROW(Estimator(o, c, n), InputError);
+}
+
+}  // namespace
+}  // namespace tdvio
