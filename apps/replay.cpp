@@ -138,6 +138,14 @@ int Run(int argc, char** argv) {
   if (lf != "board" && lf != "world") {
     throw tdvio::InputError("--landmark-frame: expected board or world, got '" + lf + "'");
   }
+  if (lf == "board" && options.mode == tdvio::FilterMode::kMap &&
+      options.init.mode == tdvio::InitMode::kGroundTruth) {
+    // The ground truth is in its own world frame; the board's pose in it (which the filter
+    // would need: its world frame has the board's origin) is not an input of the replay.
+    throw tdvio::InputError("--init groundtruth with --landmark-frame board: the ground truth's "
+                            "frame is not the board's; use --init static (or landmarks in G "
+                            "with --landmark-frame world)");
+  }
   const std::string why_opts = options.validate();
   if (!why_opts.empty()) throw tdvio::InputError("estimator options: " + why_opts);
 

@@ -184,16 +184,24 @@ TrialResult RunMonteCarloTrial(const MonteCarloOptions& options, int index) {
   if (cfg.camera.timestamp_jitter_s > 0) eo.update.timestamp_jitter_sigma_s = cfg.camera.timestamp_jitter_s;
   eo.init.mode = InitMode::kGroundTruth;
 
+  // Board layouts: the filter's world frame is gravity-aligned with its origin at the board's
+  // (Estimator::SetMapLandmarks, kBoard: board origin = G origin), so the truth is taken in
+  // that frame: the simulator's G moved to the board's origin (the same axes; R_G_B is the
+  // board's rotation).
+  const bool board = run.truth.landmark_frame == "board";
+  std::vector<GroundTruthSample> truth = ds.groundtruth;
+  if (board) {
+    for (GroundTruthSample& g : truth) g.p_G_I -= run.truth.T_G_B.translation();
+  }
+
   try {
     Estimator est(eo, guess, run.truth.noise);
-    const bool board = run.truth.landmark_frame == "board";
     if (eo.mode == FilterMode::kMap) {
       est.SetMapLandmarks(ds.landmarks, board ? LandmarkFrame::kBoard : LandmarkFrame::kWorld);
     }
     GroundTruthSample gt0;
-    if (!InterpolateGroundTruth(ds.groundtruth, ds.frames.front().t_ns + SecondsToNs(guess.td_s),
-                                &gt0)) {
-      gt0 = ds.groundtruth.front();
+    if (!InterpolateGroundTruth(truth, ds.frames.front().t_ns + SecondsToNs(guess.td_s), &gt0)) {
+      gt0 = truth.front();
     }
     if (options.perturb_initial_state) {
       // Drawn from the prior the estimator claims for this ground-truth init.
@@ -247,7 +255,7 @@ TrialResult RunMonteCarloTrial(const MonteCarloOptions& options, int index) {
       CameraImuCalibration truth_calib = run.truth.calib;
       truth_calib.td_s = run.truth.frame_td_s[k];
       GroundTruthSample gt;
-      if (!InterpolateGroundTruth(ds.groundtruth, s.t_ns, &gt)) return;
+      if (!InterpolateGroundTruth(truth, s.t_ns, &gt)) return;
       const EstimationError err = ErrorAgainst(s, gt, truth_calib);
       const double nees_imu = NeesOf(err.imu, err.P_imu);
       // nan (covariance not positive definite) counts as beyond.

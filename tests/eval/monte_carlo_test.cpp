@@ -47,5 +47,28 @@ TEST(MonteCarlo, ShortMapRunIsConsistentFromAPerturbedStart) {
   }
 }
 
+// A board scenario (landmarks in the board frame B, the board away from G's origin): the
+// filter's world frame has the board's origin, and the truth is compared in that frame. With
+// the calibration known and the start at the truth, every trial stays on track and the
+// position error stays small (before, the truth was taken in the simulator's G: every trial
+// "diverged" or lost track within 2 s).
+TEST(MonteCarlo, BoardScenarioIsJudgedInTheBoardOriginFrame) {
+  MonteCarloOptions o = MonteCarloDefaults("ks-board1");
+  o.trials = 4;
+  o.seed = 1;
+  o.threads = 2;
+  o.perturb_initial_state = false;
+  o.fixed_td = true;
+  o.fixed_td_s = 0.025;
+  o.initial_td_s = 0.025;
+  o.extrinsic_rotation_sigma_rad = 0;
+  o.extrinsic_translation_sigma_m = 0;
+  o.estimator.estimate_td = false;
+  o.estimator.estimate_extrinsics = false;
+  const MonteCarloSummary s = RunMonteCarlo(o);
+  EXPECT_EQ(s.trials_ok, 4);
+  EXPECT_LT(s.rmse_p_I_m, 0.05);
+}
+
 }  // namespace
 }  // namespace tdvio
