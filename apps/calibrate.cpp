@@ -1,13 +1,15 @@
 // tdvio_calibrate: batch (maximum-likelihood) camera-IMU calibration of a board recording:
 // td, T_cam_imu with sigmas, Kalibr-style report and camchain yaml (README, "Tools";
 // docs/math/batch_calibration.md). The logic is in the library (tdvio/calib/); this
-// program reads the inputs, seeds (camchain, or a map-filter replay), and writes the outputs.
+// program reads the inputs, seeds (TD-ICP, a map-filter replay, or the camchain), and writes
+// the outputs.
 #include <iostream>
 #include <memory>
 #include <string>
 
 #include "tdvio/calib/batch_calibration.h"
 #include "tdvio/calib/batch_report.h"
+#include "tdvio/calib/tdicp_bootstrap.h"
 #include "tdvio/core/error.h"
 #include "tdvio/filter/estimator.h"
 #include "tdvio/filter/estimator_options.h"
@@ -40,6 +42,23 @@ tdvio::BatchSeed FilterSeed(const tdvio::Dataset& dataset, const tdvio::CameraIm
   return tdvio::BatchSeedFromFilter(calib, states);
 }
 
+// --seed tdicp*: TD-ICP's td and camera-IMU rotation on the first window that answers (the
+// replay's bootstrap); the input calibration when none does (said on stderr).
+tdvio::CameraImuCalibration TdIcpSeed(const tdvio::Dataset& dataset,
+                                      const tdvio::CameraImuCalibration& calib,
+                                      const tdvio::ImuNoise& noise) {
+  const tdvio::TdIcpBootstrap b =
+      tdvio::BootstrapTdIcp(dataset, calib, noise.gyro_noise_density, tdvio::TdIcpBootstrapOptions{});
+  if (!b.ok) {
+    std::cerr << "warning: TD-ICP seed: " << b.message << "; starting from the camchain\n";
+    return calib;
+  }
+  std::cout << "TD-ICP seed: td " << b.seeded.td_s * 1e3 << " ms, rotation changed by "
+            << b.calibration.rotation_change_deg << " deg (" << b.message << ", " << b.wall_s
+            << " s)\n";
+  return b.seeded;
+}
+
 int Run(int argc, char** argv) {
   tdvio::CliArgs args("tdvio_calibrate");
   args.Option("dataset", "EuRoC-layout folder (IMU; cam0 features.csv or PNGs; landmarks.csv)", "", true)
@@ -48,7 +67,10 @@ int Run(int argc, char** argv) {
       .Option("target", "Kalibr aprilgrid yaml: the board (and, with PNGs, the detector's target)", "")
       .Option("out", "calibration yaml to write (Kalibr camchain keys plus sigmas)", "", true)
       .Option("summary", "JSON summary to write (optional)", "")
-      .Option("seed", "filter | camchain: where the batch starts", "filter")
+      .Option("seed",
+              "tdicp-filter | tdicp | filter | camchain: where the batch starts (tdicp-filter: "
+              "TD-ICP's td and rotation, then the map filter from there)",
+              "tdicp-filter")
       .Option("filter-config", "estimator options yaml for --seed filter", "")
       .Option("td-shift-ms", "add this shift to every camera stamp (injection tests)", "0")
       .Option("corner-sigma-px", "corner noise per axis [px]", "1")
@@ -107,8 +129,10 @@ int Run(int argc, char** argv) {
   const std::string why = options.validate();
   if (!why.empty()) throw tdvio::InputError("options: " + why);
   const std::string seed_kind = args.Get("seed");
-  if (seed_kind != "filter" && seed_kind != "camchain") {
-    throw tdvio::InputError("--seed: expected filter or camchain, got '" + seed_kind + "'");
+  if (seed_kind != "tdicp-filter" && seed_kind != "tdicp" && seed_kind != "filter" &&
+      seed_kind != "camchain") {
+    throw tdvio::InputError("--seed: expected tdicp-filter, tdicp, filter or camchain, got '" +
+                            seed_kind + "'");
   }
 
   tdvio::Dataset dataset = tdvio::ReadDataset(args.Get("dataset"));
@@ -142,9 +166,12 @@ int Run(int argc, char** argv) {
             << "\nimu_model: " << tdvio::ChoiceName(tdvio::kBatchImuModelChoices, options.imu_model)
             << "\nestimate_td: " << options.estimate_td << "\n";
 
-  const tdvio::BatchSeed seed = seed_kind == "filter"
-                                    ? FilterSeed(dataset, calib, noise, args.Get("filter-config"))
-                                    : tdvio::BatchSeedFromCamchain(calib);
+  const bool tdicp = seed_kind == "tdicp-filter" || seed_kind == "tdicp";
+  const tdvio::CameraImuCalibration start = tdicp ? TdIcpSeed(dataset, calib, noise) : calib;
+  const tdvio::BatchSeed seed =
+      seed_kind == "tdicp-filter" || seed_kind == "filter"
+          ? FilterSeed(dataset, start, noise, args.Get("filter-config"))
+          : tdvio::BatchSeedFromCamchain(start);
   const tdvio::BatchCalibrationResult result = tdvio::CalibrateBatch(
       dataset, noise, seed, options, [](const std::string& s) { std::cout << s << std::endl; });
   tdvio::PrintBatchReport(std::cout, result);

@@ -69,7 +69,7 @@ TEST(CalibrateCli, BadArgumentsAndInputAreExitCode2WithTheReason) {
   const std::string common = " --dataset " + Q(dir) + " --camchain " +
                              Q(dir + "/initial-camchain-imucam.yaml") + " --imu " +
                              Q(dir + "/imu.yaml") + " --out " + Q(tmp.File("c.yaml"));
-  r = testing::RunCommand(Q(kCalibrate) + common + " --seed tdicp", tmp.path());
+  r = testing::RunCommand(Q(kCalibrate) + common + " --seed kalibr", tmp.path());
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("--seed"), std::string::npos) << r.err;
   r = testing::RunCommand(Q(kCalibrate) + common + " --corner-sigma-px -1", tmp.path());
@@ -84,7 +84,7 @@ TEST(CalibrateCli, BadArgumentsAndInputAreExitCode2WithTheReason) {
   EXPECT_NE(r.err.find("imu.yaml"), std::string::npos) << r.err;
 }
 
-TEST(CalibrateCli, FilterSeedWritesAKalibrCamchainWithSigmasAndASummary) {
+TEST(CalibrateCli, DefaultSeedTdIcpThenFilterWritesAKalibrCamchainWithSigmasAndASummary) {
   testing::TempDir tmp;
   const std::string dir = testing::RepoDataPath("euroc_imu_april");
   const testing::CliRun r = testing::RunCommand(
@@ -94,6 +94,7 @@ TEST(CalibrateCli, FilterSeedWritesAKalibrCamchainWithSigmasAndASummary) {
           Q(tmp.File("s.json")),
       tmp.path());
   ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("TD-ICP seed: td"), std::string::npos) << r.out << r.err;  // the default
   EXPECT_NE(r.out.find("filter seed"), std::string::npos);
   EXPECT_NE(r.out.find("cam0 reprojection"), std::string::npos);
   const KalibrCamchainEntry e = ReadKalibrCamchainEntry(tmp.File("c.yaml"));
