@@ -87,6 +87,7 @@ slam:
   init_observations: 5  # pure EKF-SLAM: frames a track spans before it may become a landmark (>= 3)
   persistent_min_observations: 30  # a landmark seen in this many frames is kept when out of view (persistent) (>= 1)
   max_init_relative_sigma: 0.05  # a new landmark's pixel-noise sigma at most this fraction of its distance (in [0, 1])
+  init_max_td_sigma_s: 0  # no new landmark while td's sigma is above this [s]; 0: no wait (finite and >= 0)
 health:
   window_s: 2  # window of the gate statistics [s] (finite and > 0)
   max_gated_fraction: 0.6  # diverging when more than this fraction of the gated items failed over the window (in (0, 1))

@@ -31,7 +31,8 @@ struct SlamRun {
   bool stopped = false;
 };
 
-SlamRun RunRoom(bool hybrid, int max_landmarks, double duration_s) {
+SlamRun RunRoom(bool hybrid, int max_landmarks, double duration_s,
+                double init_max_td_sigma_s = 0.0) {
   sim::SimulationConfig cfg = sim::ScenarioConfig("lm-room");
   cfg.duration_s = duration_s;
   cfg.time_offset.td0_s = 0.020;
@@ -46,6 +47,7 @@ SlamRun RunRoom(bool hybrid, int max_landmarks, double duration_s) {
   o.mode = FilterMode::kSlam;
   o.slam.hybrid = hybrid;
   o.slam.max_landmarks = max_landmarks;
+  o.slam.init_max_td_sigma_s = init_max_td_sigma_s;
   o.init.mode = InitMode::kGroundTruth;
   o.update.pixel_sigma_px = run.truth.pixel_noise_px;
   o.prior.td_sigma_s = 0.03;
@@ -120,6 +122,18 @@ TEST(SlamMode, PureEkfSlamKeepsTheCapAndPersistentLandmarksAndFindsTd) {
   // (47.5 s).
   const SlamRun r = RunRoom(false, 60, 55.0);
   ExpectSound(r, 60);
+}
+
+// slam.init_max_td_sigma_s: no landmark while td's sigma is above it. A wait td never ends
+// (1 us) leaves the hybrid an MSCKF that still finds td; a 1 ms wait ends, and the run is
+// as sound as without it.
+TEST(SlamMode, LandmarksWaitForTdToSettle) {
+  const SlamRun never = RunRoom(true, 40, 20.0, 1e-6);
+  EXPECT_FALSE(never.stopped);
+  EXPECT_EQ(never.max_landmarks_seen, 0);
+  EXPECT_LT(std::abs(never.final_td_error_s), 0.5e-3);
+  const SlamRun settled = RunRoom(true, 40, 20.0, 1e-3);
+  ExpectSound(settled, 40);
 }
 
 TEST(SlamMode, InvalidSlamOptionsAreRejected) {

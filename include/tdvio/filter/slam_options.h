@@ -34,6 +34,11 @@ struct SlamOptions {
   /// the EKF only then (Civera et al. 2008's linearity index of xyz: 4 sigma_d / d < ~0.1-0.2);
   /// low-parallax tracks stay MSCKF constraints (hybrid) or keep being tracked (pure).
   double max_init_relative_sigma = 0.05;
+  /// No landmark is initialised while td's sigma is above this [s] (its tracks are MSCKF
+  /// constraints, or wait, as in the first window): a landmark placed with td still off keeps
+  /// that error. 0 = no such wait. On lm-room (docs/RESULTS.md §12) 1 ms gives 48 of 50 ok
+  /// trials on both seeds instead of 48 and 42, extrinsics NEES 6.6 / 8.0 instead of 7.1 / 8.5.
+  double init_max_td_sigma_s = 0.0;
 
   template <class Self, class Table>
   static void Fields(Self& s, Table& t) {
@@ -48,6 +53,8 @@ struct SlamOptions {
             "a landmark seen in this many frames is kept when out of view (persistent)");
     t.Field("max_init_relative_sigma", s.max_init_relative_sigma, OptionRange::Closed(0.0, 1.0),
             "a new landmark's pixel-noise sigma at most this fraction of its distance");
+    t.Field("init_max_td_sigma_s", s.init_max_td_sigma_s, OptionRange::NonNegative(),
+            "no new landmark while td's sigma is above this [s]; 0: no wait");
   }
   std::string validate() const;  ///< "" or the reason, naming slam.<key>
 };
