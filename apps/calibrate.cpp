@@ -99,33 +99,10 @@ int Run(int argc, char** argv) {
   options.imu_noise_scale = args.GetDouble("imu-noise-scale");
   options.threads = static_cast<int>(args.GetInt("threads"));
   options.estimate_td = !args.FlagSet("fix-td");
-  if (!tdvio::ParseChoice(tdvio::kBatchRobustLossChoices, args.Get("robust-loss"), &options.robust_loss)) {
-    throw tdvio::InputError("--robust-loss: expected " + tdvio::ChoiceList(tdvio::kBatchRobustLossChoices));
-  }
-  if (!tdvio::ParseChoice(tdvio::kBatchLinearSolverChoices, args.Get("linear-solver"),
-                          &options.linear_solver)) {
-    throw tdvio::InputError("--linear-solver: expected " +
-                            tdvio::ChoiceList(tdvio::kBatchLinearSolverChoices));
-  }
-  if (!tdvio::ParseChoice(tdvio::kBatchImuSamplesChoices, args.Get("imu-samples"),
-                          &options.imu_samples)) {
-    throw tdvio::InputError("--imu-samples: expected " + tdvio::ChoiceList(tdvio::kBatchImuSamplesChoices));
-  }
-  if (!tdvio::ParseChoice(tdvio::kBatchImuModelChoices, args.Get("imu-model"), &options.imu_model)) {
-    throw tdvio::InputError("--imu-model: expected " + tdvio::ChoiceList(tdvio::kBatchImuModelChoices));
-  }
-  if (!tdvio::ParseChoice(tdvio::kBatchLinearSolverChoices, args.Get("linear-solver"),
-                          &options.linear_solver)) {
-    throw tdvio::InputError("--linear-solver: expected " +
-                            tdvio::ChoiceList(tdvio::kBatchLinearSolverChoices));
-  }
-  if (!tdvio::ParseChoice(tdvio::kBatchImuSamplesChoices, args.Get("imu-samples"),
-                          &options.imu_samples)) {
-    throw tdvio::InputError("--imu-samples: expected " + tdvio::ChoiceList(tdvio::kBatchImuSamplesChoices));
-  }
-  if (!tdvio::ParseChoice(tdvio::kBatchImuModelChoices, args.Get("imu-model"), &options.imu_model)) {
-    throw tdvio::InputError("--imu-model: expected " + tdvio::ChoiceList(tdvio::kBatchImuModelChoices));
-  }
+  options.robust_loss = args.GetChoice("robust-loss", tdvio::kBatchRobustLossChoices);
+  options.linear_solver = args.GetChoice("linear-solver", tdvio::kBatchLinearSolverChoices);
+  options.imu_samples = args.GetChoice("imu-samples", tdvio::kBatchImuSamplesChoices);
+  options.imu_model = args.GetChoice("imu-model", tdvio::kBatchImuModelChoices);
   const std::string why = options.validate();
   if (!why.empty()) throw tdvio::InputError("options: " + why);
   const std::string seed_kind = args.Get("seed");

@@ -28,9 +28,7 @@ int main(int argc, char** argv) {
   if (const std::optional<int> exit_code = args.ParseForMain(argc, argv)) return *exit_code;
   return tdvio::GuardedMain(args.program(), [&] {
     tdvio::TdIcpMonteCarloOptions o;
-    if (!tdvio::ParseChoice(tdvio::kTdIcpSensorChoices, args.Get("sensor"), &o.sensor)) {
-      throw tdvio::InputError("--sensor: expected imu, wheel or pantilt, got '" + args.Get("sensor") + "'");
-    }
+    o.sensor = args.GetChoice("sensor", tdvio::kTdIcpSensorChoices);
     o.encoder_sigma_rad = 1e-3 * args.GetDouble("encoder-sigma-mrad");
     o.trials = static_cast<int>(args.GetInt("trials"));
     o.seed = static_cast<uint64_t>(args.GetInt("seed"));

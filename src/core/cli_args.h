@@ -9,6 +9,9 @@
 #include <string>
 #include <vector>
 
+#include "tdvio/core/error.h"
+#include "tdvio/core/options_table.h"
+
 namespace tdvio {
 
 class CliArgs {
@@ -40,6 +43,16 @@ class CliArgs {
   /// Typed getters; throw InputError naming the option on a bad number.
   double GetDouble(const std::string& name) const;
   long long GetInt(const std::string& name) const;
+  /// The choice the option names; throws InputError "--name: expected a | b, got 'x'".
+  template <class E, std::size_t N>
+  E GetChoice(const std::string& name, const OptionChoice<E> (&choices)[N]) const {
+    E value{};
+    if (!ParseChoice(choices, Get(name), &value)) {
+      throw InputError("--" + name + ": expected " + ChoiceList(choices) + ", got '" + Get(name) +
+                       "'");
+    }
+    return value;
+  }
 
  private:
   struct Spec {
