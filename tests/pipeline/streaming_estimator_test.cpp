@@ -9,6 +9,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdint>
+#include <functional>
 #include <limits>
 #include <map>
 #include <memory>
@@ -531,6 +532,25 @@ TEST(StreamingEstimator, BadInputIsRejectedByCauseAndChangesNothing) {
 
 // ---- IMU-rate output, control, options ----------------------------------------------------
 
+/// One producer in stamp order at `speedup` x real time (the filter keeps up): the frames
+/// stamped before each IMU sample, then the sample; after each sample, `after_imu(i)` checks
+/// what it produced (false: a failure, stop). Call it in ASSERT_NO_FATAL_FAILURE.
+void FeedInStampOrder(const Dataset& ds, StreamingEstimator* st, double speedup,
+                      const std::function<bool(size_t)>& after_imu) {
+  const auto wall0 = std::chrono::steady_clock::now();
+  size_t f = 0;
+  for (size_t i = 0; i < ds.imu.size(); ++i) {
+    while (f < ds.frames.size() && ds.frames[f].t_ns < ds.imu[i].t_ns) {
+      ASSERT_TRUE(st->AddFeatures(ds.frames[f].t_ns, ds.frames[f].features));
+      ++f;
+    }
+    std::this_thread::sleep_until(wall0 + std::chrono::nanoseconds(static_cast<int64_t>(
+                                              (ds.imu[i].t_ns - ds.imu.front().t_ns) / speedup)));
+    ASSERT_TRUE(st->AddImu(ds.imu[i]));
+    if (!after_imu(i)) return;
+  }
+}
+
 // The IMU-rate state is at the newest IMU stamp itself (never shifted by td), propagated from
 // the latest camera-rate estimate, and close to the truth there.
 TEST(StreamingEstimator, ImuRateStateIsAtTheNewestImuStampAndNearTheTruth) {
@@ -540,29 +560,21 @@ TEST(StreamingEstimator, ImuRateStateIsAtTheNewestImuStampAndNearTheTruth) {
   auto st = MakeStreaming(ds, s, Lossless(run.dataset));
   EXPECT_FALSE(st->LatestImuRate().valid);
   st->Start();
-  // One producer in stamp order at 10x real time (the filter keeps up), polling the IMU-rate
-  // state after every IMU sample.
-  const auto wall0 = std::chrono::steady_clock::now();
-  size_t f = 0;
+  // Polling the IMU-rate state after every IMU sample.
   int64_t checked = 0;
   double worst_dp = 0;
-  for (size_t i = 0; i < ds.imu.size(); ++i) {
-    while (f < ds.frames.size() && ds.frames[f].t_ns < ds.imu[i].t_ns) {
-      ASSERT_TRUE(st->AddFeatures(ds.frames[f].t_ns, ds.frames[f].features));
-      ++f;
-    }
-    std::this_thread::sleep_until(
-        wall0 + std::chrono::nanoseconds((ds.imu[i].t_ns - ds.imu.front().t_ns) / 10));
-    ASSERT_TRUE(st->AddImu(ds.imu[i]));
+  ASSERT_NO_FATAL_FAILURE(FeedInStampOrder(ds, st.get(), 10.0, [&](size_t i) {
     const ImuRateState x = st->LatestImuRate();
-    if (!x.valid) continue;
-    ASSERT_EQ(x.t_ns, ds.imu[i].t_ns);  // the sample's own stamp
-    ASSERT_LE(x.base_t_ns, x.t_ns);
+    if (!x.valid) return true;
+    EXPECT_EQ(x.t_ns, ds.imu[i].t_ns);  // the sample's own stamp
+    EXPECT_LE(x.base_t_ns, x.t_ns);
+    if (x.t_ns != ds.imu[i].t_ns || x.base_t_ns > x.t_ns) return false;
     GroundTruthSample g;
-    if (!InterpolateGroundTruth(ds.groundtruth, x.t_ns, &g)) continue;
+    if (!InterpolateGroundTruth(ds.groundtruth, x.t_ns, &g)) return true;
     worst_dp = std::max(worst_dp, (x.p_G_I - g.p_G_I).norm());
     ++checked;
-  }
+    return true;
+  }));
   st->Stop(StreamingEstimator::StopMode::kDrain);
   EXPECT_GT(checked, static_cast<int64_t>(ds.imu.size()) / 2);
   EXPECT_LT(worst_dp, 0.3);
@@ -590,25 +602,19 @@ TEST(StreamingEstimator, ImuRateCallbackRunsOnTheProducersThreadOncePerValidStat
     if (st->LatestImuRate().valid) ++polled_in_callback;  // results may be read from it
   });
   st->Start();
-  // One producer in stamp order at 10x real time (the filter keeps up).
-  const auto wall0 = std::chrono::steady_clock::now();
-  size_t f = 0;
   int64_t calls = 0;
-  for (size_t i = 0; i < ds.imu.size(); ++i) {
-    while (f < ds.frames.size() && ds.frames[f].t_ns < ds.imu[i].t_ns) {
-      ASSERT_TRUE(st->AddFeatures(ds.frames[f].t_ns, ds.frames[f].features));
-      ++f;
-    }
-    std::this_thread::sleep_until(
-        wall0 + std::chrono::nanoseconds((ds.imu[i].t_ns - ds.imu.front().t_ns) / 10));
-    const size_t before = stamps.size();
-    ASSERT_TRUE(st->AddImu(ds.imu[i]));
-    ASSERT_LE(stamps.size(), before + 1) << "sample " << i;  // at most once per sample
+  size_t before = 0;  // calls made before the sample (callbacks run only inside AddImu)
+  ASSERT_NO_FATAL_FAILURE(FeedInStampOrder(ds, st.get(), 10.0, [&](size_t i) {
+    EXPECT_LE(stamps.size(), before + 1) << "sample " << i;  // at most once per sample
+    if (stamps.size() > before + 1) return false;
     if (stamps.size() == before + 1) {
       ++calls;
-      ASSERT_EQ(stamps.back(), ds.imu[i].t_ns) << "sample " << i;  // that sample's state
+      EXPECT_EQ(stamps.back(), ds.imu[i].t_ns) << "sample " << i;  // that sample's state
+      if (stamps.back() != ds.imu[i].t_ns) return false;
     }
-  }
+    before = stamps.size();
+    return true;
+  }));
   st->Stop(StreamingEstimator::StopMode::kDrain);
   EXPECT_GT(calls, static_cast<int64_t>(ds.imu.size()) / 2);
   EXPECT_EQ(polled_in_callback, calls);
