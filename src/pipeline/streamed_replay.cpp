@@ -146,6 +146,7 @@ StreamedReplayResult RunStreamedReplay(const Dataset& dataset, StreamingEstimato
   }
   if (!outputs.empty()) result.health = outputs.back().health;
   result.counters = out.status.estimator;
+  result.landmarks = estimator->Landmarks();  // at the end of the input (Stop(kDrain))
   result.identifiability = out.status.identifiability;
   if (!outputs.empty()) {
     result.identifiability_td_variance_reduction =

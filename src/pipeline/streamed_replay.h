@@ -41,7 +41,8 @@ StreamingOptions StreamedReplayStreamingOptions(double rate, const Dataset& data
 
 struct StreamedReplayResult {
   /// records and frames from the outputs; a frame dropped at the full frame queue appears in
-  /// frames as kDropped with the reason; counters are the Estimator's.
+  /// frames as kDropped with the reason; counters are the Estimator's; landmarks (mode slam)
+  /// StreamingEstimator::Landmarks() at the end of the input.
   ReplayResult replay;
   StreamingStatus status;  ///< at the end
 };

@@ -92,6 +92,7 @@ struct StreamingEstimator::Impl {
   std::atomic<int64_t> imu_fed{0}, frames_fed{0};  // written by the filter thread alone
   EstimatorCounters estimator_counters;
   std::vector<IdentifiabilitySegment> identifiability_segments;
+  std::vector<LandmarkEstimate> slam_landmarks;  // Estimator::landmarks(), as of then
   int pending_frames = 0;
   std::string error;
 
@@ -239,10 +240,12 @@ struct StreamingEstimator::Impl {
     const EstimatorCounters c = estimator->counters();
     const int pending = estimator->pending_frames();
     std::vector<IdentifiabilitySegment> segments = estimator->identifiability_segments();
+    std::vector<LandmarkEstimate> lms = estimator->landmarks();
     std::lock_guard<std::mutex> lock(out_mutex);
     estimator_counters = c;
     pending_frames = pending;
     identifiability_segments = std::move(segments);
+    slam_landmarks = std::move(lms);
   }
 };
 
@@ -354,6 +357,7 @@ void StreamingEstimator::Reset() {
   m.outputs = m.outputs_overwritten = 0;
   m.estimator_counters = EstimatorCounters();
   m.identifiability_segments.clear();
+  m.slam_landmarks.clear();
   m.pending_frames = 0;
   m.error.clear();
 }
@@ -463,6 +467,11 @@ StreamingStatus StreamingEstimator::Status() const {
   s.camera_frame_age = m.frame_age.Percentiles();
   s.imu_rate_latency = m.imu_latency.Percentiles();
   return s;
+}
+
+std::vector<LandmarkEstimate> StreamingEstimator::Landmarks() const {
+  std::lock_guard<std::mutex> lock(impl_->out_mutex);
+  return impl_->slam_landmarks;
 }
 
 const StreamingOptions& StreamingEstimator::options() const { return impl_->options; }

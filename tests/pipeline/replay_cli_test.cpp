@@ -149,6 +149,25 @@ TEST_F(ReplayCli, ThreadedAsFastAsPossibleWritesTheDeterministicFiles) {
   EXPECT_NE(b.out.find("IMU-rate, from the sample's arrival"), std::string::npos) << b.out;
 }
 
+// Mode slam, --threaded as fast as the filter goes: landmarks_estimated.csv (the final SLAM
+// landmarks, through StreamingEstimator::Landmarks) is the deterministic replay's, byte for
+// byte, and not empty.
+TEST_F(ReplayCli, ThreadedSlamWritesTheDeterministicLandmarks) {
+  const std::string det = tmp_.File("slam_det"), thr = tmp_.File("slam_thr");
+  const CliRun a = RunReplay(tmp_.path(), GoodArgs(det) + " --mode slam");
+  ASSERT_EQ(a.exit_code, 0) << a.err << a.out;
+  const CliRun b = RunReplay(tmp_.path(), GoodArgs(thr) + " --mode slam --threaded");
+  ASSERT_EQ(b.exit_code, 0) << b.err << b.out;
+  const std::string lm_det = ReadText(det + "/landmarks_estimated.csv");
+  std::istringstream lines(lm_det);
+  std::string line;
+  int rows = 0;
+  while (std::getline(lines, line)) rows += !line.empty();
+  EXPECT_GT(rows, 5) << lm_det;  // the header and landmarks
+  EXPECT_EQ(ReadText(thr + "/landmarks_estimated.csv"), lm_det);
+  EXPECT_EQ(ReadText(thr + "/trajectory_tum.txt"), ReadText(det + "/trajectory_tum.txt"));
+}
+
 // At 4x real time (2 s for the 8 s run) the filter keeps up with the live options; --rate
 // without --threaded is refused.
 TEST_F(ReplayCli, ThreadedAtARateRunsAndRateAloneIsRefused) {

@@ -2,6 +2,7 @@
 // from two producer threads, gathered into a ReplayResult. As fast as the filter goes it is
 // the deterministic replay's result, frame for frame; a frame the front end refuses is in
 // the result's frames with the reason; a bad rate is refused.
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <string>
@@ -103,6 +104,55 @@ TEST(StreamedReplay, FrontEndRefusalsAreInTheFramesAndBadRatesRefused) {
   EXPECT_THROW(RunStreamedReplay(ds, &st2, bad), InputError);
   bad.rate = std::numeric_limits<double>::quiet_NaN();
   EXPECT_THROW(RunStreamedReplay(ds, &st2, bad), InputError);
+}
+
+// Mode slam: the landmarks at the end of the input (what tdvio_replay writes to
+// landmarks_estimated.csv) are the deterministic replay's, through the streaming
+// estimator's Landmarks(); mid-run, Landmarks() is the filter's latest state.
+TEST(StreamedReplay, SlamLandmarksAreTheDeterministicReplays) {
+  sim::SimulationConfig cfg = sim::ScenarioConfig("lm-room");
+  cfg.duration_s = 6.0;
+  const sim::SimulatedRun run = sim::Simulate(cfg, 5);
+  const Dataset& ds = run.dataset;
+  EstimatorOptions o;
+  o.mode = FilterMode::kSlam;
+  o.init.mode = InitMode::kGroundTruth;
+  o.update.pixel_sigma_px = run.truth.pixel_noise_px;
+  o.propagation.gravity_mps2 = run.truth.gravity_mps2;
+  GroundTruthSample g0;
+  ASSERT_TRUE(InterpolateGroundTruth(ds.groundtruth, ds.frames.front().t_ns, &g0));
+
+  Estimator est(o, run.truth.calib, run.truth.noise);
+  est.SetGroundTruthInit(g0);
+  const ReplayResult det = RunReplay(ds, &est);
+
+  StreamingEstimator st(StreamedReplayStreamingOptions(0.0, ds), o, run.truth.calib,
+                        run.truth.noise);
+  st.SetGroundTruthInit(g0);
+  EXPECT_TRUE(st.Landmarks().empty());
+  const ReplayResult thr = RunStreamedReplay(ds, &st, StreamedReplayOptions{}).replay;
+  ASSERT_FALSE(det.stopped);
+  ASSERT_GE(det.landmarks.size(), 10u);
+  ASSERT_EQ(thr.landmarks.size(), det.landmarks.size());
+  for (size_t i = 0; i < det.landmarks.size(); ++i) {
+    EXPECT_EQ(thr.landmarks[i].feature_id, det.landmarks[i].feature_id) << i;
+    EXPECT_EQ(thr.landmarks[i].p_G_f, det.landmarks[i].p_G_f) << i;
+    EXPECT_EQ(thr.landmarks[i].P, det.landmarks[i].P) << i;
+  }
+  EXPECT_EQ(st.Landmarks().size(), det.landmarks.size());
+  st.Reset();
+  EXPECT_TRUE(st.Landmarks().empty());
+
+  // Mid-run (read from the output callback: the step before the output's) the landmarks are
+  // there too, never more than the cap.
+  StreamingEstimator live(StreamedReplayStreamingOptions(0.0, ds), o, run.truth.calib,
+                          run.truth.noise);
+  live.SetGroundTruthInit(g0);
+  size_t most = 0;
+  live.SetOutputCallback([&](const StreamOutput&) { most = std::max(most, live.Landmarks().size()); });
+  RunStreamedReplay(ds, &live, StreamedReplayOptions{});
+  EXPECT_GT(most, 0u);
+  EXPECT_LE(most, static_cast<size_t>(o.slam.max_landmarks));
 }
 
 }  // namespace

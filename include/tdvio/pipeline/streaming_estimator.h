@@ -306,6 +306,12 @@ class StreamingEstimator {
   /// for every state).
   ImuRateState LatestImuRate() const;
   StreamingStatus Status() const;
+  /// The SLAM landmarks in the state (mode slam; empty in the other modes) with their
+  /// marginal covariances, as Estimator::landmarks() returned after the filter thread's
+  /// latest step (updated after the step's outputs are published: an output callback sees
+  /// the step before); after Stop(kDrain), those at the end of the input (the deterministic
+  /// replay's ReplayResult::landmarks). Cleared by Reset().
+  std::vector<LandmarkEstimate> Landmarks() const;
 
   const StreamingOptions& options() const;
   const EstimatorOptions& estimator_options() const;
