@@ -229,7 +229,8 @@ TrialResult RunMonteCarloTrial(const MonteCarloOptions& options, int index) {
       if (!trace) throw InputError(path + ": cannot open for writing");
       trace << "t_s,status,td_ms,td_sigma_ms,td_true_ms,p_err_m,q_err_deg,nees_imu,used,gated,"
                "tracks,tracks_used,tracks_gated,triangulation_failed,triangulation_behind,"
-               "triangulation_large_error,linearisations,nis_per_dof\n";
+               "triangulation_large_error,linearisations,nis_per_dof,nees_extrinsics,nees_q_C_I,"
+               "nees_p_C_I\n";
     }
     // True landmark positions (G), for the SLAM landmarks' errors.
     std::map<int64_t, Eigen::Vector3d> true_landmarks;
@@ -288,8 +289,15 @@ TrialResult RunMonteCarloTrial(const MonteCarloOptions& options, int index) {
               << fr.msckf.triangulation[static_cast<int>(TriangulationStatus::kLargeReprojectionError)]
               << "," << fr.linearisations << ","
               << (fr.observations.nis_used + fr.msckf.nis_used) /
-                     static_cast<double>(std::max<int64_t>(1, fr.observations.nis_dof + fr.msckf.nis_dof))
-              << "\n";
+                     static_cast<double>(std::max<int64_t>(1, fr.observations.nis_dof + fr.msckf.nis_dof));
+        if (err.extrinsics_estimated) {
+          trace << "," << NeesOf(err.extrinsics, err.P_extrinsics) << ","
+                << BlockNees(err.extrinsics, err.P_extrinsics, 0, 3) << ","
+                << BlockNees(err.extrinsics, err.P_extrinsics, 3, 3);
+        } else {
+          trace << ",,,";
+        }
+        trace << "\n";
       }
       if (fr.t_cam_ns < t_mid_ns) return;
       ++out.samples;

@@ -1,0 +1,6 @@
+# Pure EKF-SLAM (config/slam_pure.yaml) with landmarks initialised only once td's sigma is
+# below 1 ms (slam.init_max_td_sigma_s): docs/RESULTS.md section 12, Table 2 conditions.
+mode: slam
+slam:
+  hybrid: false
+  init_max_td_sigma_s: 0.001
