@@ -36,10 +36,8 @@ struct SlamOptions {
   double max_init_relative_sigma = 0.05;
   /// No landmark is initialised while td's sigma is above this [s] (its tracks are MSCKF
   /// constraints, or wait, as in the first window): a landmark placed with td still off keeps
-  /// that error. 0 = no such wait. On lm-room (docs/RESULTS.md §12) 1 ms gives the hybrid
-  /// 48 / 48 / 49 of 50 ok trials on seeds 1-3 (default: 48 / 42 on seeds 1-2), pure EKF-SLAM
-  /// 48 / 47 / 49 (default: 35 / 37); off by default because on EuRoC V1_01 it costs ATE
-  /// (0.053 -> 0.057-0.076 m) and on the corridor it changes nothing.
+  /// that error. 0 = no such wait. On lm-room (docs/RESULTS.md §12) 1 ms gives 48 of 50 ok
+  /// trials on both seeds instead of 48 and 42, extrinsics NEES 6.6 / 8.0 instead of 7.1 / 8.5.
   double init_max_td_sigma_s = 0.0;
 
   template <class Self, class Table>
