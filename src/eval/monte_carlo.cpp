@@ -230,7 +230,7 @@ TrialResult RunMonteCarloTrial(const MonteCarloOptions& options, int index) {
       trace << "t_s,status,td_ms,td_sigma_ms,td_true_ms,p_err_m,q_err_deg,nees_imu,used,gated,"
                "tracks,tracks_used,tracks_gated,triangulation_failed,triangulation_behind,"
                "triangulation_large_error,linearisations,nis_per_dof,nees_extrinsics,nees_q_C_I,"
-               "nees_p_C_I\n";
+               "nees_p_C_I,nees_theta_xy,nees_theta_z,nees_p_G_I,nees_v_G_I,nees_bg,nees_ba\n";
     }
     // True landmark positions (G), for the SLAM landmarks' errors.
     std::map<int64_t, Eigen::Vector3d> true_landmarks;
@@ -297,6 +297,8 @@ TrialResult RunMonteCarloTrial(const MonteCarloOptions& options, int index) {
         } else {
           trace << ",,,";
         }
+        const std::array<double, kNeesBlocks> blocks = BlockNeesOf(err);
+        for (int b = 0; b < 6; ++b) trace << "," << blocks[b];  // the IMU state's blocks
         trace << "\n";
       }
       if (fr.t_cam_ns < t_mid_ns) return;
