@@ -3,6 +3,9 @@
 
 #include <chrono>
 #include <cmath>
+#include <limits>
+
+#include <Eigen/Eigenvalues>
 
 #include "tdvio/core/error.h"
 #include "calib/cross_correlation.h"
@@ -79,6 +82,20 @@ bool InitialWorldRotation(const CurveView& S, const CurveView& D, double tau,
 }
 
 constexpr double kResidualSettled = 1e-6;  ///< relative change of the residual RMS
+
+// sqrt(d^T C^+ d), C^+ the pseudo-inverse (eigenvalues below 1e-12 of the largest dropped);
+// infinite without a covariance (the fit's failed).
+double MahalanobisNorm(const Eigen::Vector3d& d, const Eigen::Matrix3d& C) {
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(C);
+  const double top = es.eigenvalues().maxCoeff();
+  if (!(top > 0) || !std::isfinite(top)) return std::numeric_limits<double>::infinity();
+  double m2 = 0;
+  for (int k = 0; k < 3; ++k) {
+    const double lambda = es.eigenvalues()(k);
+    if (lambda > 1e-12 * top) m2 += std::pow(es.eigenvectors().col(k).dot(d), 2) / lambda;
+  }
+  return std::sqrt(m2);
+}
 
 double AngleBetween(const Eigen::Quaterniond& a, const Eigen::Quaterniond& b) {
   return so3::LogQuat(a.conjugate() * b).norm();
@@ -193,6 +210,10 @@ TdIcpResult RunTdIcp(const OrientationCurve& source, const OrientationCurve& tar
       d_rot = std::max(d_rot, AngleBetween(q_D0_W * p.q_W_S * q_S_D,
                                            fit.q_D0_W * p.q_W_S * fit.q_S_D));
     }
+    // The change of R_S_D in its standard errors (pseudo-inverse: an unobserved direction
+    // has no information and counts for nothing).
+    const double rot_sigmas = MahalanobisNorm(so3::LogQuat(q_S_D.conjugate() * fit.q_S_D),
+                                              fit.rot_cov_S_D_rad2);
     const double d_tau = std::abs(tau_new - tau);
     q_S_D = fit.q_S_D;
     q_D0_W = fit.q_D0_W;
@@ -227,10 +248,13 @@ TdIcpResult RunTdIcp(const OrientationCurve& source, const OrientationCurve& tar
     const bool same_matches = options.variant == TdIcpVariant::kPaper && t_match == prev_match;
     prev_match = t_match;
     // The rotations have settled when the mapped points stop moving, or when they move only
-    // along a direction the residual does not see (one-axis targets: see above).
+    // along a direction the residual does not see (one-axis targets: see above), or when
+    // R_S_D moves by a small fraction of its standard error (ICP converges linearly: the
+    // absolute tolerance is not reached within max_iterations on a one-axis target).
     const bool rotation_settled =
         d_rot < options.rotation_tolerance_rad ||
-        std::abs(rec.residual_rms_rad - previous_rms) <= kResidualSettled * rec.residual_rms_rad;
+        std::abs(rec.residual_rms_rad - previous_rms) <= kResidualSettled * rec.residual_rms_rad ||
+        rot_sigmas < options.rotation_tolerance_sigmas;
     previous_rms = rec.residual_rms_rad;
     if (at_min && ((d_tau < tau_tol && rotation_settled) ||
                    same_matches)) {

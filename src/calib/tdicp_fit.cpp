@@ -17,24 +17,25 @@ Eigen::Quaternion<T> MrpQuaternion(const T* rho) {
   return Eigen::Quaternion<T>((T(1) - s) / (T(1) + s), k * rho[0], k * rho[1], k * rho[2]);
 }
 
+// Eq. 19's weighted constraint residual with M_i = P_D + H_i P_S H_i^T evaluated at the
+// current R_S_D inside the cost (H_i = R_D_S), so that the cost is exactly invariant along
+// directions the pairs do not observe (docs/math/tdicp.md, "The fit").
 struct PairCost {
-  PairCost(const TdIcpPair* pair, const Eigen::Matrix3d& W) : pair(pair), W(W) {}
+  explicit PairCost(const TdIcpPair* pair) : pair(pair) {}
   template <typename T>
   bool operator()(const T* rho_w, const T* rho_sd, const T* dbg, T* residual) const {
     const Eigen::Matrix<T, 3, 1> r = TdIcpPairResidual(*pair, rho_w, rho_sd, dbg);
+    const Eigen::Matrix<T, 3, 3> H = MrpQuaternion(rho_sd).toRotationMatrix().transpose();
+    const Eigen::Matrix<T, 3, 3> M =
+        pair->cov_D_rad2.template cast<T>() + H * pair->cov_S_rad2.template cast<T>() * H.transpose();
+    // M = L L^T: the residual L^-1 r has the cost r^T M^-1 r.
+    const Eigen::LLT<Eigen::Matrix<T, 3, 3>> llt(M);
     Eigen::Map<Eigen::Matrix<T, 3, 1>> out(residual);
-    out = W.cast<T>() * r;
+    out = llt.matrixL().solve(r);
     return true;
   }
   const TdIcpPair* pair;
-  Eigen::Matrix3d W;  ///< whitening: W^T W = M^-1
 };
-
-Eigen::Matrix3d Whitening(const Eigen::Matrix3d& M) {
-  const Eigen::LLT<Eigen::Matrix3d> llt(M);
-  const Eigen::Matrix3d L = llt.matrixL();
-  return L.inverse();  // (L^-1)^T L^-1 = M^-1
-}
 
 }  // namespace
 
@@ -70,48 +71,39 @@ TdIcpFit FitTdIcpRotations(const std::vector<TdIcpPair>& pairs, const Eigen::Qua
   Eigen::Vector3d rho_sd = mrp::FromQuaternion(q_S_D);
   Eigen::Vector3d dbg = dbg_rad_s;
   if (pairs.size() < 3) return fit;
-  // Iterated: M_i at the current estimate, then the Gauss-Newton fit; twice.
-  for (int pass = 0; pass < 2; ++pass) {
-    ceres::Problem problem;
-    const Eigen::Quaterniond q_sd = mrp::ToQuaternion(rho_sd);
-    for (const TdIcpPair& p : pairs) {
-      problem.AddResidualBlock(
-          new ceres::AutoDiffCostFunction<PairCost, 3, 3, 3, 3>(
-              new PairCost(&p, Whitening(EffectiveCovariance(p, q_sd)))),
-          nullptr, rho_w.data(), rho_sd.data(), dbg.data());
-    }
-    if (!estimate_bias) problem.SetParameterBlockConstant(dbg.data());
-    ceres::Solver::Options so;
-    so.linear_solver_type = ceres::DENSE_QR;
-    so.max_num_iterations = max_iterations;
-    so.num_threads = 1;
-    so.function_tolerance = 1e-12;
-    so.parameter_tolerance = 1e-12;
-    ceres::Solver::Summary summary;
-    ceres::Solve(so, &problem, &summary);
-    if (!summary.IsSolutionUsable() || !rho_w.allFinite() || !rho_sd.allFinite()) return fit;
-    // Keep the parameters canonical (|rho| <= 1) between passes.
-    rho_w = mrp::Canonical(rho_w);
-    rho_sd = mrp::Canonical(rho_sd);
-    if (pass == 1) {
-      ceres::Covariance::Options co;
-      co.algorithm_type = ceres::DENSE_SVD;
-      co.null_space_rank = -1;
-      co.num_threads = 1;
-      ceres::Covariance covariance(co);
-      std::vector<std::pair<const double*, const double*>> blocks = {
-          {rho_sd.data(), rho_sd.data()}};
-      if (covariance.Compute(blocks, &problem)) {
-        Eigen::Matrix<double, 3, 3, Eigen::RowMajor> C_rho;
-        covariance.GetCovarianceBlock(rho_sd.data(), rho_sd.data(), C_rho.data());
-        // Right perturbation from the MRP: delta = B(rho)^-1 d_rho = 16 / (1 + |rho|^2)^2
-        // B(rho)^T d_rho (eq. 11 inverted; docs/math/tdicp.md).
-        const double n2 = rho_sd.squaredNorm();
-        const Eigen::Matrix3d G =
-            16.0 / ((1.0 + n2) * (1.0 + n2)) * mrp::KinematicsMatrix(rho_sd).transpose();
-        fit.rot_cov_S_D_rad2 = G * Eigen::Matrix3d(C_rho) * G.transpose();
-      }
-    }
+  ceres::Problem problem;
+  for (const TdIcpPair& p : pairs) {
+    problem.AddResidualBlock(new ceres::AutoDiffCostFunction<PairCost, 3, 3, 3, 3>(new PairCost(&p)),
+                             nullptr, rho_w.data(), rho_sd.data(), dbg.data());
+  }
+  if (!estimate_bias) problem.SetParameterBlockConstant(dbg.data());
+  ceres::Solver::Options so;
+  so.linear_solver_type = ceres::DENSE_QR;
+  so.max_num_iterations = max_iterations;
+  so.num_threads = 1;
+  so.function_tolerance = 1e-12;
+  so.parameter_tolerance = 1e-12;
+  ceres::Solver::Summary summary;
+  ceres::Solve(so, &problem, &summary);
+  if (!summary.IsSolutionUsable() || !rho_w.allFinite() || !rho_sd.allFinite()) return fit;
+  // Canonical (|rho| <= 1): the same rotations, hence the same cost.
+  rho_w = mrp::Canonical(rho_w);
+  rho_sd = mrp::Canonical(rho_sd);
+  ceres::Covariance::Options co;
+  co.algorithm_type = ceres::DENSE_SVD;
+  co.null_space_rank = -1;  // a one-axis target leaves a direction unobserved
+  co.num_threads = 1;
+  ceres::Covariance covariance(co);
+  std::vector<std::pair<const double*, const double*>> blocks = {{rho_sd.data(), rho_sd.data()}};
+  if (covariance.Compute(blocks, &problem)) {
+    Eigen::Matrix<double, 3, 3, Eigen::RowMajor> C_rho;
+    covariance.GetCovarianceBlock(rho_sd.data(), rho_sd.data(), C_rho.data());
+    // Right perturbation from the MRP: delta = B(rho)^-1 d_rho = 16 / (1 + |rho|^2)^2
+    // B(rho)^T d_rho (eq. 11 inverted; docs/math/tdicp.md).
+    const double n2 = rho_sd.squaredNorm();
+    const Eigen::Matrix3d G =
+        16.0 / ((1.0 + n2) * (1.0 + n2)) * mrp::KinematicsMatrix(rho_sd).transpose();
+    fit.rot_cov_S_D_rad2 = G * Eigen::Matrix3d(C_rho) * G.transpose();
   }
   fit.ok = true;
   fit.q_D0_W = mrp::ToQuaternion(rho_w);

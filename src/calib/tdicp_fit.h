@@ -2,8 +2,10 @@
 // rho_w^D0 (R_D0_W) and rho_D^S (R_S_D) that minimise the total least squares cost of eq. 15
 // under the constraints of eq. 18, solved as eq. 19 does: Gauss-Newton (Ceres, autodiff for
 // the Jacobian of eq. 20) on the constraint residuals weighted by the effective covariance
-// M_i = P_D + H_i P_S H_i^T, with M_i re-evaluated at the new estimate and the fit iterated
-// ("iterated nonlinear total least squares"). Optionally a gyro bias correction of the
+// M_i = P_D + H_i P_S H_i^T, with M_i evaluated at the current estimate inside the cost (the
+// fixed point of the paper's "iterated nonlinear total least squares", reached in one solve;
+// weights held per pass made the cost depend on a direction a one-axis target does not
+// observe, along which the fit then drifted ~2 deg per TD-ICP iteration). Optionally a gyro bias correction of the
 // target curve (through its d_delta_d_bg). Derivation: docs/math/tdicp.md ("The fit").
 #pragma once
 

@@ -112,6 +112,23 @@ TEST_P(EncoderTdIcp, RecoversTheDelayAgainstTheCamera) {
   }
 }
 
+// Trials of tdvio_tdicp_montecarlo --sensor wheel --seed 1 (set 2) in which the interpolated
+// variant used to run its 100 iterations without converging: the fit drifted ~2 deg per
+// iteration about the yaw axis (held weights), and the absolute rotation tolerance was out of
+// reach of ICP's linear convergence (docs/RESULTS.md sec. 10.5).
+TEST(EncoderTdIcpConvergence, WheelTrialsThatDidNotSettleConverge) {
+  TdIcpMonteCarloOptions o;
+  o.sensor = TdIcpSensor::kWheelYaw;
+  o.seed = 1;
+  for (int index : {1, 3, 7, 16, 20, 23}) {
+    const TdIcpTrial t = RunTdIcpTrial(o, 2, index);
+    EXPECT_TRUE(t.interpolated.ok) << "trial " << index;
+    EXPECT_LT(t.interpolated.iterations, 30) << "trial " << index;
+    EXPECT_LT(std::abs(t.interpolated.tau_error_s), 1.5e-3) << "trial " << index;
+    EXPECT_LT(t.interpolated.rotation_error_deg, 0.3) << "trial " << index;
+  }
+}
+
 INSTANTIATE_TEST_SUITE_P(Sensors, EncoderTdIcp,
                          ::testing::Values(TdIcpSensor::kWheelYaw, TdIcpSensor::kPanTilt));
 

@@ -49,6 +49,9 @@ struct TdIcpOptions {
   /// noise: the matches of points where a one-axis target curve turns back can alternate).
   double tau_tolerance_sigmas = 0.25;
   double rotation_tolerance_rad = 1e-7;
+  /// ... or when R_S_D moves by less than this many of its standard errors (the Mahalanobis
+  /// norm of its change under the fit's covariance; unobserved directions do not count).
+  double rotation_tolerance_sigmas = 0.1;
   /// Pairs with a geodesic distance (eq. 14) above outlier_sigmas * RMS of all distances
   /// are rejected (sec. 7, after Rusinkiewicz & Levoy).
   double outlier_sigmas = 3.0;
@@ -78,6 +81,8 @@ struct TdIcpOptions {
             "convergence: or change of tau below this fraction of its sigma");
     t.Field("rotation_tolerance_rad", s.rotation_tolerance_rad, OptionRange::Positive(),
             "convergence: motion of the mapped source points per iteration [rad]");
+    t.Field("rotation_tolerance_sigmas", s.rotation_tolerance_sigmas, OptionRange::NonNegative(),
+            "convergence: or change of R_S_D below this many of its standard errors");
     t.Field("outlier_sigmas", s.outlier_sigmas, OptionRange::AtLeast(1.0),
             "reject pairs farther than this times the RMS distance");
     t.Field("min_pairs", s.min_pairs, OptionRange::AtLeast(3), "fewest inlier pairs");
