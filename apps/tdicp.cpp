@@ -1,6 +1,7 @@
 // tdvio_tdicp: offline camera-IMU time offset and rotation by TD-ICP (Kelly & Sukhatme 2010)
 // from the motion of a window of a dataset. Writes a Kalibr camchain (td, the estimated
-// rotation, the input's translation; the file says so) and tdicp.json beside it.
+// rotation, the input's translation; the file says so) and tdicp.json beside it. With
+// --target-sensor wheel | pantilt the camera is calibrated against that encoder's CSV file.
 // A thin program: everything it does is a library call.
 #include <filesystem>
 #include <fstream>
@@ -9,6 +10,7 @@
 #include <string>
 
 #include "tdvio/calib/tdicp_calibration.h"
+#include "tdvio/calib/tdicp_encoder.h"
 #include "tdvio/calib/tdicp_output.h"
 #include "tdvio/core/constants.h"
 #include "tdvio/core/error.h"
@@ -23,10 +25,16 @@ int main(int argc, char** argv) {
   args.Option("dataset", "EuRoC-layout dataset folder", "", true)
       .Option("camchain", "Kalibr camchain-imucam yaml: intrinsics, the initial T_cam_imu and "
                           "timeshift_cam_imu", "", true)
-      .Option("imu", "Kalibr imu yaml (gyroscope_noise_density)", "", true)
+      .Option("imu", "Kalibr imu yaml (gyroscope_noise_density; needed with --target-sensor imu)", "")
       .Option("target", "Kalibr aprilgrid yaml: detect the corners in the PNGs (else "
                         "features.csv + landmarks.csv)", "")
       .Option("source", "board (tracks: not built yet)", "board")
+      .Option("target-sensor", "what the camera is calibrated against: imu | wheel (yaw "
+                               "odometry) | pantilt; with an encoder the camchain's T_cam_imu "
+                               "is the guess of R_cam_encoder", "imu")
+      .Option("target-csv", "the encoder's file (t_ns,yaw_rad or t_ns,pan_rad,tilt_rad); "
+                            "default: DATASET/mav0/wheel0/data.csv or mav0/pantilt0/data.csv", "")
+      .Option("encoder-sigma-mrad", "wheel / pan-tilt angle noise [mrad]", "1")
       .Option("start-s", "window start after the first frame [s]", "0")
       .Option("duration-s", "window length [s] (0: to the end)", "0")
       .Option("max-delay-s", "largest |td| expected [s]", "0.2")
@@ -40,6 +48,14 @@ int main(int argc, char** argv) {
   return tdvio::GuardedMain(args.program(), [&] {
     if (args.Get("source") != "board") {
       throw tdvio::InputError("--source: only 'board' is built (got '" + args.Get("source") + "')");
+    }
+    const tdvio::TdIcpSensor sensor = args.GetChoice("target-sensor", tdvio::kTdIcpSensorChoices);
+    const bool encoder = sensor != tdvio::TdIcpSensor::kImu;
+    if (!encoder && args.Get("imu").empty()) {
+      throw tdvio::InputError("--imu: needed with --target-sensor imu");
+    }
+    if (!encoder && !args.Get("target-csv").empty()) {
+      throw tdvio::InputError("--target-csv: only with --target-sensor wheel or pantilt");
     }
     tdvio::TdIcpCalibrationOptions options;
     options.start_s = args.GetDouble("start-s");
@@ -55,11 +71,17 @@ int main(int argc, char** argv) {
     tdvio::PrintTdIcpOptions(std::cout, options);
 
     tdvio::CameraImuCalibration calib = tdvio::LoadKalibrCamchain(args.Get("camchain"));
-    const tdvio::ImuNoise noise = tdvio::LoadKalibrImu(args.Get("imu"));
     tdvio::TdIcpRunInfo info;
     info.dataset = args.Get("dataset");
     info.camchain = args.Get("camchain");
     info.imu = args.Get("imu");
+    info.target_sensor = args.Get("target-sensor");
+    if (encoder) {
+      info.target_csv = args.Get("target-csv").empty()
+                            ? (std::filesystem::path(args.Get("dataset")) /
+                               tdvio::DefaultEncoderCsv(sensor)).string()
+                            : args.Get("target-csv");
+    }
     info.rotation_offset_deg = args.GetDouble("rotation-offset-deg");
     // On the camera side, as data/euroc_imu_april/initial-camchain-imucam.yaml is made.
     calib.q_C_I = tdvio::so3::ExpQuat(Eigen::Vector3d(1, -1, 1).normalized() *
@@ -72,7 +94,12 @@ int main(int argc, char** argv) {
     if (info.injected_shift_s != 0.0) tdvio::ShiftCameraStamps(&dataset, info.injected_shift_s);
 
     const tdvio::TdIcpCalibration c =
-        tdvio::CalibrateTdIcp(dataset, calib, noise.gyro_noise_density, options);
+        encoder ? tdvio::CalibrateTdIcpEncoder(dataset, sensor, info.target_csv,
+                                               1e-3 * args.GetDouble("encoder-sigma-mrad"),
+                                               calib, options)
+                : tdvio::CalibrateTdIcp(dataset, calib,
+                                        tdvio::LoadKalibrImu(args.Get("imu")).gyro_noise_density,
+                                        options);
     const std::filesystem::path out(args.Get("out"));
     if (out.has_parent_path()) std::filesystem::create_directories(out.parent_path());
     const std::filesystem::path json = out.parent_path() / "tdicp.json";
@@ -85,7 +112,7 @@ int main(int argc, char** argv) {
       std::cerr << "tdvio_tdicp: no answer: " << c.message << " (" << json.string() << ")\n";
       return 3;
     }
-    tdvio::WriteTdIcpCamchain(out.string(), c);
+    tdvio::WriteTdIcpCamchain(out.string(), c, info.target_sensor);
     std::cout << "td " << 1e3 * c.calib.td_s << " ms (sigma " << 1e3 * c.result.td_sigma_s
               << " ms), rotation changed by " << c.rotation_change_deg << " deg, "
               << c.result.iterations << " iterations, " << c.result.inliers << "/"

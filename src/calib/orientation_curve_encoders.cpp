@@ -61,4 +61,11 @@ OrientationCurve PanTiltCurve(const std::vector<EncoderSample>& pan_tilt, double
   return c;
 }
 
+OrientationCurve EncoderCurve(TdIcpSensor sensor, const std::vector<EncoderSample>& samples,
+                              double sigma_rad) {
+  if (sensor == TdIcpSensor::kWheelYaw) return YawCurve(samples, sigma_rad);
+  if (sensor == TdIcpSensor::kPanTilt) return PanTiltCurve(samples, sigma_rad);
+  throw InputError("encoder curve: the IMU is not an encoder");
+}
+
 }  // namespace tdvio

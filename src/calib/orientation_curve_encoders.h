@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "tdvio/calib/orientation_curve.h"
+#include "tdvio/calib/tdicp_encoder.h"
 #include "io/encoder_csv.h"
 
 namespace tdvio {
@@ -16,5 +17,8 @@ namespace tdvio {
 /// Throws InputError when sigma_rad is not > 0 or the stamps are not increasing.
 OrientationCurve YawCurve(const std::vector<EncoderSample>& yaw, double sigma_rad);
 OrientationCurve PanTiltCurve(const std::vector<EncoderSample>& pan_tilt, double sigma_rad);
+/// YawCurve (wheel) or PanTiltCurve (pan-tilt); InputError for the IMU.
+OrientationCurve EncoderCurve(TdIcpSensor sensor, const std::vector<EncoderSample>& samples,
+                              double sigma_rad);
 
 }  // namespace tdvio

@@ -31,18 +31,18 @@ double LargestAngleFromFirst(const OrientationCurve& c) {
   return best;
 }
 
-}  // namespace
-
-TdIcpCalibration CalibrateTdIcp(const Dataset& dataset, const CameraImuCalibration& initial,
-                                double gyro_noise_density_rad_s_sqrt_hz,
-                                const TdIcpCalibrationOptions& options) {
+// CalibrateTdIcp, or CalibrateTdIcpAgainst when encoder_target is given.
+TdIcpCalibration Calibrate(const Dataset& dataset, const CameraImuCalibration& initial,
+                           double gyro_noise_density_rad_s_sqrt_hz,
+                           const OrientationCurve* encoder_target,
+                           const TdIcpCalibrationOptions& options) {
   const std::string why = options.validate();
   if (!why.empty()) throw InputError("TD-ICP options: " + why);
   if (dataset.landmarks.empty()) {
     throw InputError("TD-ICP board source: the dataset " + dataset.root +
                      " has no landmarks.csv (board corners)");
   }
-  if (dataset.imu.size() < 2) throw InputError("TD-ICP: the dataset " + dataset.root + " has no IMU data");
+  if (!encoder_target && dataset.imu.size() < 2) throw InputError("TD-ICP: the dataset " + dataset.root + " has no IMU data");
   if (dataset.frames.empty()) throw InputError("TD-ICP: the dataset " + dataset.root + " has no frames");
   const auto t_start = std::chrono::steady_clock::now();
   TdIcpCalibration out;
@@ -68,7 +68,8 @@ TdIcpCalibration CalibrateTdIcp(const Dataset& dataset, const CameraImuCalibrati
     if (s.t_ns >= imu_lo && s.t_ns <= imu_hi) imu.push_back(s);
   }
   out.imu_samples = static_cast<int>(imu.size());
-  if (frames.size() < static_cast<size_t>(options.tdicp.min_pairs) || imu.size() < 2) {
+  if (frames.size() < static_cast<size_t>(options.tdicp.min_pairs) ||
+      (!encoder_target && imu.size() < 2)) {
     out.message = "too few frames in the window (" + std::to_string(frames.size()) +
                   " frames, " + std::to_string(imu.size()) + " IMU samples)";
     return out;
@@ -80,7 +81,7 @@ TdIcpCalibration CalibrateTdIcp(const Dataset& dataset, const CameraImuCalibrati
   ImuCurveOptions imu_options;
   imu_options.gyro_noise_density = gyro_noise_density_rad_s_sqrt_hz;
   imu_options.rest = options.imu;
-  const ImuCurve target = IntegrateImuCurve(imu, imu_options);
+  const ImuCurve target = encoder_target ? ImuCurve() : IntegrateImuCurve(imu, imu_options);
   out.bias_from_rest = target.bias_from_rest;
   out.curves_wall_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
@@ -97,8 +98,9 @@ TdIcpCalibration CalibrateTdIcp(const Dataset& dataset, const CameraImuCalibrati
     return out;
   }
   TdIcpOptions tdicp = options.tdicp;
-  if (target.bias_from_rest) tdicp.estimate_bias = false;
-  out.result = RunTdIcp(source.curve, target.curve, initial.q_C_I, tdicp, tau0);
+  if (target.bias_from_rest || encoder_target) tdicp.estimate_bias = false;  // encoders: no bias
+  out.result = RunTdIcp(source.curve, encoder_target ? *encoder_target : target.curve,
+                        initial.q_C_I, tdicp, tau0);
   out.gyro_bias_rad_s = target.bg_rad_s + out.result.bg_correction_rad_s;
   Eigen::Vector3d last = out.result.bg_correction_rad_s;  // of the latest round
   // The fit's bias correction is first order (d_delta_d_bg); a large one (EuRoC's ADIS:
@@ -139,6 +141,20 @@ TdIcpCalibration CalibrateTdIcp(const Dataset& dataset, const CameraImuCalibrati
   out.rotation_change_deg =
       so3::LogQuat(initial.q_C_I.conjugate() * out.result.q_S_D).norm() * kRadToDeg;
   return out;
+}
+
+}  // namespace
+
+TdIcpCalibration CalibrateTdIcp(const Dataset& dataset, const CameraImuCalibration& initial,
+                                double gyro_noise_density_rad_s_sqrt_hz,
+                                const TdIcpCalibrationOptions& options) {
+  return Calibrate(dataset, initial, gyro_noise_density_rad_s_sqrt_hz, nullptr, options);
+}
+
+TdIcpCalibration CalibrateTdIcpAgainst(const Dataset& dataset, const OrientationCurve& target,
+                                       const CameraImuCalibration& initial,
+                                       const TdIcpCalibrationOptions& options) {
+  return Calibrate(dataset, initial, 0.0, &target, options);
 }
 
 }  // namespace tdvio

@@ -51,7 +51,8 @@ void PrintTdIcpOptions(std::ostream& os, const TdIcpCalibrationOptions& options)
   TdIcpCalibrationOptions::Fields(options, lines);
 }
 
-void WriteTdIcpCamchain(const std::string& path, const TdIcpCalibration& c) {
+void WriteTdIcpCamchain(const std::string& path, const TdIcpCalibration& c,
+                        const std::string& target_sensor) {
   if (!c.ok) throw InputError("TD-ICP gave no calibration to write to " + path + ": " + c.message);
   CameraImuSigmas sigmas;
   sigmas.td_sigma_s = c.result.td_sigma_s;
@@ -63,6 +64,11 @@ void WriteTdIcpCamchain(const std::string& path, const TdIcpCalibration& c) {
        "# rotation of T_cam_imu are TD-ICP's estimates (sigmas: timeshift_cam_imu_sigma, and\n"
        "# T_cam_imu_sigma.rot_rad of the right perturbation of R_cam_imu); the translation of\n"
        "# T_cam_imu is the INPUT's, not estimated (T_cam_imu_sigma.trans_m = 0).\n";
+  if (target_sensor != "imu") {
+    f << "# Target sensor: the " << target_sensor << " encoder, not the IMU: the rotation of\n"
+         "# T_cam_imu is R_cam_encoder (camera from the encoder's frame) and timeshift_cam_imu\n"
+         "# the camera's offset to the encoder's clock (t_encoder = t_cam + shift).\n";
+  }
   if (!f) throw InputError("cannot write " + path);
 }
 
@@ -72,6 +78,7 @@ void WriteTdIcpJson(std::ostream& os, const TdIcpRunInfo& info,
   j.BeginObject();
   j.String("dataset", info.dataset).String("camchain", info.camchain).String("imu", info.imu);
   j.String("source", info.source).String("variant", TdIcpVariantName(options.tdicp.variant));
+  j.String("target_sensor", info.target_sensor).String("target_csv", info.target_csv);
   j.Number("injected_shift_s", info.injected_shift_s);
   j.Number("rotation_offset_deg", info.rotation_offset_deg);
   j.Number("max_delay_s", options.tdicp.max_delay_s);

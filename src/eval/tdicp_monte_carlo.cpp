@@ -97,20 +97,12 @@ void WriteMethod(JsonWriter* j, const std::string& key, const TdIcpMethodResult&
 
 }  // namespace
 
-sim::SimulationConfig PaperBoardConfig(int which) {
-  sim::SimulationConfig c = sim::ScenarioConfig("ks-board" + std::to_string(which));
-  const Eigen::Quaterniond q_C_I_paper = mrp::ToQuaternion(-Eigen::Vector3d(0.33, 0.33, 0.33));
-  c.trajectory.R_Y_I = c.trajectory.R_Y_I * c.camera.q_C_I.conjugate().toRotationMatrix() *
-                       q_C_I_paper.toRotationMatrix();
-  c.camera.q_C_I = q_C_I_paper;
-  return c;
-}
+sim::SimulationConfig PaperBoardConfig(int which) { return sim::KsPaperBoard(which); }
 
 sim::SimulationConfig EncoderBoardConfig(int which, TdIcpSensor sensor) {
-  sim::SimulationConfig c = PaperBoardConfig(which);
-  if (sensor == TdIcpSensor::kWheelYaw) c.trajectory.pitch_rad = sim::MotionAxis();
-  if (sensor != TdIcpSensor::kImu) c.trajectory.roll_rad = sim::MotionAxis();
-  return c;
+  if (sensor == TdIcpSensor::kImu) return PaperBoardConfig(which);
+  return sim::ScenarioConfig((sensor == TdIcpSensor::kWheelYaw ? "ks-wheel" : "ks-pantilt") +
+                             std::to_string(which));
 }
 
 namespace {
@@ -125,20 +117,16 @@ TdIcpTrial RunEncoderTrial(const TdIcpMonteCarloOptions& options, int board, int
   trial.true_td_s = true_td_s;
   sim::SimulationConfig config = EncoderBoardConfig(board, options.sensor);
   config.time_offset.td0_s = true_td_s;
+  config.encoder.sigma_rad = options.encoder_sigma_rad;
   const sim::SimulatedRun run = sim::Simulate(config, seed);
   const bool wheel = options.sensor == TdIcpSensor::kWheelYaw;
-  const std::vector<EncoderSample> enc = sim::SimulateEncoder(
-      run, config.trajectory.R_Y_I, wheel ? sim::EncoderKind::kWheelYaw : sim::EncoderKind::kPanTilt,
-      options.encoder_sigma_rad, seed);
-  const OrientationCurve target = wheel ? YawCurve(enc, options.encoder_sigma_rad)
-                                        : PanTiltCurve(enc, options.encoder_sigma_rad);
+  const OrientationCurve target = EncoderCurve(options.sensor, run.encoder, options.encoder_sigma_rad);
   const CameraModel camera(run.truth.calib.intrinsics);
   TdIcpBoardOptions bo = options.calibration.board;
   bo.pixel_sigma_px = run.truth.pixel_noise_px;
   const BoardCurve source = BuildBoardCurve(camera, run.dataset.frames, run.dataset.landmarks, bo);
   // D = Y (the encoders' frame): R_S_D = R_C_Y = R_C_I R_Y_I^T.
-  const Eigen::Quaterniond q_C_Y(run.truth.calib.q_C_I.toRotationMatrix() *
-                                 config.trajectory.R_Y_I.transpose());
+  const Eigen::Quaterniond q_C_Y = run.truth.q_C_E;
   const Eigen::Quaterniond guess = q_C_Y * so3::ExpQuat(perturb);
   const double true_tau = -true_td_s;
   auto score = [&](const TdIcpResult& r, TdIcpMethodResult* m) {

@@ -11,24 +11,18 @@
 #include <vector>
 
 #include "tdvio/calib/tdicp_calibration.h"
+#include "tdvio/calib/tdicp_encoder.h"
 #include "tdvio/core/constants.h"
 #include "tdvio/core/options_table.h"
 #include "sim/sim_config.h"
 
 namespace tdvio {
 
-/// The target sensor: the IMU (Table 1), or the PR2-like encoders of sec. 7 (simulated by
-/// sim/encoder_sim.h on the board scenarios without pitch and roll, resp. without roll).
-enum class TdIcpSensor { kImu, kWheelYaw, kPanTilt };
-inline constexpr OptionChoice<TdIcpSensor> kTdIcpSensorChoices[] = {
-    {TdIcpSensor::kImu, "imu"}, {TdIcpSensor::kWheelYaw, "wheel"}, {TdIcpSensor::kPanTilt, "pantilt"}};
-
-/// ks-board<which> with K&S' true rotation rho_D^S = -[0.33 0.33 0.33] (R_C_I). The IMU
-/// mounting R_Y_I is changed with it so that the camera moves as in the scenario (and keeps
-/// the board in view): R_Y_I' = R_Y_I R_I_C R_C_I'.
+/// sim::KsPaperBoard (ks-board<which> with K&S' true rotation).
 sim::SimulationConfig PaperBoardConfig(int which);
 
-/// PaperBoardConfig without pitch and roll (wheel odometry) or without roll (pan-tilt).
+/// The target sensor's scenario: PaperBoardConfig (imu), ks-wheel<which> or ks-pantilt<which>
+/// (sim/scenarios.h: without pitch and roll, resp. without roll, with the encoder).
 sim::SimulationConfig EncoderBoardConfig(int which, TdIcpSensor sensor);
 
 struct TdIcpMonteCarloOptions {

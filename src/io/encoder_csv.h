@@ -13,6 +13,10 @@
 
 namespace tdvio {
 
+/// Where a dataset folder has them (what tdvio_sim writes).
+inline constexpr const char* kWheelCsvPath = "mav0/wheel0/data.csv";
+inline constexpr const char* kPanTiltCsvPath = "mav0/pantilt0/data.csv";
+
 struct EncoderSample {
   int64_t t_ns = 0;
   Eigen::Vector2d angles_rad = Eigen::Vector2d::Zero();  ///< (yaw, 0) or (pan, tilt)

@@ -4,6 +4,7 @@
 
 #include "tdvio/core/constants.h"
 #include "tdvio/core/error.h"
+#include "math/mrp.h"
 
 namespace tdvio {
 namespace sim {
@@ -188,11 +189,34 @@ SimulationConfig QsVio() {
   return c;
 }
 
+// Kelly & Sukhatme sec. 7 in simulation (the PR2's base odometry and head pan-tilt unit):
+// KsPaperBoard's motion without pitch and roll (wheel: the platform only yaws) or without
+// roll (pan-tilt: pan = yaw, tilt = pitch of the body frame), with the encoder at 100 Hz.
+SimulationConfig KsEncoder(int which, EncoderSimConfig::Kind kind) {
+  SimulationConfig c = KsPaperBoard(which);
+  const bool wheel = kind == EncoderSimConfig::Kind::kWheel;
+  c.name = (wheel ? "ks-wheel" : "ks-pantilt") + std::to_string(which);
+  if (wheel) c.trajectory.pitch_rad = MotionAxis();
+  c.trajectory.roll_rad = MotionAxis();
+  c.encoder.kind = kind;
+  return c;
+}
+
 }  // namespace
+
+SimulationConfig KsPaperBoard(int which) {
+  SimulationConfig c = KsBoard(which);
+  const Eigen::Quaterniond q_C_I_paper = mrp::ToQuaternion(-Eigen::Vector3d(0.33, 0.33, 0.33));
+  c.trajectory.R_Y_I = c.trajectory.R_Y_I * c.camera.q_C_I.conjugate().toRotationMatrix() *
+                       q_C_I_paper.toRotationMatrix();
+  c.camera.q_C_I = q_C_I_paper;
+  return c;
+}
 
 std::vector<std::string> ScenarioNames() {
   return {"lm-map", "lm-room", "lm-loop", "lm-drift",
-          "ks-board1", "ks-board2", "ks-board3", "qs-vio"};
+          "ks-board1", "ks-board2", "ks-board3", "qs-vio",
+          "ks-wheel1", "ks-wheel2", "ks-wheel3", "ks-pantilt1", "ks-pantilt2", "ks-pantilt3"};
 }
 
 SimulationConfig ScenarioConfig(const std::string& name) {
@@ -204,6 +228,10 @@ SimulationConfig ScenarioConfig(const std::string& name) {
   if (name == "ks-board2") return KsBoard(2);
   if (name == "ks-board3") return KsBoard(3);
   if (name == "qs-vio") return QsVio();
+  for (int which = 1; which <= 3; ++which) {
+    if (name == "ks-wheel" + std::to_string(which)) return KsEncoder(which, EncoderSimConfig::Kind::kWheel);
+    if (name == "ks-pantilt" + std::to_string(which)) return KsEncoder(which, EncoderSimConfig::Kind::kPanTilt);
+  }
   std::string known;
   for (const std::string& n : ScenarioNames()) known += (known.empty() ? "" : ", ") + n;
   throw InputError("unknown simulation scenario '" + name + "' (known: " + known + ")");

@@ -87,6 +87,12 @@ bool NonNegative(double x) { return std::isfinite(x) && x >= 0.0; }
 bool Positive(double x) { return std::isfinite(x) && x > 0.0; }
 }  // namespace
 
+std::string EncoderKindName(EncoderSimConfig::Kind kind) { return ChoiceName(kEncoderKindChoices, kind); }
+
+bool ParseEncoderKind(const std::string& name, EncoderSimConfig::Kind* kind) {
+  return ParseChoice(kEncoderKindChoices, name, kind);
+}
+
 std::string SimulationConfig::validate() const {
   std::ostringstream why;
   if (!Positive(duration_s)) {
@@ -180,13 +186,29 @@ std::string SimulationConfig::validate() const {
     return "landmarks: need camera.min_depth_m <= spawn_min_depth_m <= spawn_max_depth_m";
   }
 
-  // Trajectory over the duration: finite, no gimbal lock, a heading when yaw follows velocity.
+  // Encoder.
+  if (!NonNegative(encoder.sigma_rad) || !std::isfinite(encoder.td_s) ||
+      std::abs(encoder.td_s) >= 0.5 * duration_s) {
+    return "encoder: sigma_rad must be finite and >= 0, td_s finite and below half of duration_s";
+  }
+  const bool wheel = encoder.kind == EncoderSimConfig::Kind::kWheel;
+  const bool pan_tilt = encoder.kind == EncoderSimConfig::Kind::kPanTilt;
+
+  // Trajectory over the duration: finite, no gimbal lock, a heading when yaw follows velocity,
+  // no pitch or roll that the encoder cannot read.
   const Trajectory traj_eval(trajectory);
   for (double t = 0.0; t <= duration_s + 1e-9; t += 0.05) {
     const Eigen::Matrix3d e = traj_eval.EulerAngles(t);
     if (!e.allFinite() || std::abs(e(0, 1)) > 1.4) {
       why << "trajectory: pitch must stay within +-80 deg (Euler singularity); at t=" << t
           << " s pitch=" << e(0, 1) << " rad";
+      return why.str();
+    }
+    if ((wheel && (e(0, 1) != 0.0 || e(0, 2) != 0.0)) || (pan_tilt && e(0, 2) != 0.0)) {
+      why << "encoder.kind " << EncoderKindName(encoder.kind) << ": the trajectory must not "
+          << (wheel ? "pitch or roll" : "roll") << " (a " << (wheel ? "wheel yaw" : "pan-tilt")
+          << " encoder cannot read it); at t=" << t << " s pitch=" << e(0, 1)
+          << " rad, roll=" << e(0, 2) << " rad";
       return why.str();
     }
     if (trajectory.yaw_follows_velocity) {
@@ -212,6 +234,7 @@ SimulationConfig Noiseless(SimulationConfig config) {
   config.camera.pixel_noise_px = 0.0;
   config.camera.timestamp_jitter_s = 0.0;
   config.time_offset.random_walk_s_per_sqrt_s = 0.0;
+  config.encoder.sigma_rad = 0.0;
   return config;
 }
 

@@ -10,6 +10,7 @@
 #include <Eigen/Geometry>
 
 #include "tdvio/core/calibration.h"
+#include "tdvio/core/options_table.h"
 #include "sim/trajectory.h"
 
 namespace tdvio {
@@ -94,6 +95,26 @@ struct LandmarkConfig {
 std::string LandmarkLayoutName(LandmarkConfig::Layout layout);
 bool ParseLandmarkLayout(const std::string& name, LandmarkConfig::Layout* layout);
 
+/// An angle encoder read beside the IMU, for TD-ICP's other target sensors (Kelly &
+/// Sukhatme 2010, sec. 7: the PR2's base odometry and head pan-tilt unit; sim/encoder_sim.h):
+/// wheel odometry reads the yaw of the body frame Y, a pan-tilt unit (pan, tilt) = (yaw,
+/// pitch) of Y, at every ground-truth sample. Written to mav0/wheel0/data.csv (t_ns,yaw_rad)
+/// or mav0/pantilt0/data.csv (t_ns,pan_rad,tilt_rad).
+struct EncoderSimConfig {
+  enum class Kind { kNone, kWheel, kPanTilt };
+  Kind kind = Kind::kNone;
+  double sigma_rad = 1e-3;  ///< white noise of each angle
+  /// The encoder's own clock: a sample stamped t_enc was read at IMU time t_enc + td_s (the
+  /// camera's convention), so the camera's offset to the encoder is td - td_s.
+  double td_s = 0.0;
+};
+inline constexpr OptionChoice<EncoderSimConfig::Kind> kEncoderKindChoices[] = {
+    {EncoderSimConfig::Kind::kNone, "none"},
+    {EncoderSimConfig::Kind::kWheel, "wheel"},
+    {EncoderSimConfig::Kind::kPanTilt, "pantilt"}};
+std::string EncoderKindName(EncoderSimConfig::Kind kind);
+bool ParseEncoderKind(const std::string& name, EncoderSimConfig::Kind* kind);
+
 struct SimulationConfig {
   std::string name = "custom";
   double duration_s = 60.0;
@@ -103,6 +124,7 @@ struct SimulationConfig {
   CameraSimConfig camera;
   TimeOffsetConfig time_offset;
   LandmarkConfig landmarks;
+  EncoderSimConfig encoder;
 
   /// "" when valid, else the reason (names the key).
   std::string validate() const;

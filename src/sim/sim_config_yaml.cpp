@@ -188,9 +188,19 @@ void ReadLandmarks(const YamlView& v, LandmarkConfig* lm) {
   ReadInt(v, "max_track_length", &lm->max_track_length);
 }
 
+void ReadEncoder(const YamlView& v, EncoderSimConfig* enc) {
+  CheckKeys(v, {"kind", "sigma_rad", "td_s"});
+  if (v.Has("kind")) {
+    const std::string k = v.GetString("kind");
+    if (!ParseEncoderKind(k, &enc->kind)) v.Fail("kind", "none | wheel | pantilt", "'" + k + "'");
+  }
+  ReadDouble(v, "sigma_rad", &enc->sigma_rad);
+  ReadDouble(v, "td_s", &enc->td_s);
+}
+
 void Apply(const YamlView& root, SimulationConfig* config) {
   CheckKeys(root, {"scenario", "duration_s", "t0_ns", "trajectory", "imu", "camera",
-                   "time_offset", "landmarks"});
+                   "time_offset", "landmarks", "encoder"});
   if (root.Has("scenario") && root.GetString("scenario") != config->name) {
     root.Fail("scenario", "'" + config->name + "' (the scenario being overridden)",
               "'" + root.GetString("scenario") + "'");
@@ -202,6 +212,7 @@ void Apply(const YamlView& root, SimulationConfig* config) {
   if (root.Has("camera")) ReadCamera(root.Map("camera"), &config->camera);
   if (root.Has("time_offset")) ReadTimeOffset(root.Map("time_offset"), &config->time_offset);
   if (root.Has("landmarks")) ReadLandmarks(root.Map("landmarks"), &config->landmarks);
+  if (root.Has("encoder")) ReadEncoder(root.Map("encoder"), &config->encoder);
   const std::string why = config->validate();
   if (!why.empty()) throw InputError(root.file() + ": invalid simulation config: " + why);
 }
@@ -347,6 +358,12 @@ std::string SimulationConfigToYaml(const SimulationConfig& c) {
   out << YAML::Key << "spawn_min_depth_m" << YAML::Value << YamlNumber(lm.spawn_min_depth_m);
   out << YAML::Key << "spawn_max_depth_m" << YAML::Value << YamlNumber(lm.spawn_max_depth_m);
   out << YAML::Key << "max_track_length" << YAML::Value << lm.max_track_length;
+  out << YAML::EndMap;
+
+  out << YAML::Key << "encoder" << YAML::Value << YAML::BeginMap;
+  out << YAML::Key << "kind" << YAML::Value << EncoderKindName(c.encoder.kind);
+  out << YAML::Key << "sigma_rad" << YAML::Value << YamlNumber(c.encoder.sigma_rad);
+  out << YAML::Key << "td_s" << YAML::Value << YamlNumber(c.encoder.td_s);
   out << YAML::EndMap;
 
   out << YAML::EndMap;

@@ -8,6 +8,7 @@
 #include "tdvio/io/dataset.h"
 #include "io/csv.h"
 #include "io/yaml_util.h"
+#include "sim/encoder_sim.h"
 
 namespace tdvio {
 namespace sim {
@@ -86,6 +87,21 @@ std::string TruthToYaml(const SimTruth& t) {
   out << YAML::EndMap;
   out << YAML::Key << "frame_td_s" << YAML::Value;
   EmitFlowSequence(out, t.frame_td_s.data(), static_cast<int>(t.frame_td_s.size()));
+  if (t.encoder.kind != EncoderSimConfig::Kind::kNone) {
+    out << YAML::Key << "encoder" << YAML::Value << YAML::BeginMap;
+    out << YAML::Key << "kind" << YAML::Value << EncoderKindName(t.encoder.kind);
+    out << YAML::Key << "file" << YAML::Value << EncoderCsvPath(t.encoder.kind);
+    out << YAML::Key << "sigma_rad" << YAML::Value << YamlNumber(t.encoder.sigma_rad);
+    out << YAML::Key << "td_s" << YAML::Value << YamlNumber(t.encoder.td_s)
+        << YAML::Comment("[s], the encoder's clock: t_imu = t_enc + td_s");
+    out << YAML::Key << "timeshift_cam_encoder" << YAML::Value
+        << YamlNumber(t.calib.td_s - t.encoder.td_s)
+        << YAML::Comment("[s], t_enc = t_cam + td, of the first frame (tdvio_tdicp's td)");
+    Eigen::Matrix4d T = Eigen::Matrix4d::Identity();
+    T.topLeftCorner<3, 3>() = t.q_C_E.normalized().toRotationMatrix();
+    EmitMatrix4(out, "T_cam_encoder", T);
+    out << YAML::EndMap;
+  }
   out << YAML::EndMap;
   return std::string(out.c_str()) + "\n";
 }
@@ -96,6 +112,13 @@ void WriteSimulatedRun(const std::string& dir, const SimulatedRun& run) {
   if (ec) throw InputError(dir + ": cannot create directory: " + ec.message());
   WriteDataset(dir, run.dataset);
   const SimTruth& t = run.truth;
+  if (t.encoder.kind != EncoderSimConfig::Kind::kNone) {
+    const std::filesystem::path csv = std::filesystem::path(dir) / EncoderCsvPath(t.encoder.kind);
+    std::filesystem::create_directories(csv.parent_path(), ec);
+    if (ec) throw InputError(csv.parent_path().string() + ": cannot create directory: " + ec.message());
+    WriteEncoderCsv(csv.string(), run.encoder,
+                    t.encoder.kind == EncoderSimConfig::Kind::kWheel ? 1 : 2);
+  }
   WriteText(dir + "/truth.yaml", TruthToYaml(t));
 
   {
@@ -183,6 +206,14 @@ SimTruth ReadTruthYaml(const std::string& path) {
   t.td_model.rate_s_per_s = td.GetDouble("rate_s_per_s");
   t.td_model.random_walk_s_per_sqrt_s = td.GetDouble("random_walk_s_per_sqrt_s");
   t.frame_td_s = root.GetDoubles("frame_td_s");
+  if (root.Has("encoder")) {
+    const YamlView e = root.Map("encoder");
+    const std::string kind = e.GetString("kind");
+    if (!ParseEncoderKind(kind, &t.encoder.kind)) e.Fail("kind", "none | wheel | pantilt", "'" + kind + "'");
+    t.encoder.sigma_rad = e.GetDouble("sigma_rad");
+    t.encoder.td_s = e.GetDouble("td_s");
+    t.q_C_E = Eigen::Quaterniond(e.GetRigidTransform("T_cam_encoder").linear()).normalized();
+  }
   return t;
 }
 

@@ -6,6 +6,10 @@
 //   DIR/camera-intrinsics.yaml Kalibr cam0 (no extrinsics)
 //   DIR/camchain-imucam.yaml   Kalibr cam0 with the TRUE T_cam_imu and timeshift_cam_imu
 //   DIR/imu.yaml               Kalibr IMU noise
+//   DIR/mav0/wheel0/data.csv   (config.encoder: wheel) t_ns,yaw_rad, or
+//   DIR/mav0/pantilt0/data.csv (pantilt) t_ns,pan_rad,tilt_rad; truth.yaml "encoder" then
+//                              has its kind, file, sigma, clock offset td_s,
+//                              timeshift_cam_encoder and T_cam_encoder (rotation only)
 #pragma once
 
 #include <string>

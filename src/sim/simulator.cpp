@@ -2,6 +2,7 @@
 
 #include "tdvio/core/error.h"
 #include "sim/camera_sim.h"
+#include "sim/encoder_sim.h"
 #include "sim/imu_sim.h"
 #include "sim/trajectory.h"
 
@@ -46,6 +47,10 @@ SimulatedRun Simulate(const SimulationConfig& config, uint64_t seed) {
   truth.gravity_mps2 = config.imu.gravity_mps2;
   truth.pixel_noise_px = config.camera.pixel_noise_px;
   truth.t0_ns = config.t0_ns;
+  truth.encoder = config.encoder;
+  truth.q_C_E = Eigen::Quaterniond(truth.calib.q_C_I.toRotationMatrix() *
+                                   config.trajectory.R_Y_I.transpose()).normalized();
+  run.encoder = SimulateEncoder(run.dataset.groundtruth, config.trajectory.R_Y_I, config.encoder, seed);
   return run;
 }
 

@@ -17,6 +17,7 @@
 
 #include "tdvio/core/calibration.h"
 #include "tdvio/core/dataset.h"
+#include "io/encoder_csv.h"
 #include "sim/sim_config.h"
 
 namespace tdvio {
@@ -37,11 +38,18 @@ struct SimTruth {
   double gravity_mps2 = 9.81;
   double pixel_noise_px = 0.0;
   int64_t t0_ns = 0;                ///< epoch of trajectory time (= first IMU stamp)
+  /// The encoder (none when the config has none), its own clock's offset to the IMU
+  /// (t_imu = t_enc + encoder.td_s) and its mounting in the camera: R_C_E = R_C_Y =
+  /// R_C_I R_Y_I^T (the encoder reads the body frame Y). The camera's offset to the
+  /// encoder's clock (t_enc = t_cam + td) is calib.td_s - encoder.td_s.
+  EncoderSimConfig encoder;
+  Eigen::Quaterniond q_C_E = Eigen::Quaterniond::Identity();
 };
 
 struct SimulatedRun {
   Dataset dataset;  ///< imu, frames (features), landmarks, groundtruth (IMU rate, v, biases)
   SimTruth truth;
+  std::vector<EncoderSample> encoder;  ///< config.encoder's samples (sim/encoder_sim.h)
 };
 
 /// Simulates one run. Deterministic in (config, seed) on any platform. Throws InputError

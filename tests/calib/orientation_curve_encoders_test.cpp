@@ -16,6 +16,7 @@
 #include "math/mrp.h"
 #include "math/so3.h"
 #include "sim/encoder_sim.h"
+#include "sim/simulator.h"
 #include "test_support/numeric_diff.h"
 
 namespace tdvio {
@@ -89,15 +90,16 @@ TEST_P(EncoderTdIcp, RecoversTheDelayAgainstTheCamera) {
   config.time_offset.td0_s = -0.040;
   const sim::SimulatedRun run = sim::Simulate(config, 9);
   const bool wheel = sensor == TdIcpSensor::kWheelYaw;
-  const std::vector<EncoderSample> enc = sim::SimulateEncoder(
-      run, config.trajectory.R_Y_I, wheel ? sim::EncoderKind::kWheelYaw : sim::EncoderKind::kPanTilt,
-      1e-3, 9);
-  const OrientationCurve target = wheel ? YawCurve(enc, 1e-3) : PanTiltCurve(enc, 1e-3);
+  ASSERT_EQ(run.encoder.size(), run.dataset.groundtruth.size());
+  const OrientationCurve target = EncoderCurve(sensor, run.encoder, 1e-3);
   const CameraModel camera(run.truth.calib.intrinsics);
   const BoardCurve source =
       BuildBoardCurve(camera, run.dataset.frames, run.dataset.landmarks, TdIcpBoardOptions());
-  const Eigen::Quaterniond q_C_Y(run.truth.calib.q_C_I.toRotationMatrix() *
-                                 config.trajectory.R_Y_I.transpose());
+  const Eigen::Quaterniond q_C_Y = run.truth.q_C_E;
+  EXPECT_LT(so3::LogQuat(q_C_Y.conjugate() * Eigen::Quaterniond(run.truth.calib.q_C_I.toRotationMatrix() *
+                                                                 config.trajectory.R_Y_I.transpose()))
+                .norm(),
+            1e-12);
   TdIcpOptions o;
   o.estimate_bias = false;
   const TdIcpResult r =

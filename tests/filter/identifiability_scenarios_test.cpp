@@ -67,6 +67,12 @@ TEST(IdentifiabilityScenarios, GeneralMotionIsNotFlaggedAfterTheFirstWindow) {
                 f.degenerate_s, f.first_reason.c_str());
     EXPECT_GT(f.judged_s, cfg.duration_s - o.window_s - 1.0) << name;
     EXPECT_EQ(f.degenerate_s, 0.0) << name << ": " << f.first_reason;
+    if (cfg.encoder.kind == sim::EncoderSimConfig::Kind::kWheel) {
+      // ks-wheel*: the platform only yaws, by design (wheel odometry); flagged all along.
+      EXPECT_GT(f.weak_s, 0.95 * f.judged_s) << name;
+      EXPECT_NE(f.first_reason.find("one axis"), std::string::npos) << name << ": " << f.first_reason;
+      continue;
+    }
     EXPECT_LT(f.weak_s, 0.05 * f.judged_s) << name << ": " << f.first_reason;
   }
 }

@@ -105,4 +105,12 @@ TdIcpCalibration CalibrateTdIcp(const Dataset& dataset, const CameraImuCalibrati
                                 double gyro_noise_density_rad_s_sqrt_hz,
                                 const TdIcpCalibrationOptions& options);
 
+/// The same against a given target curve instead of the IMU's (an angle encoder,
+/// tdvio/calib/tdicp_encoder.h): no gyro bias, dataset.imu unused; initial.q_C_I is the guess
+/// of R_C_E (camera from the target's frame) and calib.q_C_I the answer, td_s the camera's
+/// offset to the target's clock (t_target = t_cam + td).
+TdIcpCalibration CalibrateTdIcpAgainst(const Dataset& dataset, const OrientationCurve& target,
+                                       const CameraImuCalibration& initial,
+                                       const TdIcpCalibrationOptions& options);
+
 }  // namespace tdvio
