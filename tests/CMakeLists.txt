@@ -28,6 +28,7 @@ set(TDVIO_TEST_LABELS
   "pipeline/rendered_replay integration"
   "pipeline/damaged_recording integration"
   "calib/tdicp_cli integration"
+  "calib/tdicp_encoder_cli integration"
   # They read real data (test_support/shared_data.h).
   "camera/camera_model integration ^CameraModel\\.UndistortsEveryRealEurocDetection$"
   "eval/trajectory_error integration ^TrajectoryError\\.RealEurocGroundTruthAgainstItselfTransformed$"

@@ -1,4 +1,4 @@
-// Encoder target curves (sec. 4.2.3), their CSV files, and TD-ICP against them on simulated
+// Encoder target curves (sec. 4.2.3) and TD-ICP against them on simulated
 // wheel-yaw and pan-tilt runs (the PR2 experiment of sec. 7 in simulation).
 #include "calib/orientation_curve_encoders.h"
 
@@ -11,8 +11,6 @@
 #include "tdvio/core/error.h"
 #include "calib/orientation_curve_board.h"
 #include "eval/tdicp_monte_carlo.h"
-#include "io/encoder_csv.h"
-#include "io/temp_dir.h"
 #include "math/mrp.h"
 #include "math/so3.h"
 #include "sim/encoder_sim.h"
@@ -53,33 +51,6 @@ TEST(EncoderCurves, YawHasOnlyTheZComponentAndPanTiltIsRzRy) {
   s[1].t_ns = 1;
   EXPECT_THROW(YawCurve(s, 1e-3), InputError);
   EXPECT_THROW(PanTiltCurve(s, 0.0), InputError);
-}
-
-TEST(EncoderCsv, RoundTripAndBadLinesNamed) {
-  testing::TempDir tmp;
-  std::vector<EncoderSample> s(3);
-  for (int i = 0; i < 3; ++i) {
-    s[i].t_ns = 1000 + i;
-    s[i].angles_rad = Eigen::Vector2d(0.1 * i + 1e-17, -0.2 * i);
-  }
-  WriteEncoderCsv(tmp.File("pt.csv"), s, 2);
-  const std::vector<EncoderSample> r = ReadEncoderCsv(tmp.File("pt.csv"), 2);
-  ASSERT_EQ(r.size(), 3u);
-  for (int i = 0; i < 3; ++i) {
-    EXPECT_EQ(r[i].t_ns, s[i].t_ns);
-    EXPECT_EQ(r[i].angles_rad, s[i].angles_rad);
-  }
-  WriteEncoderCsv(tmp.File("yaw.csv"), s, 1);
-  EXPECT_EQ(ReadEncoderCsv(tmp.File("yaw.csv"), 1)[2].angles_rad(1), 0.0);
-  const std::string bad = tmp.Write("bad.csv", "#t_ns,yaw_rad\n10,0.1\n9,0.2\n");
-  try {
-    ReadEncoderCsv(bad, 1);
-    FAIL();
-  } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("bad.csv:3: t_ns 9 is not after"), std::string::npos) << e.what();
-  }
-  EXPECT_THROW(ReadEncoderCsv(tmp.Write("nan.csv", "1,nan\n"), 1), InputError);
-  EXPECT_THROW(ReadEncoderCsv(tmp.Write("few.csv", "1,0.1\n"), 2), InputError);
 }
 
 class EncoderTdIcp : public ::testing::TestWithParam<TdIcpSensor> {};
