@@ -38,6 +38,8 @@ int main(int argc, char** argv) {
       .Option("start-s", "window start after the first frame [s]", "0")
       .Option("duration-s", "window length [s] (0: to the end)", "0")
       .Option("max-delay-s", "largest |td| expected [s]", "0.2")
+      .Option("min-rotation-deg", "least rotation of the camera in the window [deg] (default: "
+                                  "the options' min_rotation_rad)")
       .Option("variant", "paper | interpolated", "interpolated")
       .Option("pixel-sigma-px", "corner noise per coordinate [px]", "0.5")
       .Option("td-shift-ms", "add this shift to every camera timestamp (injection test)", "0")
@@ -61,6 +63,9 @@ int main(int argc, char** argv) {
     options.start_s = args.GetDouble("start-s");
     options.duration_s = args.GetDouble("duration-s");
     options.tdicp.max_delay_s = args.GetDouble("max-delay-s");
+    if (args.Has("min-rotation-deg")) {
+      options.min_rotation_rad = args.GetDouble("min-rotation-deg") * tdvio::kDegToRad;
+    }
     options.board.pixel_sigma_px = args.GetDouble("pixel-sigma-px");
     if (!tdvio::ParseTdIcpVariant(args.Get("variant"), &options.tdicp.variant)) {
       throw tdvio::InputError("--variant: expected paper or interpolated, got '" +
