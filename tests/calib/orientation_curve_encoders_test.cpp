@@ -1,4 +1,4 @@
-// Encoder target curves (sec. 4.2.3), their CSV files, and TD-ICP against them on simulated
+// Encoder target curves (sec. 4.2.3) and TD-ICP against them on simulated
 // wheel-yaw and pan-tilt runs (the PR2 experiment of sec. 7 in simulation).
 #include "calib/orientation_curve_encoders.h"
 
@@ -11,11 +11,10 @@
 #include "tdvio/core/error.h"
 #include "calib/orientation_curve_board.h"
 #include "eval/tdicp_monte_carlo.h"
-#include "io/encoder_csv.h"
-#include "io/temp_dir.h"
 #include "math/mrp.h"
 #include "math/so3.h"
 #include "sim/encoder_sim.h"
+#include "sim/simulator.h"
 #include "test_support/numeric_diff.h"
 
 namespace tdvio {
@@ -54,33 +53,6 @@ TEST(EncoderCurves, YawHasOnlyTheZComponentAndPanTiltIsRzRy) {
   EXPECT_THROW(PanTiltCurve(s, 0.0), InputError);
 }
 
-TEST(EncoderCsv, RoundTripAndBadLinesNamed) {
-  testing::TempDir tmp;
-  std::vector<EncoderSample> s(3);
-  for (int i = 0; i < 3; ++i) {
-    s[i].t_ns = 1000 + i;
-    s[i].angles_rad = Eigen::Vector2d(0.1 * i + 1e-17, -0.2 * i);
-  }
-  WriteEncoderCsv(tmp.File("pt.csv"), s, 2);
-  const std::vector<EncoderSample> r = ReadEncoderCsv(tmp.File("pt.csv"), 2);
-  ASSERT_EQ(r.size(), 3u);
-  for (int i = 0; i < 3; ++i) {
-    EXPECT_EQ(r[i].t_ns, s[i].t_ns);
-    EXPECT_EQ(r[i].angles_rad, s[i].angles_rad);
-  }
-  WriteEncoderCsv(tmp.File("yaw.csv"), s, 1);
-  EXPECT_EQ(ReadEncoderCsv(tmp.File("yaw.csv"), 1)[2].angles_rad(1), 0.0);
-  const std::string bad = tmp.Write("bad.csv", "#t_ns,yaw_rad\n10,0.1\n9,0.2\n");
-  try {
-    ReadEncoderCsv(bad, 1);
-    FAIL();
-  } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("bad.csv:3: t_ns 9 is not after"), std::string::npos) << e.what();
-  }
-  EXPECT_THROW(ReadEncoderCsv(tmp.Write("nan.csv", "1,nan\n"), 1), InputError);
-  EXPECT_THROW(ReadEncoderCsv(tmp.Write("few.csv", "1,0.1\n"), 2), InputError);
-}
-
 class EncoderTdIcp : public ::testing::TestWithParam<TdIcpSensor> {};
 
 TEST_P(EncoderTdIcp, RecoversTheDelayAgainstTheCamera) {
@@ -89,15 +61,16 @@ TEST_P(EncoderTdIcp, RecoversTheDelayAgainstTheCamera) {
   config.time_offset.td0_s = -0.040;
   const sim::SimulatedRun run = sim::Simulate(config, 9);
   const bool wheel = sensor == TdIcpSensor::kWheelYaw;
-  const std::vector<EncoderSample> enc = sim::SimulateEncoder(
-      run, config.trajectory.R_Y_I, wheel ? sim::EncoderKind::kWheelYaw : sim::EncoderKind::kPanTilt,
-      1e-3, 9);
-  const OrientationCurve target = wheel ? YawCurve(enc, 1e-3) : PanTiltCurve(enc, 1e-3);
+  ASSERT_EQ(run.encoder.size(), run.dataset.groundtruth.size());
+  const OrientationCurve target = EncoderCurve(sensor, run.encoder, 1e-3);
   const CameraModel camera(run.truth.calib.intrinsics);
   const BoardCurve source =
       BuildBoardCurve(camera, run.dataset.frames, run.dataset.landmarks, TdIcpBoardOptions());
-  const Eigen::Quaterniond q_C_Y(run.truth.calib.q_C_I.toRotationMatrix() *
-                                 config.trajectory.R_Y_I.transpose());
+  const Eigen::Quaterniond q_C_Y = run.truth.q_C_E;
+  EXPECT_LT(so3::LogQuat(q_C_Y.conjugate() * Eigen::Quaterniond(run.truth.calib.q_C_I.toRotationMatrix() *
+                                                                 config.trajectory.R_Y_I.transpose()))
+                .norm(),
+            1e-12);
   TdIcpOptions o;
   o.estimate_bias = false;
   const TdIcpResult r =
@@ -109,6 +82,23 @@ TEST_P(EncoderTdIcp, RecoversTheDelayAgainstTheCamera) {
                   kRadToDeg, 0.3);
   } else {
     EXPECT_LT(so3::LogQuat(q_C_Y.conjugate() * r.q_S_D).norm() * kRadToDeg, 0.3);
+  }
+}
+
+// Trials of tdvio_tdicp_montecarlo --sensor wheel --seed 1 (set 2) in which the interpolated
+// variant used to run its 100 iterations without converging: the fit drifted ~2 deg per
+// iteration about the yaw axis (held weights), and the absolute rotation tolerance was out of
+// reach of ICP's linear convergence (docs/RESULTS.md sec. 10.5).
+TEST(EncoderTdIcpConvergence, WheelTrialsThatDidNotSettleConverge) {
+  TdIcpMonteCarloOptions o;
+  o.sensor = TdIcpSensor::kWheelYaw;
+  o.seed = 1;
+  for (int index : {1, 3, 7, 16, 20, 23}) {
+    const TdIcpTrial t = RunTdIcpTrial(o, 2, index);
+    EXPECT_TRUE(t.interpolated.ok) << "trial " << index;
+    EXPECT_LT(t.interpolated.iterations, 30) << "trial " << index;
+    EXPECT_LT(std::abs(t.interpolated.tau_error_s), 1.5e-3) << "trial " << index;
+    EXPECT_LT(t.interpolated.rotation_error_deg, 0.3) << "trial " << index;
   }
 }
 
