@@ -5,6 +5,7 @@
 // the outputs.
 #include <iostream>
 #include <memory>
+#include <optional>
 #include <string>
 
 #include "tdvio/calib/batch_calibration.h"
@@ -22,14 +23,18 @@
 namespace {
 
 // --seed filter: the map-mode filter (board frame, static init) over the recording.
-tdvio::BatchSeed FilterSeed(const tdvio::Dataset& dataset, const tdvio::CameraImuCalibration& calib,
-                            const tdvio::ImuNoise& noise, const std::string& config) {
+// With a TD-ICP bootstrap: started from its answer, with its priors.
+tdvio::BatchSeed FilterSeed(const tdvio::Dataset& dataset, const tdvio::CameraImuCalibration& input,
+                            const tdvio::ImuNoise& noise, const std::string& config,
+                            const tdvio::TdIcpBootstrap* bootstrap) {
   tdvio::EstimatorOptions options;
   if (!config.empty()) options = tdvio::LoadEstimatorOptions(config);
   options.mode = tdvio::FilterMode::kMap;
   options.init.mode = tdvio::InitMode::kStatic;
   const std::string why = options.validate();
   if (!why.empty()) throw tdvio::InputError("--filter-config: " + why);
+  tdvio::CameraImuCalibration calib = input;
+  if (bootstrap != nullptr) tdvio::ApplyTdIcpBootstrap(*bootstrap, &calib, &options);
   tdvio::Estimator estimator(options, calib, noise);
   estimator.SetMapLandmarks(dataset.landmarks, tdvio::LandmarkFrame::kBoard);
   const tdvio::ReplayResult replay = tdvio::RunReplay(dataset, &estimator);
@@ -43,20 +48,19 @@ tdvio::BatchSeed FilterSeed(const tdvio::Dataset& dataset, const tdvio::CameraIm
 }
 
 // --seed tdicp*: TD-ICP's td and camera-IMU rotation on the first window that answers (the
-// replay's bootstrap); the input calibration when none does (said on stderr).
-tdvio::CameraImuCalibration TdIcpSeed(const tdvio::Dataset& dataset,
-                                      const tdvio::CameraImuCalibration& calib,
-                                      const tdvio::ImuNoise& noise) {
-  const tdvio::TdIcpBootstrap b =
+// replay's bootstrap); when none does, the input calibration stands (said on stderr).
+tdvio::TdIcpBootstrap TdIcpSeed(const tdvio::Dataset& dataset, const tdvio::CameraImuCalibration& calib,
+                                const tdvio::ImuNoise& noise) {
+  tdvio::TdIcpBootstrap b =
       tdvio::BootstrapTdIcp(dataset, calib, noise.gyro_noise_density, tdvio::TdIcpBootstrapOptions{});
   if (!b.ok) {
     std::cerr << "warning: TD-ICP seed: " << b.message << "; starting from the camchain\n";
-    return calib;
+    return b;
   }
   std::cout << "TD-ICP seed: td " << b.seeded.td_s * 1e3 << " ms, rotation changed by "
             << b.calibration.rotation_change_deg << " deg (" << b.message << ", " << b.wall_s
             << " s)\n";
-  return b.seeded;
+  return b;
 }
 
 int Run(int argc, char** argv) {
@@ -144,11 +148,13 @@ int Run(int argc, char** argv) {
             << "\nestimate_td: " << options.estimate_td << "\n";
 
   const bool tdicp = seed_kind == "tdicp-filter" || seed_kind == "tdicp";
-  const tdvio::CameraImuCalibration start = tdicp ? TdIcpSeed(dataset, calib, noise) : calib;
+  std::optional<tdvio::TdIcpBootstrap> bootstrap;
+  if (tdicp) bootstrap = TdIcpSeed(dataset, calib, noise);
   const tdvio::BatchSeed seed =
       seed_kind == "tdicp-filter" || seed_kind == "filter"
-          ? FilterSeed(dataset, start, noise, args.Get("filter-config"))
-          : tdvio::BatchSeedFromCamchain(start);
+          ? FilterSeed(dataset, calib, noise, args.Get("filter-config"),
+                       bootstrap ? &*bootstrap : nullptr)
+          : tdvio::BatchSeedFromCamchain(bootstrap && bootstrap->ok ? bootstrap->seeded : calib);
   const tdvio::BatchCalibrationResult result = tdvio::CalibrateBatch(
       dataset, noise, seed, options, [](const std::string& s) { std::cout << s << std::endl; });
   tdvio::PrintBatchReport(std::cout, result);

@@ -32,7 +32,9 @@ int Run(int argc, char** argv) {
                               "the truth; 0: exactly the truth)", "1")
       .Option("estimate-extrinsics", "1 | 0 (0: extrinsics held at their initial guess)", "1")
       .Option("duration-s", "override the scenario duration [s]", "")
-      .Option("initial-td-ms", "the estimator's initial td guess [ms]", "0");
+      .Option("initial-td-ms", "the estimator's initial td guess [ms]", "0")
+      .Option("bootstrap", "none | tdicp: each trial starts from TD-ICP on its recording "
+                           "(as tdvio_replay --bootstrap tdicp)", "none");
   if (const std::optional<int> exit_code = args.ParseForMain(argc, argv)) return *exit_code;
   tdvio::MonteCarloOptions o = tdvio::MonteCarloDefaults(args.Get("scenario"));
   if (!args.Get("config").empty()) {
@@ -58,6 +60,10 @@ int Run(int argc, char** argv) {
   if (args.Has("duration-s")) o.sim.duration_s = args.GetDouble("duration-s");
   o.estimator.estimate_td = args.GetInt("estimate-td") != 0;
   o.perturb_initial_state = args.GetInt("perturb-init") != 0;
+  if (args.Get("bootstrap") != "none" && args.Get("bootstrap") != "tdicp") {
+    throw tdvio::InputError("--bootstrap: expected none or tdicp, got '" + args.Get("bootstrap") + "'");
+  }
+  o.bootstrap_tdicp = args.Get("bootstrap") == "tdicp";
   o.initial_td_s = 1e-3 * args.GetDouble("initial-td-ms");
   o.estimator.estimate_extrinsics = args.GetInt("estimate-extrinsics") != 0;
   const std::string v = o.validate();

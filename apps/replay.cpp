@@ -55,13 +55,13 @@ tdvio::RunBootstrap Bootstrap(const tdvio::Dataset& dataset, const tdvio::ImuNoi
                               tdvio::EstimatorOptions* options) {
   tdvio::RunBootstrap rb;
   rb.method = "tdicp";
-  rb.source = options->mode == tdvio::FilterMode::kMap ? "board" : "tracks";
-  if (rb.source != "board") {
-    throw tdvio::InputError("--bootstrap tdicp: the tracks source (msckf, slam) is not built "
-                            "yet; map mode uses the board source");
-  }
   tdvio::TdIcpBootstrapOptions bo;
   bo.window_s = window_s;
+  // Map mode sees a board; msckf and slam: the feature tracks.
+  bo.calibration.source = options->mode == tdvio::FilterMode::kMap ? tdvio::TdIcpSource::kBoard
+                                                                    : tdvio::TdIcpSource::kTracks;
+  rb.source = tdvio::TdIcpSourceName(bo.calibration.source);
+  bo.calibration.tracks.pixel_sigma_px = options->update.pixel_sigma_px;  // the filter's
   const tdvio::TdIcpBootstrap b =
       tdvio::BootstrapTdIcp(dataset, *calib, noise.gyro_noise_density, bo);
   rb.ok = b.ok;
@@ -75,14 +75,10 @@ tdvio::RunBootstrap Bootstrap(const tdvio::Dataset& dataset, const tdvio::ImuNoi
   rb.window_start_s = 1e-9 * static_cast<double>(c.window_start_ns - dataset.frames.front().t_ns);
   rb.window_end_s = 1e-9 * static_cast<double>(c.window_end_ns - dataset.frames.front().t_ns);
   rb.iterations = c.result.iterations;
+  tdvio::ApplyTdIcpBootstrap(b, calib, options);
   if (b.ok) {
-    *calib = b.seeded;
-    options->prior.td_sigma_s = b.td_prior_sigma_s;
-    options->prior.extrinsic_rotation_sigma_rad = b.rotation_prior_sigma_rad;
     rb.td_prior_sigma_s = b.td_prior_sigma_s;
     rb.rotation_prior_sigma_deg = b.rotation_prior_sigma_rad * tdvio::kRadToDeg;
-    const std::string why = options->validate();
-    if (!why.empty()) throw tdvio::InputError("estimator options after the bootstrap: " + why);
   }
   std::cout << "bootstrap: " << b.message << "\n";
   if (b.ok) {

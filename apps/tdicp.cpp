@@ -26,26 +26,28 @@ int main(int argc, char** argv) {
       .Option("imu", "Kalibr imu yaml (gyroscope_noise_density)", "", true)
       .Option("target", "Kalibr aprilgrid yaml: detect the corners in the PNGs (else "
                         "features.csv + landmarks.csv)", "")
-      .Option("source", "board (tracks: not built yet)", "board")
+      .Option("source", "board (corners + landmarks.csv) | tracks (feature tracks, any scene)", "board")
       .Option("start-s", "window start after the first frame [s]", "0")
       .Option("duration-s", "window length [s] (0: to the end)", "0")
       .Option("max-delay-s", "largest |td| expected [s]", "0.2")
       .Option("variant", "paper | interpolated", "interpolated")
-      .Option("pixel-sigma-px", "corner noise per coordinate [px]", "0.5")
+      .Option("pixel-sigma-px", "corner / track noise per coordinate [px] (default: board "
+                                "0.5, tracks 1.0)", "")
       .Option("td-shift-ms", "add this shift to every camera timestamp (injection test)", "0")
       .Option("rotation-offset-deg", "rotate the input T_cam_imu by this angle about the "
                                      "axis (1, -1, 1)/sqrt(3) of the camera first (basin test)", "0")
       .Option("out", "output camchain yaml (tdicp.json is written beside it)", "", true);
   if (const std::optional<int> exit_code = args.ParseForMain(argc, argv)) return *exit_code;
   return tdvio::GuardedMain(args.program(), [&] {
-    if (args.Get("source") != "board") {
-      throw tdvio::InputError("--source: only 'board' is built (got '" + args.Get("source") + "')");
-    }
     tdvio::TdIcpCalibrationOptions options;
+    options.source = args.GetChoice("source", tdvio::kTdIcpSourceChoices);
     options.start_s = args.GetDouble("start-s");
     options.duration_s = args.GetDouble("duration-s");
     options.tdicp.max_delay_s = args.GetDouble("max-delay-s");
-    options.board.pixel_sigma_px = args.GetDouble("pixel-sigma-px");
+    if (!args.Get("pixel-sigma-px").empty()) {
+      options.board.pixel_sigma_px = args.GetDouble("pixel-sigma-px");
+      options.tracks.pixel_sigma_px = options.board.pixel_sigma_px;
+    }
     if (!tdvio::ParseTdIcpVariant(args.Get("variant"), &options.tdicp.variant)) {
       throw tdvio::InputError("--variant: expected paper or interpolated, got '" +
                               args.Get("variant") + "'");
@@ -60,6 +62,7 @@ int main(int argc, char** argv) {
     info.dataset = args.Get("dataset");
     info.camchain = args.Get("camchain");
     info.imu = args.Get("imu");
+    info.source = tdvio::TdIcpSourceName(options.source);
     info.rotation_offset_deg = args.GetDouble("rotation-offset-deg");
     // On the camera side, as data/euroc_imu_april/initial-camchain-imucam.yaml is made.
     calib.q_C_I = tdvio::so3::ExpQuat(Eigen::Vector3d(1, -1, 1).normalized() *

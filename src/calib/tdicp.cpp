@@ -3,6 +3,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <limits>
 
 #include "tdvio/core/error.h"
 #include "calib/cross_correlation.h"
@@ -47,13 +48,20 @@ OrientationCurve CorrectedTarget(const OrientationCurve& target, const Eigen::Ve
 }
 
 // The target curve at time t (geodesic between samples); false outside it.
-bool TargetAt(const CurveView& D, double t, Eigen::Quaterniond* q) {
+bool TargetPointAt(const CurveView& D, double t, TargetPoint* p) {
   if (t < D.t_s.front() || t > D.t_s.back()) return false;
   size_t j = D.LowerBound(t);
   if (j > 0) --j;
   if (j + 1 >= D.t_s.size()) j = D.t_s.size() - 2;
   const double s = (t - D.t_s[j]) / (D.t_s[j + 1] - D.t_s[j]);
-  *q = InterpolateTarget(D, j, std::clamp(s, 0.0, 1.0)).q;
+  *p = InterpolateTarget(D, j, std::clamp(s, 0.0, 1.0));
+  return true;
+}
+
+bool TargetAt(const CurveView& D, double t, Eigen::Quaterniond* q) {
+  TargetPoint p;
+  if (!TargetPointAt(D, t, &p)) return false;
+  *q = p.q;
   return true;
 }
 
@@ -82,6 +90,105 @@ constexpr double kResidualSettled = 1e-6;  ///< relative change of the residual 
 
 double AngleBetween(const Eigen::Quaterniond& a, const Eigen::Quaterniond& b) {
   return so3::LogQuat(a.conjugate() * b).norm();
+}
+
+// The correspondence of source point q_W_S (its sample: the covariance) with target point p.
+TdIcpPair MakePair(const Eigen::Quaterniond& q_W_S, const OrientationSample& source,
+                   const TargetPoint& p) {
+  TdIcpPair pair;
+  pair.q_W_S = q_W_S;
+  pair.cov_S_rad2 = source.cov_rad2;
+  pair.q_D0_D = p.q;
+  pair.cov_D_rad2 = p.cov_rad2;
+  pair.d_delta_d_bg = p.d_delta_d_bg;
+  pair.rate_D_rad_s = p.rate_rad_s;
+  return pair;
+}
+
+// The state Algorithm 1 iterates on.
+struct TdIcpState {
+  double tau = 0;
+  Eigen::Quaterniond q_S_D, q_D0_W;
+  Eigen::Vector3d dbg = Eigen::Vector3d::Zero();
+};
+
+// The joint refinement (TdIcpOptions::joint_refinement; docs/math/tdicp.md, "Joint
+// refinement"): each source point paired with the target curve at t_s - tau itself, and tau
+// estimated in the fit with the rotations and the bias through the target's rate
+// (Gauss-Newton on the registration cost, re-paired at the new tau), where eq. 21's
+// alternation with the fit converges slowly when the rotations absorb a time shift (slow
+// motion, a drifting source). True when the shift of tau falls below tolerance.
+bool RefineJointly(const CurveView& S, const OrientationCurve& source, const OrientationCurve& target,
+                   int64_t epoch_ns, const TdIcpOptions& options, TdIcpState* x, TdIcpResult* result) {
+  double lo = -std::numeric_limits<double>::infinity(), hi = std::numeric_limits<double>::infinity();
+  for (int k = 0; k < options.refinement_iterations; ++k) {
+    const OrientationCurve corrected = CorrectedTarget(target, x->dbg);
+    const CurveView D(corrected, epoch_ns);
+    std::vector<TdIcpPair> all;
+    std::vector<double> dist;
+    for (size_t i = 0; i < S.q.size(); ++i) {
+      TargetPoint p;
+      if (!TargetPointAt(D, S.t_s[i] - x->tau, &p)) continue;
+      all.push_back(MakePair(S.q[i], source[i], p));
+      dist.push_back(AngleBetween(x->q_D0_W * S.q[i] * x->q_S_D, p.q));
+    }
+    double ms = 0;
+    for (double d : dist) ms += d * d;
+    const double threshold = dist.empty() ? 0.0 : options.outlier_sigmas * std::sqrt(ms / dist.size());
+    std::vector<TdIcpPair> pairs;
+    for (size_t j = 0; j < all.size(); ++j) {
+      if (dist[j] <= threshold) pairs.push_back(all[j]);
+    }
+    if (static_cast<int>(pairs.size()) < options.min_pairs) {
+      result->message = "joint refinement: too few pairs (" + std::to_string(pairs.size()) + ")";
+      return false;
+    }
+    const TdIcpFit fit = FitTdIcpRotations(pairs, x->q_D0_W, x->q_S_D, Eigen::Vector3d::Zero(),
+                                           options.estimate_bias, options.fit_max_iterations, true);
+    if (!fit.ok || !std::isfinite(fit.dtau_s)) {
+      result->message = "joint refinement: the fit failed";
+      return false;
+    }
+    // The shift is first order in the rate: a step beyond the search window is cut to it.
+    // The pairs move along a piecewise-geodesic curve with tau, so the Gauss-Newton model
+    // can overshoot and cycle: the taus where the step changes sign bracket the answer, and
+    // a step leaving the bracket is replaced by its midpoint (bisection).
+    const double proposed =
+        x->tau + std::clamp(fit.dtau_s, -options.min_search_window_s, options.min_search_window_s);
+    (proposed > x->tau ? lo : hi) = x->tau;
+    const double next = (proposed > lo && proposed < hi) ? proposed
+                        : (std::isfinite(lo) && std::isfinite(hi)) ? 0.5 * (lo + hi)
+                                                                   : proposed;
+    const double step = next - x->tau;
+    x->tau = next;
+    x->q_S_D = fit.q_S_D;
+    x->q_D0_W = fit.q_D0_W;
+    x->dbg += fit.dbg_rad_s;
+    result->rot_cov_S_D_rad2 = fit.rot_cov_S_D_rad2;
+    result->td_sigma_s = std::sqrt(std::max(0.0, fit.dtau_var_s2));
+    result->pairs = static_cast<int>(all.size());
+    result->inliers = static_cast<int>(pairs.size());
+    double rr = 0;
+    const Eigen::Vector3d rho_w = mrp::FromQuaternion(x->q_D0_W), rho_sd = mrp::FromQuaternion(x->q_S_D);
+    for (const TdIcpPair& p : pairs) {
+      rr += TdIcpPairResidual(p, rho_w.data(), rho_sd.data(), fit.dbg_rad_s.data(), &fit.dtau_s).squaredNorm();
+    }
+    TdIcpIteration rec;
+    rec.tau_s = x->tau;
+    rec.q_S_D = x->q_S_D;
+    rec.search_window_s = 0.0;  // no search: paired at t_s - tau
+    rec.pairs = result->pairs;
+    rec.inliers = result->inliers;
+    rec.residual_rms_rad = std::sqrt(rr / static_cast<double>(pairs.size()));
+    result->history.push_back(rec);
+    result->residual_rms_rad = rec.residual_rms_rad;
+    ++result->iterations;
+    const double tol = std::max(options.tau_tolerance_s, options.tau_tolerance_sigmas * result->td_sigma_s);
+    if (std::abs(step) < tol || hi - lo < tol) return true;
+  }
+  result->message = "joint refinement: not converged in " +
+                    std::to_string(options.refinement_iterations) + " iterations";
+  return false;
 }
 
 }  // namespace
@@ -116,6 +223,7 @@ TdIcpResult RunTdIcp(const OrientationCurve& source, const OrientationCurve& tar
       return result;
     }
   }
+  const bool refine = options.joint_refinement && options.variant == TdIcpVariant::kInterpolated;
   double window = options.max_delay_s;
   double previous_rms = -1.0;
   std::vector<double> prev_match;
@@ -128,12 +236,7 @@ TdIcpResult RunTdIcp(const OrientationCurve& source, const OrientationCurve& tar
       const Eigen::Quaterniond q_query = q_D0_W * S.q[i] * q_S_D;
       TargetPoint p;
       if (!ClosestTargetPoint(D, q_query, S.t_s[i] - tau, window, options.variant, &p)) continue;
-      TdIcpPair pair;
-      pair.q_W_S = S.q[i];
-      pair.cov_S_rad2 = source[i].cov_rad2;
-      pair.q_D0_D = p.q;
-      pair.cov_D_rad2 = p.cov_rad2;
-      pair.d_delta_d_bg = p.d_delta_d_bg;
+      const TdIcpPair pair = MakePair(S.q[i], source[i], p);
       all.push_back(pair);
       dist.push_back(p.distance_rad);
       t_diff.push_back(S.t_s[i] - p.t_s);
@@ -237,7 +340,17 @@ TdIcpResult RunTdIcp(const OrientationCurve& source, const OrientationCurve& tar
       result.converged = true;
       break;
     }
+    // Within a search window of the answer: the joint refinement takes over.
+    if (refine && at_min && d_tau < options.min_search_window_s) break;
     window = std::max(options.min_search_window_s, window * options.window_shrink);
+  }
+  if (refine && result.message.empty()) {
+    TdIcpState x{tau, q_S_D, q_D0_W, dbg};
+    result.converged = RefineJointly(S, source, target, epoch_ns, options, &x, &result);
+    tau = x.tau;
+    q_S_D = x.q_S_D;
+    q_D0_W = x.q_D0_W;
+    dbg = x.dbg;
   }
   if (!result.converged && result.message.empty()) {
     result.message = "not converged in " + std::to_string(options.max_iterations) + " iterations";

@@ -41,10 +41,12 @@ TdIcpBootstrap BootstrapTdIcp(const Dataset& dataset, const CameraImuCalibration
       b.seeded = b.calibration.calib;
       const double rot_sigma =
           std::sqrt(b.calibration.result.rot_cov_S_D_rad2.diagonal().cwiseMax(0.0).maxCoeff());
-      b.td_prior_sigma_s =
-          std::max(options.prior_inflation * b.calibration.result.td_sigma_s, options.min_td_sigma_s);
+      const bool tracks = options.calibration.source == TdIcpSource::kTracks;
+      b.td_prior_sigma_s = std::max(options.prior_inflation * b.calibration.result.td_sigma_s,
+                                    tracks ? options.tracks_min_td_sigma_s : options.min_td_sigma_s);
       b.rotation_prior_sigma_rad =
-          std::max(options.prior_inflation * rot_sigma, options.min_rotation_sigma_rad);
+          std::max(options.prior_inflation * rot_sigma,
+                   tracks ? options.tracks_min_rotation_sigma_rad : options.min_rotation_sigma_rad);
       b.message = "TD-ICP on the window " + w.str() + " after the first frame" +
                   (reasons.empty() ? "" : " (earlier windows: " + reasons + ")");
       break;
@@ -58,6 +60,17 @@ TdIcpBootstrap BootstrapTdIcp(const Dataset& dataset, const CameraImuCalibration
   }
   b.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return b;
+}
+
+
+void ApplyTdIcpBootstrap(const TdIcpBootstrap& b, CameraImuCalibration* calib,
+                         EstimatorOptions* options) {
+  if (!b.ok) return;
+  *calib = b.seeded;
+  options->prior.td_sigma_s = b.td_prior_sigma_s;
+  options->prior.extrinsic_rotation_sigma_rad = b.rotation_prior_sigma_rad;
+  const std::string why = options->validate();
+  if (!why.empty()) throw InputError("estimator options after the TD-ICP bootstrap: " + why);
 }
 
 }  // namespace tdvio

@@ -7,6 +7,7 @@
 #include "tdvio/core/error.h"
 #include "calib/orientation_curve_board.h"
 #include "calib/orientation_curve_imu.h"
+#include "calib/orientation_curve_tracks.h"
 #include "camera/camera_model.h"
 #include "core/option_check.h"
 #include "math/mrp.h"
@@ -38,7 +39,8 @@ TdIcpCalibration CalibrateTdIcp(const Dataset& dataset, const CameraImuCalibrati
                                 const TdIcpCalibrationOptions& options) {
   const std::string why = options.validate();
   if (!why.empty()) throw InputError("TD-ICP options: " + why);
-  if (dataset.landmarks.empty()) {
+  const bool board = options.source == TdIcpSource::kBoard;
+  if (board && dataset.landmarks.empty()) {
     throw InputError("TD-ICP board source: the dataset " + dataset.root +
                      " has no landmarks.csv (board corners)");
   }
@@ -75,8 +77,20 @@ TdIcpCalibration CalibrateTdIcp(const Dataset& dataset, const CameraImuCalibrati
   }
 
   const CameraModel camera(initial.intrinsics);
-  const BoardCurve source = BuildBoardCurve(camera, frames, dataset.landmarks, options.board);
-  out.frames_used = source.frames_used;
+  OrientationCurve source_curve;
+  if (board) {
+    const BoardCurve source = BuildBoardCurve(camera, frames, dataset.landmarks, options.board);
+    source_curve = source.curve;
+    out.frames_used = source.frames_used;
+  } else {
+    const TracksCurve source = BuildTracksCurve(camera, frames, options.tracks);
+    source_curve = source.curve;
+    out.frames_used = source.frames_used;
+    out.keyframes = source.keyframes;
+    out.steps_essential = source.steps_essential;
+    out.steps_rotation_only = source.steps_rotation_only;
+    out.chains = source.chains;
+  }
   ImuCurveOptions imu_options;
   imu_options.gyro_noise_density = gyro_noise_density_rad_s_sqrt_hz;
   imu_options.rest = options.imu;
@@ -84,10 +98,11 @@ TdIcpCalibration CalibrateTdIcp(const Dataset& dataset, const CameraImuCalibrati
   out.bias_from_rest = target.bias_from_rest;
   out.curves_wall_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
-  out.source_rotation_rad = LargestAngleFromFirst(source.curve);
-  if (source.curve.size() < static_cast<size_t>(std::max(3, options.tdicp.min_pairs))) {
-    out.message = "too few frames with a board pose (" + std::to_string(source.curve.size()) +
-                  " of " + std::to_string(frames.size()) + ")";
+  out.source_rotation_rad = LargestAngleFromFirst(source_curve);
+  if (source_curve.size() < static_cast<size_t>(std::max(3, options.tdicp.min_pairs))) {
+    out.message = std::string(board ? "too few frames with a board pose ("
+                                    : "too few frames in the longest chain of tracked rotations (") +
+                  std::to_string(source_curve.size()) + " of " + std::to_string(frames.size()) + ")";
     return out;
   }
   if (out.source_rotation_rad < options.min_rotation_rad) {
@@ -98,7 +113,7 @@ TdIcpCalibration CalibrateTdIcp(const Dataset& dataset, const CameraImuCalibrati
   }
   TdIcpOptions tdicp = options.tdicp;
   if (target.bias_from_rest) tdicp.estimate_bias = false;
-  out.result = RunTdIcp(source.curve, target.curve, initial.q_C_I, tdicp, tau0);
+  out.result = RunTdIcp(source_curve, target.curve, initial.q_C_I, tdicp, tau0);
   out.gyro_bias_rad_s = target.bg_rad_s + out.result.bg_correction_rad_s;
   Eigen::Vector3d last = out.result.bg_correction_rad_s;  // of the latest round
   // The fit's bias correction is first order (d_delta_d_bg); a large one (EuRoC's ADIS:
@@ -115,7 +130,7 @@ TdIcpCalibration CalibrateTdIcp(const Dataset& dataset, const CameraImuCalibrati
     TdIcpOptions refine = tdicp;
     refine.max_delay_s = std::min(refine.max_delay_s, 2.0 * refine.min_search_window_s);
     refine.coarse_delay_threshold_s = refine.max_delay_s;
-    const TdIcpResult r = RunTdIcp(source.curve, again.curve, out.result.q_S_D, refine, out.result.tau_s);
+    const TdIcpResult r = RunTdIcp(source_curve, again.curve, out.result.q_S_D, refine, out.result.tau_s);
     TdIcpResult merged = r;  // the history and counts of every round
     merged.wall_s += out.result.wall_s;
     merged.iterations += out.result.iterations;

@@ -20,8 +20,8 @@ Eigen::Quaternion<T> MrpQuaternion(const T* rho) {
 struct PairCost {
   PairCost(const TdIcpPair* pair, const Eigen::Matrix3d& W) : pair(pair), W(W) {}
   template <typename T>
-  bool operator()(const T* rho_w, const T* rho_sd, const T* dbg, T* residual) const {
-    const Eigen::Matrix<T, 3, 1> r = TdIcpPairResidual(*pair, rho_w, rho_sd, dbg);
+  bool operator()(const T* rho_w, const T* rho_sd, const T* dbg, const T* dtau, T* residual) const {
+    const Eigen::Matrix<T, 3, 1> r = TdIcpPairResidual(*pair, rho_w, rho_sd, dbg, dtau);
     Eigen::Map<Eigen::Matrix<T, 3, 1>> out(residual);
     out = W.cast<T>() * r;
     return true;
@@ -40,10 +40,12 @@ Eigen::Matrix3d Whitening(const Eigen::Matrix3d& M) {
 
 template <typename T>
 Eigen::Matrix<T, 3, 1> TdIcpPairResidual(const TdIcpPair& pair, const T* rho_w, const T* rho_sd,
-                                         const T* dbg) {
+                                         const T* dbg, const T* dtau) {
   const Eigen::Quaternion<T> q_pred =
       MrpQuaternion(rho_w) * pair.q_W_S.cast<T>() * MrpQuaternion(rho_sd);
-  const Eigen::Matrix<T, 3, 1> d = pair.d_delta_d_bg.cast<T>() * Eigen::Map<const Eigen::Matrix<T, 3, 1>>(dbg);
+  Eigen::Matrix<T, 3, 1> d = pair.d_delta_d_bg.cast<T>() * Eigen::Map<const Eigen::Matrix<T, 3, 1>>(dbg);
+  // Both corrections are small (first order): Exp(a) Exp(b) ~ Exp(a + b).
+  if (dtau != nullptr) d -= pair.rate_D_rad_s.cast<T>() * dtau[0];
   T q_corr[4];  // ceres order w x y z
   ceres::AngleAxisToQuaternion(d.data(), q_corr);
   const Eigen::Quaternion<T> q_meas =
@@ -54,7 +56,8 @@ Eigen::Matrix<T, 3, 1> TdIcpPairResidual(const TdIcpPair& pair, const T* rho_w, 
 }
 
 template Eigen::Matrix<double, 3, 1> TdIcpPairResidual<double>(const TdIcpPair&, const double*,
-                                                               const double*, const double*);
+                                                               const double*, const double*,
+                                                               const double*);
 
 Eigen::Matrix3d EffectiveCovariance(const TdIcpPair& pair, const Eigen::Quaterniond& q_S_D) {
   // R_W_S Exp(delta_S) R_S_D = R_W_S R_S_D Exp(R_D_S delta_S): H = R_D_S.
@@ -64,8 +67,9 @@ Eigen::Matrix3d EffectiveCovariance(const TdIcpPair& pair, const Eigen::Quaterni
 
 TdIcpFit FitTdIcpRotations(const std::vector<TdIcpPair>& pairs, const Eigen::Quaterniond& q_D0_W,
                            const Eigen::Quaterniond& q_S_D, const Eigen::Vector3d& dbg_rad_s,
-                           bool estimate_bias, int max_iterations) {
+                           bool estimate_bias, int max_iterations, bool estimate_dtau) {
   TdIcpFit fit;
+  double dtau = 0.0;
   Eigen::Vector3d rho_w = mrp::FromQuaternion(q_D0_W);
   Eigen::Vector3d rho_sd = mrp::FromQuaternion(q_S_D);
   Eigen::Vector3d dbg = dbg_rad_s;
@@ -76,11 +80,12 @@ TdIcpFit FitTdIcpRotations(const std::vector<TdIcpPair>& pairs, const Eigen::Qua
     const Eigen::Quaterniond q_sd = mrp::ToQuaternion(rho_sd);
     for (const TdIcpPair& p : pairs) {
       problem.AddResidualBlock(
-          new ceres::AutoDiffCostFunction<PairCost, 3, 3, 3, 3>(
+          new ceres::AutoDiffCostFunction<PairCost, 3, 3, 3, 3, 1>(
               new PairCost(&p, Whitening(EffectiveCovariance(p, q_sd)))),
-          nullptr, rho_w.data(), rho_sd.data(), dbg.data());
+          nullptr, rho_w.data(), rho_sd.data(), dbg.data(), &dtau);
     }
     if (!estimate_bias) problem.SetParameterBlockConstant(dbg.data());
+    if (!estimate_dtau) problem.SetParameterBlockConstant(&dtau);
     ceres::Solver::Options so;
     so.linear_solver_type = ceres::DENSE_QR;
     so.max_num_iterations = max_iterations;
@@ -101,6 +106,7 @@ TdIcpFit FitTdIcpRotations(const std::vector<TdIcpPair>& pairs, const Eigen::Qua
       ceres::Covariance covariance(co);
       std::vector<std::pair<const double*, const double*>> blocks = {
           {rho_sd.data(), rho_sd.data()}};
+      if (estimate_dtau) blocks.push_back({&dtau, &dtau});
       if (covariance.Compute(blocks, &problem)) {
         Eigen::Matrix<double, 3, 3, Eigen::RowMajor> C_rho;
         covariance.GetCovarianceBlock(rho_sd.data(), rho_sd.data(), C_rho.data());
@@ -110,6 +116,7 @@ TdIcpFit FitTdIcpRotations(const std::vector<TdIcpPair>& pairs, const Eigen::Qua
         const Eigen::Matrix3d G =
             16.0 / ((1.0 + n2) * (1.0 + n2)) * mrp::KinematicsMatrix(rho_sd).transpose();
         fit.rot_cov_S_D_rad2 = G * Eigen::Matrix3d(C_rho) * G.transpose();
+        if (estimate_dtau) covariance.GetCovarianceBlock(&dtau, &dtau, &fit.dtau_var_s2);
       }
     }
   }
@@ -117,6 +124,7 @@ TdIcpFit FitTdIcpRotations(const std::vector<TdIcpPair>& pairs, const Eigen::Qua
   fit.q_D0_W = mrp::ToQuaternion(rho_w);
   fit.q_S_D = mrp::ToQuaternion(rho_sd);
   fit.dbg_rad_s = dbg;
+  fit.dtau_s = dtau;
   return fit;
 }
 

@@ -90,6 +90,10 @@ void WriteTdIcpJson(std::ostream& os, const TdIcpRunInfo& info,
   j.Bool("bias_from_rest", c.bias_from_rest);
   j.Integer("window_start_ns", c.window_start_ns).Integer("window_end_ns", c.window_end_ns);
   j.Integer("frames_in_window", c.frames_in_window).Integer("frames_used", c.frames_used);
+  if (options.source == TdIcpSource::kTracks) {
+    j.Integer("keyframes", c.keyframes).Integer("chains", c.chains);
+    j.Integer("steps_essential", c.steps_essential).Integer("steps_rotation_only", c.steps_rotation_only);
+  }
   j.Integer("imu_samples", c.imu_samples);
   j.Number("source_rotation_deg", c.source_rotation_rad * kRadToDeg);
   j.Integer("iterations", c.result.iterations);

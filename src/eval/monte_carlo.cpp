@@ -171,7 +171,7 @@ TrialResult RunMonteCarloTrial(const MonteCarloOptions& options, int index) {
   const sim::SimulationConfig& cfg = setup.sim;
   const sim::SimulatedRun& run = setup.run;
   const Dataset& ds = run.dataset;
-  const CameraImuCalibration& guess = setup.guess;
+  CameraImuCalibration guess = setup.guess;
 
   EstimatorOptions eo = options.estimator;
   eo.update.pixel_sigma_px = std::max(cfg.camera.pixel_noise_px, 1e-3);
@@ -183,6 +183,26 @@ TrialResult RunMonteCarloTrial(const MonteCarloOptions& options, int index) {
   }
   if (cfg.camera.timestamp_jitter_s > 0) eo.update.timestamp_jitter_sigma_s = cfg.camera.timestamp_jitter_s;
   eo.init.mode = InitMode::kGroundTruth;
+  if (options.bootstrap_tdicp) {
+    TdIcpBootstrapOptions bo = options.bootstrap;
+    bo.calibration.source = eo.mode == FilterMode::kMap ? TdIcpSource::kBoard : TdIcpSource::kTracks;
+    bo.calibration.tracks.pixel_sigma_px = eo.update.pixel_sigma_px;
+    bo.calibration.board.pixel_sigma_px = eo.update.pixel_sigma_px;
+    TdIcpBootstrap b;
+    try {
+      b = BootstrapTdIcp(ds, guess, run.truth.noise.gyro_noise_density, bo);
+      ApplyTdIcpBootstrap(b, &guess, &eo);
+    } catch (const InputError& e) {
+      out.failure = std::string("TD-ICP bootstrap: ") + e.what();
+      return out;
+    }
+    out.bootstrapped = b.ok;
+    if (b.ok) {
+      out.bootstrap_td_error_s = b.seeded.td_s - run.truth.calib.td_s;
+      out.bootstrap_rotation_error_deg =
+          so3::LogQuat(run.truth.calib.q_C_I.conjugate() * b.seeded.q_C_I).norm() * kRadToDeg;
+    }
+  }
 
   // Board layouts: the filter's world frame is gravity-aligned with its origin at the board's
   // (Estimator::SetMapLandmarks, kBoard: board origin = G origin), so the truth is taken in
@@ -576,6 +596,15 @@ void WriteMonteCarloJson(const MonteCarloSummary& s, std::ostream& os) {
   w.NumberArray("trial_nees_imu", trial_imu);
   w.NumberArray("trial_nees_extrinsics", trial_ext);
   w.NumberArray("trial_nees_td", trial_td);
+  if (s.options.bootstrap_tdicp) {
+    std::vector<double> td_ms, rot_deg;
+    for (const TrialResult& t : s.trials) {
+      td_ms.push_back(1e3 * t.bootstrap_td_error_s);
+      rot_deg.push_back(t.bootstrap_rotation_error_deg);
+    }
+    w.NumberArray("bootstrap_td_error_ms", td_ms);
+    w.NumberArray("bootstrap_rotation_error_deg", rot_deg);
+  }
   w.BeginArray("outcomes");
   for (const TrialResult& t : s.trials) w.String(TrialOutcomeName(t.outcome));
   w.EndArray();

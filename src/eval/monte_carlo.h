@@ -17,6 +17,7 @@
 
 #include "tdvio/core/constants.h"
 #include "tdvio/filter/estimator_options.h"
+#include "tdvio/calib/tdicp_bootstrap.h"
 #include "sim/random.h"
 #include "sim/sim_config.h"
 #include "sim/simulator.h"
@@ -54,6 +55,10 @@ struct MonteCarloOptions {
 
   sim::SimulationConfig sim;  ///< filled from the scenario (and a YAML override)
   EstimatorOptions estimator;
+  /// Each trial starts the filter from TD-ICP on its own recording (tdvio_replay
+  /// --bootstrap tdicp: board source in map mode, else tracks), with its priors.
+  bool bootstrap_tdicp = false;
+  TdIcpBootstrapOptions bootstrap;
 
   /// When not empty: every trial writes its per-frame trace, trace_dir/trial_<index>.csv
   /// (t_s from the first frame, status, td estimate, sigma and truth, position and attitude
@@ -122,6 +127,10 @@ struct TrialResult {
   double final_td_sigma_s = 0;
   int frames_used = 0;
   int64_t observations_rejected = 0;
+  /// With bootstrap_tdicp: whether TD-ICP answered, and its td and rotation errors.
+  bool bootstrapped = false;
+  double bootstrap_td_error_s = std::nan("");
+  double bootstrap_rotation_error_deg = std::nan("");
   // Sums over the second half (for RMSE / NEES averages over trials).
   int samples = 0;
   double sq_td_s2 = 0, sq_p_m2 = 0, sq_q_rad2 = 0, sq_v_mps2 = 0, sq_pci_m2 = 0, sq_qci_rad2 = 0;

@@ -79,11 +79,12 @@ TEST_F(TdIcpCli, WritesTheCamchainAndTheJsonWithTheRecoveredTdAndRotation) {
   EXPECT_GT(JsonNumber(js, "iterations"), 1.0);
 }
 
-TEST_F(TdIcpCli, RefusesWhatIsNotBuiltAndSaysWhenThereIsNoAnswer) {
-  CliRun r = RunCommand(Q(kTdIcp) + " " + Common() + " --source tracks --out " +
+TEST_F(TdIcpCli, RefusesAnUnknownSourceAndSaysWhenThereIsNoAnswer) {
+  CliRun r = RunCommand(Q(kTdIcp) + " " + Common() + " --source lidar --out " +
                             Q(tmp_.File("o/c.yaml")), tmp_.path());
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("--source"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("tracks"), std::string::npos) << r.err;
   // A window of 0.3 s holds too few frames: exit 3, the reason, and tdicp.json saying it.
   r = RunCommand(Q(kTdIcp) + " " + Common() + " --duration-s 0.3 --out " +
                      Q(tmp_.File("few/c.yaml")), tmp_.path());
@@ -111,6 +112,27 @@ TEST(TdIcpImagesCli, CornersDetectedInRenderedImagesGiveTheTd) {
   ASSERT_EQ(r.exit_code, 0) << r.err << r.out;
   const CameraImuCalibration c = LoadKalibrCamchain(out);
   EXPECT_NEAR(c.td_s, 0.020, 1e-3);
+}
+
+// The tracks source on a simulated VIO run (no board): tdvio_sim writes it, tdvio_tdicp
+// --source tracks recovers its td and says how the curve was made in tdicp.json.
+TEST(TdIcpTracksCli, RecoversTheTdOfASimulatedVioRun) {
+  const std::string sim = std::string(TDVIO_BINARY_DIR) + "/tdvio_sim";
+  if (!fs::exists(kTdIcp) || !fs::exists(sim)) GTEST_SKIP() << "tdvio_tdicp / tdvio_sim not built";
+  testing::TempDir tmp;
+  const std::string d = tmp.File("vio");
+  const CliRun s = RunCommand(Q(sim) + " --scenario qs-vio --seed 8 --td-ms -40 --out " + Q(d), tmp.path());
+  ASSERT_EQ(s.exit_code, 0) << s.err;
+  const std::string out = tmp.File("out/calibration.yaml");
+  const CliRun r = RunCommand(Q(kTdIcp) + " --dataset " + Q(d) + " --camchain " +
+                                  Q(d + "/camchain-imucam.yaml") + " --imu " + Q(d + "/imu.yaml") +
+                                  " --source tracks --pixel-sigma-px 0.5 --rotation-offset-deg 5 --out " + Q(out),
+                              tmp.path());
+  ASSERT_EQ(r.exit_code, 0) << r.err << r.out;
+  EXPECT_NEAR(LoadKalibrCamchain(out).td_s, -0.040, 2e-3);
+  const std::string json = ReadText(tmp.File("out/tdicp.json"));
+  EXPECT_NE(json.find("\"source\": \"tracks\""), std::string::npos) << json.substr(0, 400);
+  EXPECT_NE(json.find("\"steps_essential\""), std::string::npos);
 }
 
 // The basin case of docs/RESULTS.md sec. 10 on the real board shipped in data/: 10 deg and

@@ -11,6 +11,7 @@
 #include "tdvio/core/constants.h"
 #include "tdvio/core/error.h"
 #include "calib/tdicp_closest_point.h"
+#include "calib/tdicp_fit.h"
 #include "calib/synthetic_curves.h"
 #include "math/mrp.h"
 #include "math/so3.h"
@@ -27,6 +28,28 @@ double RotationErrorDeg(const Eigen::Quaterniond& q, const Eigen::Matrix3d& R) {
 
 Eigen::Quaterniond Perturbed(const Eigen::Matrix3d& R, const Eigen::Vector3d& deg) {
   return Eigen::Quaterniond(R * so3::Exp(deg * kDegToRad));
+}
+
+// The joint refinement's time-shift term: R_meas = R_D0_D Exp(-omega dtau) is the target
+// moved along the curve to t - dtau, to first order (docs/math/tdicp.md).
+TEST(TdIcpFit, TimeShiftTermMatchesMovingThePairAlongTheCurve) {
+  const double t = 1.7, h = 1e-3, eps = 1e-6;
+  const Eigen::Matrix3d R0 = testing::SyntheticR_W_D(0.0).transpose();
+  auto target = [&](double tt) { return Eigen::Quaterniond(R0 * testing::SyntheticR_W_D(tt)); };
+  TdIcpPair pair;
+  pair.q_W_S = Eigen::Quaterniond(testing::SyntheticR_W_D(t + 0.01) * kR_S_D.transpose());
+  pair.q_D0_D = target(t);
+  pair.rate_D_rad_s = so3::LogQuat(target(t - eps).conjugate() * target(t + eps)) / (2 * eps);
+  const Eigen::Vector3d rho_w = mrp::FromRotationMatrix(R0 * testing::SyntheticR_W_D(0.0));
+  const Eigen::Vector3d rho_sd = mrp::FromRotationMatrix(kR_S_D);
+  const Eigen::Vector3d dbg = Eigen::Vector3d::Zero();
+  const Eigen::Vector3d r0 = TdIcpPairResidual(pair, rho_w.data(), rho_sd.data(), dbg.data());
+  const Eigen::Vector3d r_shift = TdIcpPairResidual(pair, rho_w.data(), rho_sd.data(), dbg.data(), &h);
+  TdIcpPair moved = pair;
+  moved.q_D0_D = target(t - h);
+  const Eigen::Vector3d r_moved = TdIcpPairResidual(moved, rho_w.data(), rho_sd.data(), dbg.data());
+  ASSERT_GT((r_moved - r0).norm(), 1e-4);  // the shift matters
+  EXPECT_LT((r_shift - r_moved).norm(), 0.02 * (r_moved - r0).norm());
 }
 
 TEST(TdIcp, GeodesicDistanceIsTheAngleOfTheRelativeRotation) {

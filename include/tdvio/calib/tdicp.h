@@ -58,6 +58,12 @@ struct TdIcpOptions {
   bool estimate_bias = true;
   /// Gauss-Newton iterations of the total least squares fit (eq. 19) per TD-ICP iteration.
   int fit_max_iterations = 10;
+  /// Interpolated variant: once the search window is at its smallest, tau is estimated
+  /// jointly with the rotations (each source point paired with the target at t_s - tau),
+  /// where eq. 21's alternation with the fit crawls when the rotations absorb part of a
+  /// time shift (slow motion, a drifting source curve). docs/math/tdicp.md.
+  bool joint_refinement = true;
+  int refinement_iterations = 20;
 
   template <class Self, class Table>
   static void Fields(Self& s, Table& t) {
@@ -85,6 +91,10 @@ struct TdIcpOptions {
             "estimate a gyro bias correction in the fit");
     t.Field("fit_max_iterations", s.fit_max_iterations, OptionRange::AtLeast(1),
             "Gauss-Newton iterations of the fit per TD-ICP iteration");
+    t.Field("joint_refinement", s.joint_refinement, OptionRange::Any(),
+            "interpolated variant: refine tau jointly with the rotations at the end");
+    t.Field("refinement_iterations", s.refinement_iterations, OptionRange::AtLeast(1),
+            "iterations of the joint refinement");
     t.Require(s.min_search_window_s <= s.max_delay_s, "min_search_window_s",
               "be <= max_delay_s");
   }

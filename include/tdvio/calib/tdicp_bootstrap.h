@@ -1,7 +1,7 @@
 // The bootstrap of the filter from TD-ICP (issue #14): TD-ICP on the first window of the
 // recording with enough rotation; the filter then starts from its td and camera-IMU
-// rotation, with priors from TD-ICP's sigmas inflated by a stated factor (and floored), and
-// replays from the beginning. When TD-ICP cannot answer in any window the result says why
+// rotation, with priors from TD-ICP's sigmas inflated by a stated factor (and floored, more
+// for the tracks source), and replays from the beginning. When TD-ICP cannot answer in any window the result says why
 // and the configured guess stands. Used by tdvio_replay --bootstrap tdicp.
 #pragma once
 
@@ -12,6 +12,7 @@
 #include "tdvio/core/constants.h"
 #include "tdvio/core/dataset.h"
 #include "tdvio/core/options_table.h"
+#include "tdvio/filter/estimator_options.h"
 
 namespace tdvio {
 
@@ -23,6 +24,11 @@ struct TdIcpBootstrapOptions {
   double prior_inflation = 3.0;
   double min_td_sigma_s = 1.0e-3;
   double min_rotation_sigma_rad = 0.5 * kPi / 180.0;
+  /// The floors for the tracks source, whose chained curve has larger correlated errors
+  /// than the board's (docs/RESULTS.md sec. 10: 1-3 ms and 0.4-3 deg on the simulated
+  /// corridor, 7 ms and 6 deg on the real EuRoC V1_01 tracks, against sigmas of 0.2-2 ms).
+  double tracks_min_td_sigma_s = 10.0e-3;
+  double tracks_min_rotation_sigma_rad = 3.0 * kPi / 180.0;
   TdIcpCalibrationOptions calibration;  ///< start_s / duration_s set per window
 
   template <class Self, class Table>
@@ -34,6 +40,10 @@ struct TdIcpBootstrapOptions {
     t.Field("min_td_sigma_s", s.min_td_sigma_s, OptionRange::Positive(), "floor of the td prior [s]");
     t.Angle("min_rotation_sigma_deg", s.min_rotation_sigma_rad, OptionRange::Positive(),
             "floor of the rotation prior per axis [deg]");
+    t.Field("tracks_min_td_sigma_s", s.tracks_min_td_sigma_s, OptionRange::Positive(),
+            "floor of the td prior, tracks source [s]");
+    t.Angle("tracks_min_rotation_sigma_deg", s.tracks_min_rotation_sigma_rad, OptionRange::Positive(),
+            "floor of the rotation prior per axis, tracks source [deg]");
     t.Section("calibration", s.calibration);
   }
   std::string validate() const;  ///< "" when valid, else the reason
@@ -53,5 +63,11 @@ struct TdIcpBootstrap {
 TdIcpBootstrap BootstrapTdIcp(const Dataset& dataset, const CameraImuCalibration& initial,
                               double gyro_noise_density_rad_s_sqrt_hz,
                               const TdIcpBootstrapOptions& options);
+
+/// The filter's start from a bootstrap that answered: *calib = its td and rotation, and
+/// options->prior's td and extrinsic rotation sigmas = its priors. Nothing when !b.ok.
+/// Throws InputError when the options are then invalid.
+void ApplyTdIcpBootstrap(const TdIcpBootstrap& b, CameraImuCalibration* calib,
+                         EstimatorOptions* options);
 
 }  // namespace tdvio

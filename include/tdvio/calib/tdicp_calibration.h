@@ -1,5 +1,5 @@
 // TD-ICP on a dataset (Kelly & Sukhatme 2010): builds the source curve of the camera (board
-// corners; `tracks`, from KLT relative rotations, is planned) and the IMU target curve over a
+// corners, or relative rotations from feature tracks) and the IMU target curve over a
 // window, runs Algorithm 1 (tdvio/calib/tdicp.h) and gives the camera-IMU calibration it
 // implies: td = -tau, the estimated rotation R_C_I = R_S_D, the input's translation.
 // Derivation: docs/math/tdicp.md.
@@ -53,7 +53,72 @@ struct TdIcpBoardOptions {
   }
 };
 
+/// Tracks source curve (no board, for VIO): each frame's rotation against a keyframe from
+/// their common feature tracks (src/calib/two_view_rotation.h), chained.
+struct TdIcpTracksOptions {
+  double pixel_sigma_px = 1.0;   ///< track noise per coordinate
+  int min_tracks = 8;            ///< common tracks needed for a rotation
+  /// A frame is measured against the keyframe while they share this many tracks; below (or
+  /// when that fails), the last frame measured becomes the keyframe ...
+  int keyframe_min_tracks = 12;
+  /// ... and while they share this fraction of the keyframe's tracks.
+  double keyframe_track_fraction = 0.6;
+  /// The essential matrix is tried when the median parallax left by the rotation-only fit
+  /// is at least this (below, the views are taken as a pure rotation) [px].
+  double min_parallax_px = 0.3;
+  /// A rotation-only fit that leaves a larger median parallax does not explain the tracks
+  /// (a translation the essential matrix could not resolve, or bad tracks): frame left out.
+  double max_rotation_only_parallax_px = 5.0;
+  /// An essential matrix is kept when this fraction of the common tracks are its inliers.
+  double min_inlier_fraction = 0.7;
+  /// A frame's rotation is kept when within 3 sigmas plus what these allow of the rotation
+  /// a constant rate predicts from the chain's last two frames (one frame: a rate bound).
+  double max_angular_acceleration_rad_s2 = 10.0;
+  double max_angular_rate_rad_s = 6.0;
+  /// Frames left out in a row before the chain breaks.
+  int max_skipped_frames = 5;
+  /// Essential RANSAC / rotation-only rejection: max(this, 3 pixel_sigma_px) [px].
+  double ransac_threshold_px = 1.5;
+  double ransac_confidence = 0.999;
+
+  template <class Self, class Table>
+  static void Fields(Self& s, Table& t) {
+    t.Field("pixel_sigma_px", s.pixel_sigma_px, OptionRange::Positive(),
+            "track noise per coordinate [px]");
+    t.Field("min_tracks", s.min_tracks, OptionRange::AtLeast(5), "common tracks for a rotation");
+    t.Field("keyframe_min_tracks", s.keyframe_min_tracks, OptionRange::AtLeast(5),
+            "tracks shared with the keyframe before a new one");
+    t.Field("keyframe_track_fraction", s.keyframe_track_fraction, OptionRange::Closed(0.0, 1.0),
+            "fraction of the keyframe's tracks shared before a new one");
+    t.Field("min_parallax_px", s.min_parallax_px, OptionRange::NonNegative(),
+            "parallax above which the essential matrix is tried [px]");
+    t.Field("max_rotation_only_parallax_px", s.max_rotation_only_parallax_px, OptionRange::Positive(),
+            "largest median parallax a rotation-only fit may leave [px]");
+    t.Field("min_inlier_fraction", s.min_inlier_fraction, OptionRange::Closed(0.5, 1.0),
+            "fraction of the common tracks an essential matrix must explain");
+    t.Field("max_angular_acceleration_rad_s2", s.max_angular_acceleration_rad_s2,
+            OptionRange::Positive(), "plausible angular acceleration of the camera [rad/s^2]");
+    t.Field("max_angular_rate_rad_s", s.max_angular_rate_rad_s, OptionRange::Positive(),
+            "plausible angular rate of the camera [rad/s]");
+    t.Field("max_skipped_frames", s.max_skipped_frames, OptionRange::NonNegative(),
+            "frames without a rotation in a row before the chain breaks");
+    t.Field("ransac_threshold_px", s.ransac_threshold_px, OptionRange::Positive(),
+            "outlier threshold, at least 3 pixel sigmas [px]");
+    t.Field("ransac_confidence", s.ransac_confidence, OptionRange::Closed(0.5, 0.999999),
+            "RANSAC confidence");
+    t.Require(s.min_tracks <= s.keyframe_min_tracks, "min_tracks", "be <= keyframe_min_tracks");
+  }
+};
+
+/// The camera's orientation curve: from the board corners (needs landmarks.csv) or from
+/// feature tracks (any scene).
+enum class TdIcpSource { kBoard, kTracks };
+inline constexpr OptionChoice<TdIcpSource> kTdIcpSourceChoices[] = {
+    {TdIcpSource::kBoard, "board"}, {TdIcpSource::kTracks, "tracks"}};
+inline std::string TdIcpSourceName(TdIcpSource s) { return ChoiceName(kTdIcpSourceChoices, s); }
+
 struct TdIcpCalibrationOptions {
+  TdIcpSource source = TdIcpSource::kBoard;
   /// The window: frames stamped in [first frame + start_s, ... + duration_s] (0: to the end).
   double start_s = 0.0;
   double duration_s = 0.0;
@@ -63,9 +128,11 @@ struct TdIcpCalibrationOptions {
   TdIcpOptions tdicp;
   TdIcpImuCurveOptions imu;
   TdIcpBoardOptions board;
+  TdIcpTracksOptions tracks;
 
   template <class Self, class Table>
   static void Fields(Self& s, Table& t) {
+    t.Choice("source", s.source, kTdIcpSourceChoices, "camera curve: board | tracks");
     t.Field("start_s", s.start_s, OptionRange::NonNegative(), "window start after the first frame [s]");
     t.Field("duration_s", s.duration_s, OptionRange::NonNegative(), "window length [s] (0: to the end)");
     t.Field("min_rotation_rad", s.min_rotation_rad, OptionRange::NonNegative(),
@@ -73,6 +140,7 @@ struct TdIcpCalibrationOptions {
     t.Section("tdicp", s.tdicp);
     t.Section("imu", s.imu);
     t.Section("board", s.board);
+    t.Section("tracks", s.tracks);
   }
   std::string validate() const;  ///< "" when valid, else the reason
 };
@@ -87,6 +155,9 @@ struct TdIcpCalibration {
   double rotation_change_deg = 0;  ///< angle between the input's R_C_I and TD-ICP's
   int64_t window_start_ns = 0, window_end_ns = 0;  ///< camera stamps of the window
   int frames_in_window = 0, frames_used = 0;
+  /// Tracks source: keyframes of the chain used, its steps by the essential matrix and by
+  /// the rotation-only fit, and the chains the window broke into (the longest is used).
+  int keyframes = 0, steps_essential = 0, steps_rotation_only = 0, chains = 0;
   int imu_samples = 0;
   bool bias_from_rest = false;
   Eigen::Vector3d gyro_bias_rad_s = Eigen::Vector3d::Zero();  ///< rest bias + fit correction
@@ -96,10 +167,11 @@ struct TdIcpCalibration {
   double wall_s = 0;               ///< curves + registration
 };
 
-/// Needs dataset.landmarks (board frame) and per-frame features. The initial guesses are
-/// initial.q_C_I (R_S_D) and td = initial.td_s (tau = -td). gyro_noise_density_rad_s_sqrt_hz
-/// (Kalibr imu.yaml) sets the target covariance. Throws InputError when the options are
-/// invalid or the dataset has no landmarks / IMU; when TD-ICP cannot answer (too little
+/// Needs per-frame features, and dataset.landmarks (board frame) for the board source. The
+/// initial guesses are initial.q_C_I (R_S_D) and td = initial.td_s (tau = -td).
+/// gyro_noise_density_rad_s_sqrt_hz (Kalibr imu.yaml) sets the target covariance. Throws
+/// InputError when the options are invalid or the dataset has no IMU (or, for the board
+/// source, no landmarks); when TD-ICP cannot answer (too little
 /// rotation, too few frames, no convergence) ok = false and message says why.
 TdIcpCalibration CalibrateTdIcp(const Dataset& dataset, const CameraImuCalibration& initial,
                                 double gyro_noise_density_rad_s_sqrt_hz,
