@@ -28,7 +28,7 @@ int main(int argc, char** argv) {
       .Option("imu", "Kalibr imu yaml (gyroscope_noise_density; needed with --target-sensor imu)", "")
       .Option("target", "Kalibr aprilgrid yaml: detect the corners in the PNGs (else "
                         "features.csv + landmarks.csv)", "")
-      .Option("source", "board (tracks: not built yet)", "board")
+      .Option("source", "board (corners + landmarks.csv) | tracks (feature tracks, any scene)", "board")
       .Option("target-sensor", "what the camera is calibrated against: imu | wheel (yaw "
                                "odometry) | pantilt; with an encoder the camchain's T_cam_imu "
                                "is the guess of R_cam_encoder", "imu")
@@ -41,16 +41,14 @@ int main(int argc, char** argv) {
       .Option("min-rotation-deg", "least rotation of the camera in the window [deg] (default: "
                                   "the options' min_rotation_rad)")
       .Option("variant", "paper | interpolated", "interpolated")
-      .Option("pixel-sigma-px", "corner noise per coordinate [px]", "0.5")
+      .Option("pixel-sigma-px", "corner / track noise per coordinate [px] (default: board "
+                                "0.5, tracks 1.0)", "")
       .Option("td-shift-ms", "add this shift to every camera timestamp (injection test)", "0")
       .Option("rotation-offset-deg", "rotate the input T_cam_imu by this angle about the "
                                      "axis (1, -1, 1)/sqrt(3) of the camera first (basin test)", "0")
       .Option("out", "output camchain yaml (tdicp.json is written beside it)", "", true);
   if (const std::optional<int> exit_code = args.ParseForMain(argc, argv)) return *exit_code;
   return tdvio::GuardedMain(args.program(), [&] {
-    if (args.Get("source") != "board") {
-      throw tdvio::InputError("--source: only 'board' is built (got '" + args.Get("source") + "')");
-    }
     const tdvio::TdIcpSensor sensor = args.GetChoice("target-sensor", tdvio::kTdIcpSensorChoices);
     const bool encoder = sensor != tdvio::TdIcpSensor::kImu;
     if (!encoder && args.Get("imu").empty()) {
@@ -60,13 +58,17 @@ int main(int argc, char** argv) {
       throw tdvio::InputError("--target-csv: only with --target-sensor wheel or pantilt");
     }
     tdvio::TdIcpCalibrationOptions options;
+    options.source = args.GetChoice("source", tdvio::kTdIcpSourceChoices);
     options.start_s = args.GetDouble("start-s");
     options.duration_s = args.GetDouble("duration-s");
     options.tdicp.max_delay_s = args.GetDouble("max-delay-s");
     if (args.Has("min-rotation-deg")) {
       options.min_rotation_rad = args.GetDouble("min-rotation-deg") * tdvio::kDegToRad;
     }
-    options.board.pixel_sigma_px = args.GetDouble("pixel-sigma-px");
+    if (!args.Get("pixel-sigma-px").empty()) {
+      options.board.pixel_sigma_px = args.GetDouble("pixel-sigma-px");
+      options.tracks.pixel_sigma_px = options.board.pixel_sigma_px;
+    }
     if (!tdvio::ParseTdIcpVariant(args.Get("variant"), &options.tdicp.variant)) {
       throw tdvio::InputError("--variant: expected paper or interpolated, got '" +
                               args.Get("variant") + "'");
@@ -80,6 +82,7 @@ int main(int argc, char** argv) {
     info.dataset = args.Get("dataset");
     info.camchain = args.Get("camchain");
     info.imu = args.Get("imu");
+    info.source = tdvio::TdIcpSourceName(options.source);
     info.target_sensor = args.Get("target-sensor");
     if (encoder) {
       info.target_csv = args.Get("target-csv").empty()
