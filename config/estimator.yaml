@@ -80,6 +80,9 @@ msckf:
   reanchor_keep_gauge: 1  # re-anchored first estimates move P with the gauge: 0 never, 1 after the warm-up, 2 always (in [0, 2])
   relinearize_first_window: true  # re-run the first window at the first update's td (true | false)
   relinearize_min_td_change_s: 0.001  # ... when that update moved td by more than this [s] (finite and >= 0)
+  relinearize_passes: 5  # re-runs at most, while a re-run's first update moves td by more than that (in [1, 20])
+  td_search_sigmas: 3  # no usable track at the first update: re-run the window over td within this many prior sigmas; 0: off (in [0, 10])
+  td_search_step_sigma: 0.5  # ... in steps of this many prior sigmas (in [0.05, 5])
   full_check_interval: 10  # the full covariance test runs at every N-th update (>= 1)
 slam:
   hybrid: true  # true: SLAM + MSCKF hybrid; false: pure EKF-SLAM (true | false)

@@ -71,7 +71,7 @@ struct Estimator::Impl {
         propagator(PropagationFor(options, *mode), n),
         state(std::make_unique<State>(ImuStateValue(), c.q_C_I, c.p_C_I, c.td_s, 0)),
         first_window(mode->FirstWindowFrames() > 0, mode->FirstWindowFrames(),
-                     o.msckf.relinearize_min_td_change_s),
+                     o.msckf.relinearize_min_td_change_s, o.msckf.relinearize_passes),
         monitor(options.health),
         identifiability(options.identifiability, n.gyro_noise_density, n.accel_noise_density) {
     calib_prior.q_C_I = c.q_C_I;
@@ -97,6 +97,7 @@ struct Estimator::Impl {
   ImuStateValue recovery_x;  // the IMU state at the loss (MSCKF recovery)
   int64_t recovery_t_ns = 0;
   bool relinearize_due = false;    // once the IMU covers the recorded window at the new td
+  bool search_due = false;         // coarse td search, once the IMU covers its grid
   std::string relinearize_message;  // for the next frame's result
   ImuBuffer imu;
   bool initialized = false;
@@ -135,16 +136,52 @@ struct Estimator::Impl {
   // The MSCKF's first window again from the initial guess, td at its current estimate
   // (filter/first_window.h); says what it did in *message.
   void RelinearizeFirstWindow(std::string* message);
+  // Coarse td search (msckf.td_search_sigmas): the first window run at a grid of td values,
+  // the run whose first update used the most tracks kept; says what it did in *message.
+  void SearchFirstWindowTd(std::string* message);
+  struct WindowRun {
+    size_t left_out = 0;      // frames before the initial guess at this td
+    int dropped = 0;          // frames dropped in the run
+    int64_t tracks_used = 0;  // by its updates
+  };
+  // Rebuilds the state from the first window's guess with td at td_s, with a mode fresh
+  // from fresh_from, and runs the frames again: "" or the reason (state and mode are then
+  // the caller's to restore).
+  std::string RerunFirstWindow(const std::vector<CameraFrame>& frames,
+                               const EstimatorMode& fresh_from, double td_s, WindowRun* run);
+  // After a pass: recording resumed, or another pass due (AfterFirstWindowPass in the .cpp).
+  void AfterFirstWindowPass();
+  // Frames the coarse search waits for after the failed first update: a run with td moved
+  // back by td_search_sigmas prior sigmas leaves that many frames out and updates later.
+  int TdSearchExtraFrames() const;
+  bool TdSearchEnabled() const {
+    return options.msckf.td_search_sigmas > 0.0 && options.estimate_td;
+  }
   // Runs a due re-linearisation once the IMU covers the recorded window's last frame at
-  // the new td (its IMU time moved with td).
+  // the new td (its IMU time moved with td); again, before any new frame, while a pass
+  // leaves another due (msckf.relinearize_passes).
   void MaybeRelinearize() {
-    if (!relinearize_due || stopped) return;
-    if (imu.empty() || imu.newest_t_ns() < first_window.last_frame_t_ns() +
-                                               SecondsToNs(state->td().td_s())) {
-      return;
+    if (search_due && !stopped) {
+      if (!first_window.holds_window() || mode->updates_done() > 0) {
+        search_due = false;  // the recording ended, or the filter has updated by now
+      } else if (flushing ||
+                 (!imu.empty() &&
+                  imu.newest_t_ns() >= first_window.last_frame_t_ns() +
+                                           SecondsToNs(first_window.start_td_s() +
+                                                       options.msckf.td_search_sigmas *
+                                                           options.prior.td_sigma_s))) {
+        search_due = false;
+        SearchFirstWindowTd(&relinearize_message);
+      }
     }
-    relinearize_due = false;
-    RelinearizeFirstWindow(&relinearize_message);  // keeps the filter if it fails
+    while (relinearize_due && !stopped) {
+      if (imu.empty() || imu.newest_t_ns() < first_window.last_frame_t_ns() +
+                                                 SecondsToNs(state->td().td_s())) {
+        return;
+      }
+      relinearize_due = false;
+      RelinearizeFirstWindow(&relinearize_message);  // keeps the filter if it fails
+    }
   }
   bool Guess(const CameraFrame& frame, int64_t t_target, InitGuess* g, std::string* why);
   // The health monitor's verdict on a processed frame; a loss is declared and, with
@@ -169,10 +206,11 @@ struct Estimator::Impl {
       default: break;
     }
   }
-  // Processes pending frames front to back while the IMU covers them.
+  // Processes pending frames front to back while the IMU covers them (held while a coarse
+  // td search waits for the IMU to cover its grid: the search re-runs the recorded frames).
   void ProcessPending(std::vector<FrameResult>* out) {
     MaybeRelinearize();
-    while (!pending.empty() && (stopped || Processable(pending.front()))) {
+    while (!pending.empty() && (stopped || (!search_due && Processable(pending.front())))) {
       FrameResult r = Process(pending.front());
       pending.pop_front();
       Count(r);
@@ -356,6 +394,10 @@ FrameResult Estimator::Impl::Process(const CameraFrame& frame) {
       first_window.Add(frame);
       if (mode->updates_done() > 0 && first_window.ShouldRelinearize(state->td().td_s())) {
         relinearize_due = true;
+      } else if (mode->updates_done() == 0 && TdSearchEnabled() &&
+                 first_window.ShouldSearch(mode->first_update_attempted(),
+                                           TdSearchExtraFrames())) {
+        search_due = true;
       }
     }
   } catch (const FilterError& e) {
@@ -396,64 +438,138 @@ void Estimator::Impl::Step(const CameraFrame& frame, int64_t t_target, FrameResu
     return;
   }
   if (pr.gaps > 0) res->message = pr.message;
-  // While the first window is recorded, its IMU data stays (it may be run again); else what
+  // While the first window is recorded or kept for a pass, its IMU data stays; else what
   // the mode needs before the state's time.
-  if (!first_window.recording()) imu.PruneBefore(state->t_ns() - mode->imu_history_ns());
+  if (!first_window.holds_window()) imu.PruneBefore(state->t_ns() - mode->imu_history_ns());
   UpdateWith(frame, pr.w_I_rad_s, res);
+}
+
+std::string Estimator::Impl::RerunFirstWindow(const std::vector<CameraFrame>& frames,
+                                              const EstimatorMode& fresh_from, double td_s,
+                                              WindowRun* run) {
+  const InitGuess g = first_window.guess();
+  // The window starts at the first frame whose new IMU time is not before the guess (a
+  // guess cannot be propagated backwards; with td moved back, a frame or two drop out).
+  size_t first = 0;
+  while (first + 1 < frames.size() && frames[first].t_ns + SecondsToNs(td_s) < g.t_ns) ++first;
+  run->left_out = first;
+  const int64_t t0 = frames[first].t_ns + SecondsToNs(td_s);
+  if (first + 1 >= frames.size() || t0 < g.t_ns) return "td moved back beyond the window";
+  if (!imu.Covers(g.t_ns) || !imu.Covers(t0)) return "the IMU data no longer covers the initial guess";
+  std::string why;
+  try {
+    mode = fresh_from.Fresh();
+    CalibrationPrior prior = calib_prior;
+    prior.td_s = td_s;
+    BuildState(g, t0, prior, &why);
+    if (why.empty() && !state) why = "no state";
+    if (why.empty() && state->t_ns() != t0) why = "the rebuilt state is not at the first frame";
+    if (!why.empty()) return why;
+    FrameResult r;
+    const Eigen::Vector3d w_I0 = imu.Interpolate(t0).w_I_rad_s - state->imu().value().bg_rad_s;
+    UpdateWith(frames[first], w_I0, &r);
+    run->tracks_used += r.msckf.tracks_used;
+    for (size_t k = first + 1; k < frames.size(); ++k) {
+      r = FrameResult();
+      Step(frames[k], TargetTime(frames[k]), &r);
+      if (r.status == FrameStatus::kDropped) ++run->dropped;
+      run->tracks_used += r.msckf.tracks_used;
+    }
+  } catch (const FilterError& e) {
+    why = e.what();
+  }
+  return why;
+}
+
+void Estimator::Impl::AfterFirstWindowPass() {
+  // The re-run's first update moved td by more than the threshold again: once more at the
+  // new td (msckf.relinearize_passes; docs/math/msckf.md, "Re-linearising the first window").
+  // With td moved back, frames before the guess were left out and the re-run's first update
+  // comes with a later frame: the recording goes on until it has.
+  if (mode->updates_done() == 0) {
+    first_window.Resume();
+  } else if (first_window.ShouldRepeat(state->td().td_s())) {
+    relinearize_due = true;
+  }
 }
 
 void Estimator::Impl::RelinearizeFirstWindow(std::string* message) {
   const double td_s = state->td().td_s();
   const double moved_ms = 1e3 * (td_s - first_window.start_td_s());
-  const InitGuess g = first_window.guess();
-  const std::vector<CameraFrame> frames = first_window.TakeFrames();
-  // The window starts at the first frame whose new IMU time is not before the guess (a
-  // guess cannot be propagated backwards; with td moved back, a frame or two drop out).
-  size_t first = 0;
-  while (first + 1 < frames.size() && frames[first].t_ns + SecondsToNs(td_s) < g.t_ns) ++first;
-  const int64_t t0 = frames[first].t_ns + SecondsToNs(td_s);
-  std::string why;
-  if (first + 1 >= frames.size() || t0 < g.t_ns) {
-    why = "td moved back beyond the window";
-  } else if (!imu.Covers(g.t_ns) || !imu.Covers(t0)) {
-    why = "the IMU data no longer covers the initial guess";
-  }
+  const std::vector<CameraFrame> frames = first_window.BeginPass(td_s);
   // The current filter stays if the rebuild or the re-run fails.
   std::unique_ptr<State> old_state = std::move(state);
   std::unique_ptr<EstimatorMode> old_mode = std::move(mode);
-  int dropped = 0;
-  try {
-    mode = old_mode->Fresh();
-    CalibrationPrior prior = calib_prior;
-    prior.td_s = td_s;
-    if (why.empty()) BuildState(g, t0, prior, &why);
-    if (why.empty() && state && state->t_ns() != t0) why = "the rebuilt state is not at the first frame";
-    if (why.empty()) {
-      FrameResult r;
-      const Eigen::Vector3d w_I0 = imu.Interpolate(t0).w_I_rad_s - state->imu().value().bg_rad_s;
-      UpdateWith(frames[first], w_I0, &r);
-      for (size_t k = first + 1; k < frames.size(); ++k) {
-        r = FrameResult();
-        Step(frames[k], TargetTime(frames[k]), &r);
-        if (r.status == FrameStatus::kDropped) ++dropped;
-      }
-    }
-  } catch (const FilterError& e) {
-    why = e.what();
-  }
-  if (!why.empty() || !state) {
+  WindowRun run;
+  const std::string why = RerunFirstWindow(frames, *old_mode, td_s, &run);
+  if (!message->empty()) *message += "; ";
+  if (!why.empty()) {
     state = std::move(old_state);
     mode = std::move(old_mode);
-    *message = "first window not re-linearised: " + (why.empty() ? std::string("no state") : why);
+    first_window.Release();
+    *message += "first window not re-linearised: " + why;
     return;
   }
   std::ostringstream os;
   os << "first window re-linearised at td " << std::fixed << std::setprecision(3) << 1e3 * td_s
-     << " ms (the first update had moved td by " << moved_ms << " ms";
-  if (first > 0) os << "; " << first << " frame(s) before the initial guess left out";
-  if (dropped > 0) os << "; " << dropped << " frame(s) dropped in the re-run";
+     << " ms (pass " << first_window.passes() << "; the first update had moved td by "
+     << moved_ms << " ms";
+  if (run.left_out > 0) os << "; " << run.left_out << " frame(s) before the initial guess left out";
+  if (run.dropped > 0) os << "; " << run.dropped << " frame(s) dropped in the re-run";
   os << ")";
-  *message = os.str();
+  *message += os.str();
+  AfterFirstWindowPass();
+}
+
+void Estimator::Impl::SearchFirstWindowTd(std::string* message) {
+  const MsckfModeOptions& k = options.msckf;
+  const std::vector<CameraFrame> frames = first_window.frames();
+  std::unique_ptr<State> old_state = std::move(state);
+  std::unique_ptr<EstimatorMode> old_mode = std::move(mode);
+  std::unique_ptr<State> best_state;
+  std::unique_ptr<EstimatorMode> best_mode;
+  double best_td_s = 0.0;
+  int64_t best_used = 0;
+  int tried = 0;
+  for (const double td_s : TdSearchGrid(first_window.start_td_s(), options.prior.td_sigma_s,
+                                        k.td_search_sigmas, k.td_search_step_sigma)) {
+    if (imu.newest_t_ns() < frames.back().t_ns + SecondsToNs(td_s)) continue;
+    WindowRun run;
+    ++tried;
+    if (!RerunFirstWindow(frames, *old_mode, td_s, &run).empty()) continue;
+    if (mode->updates_done() > 0 && run.tracks_used > best_used) {
+      best_state = std::move(state);
+      best_mode = std::move(mode);
+      best_td_s = td_s;
+      best_used = run.tracks_used;
+    }
+  }
+  if (!message->empty()) *message += "; ";
+  std::ostringstream os;
+  os << std::fixed << std::setprecision(3);
+  if (!best_state) {
+    // No run updated: the filter goes on as it was (the health monitor judges it).
+    state = std::move(old_state);
+    mode = std::move(old_mode);
+    os << "coarse td search: no run of the first window updated (" << tried << " td values)";
+    *message += os.str();
+    return;
+  }
+  state = std::move(best_state);
+  mode = std::move(best_mode);
+  first_window.BeginPass(best_td_s);
+  os << "coarse td search: first window run at td " << 1e3 * best_td_s << " ms (of " << tried
+     << " td values; its first update used " << best_used << " tracks)";
+  *message += os.str();
+  AfterFirstWindowPass();
+}
+
+int Estimator::Impl::TdSearchExtraFrames() const {
+  const std::vector<CameraFrame>& f = first_window.frames();
+  if (f.size() < 2 || f[1].t_ns <= f[0].t_ns) return 0;
+  const double dt_s = 1e-9 * static_cast<double>(f[1].t_ns - f[0].t_ns);
+  return static_cast<int>(
+      std::ceil(options.msckf.td_search_sigmas * options.prior.td_sigma_s / dt_s - 1e-9));
 }
 
 void Estimator::Impl::CheckHealth(FrameResult* res) {
@@ -485,6 +601,7 @@ void Estimator::Impl::DeclareLoss(const std::string& why, int64_t t_ns, FrameRes
   mode = mode->Fresh();
   first_window = FirstWindowRecorder(false, 0, 0.0);
   relinearize_due = false;
+  search_due = false;
   initialized = false;
   recovering = true;
   monitor.Reset();

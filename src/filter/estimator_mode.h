@@ -87,6 +87,9 @@ class EstimatorMode {
   virtual ModeUpdate Update(State* state, const CameraFrame& frame, const FrameContext& ctx) = 0;
   /// Updates applied so far.
   virtual int updates_done() const = 0;
+  /// The first update has been tried (the MSCKF's deferred one: its window was full), with
+  /// or without a usable measurement.
+  virtual bool first_update_attempted() const { return updates_done() > 0; }
   /// A mode as this one was before any frame (same options, intrinsics and landmarks), for
   /// the first window's re-run.
   virtual std::unique_ptr<EstimatorMode> Fresh() const = 0;

@@ -11,7 +11,13 @@
 // to the first update), and if the first update moved td by more than
 // msckf.relinearize_min_td_change_s, it rebuilds the initial state with td's value at the
 // update's estimate (its prior sigma unchanged) and runs the window again: the clones are
-// then taken at nearly the right times. It happens once per run.
+// then taken at nearly the right times. If that re-run's first update moves td by more than
+// the threshold again (the first update of a window taken 2 sigma off lands 3-5 sigma
+// short: its td move carries an error quadratic in the move), the window is run once more,
+// at most msckf.relinearize_passes times in all: a Gauss-Newton iteration on td through the
+// clones' times (docs/math/msckf.md, "Re-linearising the first window"). Only in the first
+// window of a run. If the first update finds no usable track at all, the window is re-run
+// on a grid of td values instead (coarse td search, TdSearchGrid) and the best run kept.
 #pragma once
 
 #include <cstdint>
@@ -22,11 +28,17 @@
 
 namespace tdvio {
 
+/// The coarse td search's grid: mean_s + k step_sigma sigma_s for every integer k with
+/// |k step_sigma| <= sigmas, nearest to the mean first (ties: the positive side first);
+/// empty if sigmas or step_sigma is not > 0.
+std::vector<double> TdSearchGrid(double mean_s, double sigma_s, double sigmas, double step_sigma);
+
 class FirstWindowRecorder {
  public:
   /// max_frames bounds the memory (the recording stops, without re-linearising, if the
-  /// first update has not come by then); min_td_change_s: see ShouldRelinearize.
-  FirstWindowRecorder(bool enabled, int max_frames, double min_td_change_s);
+  /// first update has not come by then); min_td_change_s: see ShouldRelinearize;
+  /// max_passes: re-runs of the window at most (>= 1).
+  FirstWindowRecorder(bool enabled, int max_frames, double min_td_change_s, int max_passes = 1);
 
   /// Starts recording at initialisation: the guess the state was built from and the td
   /// value it was built with.
@@ -35,25 +47,47 @@ class FirstWindowRecorder {
   void Add(const CameraFrame& frame);
   /// True while the first window is being recorded.
   bool recording() const { return recording_; }
+  /// True while it is recorded or its frames are kept for a pass (its IMU data must stay).
+  bool holds_window() const { return recording_ || !frames_.empty(); }
   /// Called once the first update is done (ends the recording): true if td moved by more
   /// than min_td_change_s from the value the state was built with and nothing has been
-  /// re-linearised yet; the frames are then kept for TakeFrames.
+  /// re-linearised yet; the frames are then kept for BeginPass.
   bool ShouldRelinearize(double td_now_s);
-  /// The recorded frames (in order, the initialising frame first) and the guess; the
-  /// recording is cleared and marked as used.
-  std::vector<CameraFrame> TakeFrames();
+  /// A re-run of the window at td_s begins: counts the pass and returns the recorded frames
+  /// (in order, the initialising frame first), which stay for a further pass.
+  const std::vector<CameraFrame>& BeginPass(double td_s);
+  /// After a pass that ran: true if its first update moved td by more than min_td_change_s
+  /// from the pass's td and passes remain (the frames are kept for the next BeginPass);
+  /// else the frames are released.
+  bool ShouldRepeat(double td_now_s);
+  /// Releases the frames (a pass that failed: no further pass).
+  void Release() { frames_.clear(); }
+  /// Coarse td search (msckf.td_search_sigmas): call with each recorded frame while no
+  /// update has been applied; `attempted`: the mode's deferred first update has been tried.
+  /// True once, extra_frames frames after the first attempt (a re-run with td moved back
+  /// leaves frames before the guess out and updates that much later).
+  bool ShouldSearch(bool attempted, int extra_frames);
+  /// The recorded frames (in order, the initialising frame first).
+  const std::vector<CameraFrame>& frames() const { return frames_; }
+  /// After a pass whose re-run has not reached the first update yet (frames left out before
+  /// the guess): recording goes on, and ShouldRelinearize compares with the pass's td.
+  void Resume() { recording_ = !frames_.empty(); }
   const InitGuess& guess() const { return guess_; }
   double start_td_s() const { return start_td_s_; }
   /// Stamp of the last recorded frame (0 when none).
   int64_t last_frame_t_ns() const { return frames_.empty() ? 0 : frames_.back().t_ns; }
-  bool relinearized() const { return relinearized_; }
+  bool relinearized() const { return passes_ > 0; }
+  int passes() const { return passes_; }  ///< re-runs begun
 
  private:
   bool enabled_;
   int max_frames_;
   double min_td_change_s_;
+  int max_passes_;
   bool recording_ = false;
-  bool relinearized_ = false;
+  int passes_ = 0;
+  int attempt_frames_ = -1;  ///< frames recorded at the first update's attempt; -1: none yet
+  bool searched_ = false;
   InitGuess guess_;
   double start_td_s_ = 0.0;
   std::vector<CameraFrame> frames_;

@@ -46,6 +46,9 @@ class MsckfMode : public EstimatorMode {
   ModeUpdate Update(State* state, const CameraFrame& frame, const FrameContext& ctx) override;
   /// MSCKF updates applied so far.
   int updates_done() const override { return updates_done_; }
+  bool first_update_attempted() const override {
+    return updates_done_ > 0 || first_update_done_;
+  }
   std::unique_ptr<EstimatorMode> Fresh() const override;
 
   const MsckfCounters& counters() const { return updater_.counters(); }

@@ -30,14 +30,60 @@ TEST(FirstWindowRecorder, RelinearizesOnceWhenTdMovedEnough) {
   EXPECT_EQ(r.last_frame_t_ns(), 3);
   EXPECT_TRUE(r.ShouldRelinearize(0.030));
   EXPECT_FALSE(r.recording());
-  const std::vector<CameraFrame> frames = r.TakeFrames();
+  const std::vector<CameraFrame> frames = r.BeginPass(0.030);
   ASSERT_EQ(frames.size(), 3u);
   EXPECT_EQ(frames.front().t_ns, 1);
   EXPECT_TRUE(r.relinearized());
-  // Never a second time, even if started again.
+  // One pass allowed (the default): no second, whatever the re-run's update did.
+  EXPECT_FALSE(r.ShouldRepeat(0.5));
+  // Never a second window, even if started again.
   r.Start(InitGuess(), 0.0, FrameAt(4));
   EXPECT_FALSE(r.recording());
   EXPECT_FALSE(r.ShouldRelinearize(0.5));
+}
+
+TEST(FirstWindowRecorder, RepeatsWhileTheReRunMovesTdAndPassesRemain) {
+  FirstWindowRecorder r(true, 10, 0.001, 3);
+  r.Start(InitGuess(), 0.0, FrameAt(1));
+  r.Add(FrameAt(2));
+  ASSERT_TRUE(r.ShouldRelinearize(0.045));
+  EXPECT_EQ(r.BeginPass(0.045).size(), 2u);
+  // The re-run at 45 ms moved td to 96.7 ms: again, with the same frames.
+  EXPECT_TRUE(r.ShouldRepeat(0.0967));
+  EXPECT_EQ(r.BeginPass(0.0967).size(), 2u);
+  // ... that one to 100.5 ms: again; the third pass is the last allowed.
+  EXPECT_TRUE(r.ShouldRepeat(0.1005));
+  EXPECT_EQ(r.BeginPass(0.1005).size(), 2u);
+  EXPECT_EQ(r.passes(), 3);
+  EXPECT_FALSE(r.ShouldRepeat(0.2));
+  EXPECT_EQ(r.last_frame_t_ns(), 0);  // released
+}
+
+TEST(FirstWindowRecorder, ResumesWhenTheReRunHasNotUpdatedYet) {
+  FirstWindowRecorder r(true, 10, 0.001, 5);
+  r.Start(InitGuess(), 0.0, FrameAt(1));
+  r.Add(FrameAt(2));
+  ASSERT_TRUE(r.ShouldRelinearize(-0.076));
+  r.BeginPass(-0.076);
+  r.Resume();  // the first frame fell before the guess: the re-run's update comes later
+  EXPECT_TRUE(r.recording());
+  r.Add(FrameAt(3));
+  EXPECT_EQ(r.last_frame_t_ns(), 3);
+  EXPECT_TRUE(r.ShouldRelinearize(-0.0976));  // compared with the pass's td
+  EXPECT_EQ(r.BeginPass(-0.0976).size(), 3u);
+  EXPECT_EQ(r.passes(), 2);
+}
+
+TEST(FirstWindowRecorder, StopsRepeatingWhenTheReRunBarelyMovesTd) {
+  FirstWindowRecorder r(true, 10, 0.001, 5);
+  r.Start(InitGuess(), 0.0, FrameAt(1));
+  ASSERT_TRUE(r.ShouldRelinearize(0.0967));
+  r.BeginPass(0.0967);
+  EXPECT_TRUE(r.ShouldRepeat(0.1005));   // moved 3.8 ms
+  r.BeginPass(0.1005);
+  EXPECT_FALSE(r.ShouldRepeat(0.10053));  // moved 0.03 ms: converged
+  EXPECT_EQ(r.passes(), 2);
+  EXPECT_EQ(r.last_frame_t_ns(), 0);
 }
 
 TEST(FirstWindowRecorder, KeepsTheWindowWhenTdBarelyMoved) {
@@ -62,6 +108,43 @@ TEST(FirstWindowRecorder, StopsBeyondItsBoundAndWhenDisabled) {
   off.Start(InitGuess(), 0.0, FrameAt(1));
   EXPECT_FALSE(off.recording());
   EXPECT_FALSE(off.ShouldRelinearize(0.030));
+}
+
+TEST(TdSearchGrid, CoversThePriorNearestFirst) {
+  const std::vector<double> g = TdSearchGrid(0.010, 0.050, 3.0, 0.5);
+  ASSERT_EQ(g.size(), 13u);
+  EXPECT_DOUBLE_EQ(g[0], 0.010);
+  EXPECT_DOUBLE_EQ(g[1], 0.035);
+  EXPECT_DOUBLE_EQ(g[2], -0.015);
+  EXPECT_NEAR(g[11], 0.160, 1e-12);
+  EXPECT_NEAR(g[12], -0.140, 1e-12);
+  EXPECT_EQ(TdSearchGrid(0.0, 0.050, 1.0, 0.4).size(), 5u);  // k = 0, ±1, ±2 (0.8 sigma)
+  EXPECT_TRUE(TdSearchGrid(0.0, 0.050, 0.0, 0.5).empty());
+  EXPECT_TRUE(TdSearchGrid(0.0, 0.0, 3.0, 0.5).empty());
+}
+
+TEST(FirstWindowRecorder, SearchesOnceExtraFramesAfterAFailedFirstUpdate) {
+  FirstWindowRecorder r(true, 20, 0.001, 5);
+  r.Start(InitGuess(), 0.0, FrameAt(1));
+  r.Add(FrameAt(2));
+  EXPECT_FALSE(r.ShouldSearch(false, 2));  // not attempted yet
+  r.Add(FrameAt(3));
+  EXPECT_FALSE(r.ShouldSearch(true, 2));   // attempted at 3 frames: wait for 5
+  r.Add(FrameAt(4));
+  EXPECT_FALSE(r.ShouldSearch(true, 2));
+  r.Add(FrameAt(5));
+  EXPECT_TRUE(r.ShouldSearch(true, 2));
+  EXPECT_EQ(r.frames().size(), 5u);
+  EXPECT_TRUE(r.recording());               // until a run is chosen (BeginPass)
+  r.Add(FrameAt(6));
+  EXPECT_FALSE(r.ShouldSearch(true, 2));   // once only
+  // No search after a re-linearisation pass.
+  FirstWindowRecorder q(true, 20, 0.001, 5);
+  q.Start(InitGuess(), 0.0, FrameAt(1));
+  ASSERT_TRUE(q.ShouldRelinearize(0.05));
+  q.BeginPass(0.05);
+  q.Resume();
+  EXPECT_FALSE(q.ShouldSearch(true, 0));
 }
 
 MonteCarloOptions ShortQsVio(bool relinearize) {

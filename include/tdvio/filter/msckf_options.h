@@ -71,9 +71,22 @@ struct MsckfModeOptions {
   /// Re-run the first window after the first update if that update moved td by more than
   /// relinearize_min_td_change_s: the initial state is rebuilt with td at the update's value
   /// and the clones are taken again, at nearly the right times (filter/first_window.h,
-  /// docs/math/msckf.md "Re-linearising the first window"). Once per run.
+  /// docs/math/msckf.md "Re-linearising the first window"). Only the run's first window;
+  /// repeated while a re-run's first update moves td by more than
+  /// relinearize_min_td_change_s again, up to relinearize_passes re-runs (a Gauss-Newton
+  /// iteration on td through the clones' times: from 100 ms off, 2 sigma of qs-vio's prior,
+  /// one re-run can land 3-5 sigma short, the next ones converge; docs/RESULTS.md §3).
   bool relinearize_first_window = true;
   double relinearize_min_td_change_s = 0.001;
+  int relinearize_passes = 5;
+  /// Coarse td search (filter/first_window.h, docs/math/msckf.md "Coarse td search"): if
+  /// the deferred first update finds no usable track (2 sigma of td off plus the velocity
+  /// prior's error put most points behind a camera or off their rays), the recorded window
+  /// is re-run with td on a grid over the prior mean ± td_search_sigmas prior sigmas, in
+  /// steps of td_search_step_sigma sigmas, and the run whose first update used the most
+  /// tracks is kept (and re-linearised as above). Needs relinearize_first_window; 0: off.
+  double td_search_sigmas = 3.0;
+  double td_search_step_sigma = 0.5;
   /// The full positive-semi-definiteness test of P (updater.check_covariance_pd) runs at
   /// every full_check_interval-th update (the cheap O(n^2) test runs at every one;
   /// CovarianceCheckOptions). The full test costs ~10% of a 15-clone update.
@@ -120,6 +133,13 @@ struct MsckfModeOptions {
             "re-run the first window at the first update's td");
     t.Field("relinearize_min_td_change_s", s.relinearize_min_td_change_s,
             OptionRange::NonNegative(), "... when that update moved td by more than this [s]");
+    t.Field("relinearize_passes", s.relinearize_passes, OptionRange::Closed(1, 20),
+            "re-runs at most, while a re-run's first update moves td by more than that");
+    t.Field("td_search_sigmas", s.td_search_sigmas, OptionRange::Closed(0.0, 10.0),
+            "no usable track at the first update: re-run the window over td within this "
+            "many prior sigmas; 0: off");
+    t.Field("td_search_step_sigma", s.td_search_step_sigma, OptionRange::Closed(0.05, 5.0),
+            "... in steps of this many prior sigmas");
     t.Field("full_check_interval", s.full_check_interval, OptionRange::AtLeast(1),
             "the full covariance test runs at every N-th update");
   }
