@@ -47,6 +47,10 @@ void WriteTrajectoryTum(const std::string& path, const ReplayResult& result) {
   Trajectory trajectory;
   trajectory.reserve(result.records.size());
   for (const ReplayRecord& r : result.records) {
+    // Results the estimator returns together (frames held while the MSCKF's coarse td
+    // search waits for IMU data) carry the same estimate, the state after the last: one
+    // pose per stamp.
+    if (!trajectory.empty() && r.estimate.t_ns <= trajectory.back().t_ns) continue;
     trajectory.push_back(StampedPose{r.estimate.t_ns, r.estimate.p_G_I, r.estimate.q_G_I});
   }
   WriteTumTrajectory(path, trajectory);

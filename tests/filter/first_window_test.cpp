@@ -2,11 +2,17 @@
 // and on short qs-vio Monte Carlo runs started 30 ms from the true td, that re-running the
 // first window at the first update's td removes the second-order td error the clones kept
 // (IMU NEES over 2.5-5 s: 45 without, 19 with, on 100 trials; 17 started at the true td).
+// At 2 sigma of the prior (qs-vio ±100 ms): the re-runs repeated until td settles, and the
+// coarse td search, on trials that diverged silently before (session 8).
 #include "filter/first_window.h"
 
-#include <iostream>
-
 #include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+#include <string>
+#include <utility>
 
 #include <gtest/gtest.h>
 
@@ -195,6 +201,94 @@ TEST(FirstWindowRelinearization, RemovesTheEarlyOverconfidenceOfALargeTdOffset) 
   const MonteCarloSummary a = RunMonteCarlo(at_truth), b = RunMonteCarlo(at_truth_off);
   EXPECT_NEAR(a.nees_imu, b.nees_imu, 0.1 * b.nees_imu);
   EXPECT_LT(on.nees_imu, 1.3 * b.nees_imu) << "at the true td: " << b.nees_imu;
+}
+
+// One qs-vio trial at a fixed true td (the protocol of docs/RESULTS.md §3, "The MSCKF's
+// basin"), traced: the td estimate and sigma of the first frame whose td sigma is below
+// 5 ms (the first update, after its re-runs) and the trial's outcome.
+struct FirstUpdate {
+  double td_ms = std::nan("");
+  double sigma_ms = std::nan("");
+  TrialOutcome outcome = TrialOutcome::kFailed;
+};
+
+FirstUpdate QsVioTrial(int seed, int trial, double true_td_ms, int passes, double search_sigmas) {
+  MonteCarloOptions o = MonteCarloDefaults("qs-vio");
+  o.estimator.mode = FilterMode::kMsckf;
+  o.fixed_td = true;
+  o.fixed_td_s = 1e-3 * true_td_ms;
+  o.seed = seed;
+  o.first_trial = trial;
+  o.trials = 1;
+  o.estimator.msckf.relinearize_passes = passes;
+  o.estimator.msckf.td_search_sigmas = search_sigmas;
+  o.trace_dir = ::testing::TempDir() + "first_window_s" + std::to_string(seed) + "_" +
+                std::to_string(trial) + "_" + std::to_string(passes) + "_" +
+                std::to_string(static_cast<int>(search_sigmas));
+  std::filesystem::create_directories(o.trace_dir);
+  const MonteCarloSummary s = RunMonteCarlo(o);
+  FirstUpdate out;
+  EXPECT_EQ(s.trials.size(), 1u);
+  if (s.trials.empty()) return out;
+  out.outcome = s.trials[0].outcome;
+  std::ifstream f(o.trace_dir + "/trial_" + std::to_string(trial) + ".csv");
+  std::string line;
+  std::getline(f, line);  // t_s,status,td_ms,td_sigma_ms,...
+  while (std::getline(f, line)) {
+    std::stringstream ls(line);
+    std::string t, status, td, sigma;
+    std::getline(ls, t, ',');
+    std::getline(ls, status, ',');
+    std::getline(ls, td, ',');
+    std::getline(ls, sigma, ',');
+    if (std::stod(sigma) < 5.0) {
+      out.td_ms = std::stod(td);
+      out.sigma_ms = std::stod(sigma);
+      break;
+    }
+  }
+  return out;
+}
+
+// Seed 1, +100 ms (2 sigma of the 50 ms prior), trial 38: the first window's first update
+// from td 0 uses one track (67 of 86 fail to triangulate) and lands at 45 ± 15 ms; one re-run
+// at 45 ms lands 4.4 sigma short (96.68 ± 0.75 ms, IMU NEES 220) and the trial diverged
+// silently (session 6). Re-run until td settles (45 -> 96.7 -> 100.5 ms): within 2 sigma.
+TEST(FirstWindowPasses, ReRunsUntilTdSettlesAtTwoSigmaOfThePrior) {
+  const FirstUpdate once = QsVioTrial(1, 38, 100.0, 1, 0.0);
+  EXPECT_GT(std::abs(once.td_ms - 100.0), 3.0 * once.sigma_ms) << once.td_ms << " ± " << once.sigma_ms;
+  EXPECT_NE(once.outcome, TrialOutcome::kOk);
+  const FirstUpdate passes = QsVioTrial(1, 38, 100.0, 5, 0.0);
+  EXPECT_LT(std::abs(passes.td_ms - 100.0), 2.0 * passes.sigma_ms)
+      << passes.td_ms << " ± " << passes.sigma_ms;
+  EXPECT_EQ(passes.outcome, TrialOutcome::kOk);
+}
+
+// Seed 1, -100 ms, trial 20: the re-run at -76 ms leaves the frame before the initial guess
+// out, so its first update comes a frame later than the recorded window; the recording goes
+// on and the window is run again (before: one re-run only, -97.6 ± 0.5 ms, silent).
+TEST(FirstWindowPasses, GoOnWhenTdMovedBackLeavesAFrameOut) {
+  const FirstUpdate once = QsVioTrial(1, 20, -100.0, 1, 0.0);
+  EXPECT_GT(std::abs(once.td_ms + 100.0), 3.0 * once.sigma_ms) << once.td_ms << " ± " << once.sigma_ms;
+  const FirstUpdate passes = QsVioTrial(1, 20, -100.0, 5, 0.0);
+  EXPECT_LT(std::abs(passes.td_ms + 100.0), 3.0 * passes.sigma_ms)
+      << passes.td_ms << " ± " << passes.sigma_ms;
+  EXPECT_EQ(passes.outcome, TrialOutcome::kOk);
+}
+
+// Seed 1, +100 ms, trial 97, and -100 ms, trial 46: at td 0 no track of the first window is
+// usable (64 / 74 fail to triangulate, the rest gated): no first update, a loss at 2.1 s
+// and a silent divergence after the recovery. The coarse td search runs the window over
+// 0 ± 150 ms and starts from the run that used the most tracks.
+TEST(CoarseTdSearch, StartsAWindowWithoutAUsableTrack) {
+  for (const auto& [trial, td_ms] : {std::pair<int, double>{97, 100.0}, {46, -100.0}}) {
+    const FirstUpdate off = QsVioTrial(1, trial, td_ms, 5, 0.0);
+    EXPECT_NE(off.outcome, TrialOutcome::kOk) << "trial " << trial;
+    const FirstUpdate on = QsVioTrial(1, trial, td_ms, 5, 3.0);
+    EXPECT_LT(std::abs(on.td_ms - td_ms), 3.0 * on.sigma_ms)
+        << "trial " << trial << ": " << on.td_ms << " ± " << on.sigma_ms;
+    EXPECT_EQ(on.outcome, TrialOutcome::kOk) << "trial " << trial;
+  }
 }
 
 }  // namespace
