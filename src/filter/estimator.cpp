@@ -511,7 +511,24 @@ void Estimator::Impl::RelinearizeFirstWindow(std::string* message) {
     return;
   }
   std::ostringstream os;
-  os << "first window re-linearised at td " << std::fixed << std::setprecision(3) << 1e3 * td_s
+  os << std::fixed << std::setprecision(3);
+  // The re-run's first update found no usable track (tried within the recorded frames), and
+  // the run before it had moved td within the linear range: that run is kept
+  // (msckf.relinearize_linear_range_sigma; docs/math/msckf.md, "Re-linearising the first
+  // window").
+  if (mode->updates_done() == 0 && mode->first_update_attempted() &&
+      std::abs(moved_ms) <= 1e3 * options.msckf.relinearize_linear_range_sigma *
+                                options.prior.td_sigma_s) {
+    state = std::move(old_state);
+    mode = std::move(old_mode);
+    first_window.Release();
+    os << "first window re-run at td " << 1e3 * td_s << " ms discarded (pass "
+       << first_window.passes() << ": its first update had no usable track; the run before "
+       << "had moved td by " << moved_ms << " ms, within the linear range)";
+    *message += os.str();
+    return;
+  }
+  os << "first window re-linearised at td " << 1e3 * td_s
      << " ms (pass " << first_window.passes() << "; the first update had moved td by "
      << moved_ms << " ms";
   if (run.left_out > 0) os << "; " << run.left_out << " frame(s) before the initial guess left out";

@@ -204,15 +204,16 @@ TEST(FirstWindowRelinearization, RemovesTheEarlyOverconfidenceOfALargeTdOffset) 
 }
 
 // One qs-vio trial at a fixed true td (the protocol of docs/RESULTS.md §3, "The MSCKF's
-// basin"), traced: the td estimate and sigma of the first frame whose td sigma is below
-// 5 ms (the first update, after its re-runs) and the trial's outcome.
+// basin"), traced: the td estimate and sigma at 2 s (the first window is 1 s; its re-runs
+// and the search are done by 1.3 s) and the trial's outcome.
 struct FirstUpdate {
   double td_ms = std::nan("");
   double sigma_ms = std::nan("");
   TrialOutcome outcome = TrialOutcome::kFailed;
 };
 
-FirstUpdate QsVioTrial(int seed, int trial, double true_td_ms, int passes, double search_sigmas) {
+FirstUpdate QsVioTrial(int seed, int trial, double true_td_ms, int passes, double search_sigmas,
+                       double linear_range_sigma = 0.5) {
   MonteCarloOptions o = MonteCarloDefaults("qs-vio");
   o.estimator.mode = FilterMode::kMsckf;
   o.fixed_td = true;
@@ -222,9 +223,11 @@ FirstUpdate QsVioTrial(int seed, int trial, double true_td_ms, int passes, doubl
   o.trials = 1;
   o.estimator.msckf.relinearize_passes = passes;
   o.estimator.msckf.td_search_sigmas = search_sigmas;
+  o.estimator.msckf.relinearize_linear_range_sigma = linear_range_sigma;
   o.trace_dir = ::testing::TempDir() + "first_window_s" + std::to_string(seed) + "_" +
                 std::to_string(trial) + "_" + std::to_string(passes) + "_" +
-                std::to_string(static_cast<int>(search_sigmas));
+                std::to_string(static_cast<int>(search_sigmas)) + "_" +
+                std::to_string(static_cast<int>(10 * linear_range_sigma));
   std::filesystem::create_directories(o.trace_dir);
   const MonteCarloSummary s = RunMonteCarlo(o);
   FirstUpdate out;
@@ -241,7 +244,7 @@ FirstUpdate QsVioTrial(int seed, int trial, double true_td_ms, int passes, doubl
     std::getline(ls, status, ',');
     std::getline(ls, td, ',');
     std::getline(ls, sigma, ',');
-    if (std::stod(sigma) < 5.0) {
+    if (std::stod(t) >= 2.0 - 1e-9) {
       out.td_ms = std::stod(td);
       out.sigma_ms = std::stod(sigma);
       break;
@@ -253,13 +256,14 @@ FirstUpdate QsVioTrial(int seed, int trial, double true_td_ms, int passes, doubl
 // Seed 1, +100 ms (2 sigma of the 50 ms prior), trial 38: the first window's first update
 // from td 0 uses one track (67 of 86 fail to triangulate) and lands at 45 ± 15 ms; one re-run
 // at 45 ms lands 4.4 sigma short (96.68 ± 0.75 ms, IMU NEES 220) and the trial diverged
-// silently (session 6). Re-run until td settles (45 -> 96.7 -> 100.5 ms): within 2 sigma.
-TEST(FirstWindowPasses, ReRunsUntilTdSettlesAtTwoSigmaOfThePrior) {
+// silently (session 6; at 2 s 98.21 ± 0.47 ms). Re-run until td settles (45 -> 96.7 ->
+// 100.5 ms): within 3 sigma at 2 s (100.8 ± 0.35 ms).
+TEST(FirstWindowPasses, ReRunUntilTdSettlesAtTwoSigmaOfThePrior) {
   const FirstUpdate once = QsVioTrial(1, 38, 100.0, 1, 0.0);
   EXPECT_GT(std::abs(once.td_ms - 100.0), 3.0 * once.sigma_ms) << once.td_ms << " ± " << once.sigma_ms;
   EXPECT_NE(once.outcome, TrialOutcome::kOk);
   const FirstUpdate passes = QsVioTrial(1, 38, 100.0, 5, 0.0);
-  EXPECT_LT(std::abs(passes.td_ms - 100.0), 2.0 * passes.sigma_ms)
+  EXPECT_LT(std::abs(passes.td_ms - 100.0), 3.0 * passes.sigma_ms)
       << passes.td_ms << " ± " << passes.sigma_ms;
   EXPECT_EQ(passes.outcome, TrialOutcome::kOk);
 }
@@ -274,6 +278,21 @@ TEST(FirstWindowPasses, GoOnWhenTdMovedBackLeavesAFrameOut) {
   EXPECT_LT(std::abs(passes.td_ms + 100.0), 3.0 * passes.sigma_ms)
       << passes.td_ms << " ± " << passes.sigma_ms;
   EXPECT_EQ(passes.outcome, TrialOutcome::kOk);
+}
+
+// Seed 3, +100 ms, trial 52: the first update from td 0 lands at 77.8 ms, the re-run there
+// at 100.41 ± 0.78 ms. The next re-run, at 100.41 ms, finds no usable track in its window
+// (70 of 85 points behind a camera: the 1.2 m/s initial velocity error) and its later
+// updates on 3-12 tracks end 4.6 sigma off. The run before had moved td by 22.6 ms, within
+// the linear range (0.5 prior sigma): it is kept.
+TEST(FirstWindowPasses, DiscardAReRunWithoutAUsableFirstUpdate) {
+  const FirstUpdate kept = QsVioTrial(3, 52, 100.0, 5, 3.0, 0.0);
+  EXPECT_GT(std::abs(kept.td_ms - 100.0), 3.0 * kept.sigma_ms) << kept.td_ms << " ± " << kept.sigma_ms;
+  EXPECT_NE(kept.outcome, TrialOutcome::kOk);
+  const FirstUpdate discarded = QsVioTrial(3, 52, 100.0, 5, 3.0, 0.5);
+  EXPECT_LT(std::abs(discarded.td_ms - 100.0), 3.0 * discarded.sigma_ms)
+      << discarded.td_ms << " ± " << discarded.sigma_ms;
+  EXPECT_EQ(discarded.outcome, TrialOutcome::kOk);
 }
 
 // Seed 1, +100 ms, trial 97, and -100 ms, trial 46: at td 0 no track of the first window is

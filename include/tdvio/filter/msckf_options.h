@@ -79,6 +79,12 @@ struct MsckfModeOptions {
   bool relinearize_first_window = true;
   double relinearize_min_td_change_s = 0.001;
   int relinearize_passes = 5;
+  /// A re-run whose first update finds no usable track (the initial velocity error can put
+  /// the window's points behind the cameras at one td and not at another) is discarded, and
+  /// the run before it kept, if that run had moved td by at most this many prior sigmas:
+  /// within the range where the first update is linear (qs-vio: 0.5 sigma = 25 ms off, the
+  /// update lands within 0.8 of its own sigma; docs/math/msckf.md). 0: never discarded.
+  double relinearize_linear_range_sigma = 0.5;
   /// Coarse td search (filter/first_window.h, docs/math/msckf.md "Coarse td search"): if
   /// the deferred first update finds no usable track (2 sigma of td off plus the velocity
   /// prior's error put most points behind a camera or off their rays), the recorded window
@@ -135,6 +141,10 @@ struct MsckfModeOptions {
             OptionRange::NonNegative(), "... when that update moved td by more than this [s]");
     t.Field("relinearize_passes", s.relinearize_passes, OptionRange::Closed(1, 20),
             "re-runs at most, while a re-run's first update moves td by more than that");
+    t.Field("relinearize_linear_range_sigma", s.relinearize_linear_range_sigma,
+            OptionRange::Closed(0.0, 10.0),
+            "a re-run without a usable first update is discarded if the run before moved td "
+            "by at most this many prior sigmas; 0: never");
     t.Field("td_search_sigmas", s.td_search_sigmas, OptionRange::Closed(0.0, 10.0),
             "no usable track at the first update: re-run the window over td within this "
             "many prior sigmas; 0: off");
