@@ -81,7 +81,7 @@ msckf:
   relinearize_first_window: true  # re-run the first window at the first update's td (true | false)
   relinearize_min_td_change_s: 0.001  # ... when that update moved td by more than this [s] (finite and >= 0)
   relinearize_passes: 5  # re-runs at most, while a re-run's first update moves td by more than that (in [1, 20])
-  relinearize_linear_range_sigma: 0.5  # a re-run without a usable first update is discarded if the run before moved td by at most this many prior sigmas; 0: never (in [0, 10])
+  relinearize_linear_range_sigma: 0.5  # linear range of the first update [prior sigmas]: a re-run without a usable first update is discarded if the run before moved td and left its sigma within it; a search run counts if its td sigma is within it (in [0, 10])
   td_search_sigmas: 3  # no usable track at the first update: re-run the window over td within this many prior sigmas; 0: off (in [0, 10])
   td_search_step_sigma: 0.5  # ... in steps of this many prior sigmas (in [0.05, 5])
   full_check_interval: 10  # the full covariance test runs at every N-th update (>= 1)

@@ -154,6 +154,7 @@ struct Estimator::Impl {
   // Frames the coarse search waits for after the failed first update: a run with td moved
   // back by td_search_sigmas prior sigmas leaves that many frames out and updates later.
   int TdSearchExtraFrames() const;
+  static double TdSigma(const State& s);  // td's sigma [s] (0 when td is not estimated)
   bool TdSearchEnabled() const {
     return options.msckf.td_search_sigmas > 0.0 && options.estimate_td;
   }
@@ -516,9 +517,9 @@ void Estimator::Impl::RelinearizeFirstWindow(std::string* message) {
   // the run before it had moved td within the linear range: that run is kept
   // (msckf.relinearize_linear_range_sigma; docs/math/msckf.md, "Re-linearising the first
   // window").
+  const double linear_range_s = options.msckf.relinearize_linear_range_sigma * options.prior.td_sigma_s;
   if (mode->updates_done() == 0 && mode->first_update_attempted() &&
-      std::abs(moved_ms) <= 1e3 * options.msckf.relinearize_linear_range_sigma *
-                                options.prior.td_sigma_s) {
+      std::abs(moved_ms) <= 1e3 * linear_range_s && TdSigma(*old_state) <= linear_range_s) {
     state = std::move(old_state);
     mode = std::move(old_mode);
     first_window.Release();
@@ -554,7 +555,9 @@ void Estimator::Impl::SearchFirstWindowTd(std::string* message) {
     WindowRun run;
     ++tried;
     if (!RerunFirstWindow(frames, *old_mode, td_s, &run).empty()) continue;
-    if (mode->updates_done() > 0 && run.tracks_used > best_used) {
+    // A run whose updates leave td's sigma beyond the linear range has not determined td.
+    if (mode->updates_done() > 0 && run.tracks_used > best_used &&
+        TdSigma(*state) <= k.relinearize_linear_range_sigma * options.prior.td_sigma_s) {
       best_state = std::move(state);
       best_mode = std::move(mode);
       best_td_s = td_s;
@@ -568,7 +571,8 @@ void Estimator::Impl::SearchFirstWindowTd(std::string* message) {
     // No run updated: the filter goes on as it was (the health monitor judges it).
     state = std::move(old_state);
     mode = std::move(old_mode);
-    os << "coarse td search: no run of the first window updated (" << tried << " td values)";
+    os << "coarse td search: no run of the first window determined td (" << tried
+       << " td values)";
     *message += os.str();
     return;
   }
@@ -579,6 +583,12 @@ void Estimator::Impl::SearchFirstWindowTd(std::string* message) {
      << " td values; its first update used " << best_used << " tracks)";
   *message += os.str();
   AfterFirstWindowPass();
+}
+
+double Estimator::Impl::TdSigma(const State& s) {
+  if (!s.td().estimated()) return 0.0;
+  const int i = s.td().id();
+  return std::sqrt(std::max(s.covariance()(i, i), 0.0));
 }
 
 int Estimator::Impl::TdSearchExtraFrames() const {

@@ -79,11 +79,13 @@ struct MsckfModeOptions {
   bool relinearize_first_window = true;
   double relinearize_min_td_change_s = 0.001;
   int relinearize_passes = 5;
-  /// A re-run whose first update finds no usable track (the initial velocity error can put
-  /// the window's points behind the cameras at one td and not at another) is discarded, and
-  /// the run before it kept, if that run had moved td by at most this many prior sigmas:
-  /// within the range where the first update is linear (qs-vio: 0.5 sigma = 25 ms off, the
-  /// update lands within 0.8 of its own sigma; docs/math/msckf.md). 0: never discarded.
+  /// The linear range of the first update, in prior sigmas of td (qs-vio: 0.5 sigma = 25 ms
+  /// off, the update lands within 0.8 of its own sigma; docs/math/msckf.md). A re-run whose
+  /// first update finds no usable track (the initial velocity error can put the window's
+  /// points behind the cameras at one td and not at another) is discarded, and the run
+  /// before it kept, if that run moved td by at most this much and left td's sigma within
+  /// it. A coarse-search run counts only if it leaves td's sigma within it. 0: never
+  /// discarded, and no search run counts.
   double relinearize_linear_range_sigma = 0.5;
   /// Coarse td search (filter/first_window.h, docs/math/msckf.md "Coarse td search"): if
   /// the deferred first update finds no usable track (2 sigma of td off plus the velocity
@@ -143,8 +145,9 @@ struct MsckfModeOptions {
             "re-runs at most, while a re-run's first update moves td by more than that");
     t.Field("relinearize_linear_range_sigma", s.relinearize_linear_range_sigma,
             OptionRange::Closed(0.0, 10.0),
-            "a re-run without a usable first update is discarded if the run before moved td "
-            "by at most this many prior sigmas; 0: never");
+            "linear range of the first update [prior sigmas]: a re-run without a usable first "
+            "update is discarded if the run before moved td and left its sigma within it; a "
+            "search run counts if its td sigma is within it");
     t.Field("td_search_sigmas", s.td_search_sigmas, OptionRange::Closed(0.0, 10.0),
             "no usable track at the first update: re-run the window over td within this "
             "many prior sigmas; 0: off");
