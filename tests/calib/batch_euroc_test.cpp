@@ -57,8 +57,8 @@ TEST(BatchEuroc, ImuAprilTdNearZeroInjectedShiftRecoveredExtrinsicsAsTheFilter) 
   EXPECT_NEAR(f20.rot_deg, f0.rot_deg, 0.02);
 }
 
-std::string Q(const std::string& s) { return testing::ShellQuote(s); }
-const std::string kCalibrate = std::string(TDVIO_BINARY_DIR) + "/tdvio_calibrate";
+using testing::Q;
+const std::string kCalibrate = testing::ToolPath("tdvio_calibrate");
 
 TEST(CalibrateCli, BadArgumentsAndInputAreExitCode2WithTheReason) {
   testing::TempDir tmp;

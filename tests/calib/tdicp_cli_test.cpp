@@ -24,10 +24,10 @@ using testing::CliRun;
 using testing::JsonNumber;
 using testing::ReadText;
 using testing::RunCommand;
-std::string Q(const std::string& s) { return testing::ShellQuote(s); }
+using testing::Q;
 
-const std::string kTdIcp = std::string(TDVIO_BINARY_DIR) + "/tdvio_tdicp";
-const std::string kReplay = std::string(TDVIO_BINARY_DIR) + "/tdvio_replay";
+const std::string kTdIcp = testing::ToolPath("tdvio_tdicp");
+const std::string kReplay = testing::ToolPath("tdvio_replay");
 
 class TdIcpCli : public ::testing::Test {
  protected:
@@ -96,7 +96,7 @@ TEST_F(TdIcpCli, RefusesAnUnknownSourceAndSaysWhenThereIsNoAnswer) {
 
 // Board observations from the images (--target): a ks-board1 run rendered by tdvio_sim.
 TEST(TdIcpImagesCli, CornersDetectedInRenderedImagesGiveTheTd) {
-  const std::string sim = std::string(TDVIO_BINARY_DIR) + "/tdvio_sim";
+  const std::string sim = testing::ToolPath("tdvio_sim");
   if (!fs::exists(kTdIcp) || !fs::exists(sim)) GTEST_SKIP() << "tdvio_tdicp / tdvio_sim not built";
   testing::TempDir tmp;
   const std::string d = tmp.File("rendered");
@@ -117,7 +117,7 @@ TEST(TdIcpImagesCli, CornersDetectedInRenderedImagesGiveTheTd) {
 // The tracks source on a simulated VIO run (no board): tdvio_sim writes it, tdvio_tdicp
 // --source tracks recovers its td and says how the curve was made in tdicp.json.
 TEST(TdIcpTracksCli, RecoversTheTdOfASimulatedVioRun) {
-  const std::string sim = std::string(TDVIO_BINARY_DIR) + "/tdvio_sim";
+  const std::string sim = testing::ToolPath("tdvio_sim");
   if (!fs::exists(kTdIcp) || !fs::exists(sim)) GTEST_SKIP() << "tdvio_tdicp / tdvio_sim not built";
   testing::TempDir tmp;
   const std::string d = tmp.File("vio");

@@ -21,7 +21,7 @@ namespace tdvio {
 namespace {
 
 namespace fs = std::filesystem;
-const std::string kTdIcp = std::string(TDVIO_BINARY_DIR) + "/tdvio_tdicp";
+const std::string kTdIcp = testing::ToolPath("tdvio_tdicp");
 
 // The quoted argument, with a space before it.
 std::string Arg(const std::string& s) { return " " + testing::ShellQuote(s); }

@@ -32,9 +32,9 @@ using testing::CliRun;
 using testing::ReadText;
 using testing::JsonNumber;
 using testing::RunCommand;
-std::string Q(const std::string& s) { return testing::ShellQuote(s); }
+using testing::Q;
 
-const std::string kEval = std::string(TDVIO_BINARY_DIR) + "/tdvio_eval";
+const std::string kEval = testing::ToolPath("tdvio_eval");
 constexpr double kRadToDeg = 180.0 / kPi;
 
 struct Pose {

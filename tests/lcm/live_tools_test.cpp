@@ -34,7 +34,7 @@ using testing::ChildProcess;
 using testing::JsonNumber;
 using testing::ReadText;
 using testing::RunCommand;
-std::string Q(const std::string& s) { return testing::ShellQuote(s); }
+using testing::Q;
 
 const std::string kBin = TDVIO_BINARY_DIR;
 const std::string kSrc = TDVIO_SOURCE_DIR;

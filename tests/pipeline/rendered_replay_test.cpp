@@ -25,10 +25,10 @@ using testing::CliRun;
 using testing::JsonNumber;
 using testing::ReadText;
 using testing::RunCommand;
-std::string Q(const std::string& s) { return testing::ShellQuote(s); }
+using testing::Q;
 
-const std::string kSim = std::string(TDVIO_BINARY_DIR) + "/tdvio_sim";
-const std::string kReplay = std::string(TDVIO_BINARY_DIR) + "/tdvio_replay";
+const std::string kSim = testing::ToolPath("tdvio_sim");
+const std::string kReplay = testing::ToolPath("tdvio_replay");
 
 /// The simulation's true calibration with td = 0 and T_C_I rotated by 1 deg and moved 2 cm.
 std::string WriteGuessCamchain(const std::string& dataset, const std::string& path) {

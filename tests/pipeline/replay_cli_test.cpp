@@ -28,9 +28,9 @@ using testing::CliRun;
 using testing::ReadText;
 using testing::JsonNumber;
 using testing::RunCommand;
-std::string Q(const std::string& s) { return testing::ShellQuote(s); }
+using testing::Q;
 
-const std::string kReplay = std::string(TDVIO_BINARY_DIR) + "/tdvio_replay";
+const std::string kReplay = testing::ToolPath("tdvio_replay");
 
 /// Runs tdvio_replay with `args` (already quoted), stdout and stderr to files in `dir`.
 CliRun RunReplay(const std::string& dir, const std::string& args) {

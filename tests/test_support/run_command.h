@@ -23,6 +23,13 @@ inline std::string ReadText(const std::string& path) {
 
 /// `s` in single quotes for the shell (s must not contain a single quote).
 inline std::string ShellQuote(const std::string& s) { return "'" + s + "'"; }
+/// The same, short: what the command lines of the CLI tests are built with.
+inline std::string Q(const std::string& s) { return ShellQuote(s); }
+
+#ifdef TDVIO_BINARY_DIR
+/// A program of this build by name ("tdvio_replay"): its path in the build tree.
+inline std::string ToolPath(const std::string& name) { return std::string(TDVIO_BINARY_DIR) + "/" + name; }
+#endif
 
 struct CliRun {
   int exit_code = -1;  ///< -1 when the command did not exit normally
