@@ -57,11 +57,8 @@ tdvio::RunBootstrap Bootstrap(const tdvio::Dataset& dataset, const tdvio::ImuNoi
   rb.method = "tdicp";
   tdvio::TdIcpBootstrapOptions bo;
   bo.window_s = window_s;
-  // Map mode sees a board; msckf and slam: the feature tracks.
-  bo.calibration.source = options->mode == tdvio::FilterMode::kMap ? tdvio::TdIcpSource::kBoard
-                                                                    : tdvio::TdIcpSource::kTracks;
+  tdvio::SetBootstrapSourceFor(*options, &bo);
   rb.source = tdvio::TdIcpSourceName(bo.calibration.source);
-  bo.calibration.tracks.pixel_sigma_px = options->update.pixel_sigma_px;  // the filter's
   const tdvio::TdIcpBootstrap b =
       tdvio::BootstrapTdIcp(dataset, *calib, noise.gyro_noise_density, bo);
   rb.ok = b.ok;

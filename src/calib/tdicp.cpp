@@ -108,6 +108,23 @@ double AngleBetween(const Eigen::Quaterniond& a, const Eigen::Quaterniond& b) {
   return so3::LogQuat(a.conjugate() * b).norm();
 }
 
+// 3-sigma rejection (sec. 7): pairs farther than sigmas x the RMS of all distances go.
+double OutlierThreshold(const std::vector<double>& dist, double sigmas) {
+  double ms = 0;
+  for (double d : dist) ms += d * d;
+  return dist.empty() ? 0.0 : sigmas * std::sqrt(ms / dist.size());
+}
+
+// RMS of the inliers' residuals at the fit's answer (dtau: its shift of tau, or nullptr).
+double FitResidualRms(const std::vector<TdIcpPair>& pairs, const TdIcpFit& fit, const double* dtau) {
+  double rr = 0;
+  const Eigen::Vector3d rho_w = mrp::FromQuaternion(fit.q_D0_W), rho_sd = mrp::FromQuaternion(fit.q_S_D);
+  for (const TdIcpPair& p : pairs) {
+    rr += TdIcpPairResidual(p, rho_w.data(), rho_sd.data(), fit.dbg_rad_s.data(), dtau).squaredNorm();
+  }
+  return std::sqrt(rr / static_cast<double>(pairs.size()));
+}
+
 // The correspondence of source point q_W_S (its sample: the covariance) with target point p.
 TdIcpPair MakePair(const Eigen::Quaterniond& q_W_S, const OrientationSample& source,
                    const TargetPoint& p) {
@@ -148,9 +165,7 @@ bool RefineJointly(const CurveView& S, const OrientationCurve& source, const Ori
       all.push_back(MakePair(S.q[i], source[i], p));
       dist.push_back(AngleBetween(x->q_D0_W * S.q[i] * x->q_S_D, p.q));
     }
-    double ms = 0;
-    for (double d : dist) ms += d * d;
-    const double threshold = dist.empty() ? 0.0 : options.outlier_sigmas * std::sqrt(ms / dist.size());
+    const double threshold = OutlierThreshold(dist, options.outlier_sigmas);
     std::vector<TdIcpPair> pairs;
     for (size_t j = 0; j < all.size(); ++j) {
       if (dist[j] <= threshold) pairs.push_back(all[j]);
@@ -184,18 +199,13 @@ bool RefineJointly(const CurveView& S, const OrientationCurve& source, const Ori
     result->td_sigma_s = std::sqrt(std::max(0.0, fit.dtau_var_s2));
     result->pairs = static_cast<int>(all.size());
     result->inliers = static_cast<int>(pairs.size());
-    double rr = 0;
-    const Eigen::Vector3d rho_w = mrp::FromQuaternion(x->q_D0_W), rho_sd = mrp::FromQuaternion(x->q_S_D);
-    for (const TdIcpPair& p : pairs) {
-      rr += TdIcpPairResidual(p, rho_w.data(), rho_sd.data(), fit.dbg_rad_s.data(), &fit.dtau_s).squaredNorm();
-    }
     TdIcpIteration rec;
     rec.tau_s = x->tau;
     rec.q_S_D = x->q_S_D;
     rec.search_window_s = 0.0;  // no search: paired at t_s - tau
     rec.pairs = result->pairs;
     rec.inliers = result->inliers;
-    rec.residual_rms_rad = std::sqrt(rr / static_cast<double>(pairs.size()));
+    rec.residual_rms_rad = FitResidualRms(pairs, fit, &fit.dtau_s);
     result->history.push_back(rec);
     result->residual_rms_rad = rec.residual_rms_rad;
     ++result->iterations;
@@ -263,9 +273,7 @@ TdIcpResult RunTdIcp(const OrientationCurve& source, const OrientationCurve& tar
       info.push_back(p.rate_rad_s.dot(M.ldlt().solve(p.rate_rad_s)));
     }
     // 3-sigma rejection on the distances (sec. 7).
-    double ms = 0;
-    for (double d : dist) ms += d * d;
-    const double threshold = dist.empty() ? 0.0 : options.outlier_sigmas * std::sqrt(ms / dist.size());
+    const double threshold = OutlierThreshold(dist, options.outlier_sigmas);
     std::vector<TdIcpPair> pairs;
     // Eq. 21 (paper): the plain mean; interpolated: the information-weighted mean.
     const bool weighted = options.variant == TdIcpVariant::kInterpolated;
@@ -322,19 +330,13 @@ TdIcpResult RunTdIcp(const OrientationCurve& source, const OrientationCurve& tar
     tau = tau_new;
     result.rot_cov_S_D_rad2 = fit.rot_cov_S_D_rad2;
     result.td_sigma_s = std::sqrt(var_dt / n);
-    // Residual RMS of the inliers after the fit.
-    double rr = 0;
-    const Eigen::Vector3d rho_w = mrp::FromQuaternion(q_D0_W), rho_sd = mrp::FromQuaternion(q_S_D);
-    for (const TdIcpPair& p : pairs) {
-      rr += TdIcpPairResidual(p, rho_w.data(), rho_sd.data(), fit.dbg_rad_s.data()).squaredNorm();
-    }
     TdIcpIteration rec;
     rec.tau_s = tau;
     rec.q_S_D = q_S_D;
     rec.search_window_s = window;
     rec.pairs = result.pairs;
     rec.inliers = n;
-    rec.residual_rms_rad = std::sqrt(rr / n);
+    rec.residual_rms_rad = FitResidualRms(pairs, fit, nullptr);
     result.history.push_back(rec);
     result.residual_rms_rad = rec.residual_rms_rad;
     result.iterations = it + 1;

@@ -63,6 +63,12 @@ TdIcpBootstrap BootstrapTdIcp(const Dataset& dataset, const CameraImuCalibration
 }
 
 
+void SetBootstrapSourceFor(const EstimatorOptions& options, TdIcpBootstrapOptions* bootstrap) {
+  bootstrap->calibration.source =
+      options.mode == FilterMode::kMap ? TdIcpSource::kBoard : TdIcpSource::kTracks;
+  bootstrap->calibration.tracks.pixel_sigma_px = options.update.pixel_sigma_px;
+}
+
 void ApplyTdIcpBootstrap(const TdIcpBootstrap& b, CameraImuCalibration* calib,
                          EstimatorOptions* options) {
   if (!b.ok) return;

@@ -31,6 +31,16 @@ Eigen::Matrix3d BearingCovariance(const std::vector<Eigen::Vector3d>& b, double 
   return sigma_rad * sigma_rad * info.inverse();
 }
 
+// The epipolar angle of one pair from t and the rotated bearing rf1 = R_C2_C1 f1: the sine
+// of f2's angle from the plane they span (the cost below and EpipolarAngle share it).
+template <typename T>
+T EpipolarSine(const T* t, const T* rf1, const Eigen::Vector3d& f2) {
+  T n[3];
+  ceres::CrossProduct(t, rf1, n);
+  const T norm = ceres::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2] + T(1e-300));
+  return (n[0] * f2.x() + n[1] * f2.y() + n[2] * f2.z()) / norm;
+}
+
 // The epipolar angle of one pair with R_C2_C1 = Exp(phi) R0, over (phi, t) (t on the unit
 // sphere), scaled by its sigma: the refinement of the essential matrix's pose.
 struct EpipolarCost {
@@ -42,10 +52,7 @@ struct EpipolarCost {
     const T g[3] = {T(g1.x()), T(g1.y()), T(g1.z())};
     T rg[3];
     ceres::AngleAxisRotatePoint(phi, g, rg);  // Exp(phi) R0 f1
-    T n[3];
-    ceres::CrossProduct(t, rg, n);
-    const T norm = ceres::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2] + T(1e-300));
-    r[0] = (n[0] * f2.x() + n[1] * f2.y() + n[2] * f2.z()) / norm * inv_sigma;
+    r[0] = EpipolarSine(t, rg, f2) * inv_sigma;
     return true;
   }
   Eigen::Vector3d g1, f2;
@@ -111,9 +118,8 @@ Eigen::Matrix3d FitRotationOnly(const std::vector<Eigen::Vector3d>& a,
 
 double EpipolarAngle(const Eigen::Matrix3d& R_C2_C1, const Eigen::Vector3d& t_C2,
                      const Eigen::Vector3d& f1, const Eigen::Vector3d& f2) {
-  const Eigen::Vector3d n = t_C2.cross(R_C2_C1 * f1);
-  const double norm = n.norm();
-  return norm > 0 ? f2.dot(n) / norm : 0.0;
+  const Eigen::Vector3d rf1 = R_C2_C1 * f1;
+  return EpipolarSine(t_C2.data(), rf1.data(), f2);
 }
 
 TwoViewRotation EstimateTwoViewRotation(const std::vector<Eigen::Vector3d>& f1,

@@ -185,9 +185,8 @@ TrialResult RunMonteCarloTrial(const MonteCarloOptions& options, int index) {
   eo.init.mode = InitMode::kGroundTruth;
   if (options.bootstrap_tdicp) {
     TdIcpBootstrapOptions bo = options.bootstrap;
-    bo.calibration.source = eo.mode == FilterMode::kMap ? TdIcpSource::kBoard : TdIcpSource::kTracks;
-    bo.calibration.tracks.pixel_sigma_px = eo.update.pixel_sigma_px;
-    bo.calibration.board.pixel_sigma_px = eo.update.pixel_sigma_px;
+    SetBootstrapSourceFor(eo, &bo);
+    bo.calibration.board.pixel_sigma_px = eo.update.pixel_sigma_px;  // the simulated noise
     TdIcpBootstrap b;
     try {
       b = BootstrapTdIcp(ds, guess, run.truth.noise.gyro_noise_density, bo);

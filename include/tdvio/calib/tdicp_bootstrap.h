@@ -64,6 +64,10 @@ TdIcpBootstrap BootstrapTdIcp(const Dataset& dataset, const CameraImuCalibration
                               double gyro_noise_density_rad_s_sqrt_hz,
                               const TdIcpBootstrapOptions& options);
 
+/// The camera source for the filter's mode (map: the board; msckf and slam: the feature
+/// tracks) and, for the tracks, the filter's pixel sigma (update.pixel_sigma_px).
+void SetBootstrapSourceFor(const EstimatorOptions& options, TdIcpBootstrapOptions* bootstrap);
+
 /// The filter's start from a bootstrap that answered: *calib = its td and rotation, and
 /// options->prior's td and extrinsic rotation sigmas = its priors. Nothing when !b.ok.
 /// Throws InputError when the options are then invalid.
