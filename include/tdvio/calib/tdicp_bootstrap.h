@@ -26,7 +26,7 @@ struct TdIcpBootstrapOptions {
   double min_rotation_sigma_rad = 0.5 * kPi / 180.0;
   /// The floors for the tracks source, whose chained curve has larger correlated errors
   /// than the board's (docs/RESULTS.md sec. 10: 1-3 ms and 0.4-3 deg on the simulated
-  /// corridor, 7 ms and 6 deg on the real EuRoC V1_01 tracks, against sigmas of 0.2-2 ms).
+  /// corridor, 8-17 ms and 2-3 deg on the real EuRoC V1_01 tracks, against sigmas of 0.2-2 ms).
   double tracks_min_td_sigma_s = 10.0e-3;
   double tracks_min_rotation_sigma_rad = 3.0 * kPi / 180.0;
   TdIcpCalibrationOptions calibration;  ///< start_s / duration_s set per window
