@@ -1,6 +1,7 @@
 // The IMU target curve of TD-ICP (Kelly & Sukhatme 2010, sec. 4.2.1): gyro rates integrated
 // with the MRP kinematics of eq. 11 from the first sample (D0), the bias taken from an
-// initial rest period when there is one (else left to the fit), the covariance propagated.
+// initial rest period when there is one (else started from the rates, gyro_bias_from_rates.h,
+// and refined by the fit), the covariance propagated.
 // Derivation: docs/math/tdicp.md ("IMU target curve").
 #pragma once
 

@@ -5,6 +5,7 @@
 
 #include "tdvio/core/constants.h"
 #include "tdvio/core/error.h"
+#include "calib/gyro_bias_from_rates.h"
 #include "calib/orientation_curve_board.h"
 #include "calib/orientation_curve_imu.h"
 #include "calib/orientation_curve_tracks.h"
@@ -95,6 +96,20 @@ TdIcpCalibration Calibrate(const Dataset& dataset, const CameraImuCalibration& i
   ImuCurveOptions imu_options;
   imu_options.gyro_noise_density = gyro_noise_density_rad_s_sqrt_hz;
   imu_options.rest = options.imu;
+  if (!encoder_target) {
+    // Without a rest period the bias starts from the rates, not from zero (the fit's
+    // correction below is first order; gyro_bias_from_rates.h).
+    Eigen::Vector3d bg_rest;
+    double rest_s = 0;
+    if (!RestBias(imu, imu_options, &bg_rest, &rest_s)) {
+      const RateBias rb = GyroBiasFromRates(source_curve, imu, initial.q_C_I, tau0);
+      if (rb.ok) {
+        imu_options.use_given_bias = true;
+        imu_options.given_bg_rad_s = rb.bg_rad_s;
+        out.rate_bias_rad_s = rb.bg_rad_s;
+      }
+    }
+  }
   const ImuCurve target = encoder_target ? ImuCurve() : IntegrateImuCurve(imu, imu_options);
   out.bias_from_rest = target.bias_from_rest;
   out.curves_wall_s =

@@ -95,6 +95,7 @@ void WriteTdIcpJson(std::ostream& os, const TdIcpRunInfo& info,
   j.Number("rotation_change_deg", c.rotation_change_deg);
   j.NumberArray("gyro_bias_rad_s", {c.gyro_bias_rad_s.x(), c.gyro_bias_rad_s.y(), c.gyro_bias_rad_s.z()});
   j.Bool("bias_from_rest", c.bias_from_rest);
+  j.NumberArray("rate_bias_rad_s", {c.rate_bias_rad_s.x(), c.rate_bias_rad_s.y(), c.rate_bias_rad_s.z()});
   j.Integer("window_start_ns", c.window_start_ns).Integer("window_end_ns", c.window_end_ns);
   j.Integer("frames_in_window", c.frames_in_window).Integer("frames_used", c.frames_used);
   if (options.source == TdIcpSource::kTracks) {

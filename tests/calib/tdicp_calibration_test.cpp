@@ -78,6 +78,26 @@ TEST(TdIcpCalibration, SaysWhyWhenThereIsTooLittleRotation) {
 namespace tdvio {
 namespace {
 
+// A long recording of a gyro with a large bias and no rest period (EuRoC's ADIS16448:
+// 0.08 rad/s on z, 5.8 rad of drift over its 72 s calibration run): the fit's first-order
+// bias correction cannot reach it from zero, so the bias starts from the rates.
+TEST(TdIcpCalibration, LongRecordingWithALargeBiasAndNoRest) {
+  sim::SimulationConfig c = PaperBoardConfig(3);
+  c.duration_s = 60.0;
+  c.imu.bg0_rad_s = Eigen::Vector3d(0.02, -0.03, 0.08);
+  c.time_offset.td0_s = -0.020;
+  const sim::SimulatedRun run = sim::Simulate(c, 41);
+  TdIcpCalibrationOptions o;
+  o.board.pixel_sigma_px = run.truth.pixel_noise_px;
+  const TdIcpCalibration r =
+      CalibrateTdIcp(run.dataset, Guess(run, {5, -5, 5}), run.truth.noise.gyro_noise_density, o);
+  ASSERT_TRUE(r.ok) << r.message;
+  EXPECT_FALSE(r.bias_from_rest);
+  EXPECT_NEAR(r.calib.td_s, -0.020, 0.5e-3);
+  EXPECT_LT(so3::LogQuat(r.calib.q_C_I.conjugate() * run.truth.calib.q_C_I).norm() * kRadToDeg, 0.3);
+  EXPECT_LT((r.gyro_bias_rad_s - c.imu.bg0_rad_s).norm(), 2e-3) << r.gyro_bias_rad_s.transpose();
+}
+
 TEST(TdIcpBootstrap, SeedsTdRotationAndInflatedPriors) {
   const sim::SimulatedRun run = KsBoard(3, -0.150, 31);
   TdIcpBootstrapOptions o;

@@ -137,6 +137,27 @@ TEST(TdIcpTracksCli, RecoversTheTdOfASimulatedVioRun) {
 
 // The basin case of docs/RESULTS.md sec. 10 on the real board shipped in data/: 10 deg and
 // 150 ms off (injected), the filter starts from TD-ICP's answer and ends at the shift.
+// The default window is the whole recording: 72 s of an ADIS16448 with 0.08 rad/s of gyro
+// bias and no rest period (5.8 rad of drift from a zero bias). It failed ("joint
+// refinement: not converged", residual 111 deg) before the bias started from the rates.
+TEST(TdIcpRealBoardCli, TheWholeRecordingWithoutARestPeriod) {
+  if (!fs::exists(kTdIcp)) GTEST_SKIP() << "tdvio_tdicp not built";
+  testing::TempDir tmp;
+  const std::string d = testing::RepoDataPath("euroc_imu_april");
+  const std::string out = tmp.File("out/calibration.yaml");
+  const CliRun r = RunCommand(Q(kTdIcp) + " --dataset " + Q(d) + " --camchain " +
+                                  Q(d + "/initial-camchain-imucam.yaml") + " --imu " +
+                                  Q(d + "/imu.yaml") + " --rotation-offset-deg 5 --out " + Q(out),
+                              tmp.path());
+  ASSERT_EQ(r.exit_code, 0) << r.err << r.out;
+  const std::string js = ReadText(tmp.File("out/tdicp.json"));
+  EXPECT_EQ(JsonNumber(js, "frames_in_window"), 1439.0) << js;
+  EXPECT_NEAR(JsonNumber(js, "td_s"), 0.0, 1e-3) << js;  // the map filter: +0.006 ms
+  const CameraImuCalibration got = LoadKalibrCamchain(out);
+  const CameraImuCalibration ref = LoadKalibrCamchain(d + "/reference-camchain-imucam.yaml");
+  EXPECT_LT(so3::LogQuat(got.q_C_I.conjugate() * ref.q_C_I).norm() * kRadToDeg, 0.6);
+}
+
 TEST(TdIcpReplayCli, BootstrapOnTheRealBoardWritesItsBlockAndConverges) {
   if (!fs::exists(kReplay)) GTEST_SKIP() << "tdvio_replay not built";
   testing::TempDir tmp;

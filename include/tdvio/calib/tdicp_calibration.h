@@ -160,7 +160,9 @@ struct TdIcpCalibration {
   int keyframes = 0, steps_essential = 0, steps_rotation_only = 0, chains = 0;
   int imu_samples = 0;
   bool bias_from_rest = false;
-  Eigen::Vector3d gyro_bias_rad_s = Eigen::Vector3d::Zero();  ///< rest bias + fit correction
+  Eigen::Vector3d gyro_bias_rad_s = Eigen::Vector3d::Zero();  ///< start (rest or rates) + fit correction
+  /// The bias's start from the rates when there is no rest period (zero when not used).
+  Eigen::Vector3d rate_bias_rad_s = Eigen::Vector3d::Zero();
   int bias_rounds = 0;  ///< re-integrations with a corrected bias (result: all rounds)
   double source_rotation_rad = 0;  ///< largest angle of the source curve from its first point
   double curves_wall_s = 0;        ///< building the two curves
