@@ -57,6 +57,10 @@ int main(int argc, char** argv) {
     if (!encoder && !args.Get("target-csv").empty()) {
       throw tdvio::InputError("--target-csv: only with --target-sensor wheel or pantilt");
     }
+    if (!encoder && args.Has("encoder-sigma-mrad")) {
+      throw tdvio::InputError("--encoder-sigma-mrad: only with --target-sensor wheel or pantilt "
+                              "(the gyro's noise comes from --imu)");
+    }
     tdvio::TdIcpCalibrationOptions options;
     options.source = args.GetChoice("source", tdvio::kTdIcpSourceChoices);
     options.start_s = args.GetDouble("start-s");

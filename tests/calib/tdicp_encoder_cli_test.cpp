@@ -143,6 +143,13 @@ TEST_F(TdIcpEncoderCli, BadEncoderInputIsAnInputErrorNamingFileAndLine) {
   EXPECT_EQ(r.exit_code, 2) << r.err;
   EXPECT_NE(r.err.find("--target-csv: only with"), std::string::npos) << r.err;
   EXPECT_FALSE(fs::exists(out));
+  // An encoder's noise for the IMU target is refused, not ignored.
+  r = testing::RunCommand(common + " --imu" + Arg(w.data + "/imu.yaml") +
+                              " --encoder-sigma-mrad 2 --out" + Arg(out),
+                          tmp_.path());
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find("--encoder-sigma-mrad: only with"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(out));
 }
 
 }  // namespace
