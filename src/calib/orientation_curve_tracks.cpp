@@ -45,6 +45,21 @@ struct Chain {
   }
 };
 
+// A frame of the chain: its bearings, orientation R_W_C and the covariance of its right
+// perturbation.
+struct ChainFrame {
+  Bearings bearings;
+  Eigen::Quaterniond q_W_C = Eigen::Quaterniond::Identity();
+  Eigen::Matrix3d P = Eigen::Matrix3d::Zero();
+};
+
+// The last frame measured: also whether it is the keyframe itself, and the covariance of
+// its rotation against the keyframe.
+struct LastFrame : ChainFrame {
+  bool is_key = true;
+  Eigen::Matrix3d rel_cov = Eigen::Matrix3d::Zero();
+};
+
 }  // namespace
 
 TracksCurve BuildTracksCurve(const CameraModel& camera, const std::vector<CameraFrame>& frames,
@@ -56,18 +71,14 @@ TracksCurve BuildTracksCurve(const CameraModel& camera, const std::vector<Camera
   const double focal_px = 0.5 * (camera.intrinsics().fu_px + camera.intrinsics().fv_px);
 
   std::vector<Chain> chains;
-  // The keyframe: its bearings, orientation R_W_K and the covariance of its right perturbation.
-  Bearings key, last_bearings;
-  Eigen::Quaterniond q_W_K = Eigen::Quaterniond::Identity(), q_W_last = q_W_K;
-  Eigen::Matrix3d P_K = Eigen::Matrix3d::Zero(), P_last = P_K;
-  bool last_is_key = true;  // the last frame measured is the keyframe itself
-  Eigen::Matrix3d rel_last = Eigen::Matrix3d::Zero();  // its rotation's covariance against it
+  ChainFrame key;  // R_W_K: the keyframe
+  LastFrame last;
   auto start_chain = [&](const CameraFrame& f, const Bearings& b) {
     chains.emplace_back();
-    key = last_bearings = b;
-    q_W_K = q_W_last = Eigen::Quaterniond::Identity();
-    P_K = P_last = Eigen::Matrix3d::Zero();
-    last_is_key = true;
+    key = ChainFrame();
+    key.bearings = b;
+    last = LastFrame();
+    last.bearings = b;
     OrientationSample s;
     s.t_ns = f.t_ns;
     s.cov_rad2 = 1e-12 * Eigen::Matrix3d::Identity();
@@ -78,12 +89,12 @@ TracksCurve BuildTracksCurve(const CameraModel& camera, const std::vector<Camera
   int skipped = 0;
   for (size_t i = 1; i < frames.size(); ++i) {
     const Bearings now = UndistortedBearings(camera, frames[i]);
-    CommonTracks(key, now, &f1, &f2);
+    CommonTracks(key.bearings, now, &f1, &f2);
     // The keyframe is kept while it shares enough of its tracks with the frame: the
     // chain's covariance grows by one relative rotation per keyframe, and that rotation is
     // well measured only over many tracks.
     const double needed = std::max<double>(options.keyframe_min_tracks,
-                                           options.keyframe_track_fraction * static_cast<double>(key.size()));
+                                           options.keyframe_track_fraction * static_cast<double>(key.bearings.size()));
     // A measured rotation is kept when it is plausible: within the rotation a constant
     // rate from the chain's last two frames predicts, give or take the angular
     // acceleration options.max_angular_acceleration_rad_s2 and 3 sigmas (few or wrong
@@ -97,26 +108,24 @@ TracksCurve BuildTracksCurve(const CameraModel& camera, const std::vector<Camera
       if (curve.size() >= 2) {
         const OrientationSample& a = curve[curve.size() - 2];
         const double dt_ab = 1e-9 * static_cast<double>(curve.back().t_ns - a.t_ns);
-        rate = so3::LogQuat(mrp::ToQuaternion(a.rho).conjugate() * q_W_last) / dt_ab;
+        rate = so3::LogQuat(mrp::ToQuaternion(a.rho).conjugate() * last.q_W_C) / dt_ab;
         // The rate is that of the middle of [a, last]: off by alpha (dt_ab / 2 + dt) at i.
         slack = options.max_angular_acceleration_rad_s2 * (0.5 * dt_ab + dt) * dt;
       }
-      const Eigen::Quaterniond q_pred = q_W_last * so3::ExpQuat(rate * dt);
-      const Eigen::Quaterniond q_W_C = q_W_K * r.q_C1_C2;
+      const Eigen::Quaterniond q_pred = last.q_W_C * so3::ExpQuat(rate * dt);
+      const Eigen::Quaterniond q_W_C = key.q_W_C * r.q_C1_C2;
       // Both against the keyframe: the errors they do not share.
-      const double sigma = std::sqrt(r.cov_rad2.trace() + (last_is_key ? 0.0 : rel_last.trace()));
+      const double sigma = std::sqrt(r.cov_rad2.trace() + (last.is_key ? 0.0 : last.rel_cov.trace()));
       return so3::LogQuat(q_pred.conjugate() * q_W_C).norm() <= slack + 3.0 * sigma;
     };
     TwoViewRotation rr;
     if (static_cast<double>(f1.size()) >= needed) rr = EstimateTwoViewRotation(f1, f2, focal_px, options);
-    if (!plausible(rr) && !last_is_key) {
+    if (!plausible(rr) && !last.is_key) {
       // A new keyframe: the last frame measured, with its orientation and covariance.
-      key = last_bearings;
-      q_W_K = q_W_last;
-      P_K = P_last;
+      key = last;
       ++chains.back().keyframes;
-      last_is_key = true;
-      CommonTracks(key, now, &f1, &f2);
+      last.is_key = true;
+      CommonTracks(key.bearings, now, &f1, &f2);
       rr = EstimateTwoViewRotation(f1, f2, focal_px, options);
     }
     if (!plausible(rr)) {
@@ -133,19 +142,19 @@ TracksCurve BuildTracksCurve(const CameraModel& camera, const std::vector<Camera
     skipped = 0;
     // R_W_C = R_W_K R_K_C; right perturbation: P = R_K_C^T P_K R_K_C + P_rel.
     const Eigen::Matrix3d R_K_C = rr.q_C1_C2.toRotationMatrix();
-    const Eigen::Quaterniond q_W_C = (q_W_K * rr.q_C1_C2).normalized();
+    const Eigen::Quaterniond q_W_C = (key.q_W_C * rr.q_C1_C2).normalized();
     OrientationSample s;
     s.t_ns = frames[i].t_ns;
     s.rho = mrp::FromQuaternion(q_W_C);
-    s.cov_rad2 = R_K_C.transpose() * P_K * R_K_C + rr.cov_rad2 + 1e-12 * Eigen::Matrix3d::Identity();
+    s.cov_rad2 = R_K_C.transpose() * key.P * R_K_C + rr.cov_rad2 + 1e-12 * Eigen::Matrix3d::Identity();
     Chain& c = chains.back();
     c.curve.push_back(s);
     (rr.essential ? c.essential : c.rotation_only)++;
-    last_bearings = now;
-    q_W_last = q_W_C;
-    P_last = s.cov_rad2;
-    last_is_key = false;
-    rel_last = rr.cov_rad2;
+    last.bearings = now;
+    last.q_W_C = q_W_C;
+    last.P = s.cov_rad2;
+    last.is_key = false;
+    last.rel_cov = rr.cov_rad2;
   }
   out.chains = static_cast<int>(chains.size());
   const Chain* best = &chains.front();
