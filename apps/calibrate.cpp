@@ -17,6 +17,7 @@
 #include "tdvio/io/dataset.h"
 #include "tdvio/io/kalibr.h"
 #include "core/cli_args.h"
+#include "io/csv.h"
 #include "pipeline/image_frontend.h"
 #include "pipeline/replay.h"
 
@@ -109,6 +110,9 @@ int Run(int argc, char** argv) {
   options.imu_model = args.GetChoice("imu-model", tdvio::kBatchImuModelChoices);
   const std::string why = options.validate();
   if (!why.empty()) throw tdvio::InputError("options: " + why);
+  // The outputs' folders before the work, so a path that cannot be made loses nothing.
+  tdvio::csv::MakeParentDirectories(args.Get("out"));
+  if (!args.Get("summary").empty()) tdvio::csv::MakeParentDirectories(args.Get("summary"));
   const std::string seed_kind = args.Get("seed");
   if (seed_kind != "tdicp-filter" && seed_kind != "tdicp" && seed_kind != "filter" &&
       seed_kind != "camchain") {

@@ -17,6 +17,7 @@
 #include "tdvio/io/dataset.h"
 #include "tdvio/io/kalibr.h"
 #include "core/cli_args.h"
+#include "io/csv.h"
 #include "math/so3.h"
 #include "pipeline/board_detections.h"
 
@@ -105,6 +106,9 @@ int main(int argc, char** argv) {
     info.injected_shift_s = 1e-3 * args.GetDouble("td-shift-ms");
     if (info.injected_shift_s != 0.0) tdvio::ShiftCameraStamps(&dataset, info.injected_shift_s);
 
+    // The output's folder before the work, so a path that cannot be made loses nothing.
+    const std::filesystem::path out(args.Get("out"));
+    tdvio::csv::MakeParentDirectories(out.string());
     const tdvio::TdIcpCalibration c =
         encoder ? tdvio::CalibrateTdIcpEncoder(dataset, sensor, info.target_csv,
                                                1e-3 * args.GetDouble("encoder-sigma-mrad"),
@@ -112,8 +116,6 @@ int main(int argc, char** argv) {
                 : tdvio::CalibrateTdIcp(dataset, calib,
                                         tdvio::LoadKalibrImu(args.Get("imu")).gyro_noise_density,
                                         options);
-    const std::filesystem::path out(args.Get("out"));
-    if (out.has_parent_path()) std::filesystem::create_directories(out.parent_path());
     const std::filesystem::path json = out.parent_path() / "tdicp.json";
     {
       std::ofstream f(json);

@@ -71,6 +71,17 @@ bool IsDirectory(const std::string& path) {
   return std::filesystem::is_directory(path, ec);
 }
 
+void MakeDirectories(const std::string& dir) {
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec) throw InputError(dir + ": cannot create directory (" + ec.message() + ")");
+}
+
+void MakeParentDirectories(const std::string& file_path) {
+  const std::filesystem::path parent = std::filesystem::path(file_path).parent_path();
+  if (!parent.empty()) MakeDirectories(parent.string());
+}
+
 bool DataLines::Next(std::string_view* line, int64_t* line_number) {
   if (pos_ == 0 && line_number_ == 0 && text_.substr(0, 3) == "\xEF\xBB\xBF") {
     pos_ = 3;  // UTF-8 byte-order mark

@@ -21,6 +21,11 @@ void WriteStringToFile(const std::string& path, const std::string& text);
 bool IsRegularFile(const std::string& path);
 bool IsDirectory(const std::string& path);
 
+/// Creates the directory dir and its parents (nothing when they exist); the folder of the
+/// file path (nothing when it has none). Throw InputError("<dir>: cannot create directory (...)").
+void MakeDirectories(const std::string& dir);
+void MakeParentDirectories(const std::string& file_path);
+
 /// Walks the lines of a text buffer: yields each line without its '\n' (and '\r'),
 /// with its 1-based line number. Lines that are empty (after trimming) or whose first
 /// non-blank character is '#' are passed over; a UTF-8 byte-order mark is ignored.

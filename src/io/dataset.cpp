@@ -315,12 +315,6 @@ std::string MavRoot(const std::string& dir) {
   return csv::IsDirectory(mav0) ? mav0 : dir;
 }
 
-void MakeDirs(const std::string& path) {
-  std::error_code ec;
-  std::filesystem::create_directories(path, ec);
-  if (ec) throw InputError(path + ": cannot create directory (" + ec.message() + ")");
-}
-
 void AppendVec(const Eigen::Ref<const Eigen::VectorXd>& v, std::string* out) {
   for (Eigen::Index i = 0; i < v.size(); ++i) {
     out->push_back(',');
@@ -442,8 +436,8 @@ void WriteDataset(const std::string& dir, const Dataset& dataset) {
   const std::string why = WhyNotWritable(dataset);
   if (!why.empty()) throw InputError(dir + ": WriteDataset: " + why + " (would not read back)");
   const std::string mav = Join(dir, "mav0");
-  MakeDirs(Join(mav, "imu0"));
-  MakeDirs(Join(mav, "cam0"));
+  csv::MakeDirectories(Join(mav, "imu0"));
+  csv::MakeDirectories(Join(mav, "cam0"));
 
   std::string text;
   text.reserve(dataset.imu.size() * 120 + 256);
@@ -497,7 +491,7 @@ void WriteDataset(const std::string& dir, const Dataset& dataset) {
       all_b = all_b && s.has_biases;
     }
     all_b = all_b && all_v;
-    MakeDirs(Join(mav, "state_groundtruth_estimate0"));
+    csv::MakeDirectories(Join(mav, "state_groundtruth_estimate0"));
     text.clear();
     text += "#timestamp, p_RS_R_x [m], p_RS_R_y [m], p_RS_R_z [m], q_RS_w [], q_RS_x [], "
             "q_RS_y [], q_RS_z []";

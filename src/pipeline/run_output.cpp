@@ -12,6 +12,7 @@
 #include "tdvio/core/time.h"
 #include "tdvio/io/kalibr.h"
 #include "tdvio/io/tum.h"
+#include "io/csv.h"
 #include "io/json_writer.h"
 
 namespace tdvio {
@@ -225,9 +226,7 @@ void WriteTimingCsv(const std::string& path, const ReplayResult& result) {
 
 void WriteRunOutputs(const std::string& dir, const RunInfo& info, const Dataset& dataset,
                      const CameraImuCalibration& initial, const ReplayResult& result) {
-  std::error_code ec;
-  std::filesystem::create_directories(dir, ec);
-  if (ec) throw InputError(dir + ": cannot create the output folder: " + ec.message());
+  csv::MakeDirectories(dir);
   WriteTrajectoryTum(dir + "/trajectory_tum.txt", result);
   WriteTdCsv(dir + "/td.csv", result);
   WriteExtrinsicsCsv(dir + "/extrinsics.csv", result);

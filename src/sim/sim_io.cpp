@@ -107,15 +107,12 @@ std::string TruthToYaml(const SimTruth& t) {
 }
 
 void WriteSimulatedRun(const std::string& dir, const SimulatedRun& run) {
-  std::error_code ec;
-  std::filesystem::create_directories(dir, ec);
-  if (ec) throw InputError(dir + ": cannot create directory: " + ec.message());
+  csv::MakeDirectories(dir);
   WriteDataset(dir, run.dataset);
   const SimTruth& t = run.truth;
   if (t.encoder.kind != EncoderSimConfig::Kind::kNone) {
     const std::filesystem::path csv = std::filesystem::path(dir) / EncoderCsvPath(t.encoder.kind);
-    std::filesystem::create_directories(csv.parent_path(), ec);
-    if (ec) throw InputError(csv.parent_path().string() + ": cannot create directory: " + ec.message());
+    csv::MakeParentDirectories(csv.string());
     WriteEncoderCsv(csv.string(), run.encoder,
                     t.encoder.kind == EncoderSimConfig::Kind::kWheel ? 1 : 2);
   }

@@ -82,6 +82,16 @@ TEST(CalibrateCli, BadArgumentsAndInputAreExitCode2WithTheReason) {
                           tmp.path());
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("imu.yaml"), std::string::npos) << r.err;
+  // An output folder that cannot be made (under a file) is refused before the solve, not
+  // after it.
+  const std::string file = tmp.Write("a-file", "x\n");
+  r = testing::RunCommand(Q(kCalibrate) + " --dataset " + Q(dir) + " --camchain " +
+                              Q(dir + "/initial-camchain-imucam.yaml") + " --imu " +
+                              Q(dir + "/imu.yaml") + " --out " + Q(file + "/sub/c.yaml"),
+                          tmp.path());
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("cannot create directory"), std::string::npos) << r.err;
+  EXPECT_EQ(r.out.find("solve"), std::string::npos) << r.out;
 }
 
 TEST(CalibrateCli, DefaultSeedTdIcpThenFilterWritesAKalibrCamchainWithSigmasAndASummary) {
@@ -91,7 +101,7 @@ TEST(CalibrateCli, DefaultSeedTdIcpThenFilterWritesAKalibrCamchainWithSigmasAndA
       Q(kCalibrate) + " --dataset " + Q(dir) + " --camchain " +
           Q(dir + "/initial-camchain-imucam.yaml") + " --imu " + Q(dir + "/imu.yaml") +
           " --td-shift-ms 10 --out " + Q(tmp.File("c.yaml")) + " --summary " +
-          Q(tmp.File("s.json")),
+          Q(tmp.File("new/folder/s.json")),
       tmp.path());
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.out.find("TD-ICP seed: td"), std::string::npos) << r.out << r.err;  // the default
@@ -101,7 +111,7 @@ TEST(CalibrateCli, DefaultSeedTdIcpThenFilterWritesAKalibrCamchainWithSigmasAndA
   ASSERT_TRUE(e.sigmas.has_value());
   EXPECT_NEAR(e.calib.td_s, -0.010, 0.05e-3);
   EXPECT_GT(e.sigmas->td_sigma_s, 0.0);
-  const std::string json = testing::ReadText(tmp.File("s.json"));
+  const std::string json = testing::ReadText(tmp.File("new/folder/s.json"));  // made
   EXPECT_NEAR(testing::JsonNumber(json, "td_s"), e.calib.td_s, 1e-12);
   EXPECT_GT(testing::JsonNumber(json, "rms", "reprojection_px"), 0.3);
 }
