@@ -8,6 +8,7 @@
 #include "tdvio/core/constants.h"
 #include "tdvio/core/error.h"
 #include "core/cli_args.h"
+#include "io/csv.h"
 #include "eval/batch_monte_carlo.h"
 
 namespace {
@@ -37,6 +38,7 @@ int Run(int argc, char** argv) {
   if (!why.empty()) throw tdvio::InputError("options: " + why);
   tdvio::BatchCalibrationOptions batch;
   batch.threads = 1;  // the trials run in parallel
+  tdvio::csv::MakeParentDirectories(args.Get("out"));  // before the trials
   const tdvio::BatchMonteCarloSummary s = tdvio::RunBatchMonteCarlo(options, batch);
   std::cout << options.scenario << ", " << options.sim.duration_s << " s, " << options.trials
             << " trials, seed " << options.seed << ", td ~ N(0, " << options.td_sigma_s * 1e3

@@ -16,6 +16,7 @@
 #include "tdvio/io/kalibr.h"
 #include "tdvio/io/true_calibration.h"
 #include "core/cli_args.h"
+#include "io/csv.h"
 #include "eval/dataset_monte_carlo.h"
 
 namespace {
@@ -96,6 +97,7 @@ int Run(int argc, char** argv) {
             << "# trials " << o.trials << ", seed " << o.seed << ", threads " << o.threads
             << ", pixel sigma " << o.pixel_sigma_px << " px\n";
 
+  if (!args.Get("out").empty()) tdvio::csv::MakeParentDirectories(args.Get("out"));  // before the trials
   const tdvio::Dataset recorded = tdvio::ReadDataset(o.sources.dataset);
   for (const std::string& m : recorded.report.messages) std::cerr << "warning: " << m << "\n";
   std::cout << "read " << recorded.imu.size() << " IMU samples, " << recorded.frames.size()

@@ -20,6 +20,7 @@
 #include "tdvio/io/kalibr.h"
 #include "tdvio/pipeline/streaming_estimator.h"
 #include "core/cli_args.h"
+#include "io/csv.h"
 #include "pipeline/image_frontend.h"
 #include "pipeline/progress.h"
 #include "pipeline/replay.h"
@@ -145,6 +146,7 @@ int Run(int argc, char** argv) {
   tdvio::CameraImuCalibration calib = tdvio::LoadInitialCamchain(args.Get("camchain"));
   const tdvio::ImuNoise noise = tdvio::LoadKalibrImu(args.Get("imu"));
 
+  tdvio::csv::MakeDirectories(args.Get("out"));  // before the run: a bad path loses nothing
   std::cout << "# tdvio_replay effective configuration\n";
   options.Print(std::cout);
   std::cout << "# dataset: " << args.Get("dataset") << "\n";

@@ -11,6 +11,7 @@
 #include "tdvio/core/constants.h"
 #include "tdvio/core/error.h"
 #include "core/cli_args.h"
+#include "io/csv.h"
 #include "eval/tdicp_monte_carlo.h"
 
 int main(int argc, char** argv) {
@@ -47,6 +48,7 @@ int main(int argc, char** argv) {
                                 args.Get("boards") + "'");
       }
     }
+    if (!args.Get("json").empty()) tdvio::csv::MakeParentDirectories(args.Get("json"));  // before the trials
     const tdvio::TdIcpMonteCarloSummary s = tdvio::RunTdIcpMonteCarlo(o);
     tdvio::PrintTdIcpMonteCarloTable(s, std::cout);
     if (!args.Get("json").empty()) {

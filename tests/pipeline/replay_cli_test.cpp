@@ -212,6 +212,16 @@ TEST_F(ReplayCli, MissingImuYamlIsNamed) {
   EXPECT_NE(r.err.find(imu), std::string::npos) << r.err;
 }
 
+// An output folder that cannot be made (under a regular file) is refused before the run,
+// not after it.
+TEST_F(ReplayCli, OutputFolderThatCannotBeMadeIsRefusedBeforeTheRun) {
+  const std::string file = tmp_.Write("a-file", "x\n");
+  const CliRun r = RunReplay(tmp_.path(), GoodArgs(file + "/out"));
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find("cannot create directory"), std::string::npos) << r.err;
+  EXPECT_EQ(r.out.find("read "), std::string::npos) << r.out;  // the dataset was not read
+}
+
 // The dataset folder has everything but its mav0 folder is misnamed (mav1); and an empty
 // folder.
 TEST_F(ReplayCli, DatasetWithoutMav0Fails) {
