@@ -84,6 +84,8 @@ msckf:
   relinearize_linear_range_sigma: 0.5  # linear range of the first update [prior sigmas]: a re-run without a usable first update is discarded if the run before moved td and left its sigma within it; a search run counts if its td sigma is within it (in [0, 10])
   td_search_sigmas: 3  # no usable track at the first update: re-run the window over td within this many prior sigmas; 0: off (in [0, 10])
   td_search_step_sigma: 0.5  # ... in steps of this many prior sigmas (in [0.05, 5])
+  window_velocity_solve: true  # a re-run of the first window without a usable first update: solve the guess's velocity error from its bearings and run it again (true | false)
+  window_velocity_max_sigmas: 4  # ... refused beyond this many prior velocity sigmas (in [0, 100])
   full_check_interval: 10  # the full covariance test runs at every N-th update (>= 1)
 slam:
   hybrid: true  # true: SLAM + MSCKF hybrid; false: pure EKF-SLAM (true | false)

@@ -12,12 +12,14 @@
 
 #include "tdvio/core/error.h"
 #include "tdvio/core/time.h"
+#include "camera/camera_model.h"
 #include "filter/estimator_mode.h"
 #include "filter/first_window.h"
 #include "filter/health_monitor.h"
 #include "filter/identifiability_monitor.h"
 #include "filter/initial_state.h"
 #include "filter/static_init.h"
+#include "filter/window_velocity.h"
 #include "propagation/imu_buffer.h"
 #include "propagation/propagator.h"
 #include "state/state.h"
@@ -99,6 +101,7 @@ struct Estimator::Impl {
   bool relinearize_due = false;    // once the IMU covers the recorded window at the new td
   bool search_due = false;         // coarse td search, once the IMU covers its grid
   std::string relinearize_message;  // for the next frame's result
+  std::string pending_loss;         // declared by a kept re-run's monitor (AdoptMonitor)
   ImuBuffer imu;
   bool initialized = false;
   bool flushing = false;  // Flush(): the input has ended
@@ -140,15 +143,39 @@ struct Estimator::Impl {
   // the run whose first update used the most tracks kept; says what it did in *message.
   void SearchFirstWindowTd(std::string* message);
   struct WindowRun {
+    explicit WindowRun(const HealthOptions& health) : monitor(health) {}
     size_t left_out = 0;      // frames before the initial guess at this td
     int dropped = 0;          // frames dropped in the run
     int64_t tracks_used = 0;  // by its updates
+    // The health monitor fed with the run's own frames (it replaces the filter's when the
+    // run is kept: the monitor judges the history of the filter that runs), and the loss it
+    // declared during the run ("" if none).
+    HealthMonitor monitor;
+    std::string loss;
+    // The mode's deferred first update: tried within the run, and without a usable track; then
+    // the guess's velocity error from the run's clones and bearings at that frame
+    // (msckf.window_velocity_solve).
+    bool attempted = false;
+    bool attempt_failed = false;
+    WindowVelocityResult velocity;
   };
   // Rebuilds the state from the first window's guess with td at td_s, with a mode fresh
   // from fresh_from, and runs the frames again: "" or the reason (state and mode are then
   // the caller's to restore).
   std::string RerunFirstWindow(const std::vector<CameraFrame>& frames,
-                               const EstimatorMode& fresh_from, double td_s, WindowRun* run);
+                               const EstimatorMode& fresh_from, double td_s, WindowRun* run,
+                               const Eigen::Vector3d& dv_G = Eigen::Vector3d::Zero());
+  // The guess's velocity error from the current state's clones of `window` and their
+  // bearings (filter/window_velocity.h), for a run at td_s from the guess at t_guess_ns.
+  WindowVelocityResult WindowVelocityOfState(const std::vector<CameraFrame>& window,
+                                             int64_t t_guess_ns, double td_s) const;
+  // A run of the first window at td_s (*run) whose first update found no usable track: the
+  // window run again with the guess's velocity corrected by run->velocity
+  // (msckf.window_velocity_solve). True if that run's first update used tracks (it is then
+  // the filter, *run its record); else the failed run stays. Says what it did in *os.
+  bool RetryWithWindowVelocity(const std::vector<CameraFrame>& frames,
+                               const EstimatorMode& fresh_from, double td_s, WindowRun* run,
+                               std::ostringstream* os);
   // After a pass: recording resumed, or another pass due (AfterFirstWindowPass in the .cpp).
   void AfterFirstWindowPass();
   // Frames the coarse search waits for after the failed first update: a run with td moved
@@ -188,6 +215,14 @@ struct Estimator::Impl {
   // The health monitor's verdict on a processed frame; a loss is declared and, with
   // health.recover, a re-initialisation begun.
   void CheckHealth(FrameResult* res);
+  // The verdict of *m on a processed frame of the current state ("" while healthy).
+  std::string HealthVerdict(HealthMonitor* m, const FrameResult& res) const;
+  // A kept re-run of the first window: its monitor replaces the filter's, and a loss it
+  // declared during the run is declared at the next processed frame.
+  void AdoptMonitor(WindowRun* run) {
+    monitor = std::move(run->monitor);
+    pending_loss = run->loss;
+  }
   void DeclareLoss(const std::string& why, int64_t t_ns, FrameResult* res);
   void BuildState(const InitGuess& g, int64_t t_target, const CalibrationPrior& prior,
                   std::string* why);
@@ -447,8 +482,9 @@ void Estimator::Impl::Step(const CameraFrame& frame, int64_t t_target, FrameResu
 
 std::string Estimator::Impl::RerunFirstWindow(const std::vector<CameraFrame>& frames,
                                               const EstimatorMode& fresh_from, double td_s,
-                                              WindowRun* run) {
-  const InitGuess g = first_window.guess();
+                                              WindowRun* run, const Eigen::Vector3d& dv_G) {
+  InitGuess g = first_window.guess();
+  g.x.v_G_I += dv_G;
   // The window starts at the first frame whose new IMU time is not before the guess (a
   // guess cannot be propagated backwards; with td moved back, a frame or two drop out).
   size_t first = 0;
@@ -474,6 +510,16 @@ std::string Estimator::Impl::RerunFirstWindow(const std::vector<CameraFrame>& fr
       r = FrameResult();
       Step(frames[k], TargetTime(frames[k]), &r);
       if (r.status == FrameStatus::kDropped) ++run->dropped;
+      if (IsProcessed(r.status) && run->loss.empty()) run->loss = HealthVerdict(&run->monitor, r);
+      if (!run->attempted && mode->first_update_attempted()) {
+        run->attempted = true;
+        run->attempt_failed = mode->updates_done() == 0;
+        if (run->attempt_failed && options.msckf.window_velocity_solve) {
+          const std::vector<CameraFrame> window(frames.begin() + static_cast<long>(first),
+                                                frames.begin() + static_cast<long>(k) + 1);
+          run->velocity = WindowVelocityOfState(window, g.t_ns, td_s);
+        }
+      }
       run->tracks_used += r.msckf.tracks_used;
     }
   } catch (const FilterError& e) {
@@ -501,7 +547,7 @@ void Estimator::Impl::RelinearizeFirstWindow(std::string* message) {
   // The current filter stays if the rebuild or the re-run fails.
   std::unique_ptr<State> old_state = std::move(state);
   std::unique_ptr<EstimatorMode> old_mode = std::move(mode);
-  WindowRun run;
+  WindowRun run(options.health);
   const std::string why = RerunFirstWindow(frames, *old_mode, td_s, &run);
   if (!message->empty()) *message += "; ";
   if (!why.empty()) {
@@ -529,6 +575,10 @@ void Estimator::Impl::RelinearizeFirstWindow(std::string* message) {
     *message += os.str();
     return;
   }
+  if (run.attempt_failed && options.msckf.window_velocity_solve) {
+    RetryWithWindowVelocity(frames, *old_mode, td_s, &run, &os);
+    os << "; ";
+  }
   os << "first window re-linearised at td " << 1e3 * td_s
      << " ms (pass " << first_window.passes() << "; the first update had moved td by "
      << moved_ms << " ms";
@@ -536,7 +586,51 @@ void Estimator::Impl::RelinearizeFirstWindow(std::string* message) {
   if (run.dropped > 0) os << "; " << run.dropped << " frame(s) dropped in the re-run";
   os << ")";
   *message += os.str();
+  AdoptMonitor(&run);
   AfterFirstWindowPass();
+}
+
+bool Estimator::Impl::RetryWithWindowVelocity(const std::vector<CameraFrame>& frames,
+                                              const EstimatorMode& fresh_from, double td_s,
+                                              WindowRun* run, std::ostringstream* os) {
+  const double sigma_v = options.init.sigma_velocity_mps;
+  const WindowVelocityResult v = run->velocity;
+  if (!v.ok) {
+    *os << "window velocity not solved: " << v.why;
+    return false;
+  }
+  if (!(v.dv_G.norm() <= options.msckf.window_velocity_max_sigmas * sigma_v)) {
+    *os << "window velocity correction of " << v.dv_G.norm() << " m/s refused (beyond "
+        << options.msckf.window_velocity_max_sigmas << " prior sigmas)";
+    return false;
+  }
+  std::unique_ptr<State> failed_state = std::move(state);
+  std::unique_ptr<EstimatorMode> failed_mode = std::move(mode);
+  WindowRun retry(options.health);
+  const std::string why = RerunFirstWindow(frames, fresh_from, td_s, &retry, v.dv_G);
+  if (!why.empty() || retry.attempt_failed || !retry.attempted) {
+    state = std::move(failed_state);
+    mode = std::move(failed_mode);
+    *os << "the run with the guess's velocity corrected by " << v.dv_G.norm()
+        << " m/s had no usable first update either";
+    return false;
+  }
+  first_window.CorrectGuessVelocity(v.dv_G);
+  *run = std::move(retry);
+  *os << "the guess's velocity corrected by " << v.dv_G.norm() << " m/s (" << v.tracks_used
+      << " tracks of the window)";
+  return true;
+}
+
+WindowVelocityResult Estimator::Impl::WindowVelocityOfState(const std::vector<CameraFrame>& window,
+                                                            int64_t t_guess_ns,
+                                                            double td_s) const {
+  const CameraModel camera(calib.intrinsics);
+  const double pixel_sigma_px =
+      options.msckf.pixel_sigma_px > 0 ? options.msckf.pixel_sigma_px : options.update.pixel_sigma_px;
+  return WindowVelocityErrorOf(*state, window, t_guess_ns, td_s, camera,
+                               pixel_sigma_px / calib.intrinsics.fu_px,
+                               options.init.sigma_velocity_mps);
 }
 
 void Estimator::Impl::SearchFirstWindowTd(std::string* message) {
@@ -546,13 +640,14 @@ void Estimator::Impl::SearchFirstWindowTd(std::string* message) {
   std::unique_ptr<EstimatorMode> old_mode = std::move(mode);
   std::unique_ptr<State> best_state;
   std::unique_ptr<EstimatorMode> best_mode;
+  WindowRun best_run(options.health);
   double best_td_s = 0.0;
   int64_t best_used = 0;
   int tried = 0;
   for (const double td_s : TdSearchGrid(first_window.start_td_s(), options.prior.td_sigma_s,
                                         k.td_search_sigmas, k.td_search_step_sigma)) {
     if (imu.newest_t_ns() < frames.back().t_ns + SecondsToNs(td_s)) continue;
-    WindowRun run;
+    WindowRun run(options.health);
     ++tried;
     if (!RerunFirstWindow(frames, *old_mode, td_s, &run).empty()) continue;
     // A run whose updates leave td's sigma beyond the linear range has not determined td.
@@ -562,6 +657,7 @@ void Estimator::Impl::SearchFirstWindowTd(std::string* message) {
       best_mode = std::move(mode);
       best_td_s = td_s;
       best_used = run.tracks_used;
+      best_run = std::move(run);
     }
   }
   if (!message->empty()) *message += "; ";
@@ -579,6 +675,7 @@ void Estimator::Impl::SearchFirstWindowTd(std::string* message) {
   state = std::move(best_state);
   mode = std::move(best_mode);
   first_window.BeginPass(best_td_s);
+  AdoptMonitor(&best_run);
   os << "coarse td search: first window run at td " << 1e3 * best_td_s << " ms (of " << tried
      << " td values; its first update used " << best_used << " tracks)";
   *message += os.str();
@@ -600,6 +697,13 @@ int Estimator::Impl::TdSearchExtraFrames() const {
 }
 
 void Estimator::Impl::CheckHealth(FrameResult* res) {
+  std::string why;
+  std::swap(why, pending_loss);
+  if (why.empty()) why = HealthVerdict(&monitor, *res);
+  if (!why.empty()) DeclareLoss(why, state->t_ns(), res);
+}
+
+std::string Estimator::Impl::HealthVerdict(HealthMonitor* m, const FrameResult& res) const {
   const Eigen::MatrixXd& P = state->covariance();
   const bool finite = P.allFinite();
   double v_sigma = 0.0;
@@ -607,8 +711,7 @@ void Estimator::Impl::CheckHealth(FrameResult* res) {
     const int iv = state->imu().id() + ImuState::kV;
     v_sigma = std::sqrt(P.block<3, 3>(iv, iv).diagonal().maxCoeff());
   }
-  const std::string why = monitor.AddFrame(state->t_ns(), *res, state->td().td_s(), v_sigma, finite);
-  if (!why.empty()) DeclareLoss(why, state->t_ns(), res);
+  return m->AddFrame(state->t_ns(), res, state->td().td_s(), v_sigma, finite);
 }
 
 void Estimator::Impl::DeclareLoss(const std::string& why, int64_t t_ns, FrameResult* res) {
@@ -629,6 +732,7 @@ void Estimator::Impl::DeclareLoss(const std::string& why, int64_t t_ns, FrameRes
   first_window = FirstWindowRecorder(false, 0, 0.0);
   relinearize_due = false;
   search_due = false;
+  pending_loss.clear();
   initialized = false;
   recovering = true;
   monitor.Reset();

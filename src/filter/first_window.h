@@ -73,6 +73,8 @@ class FirstWindowRecorder {
   /// the guess): recording goes on, and ShouldRelinearize compares with the pass's td.
   void Resume() { recording_ = !frames_.empty(); }
   const InitGuess& guess() const { return guess_; }
+  /// The guess's velocity corrected (msckf.window_velocity_solve): later passes start from it.
+  void CorrectGuessVelocity(const Eigen::Vector3d& dv_G) { guess_.x.v_G_I += dv_G; }
   double start_td_s() const { return start_td_s_; }
   /// Stamp of the last recorded frame (0 when none).
   int64_t last_frame_t_ns() const { return frames_.empty() ? 0 : frames_.back().t_ns; }

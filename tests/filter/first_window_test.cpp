@@ -213,7 +213,7 @@ struct FirstUpdate {
 };
 
 FirstUpdate QsVioTrial(int seed, int trial, double true_td_ms, int passes, double search_sigmas,
-                       double linear_range_sigma = 0.5) {
+                       double linear_range_sigma = 0.5, bool window_velocity = true) {
   MonteCarloOptions o = MonteCarloDefaults("qs-vio");
   o.estimator.mode = FilterMode::kMsckf;
   o.fixed_td = true;
@@ -224,10 +224,12 @@ FirstUpdate QsVioTrial(int seed, int trial, double true_td_ms, int passes, doubl
   o.estimator.msckf.relinearize_passes = passes;
   o.estimator.msckf.td_search_sigmas = search_sigmas;
   o.estimator.msckf.relinearize_linear_range_sigma = linear_range_sigma;
+  o.estimator.msckf.window_velocity_solve = window_velocity;
   o.trace_dir = ::testing::TempDir() + "first_window_s" + std::to_string(seed) + "_" +
                 std::to_string(trial) + "_" + std::to_string(passes) + "_" +
                 std::to_string(static_cast<int>(search_sigmas)) + "_" +
-                std::to_string(static_cast<int>(10 * linear_range_sigma));
+                std::to_string(static_cast<int>(10 * linear_range_sigma)) +
+                (window_velocity ? "_v" : "");
   std::filesystem::create_directories(o.trace_dir);
   const MonteCarloSummary s = RunMonteCarlo(o);
   FirstUpdate out;
@@ -284,12 +286,13 @@ TEST(FirstWindowPasses, GoOnWhenTdMovedBackLeavesAFrameOut) {
 // at 100.41 ± 0.78 ms. The next re-run, at 100.41 ms, finds no usable track in its window
 // (70 of 85 points behind a camera: the 1.2 m/s initial velocity error) and its later
 // updates on 3-12 tracks end 4.6 sigma off. The run before had moved td by 22.6 ms, within
-// the linear range (0.5 prior sigma): it is kept.
+// the linear range (0.5 prior sigma): it is kept. (The window velocity solve, which would
+// rescue the re-run too, is off here: the rule on its own.)
 TEST(FirstWindowPasses, DiscardAReRunWithoutAUsableFirstUpdate) {
-  const FirstUpdate kept = QsVioTrial(3, 52, 100.0, 5, 3.0, 0.0);
+  const FirstUpdate kept = QsVioTrial(3, 52, 100.0, 5, 3.0, 0.0, false);
   EXPECT_GT(std::abs(kept.td_ms - 100.0), 3.0 * kept.sigma_ms) << kept.td_ms << " ± " << kept.sigma_ms;
   EXPECT_NE(kept.outcome, TrialOutcome::kOk);
-  const FirstUpdate discarded = QsVioTrial(3, 52, 100.0, 5, 3.0, 0.5);
+  const FirstUpdate discarded = QsVioTrial(3, 52, 100.0, 5, 3.0, 0.5, false);
   EXPECT_LT(std::abs(discarded.td_ms - 100.0), 3.0 * discarded.sigma_ms)
       << discarded.td_ms << " ± " << discarded.sigma_ms;
   EXPECT_EQ(discarded.outcome, TrialOutcome::kOk);
@@ -308,6 +311,21 @@ TEST(CoarseTdSearch, StartsAWindowWithoutAUsableTrack) {
         << "trial " << trial << ": " << on.td_ms << " ± " << on.sigma_ms;
     EXPECT_EQ(on.outcome, TrialOutcome::kOk) << "trial " << trial;
   }
+}
+
+// Seed 2, +60 ms, trial 73: a start with a 0.94 m/s velocity error (across the motion). The
+// first update from td 0 lands at 54.08 ± 0.77 ms; the re-run there finds 70 of 81 points
+// behind a camera (at 60 ms, the true td, 72) and lives on 2-12-track updates: at 2 s
+// 58.12 ± 0.50 ms, then the extrinsics NEES 66-74 over 2.9-6 s, silent (session 8). With the
+// guess's velocity error solved from the failed run's bearings (filter/window_velocity.h)
+// the re-run uses 73 tracks: 60.22 ± 0.31 ms at 2 s, ok.
+TEST(WindowVelocitySolve, RescuesAReRunWhosePointsAreBehindTheCameras) {
+  const FirstUpdate off = QsVioTrial(2, 73, 60.0, 5, 3.0, 0.5, false);
+  EXPECT_GT(std::abs(off.td_ms - 60.0), 3.0 * off.sigma_ms) << off.td_ms << " ± " << off.sigma_ms;
+  EXPECT_NE(off.outcome, TrialOutcome::kOk);
+  const FirstUpdate on = QsVioTrial(2, 73, 60.0, 5, 3.0, 0.5, true);
+  EXPECT_LT(std::abs(on.td_ms - 60.0), 3.0 * on.sigma_ms) << on.td_ms << " ± " << on.sigma_ms;
+  EXPECT_EQ(on.outcome, TrialOutcome::kOk);
 }
 
 }  // namespace

@@ -95,6 +95,15 @@ struct MsckfModeOptions {
   /// tracks is kept (and re-linearised as above). Needs relinearize_first_window; 0: off.
   double td_search_sigmas = 3.0;
   double td_search_step_sigma = 0.5;
+  /// A re-run of the first window whose first update finds no usable track (the initial
+  /// velocity error puts most points behind a camera, at the true td too) solves the guess's
+  /// velocity error across the motion from the run's clones and bearings
+  /// (filter/window_velocity.h, docs/math/msckf.md "The velocity error of the first window")
+  /// and runs the window again with it corrected; kept if that run updates. A correction
+  /// beyond window_velocity_max_sigmas prior velocity sigmas (init.sigma_velocity_mps) is
+  /// refused.
+  bool window_velocity_solve = true;
+  double window_velocity_max_sigmas = 4.0;
   /// The full positive-semi-definiteness test of P (updater.check_covariance_pd) runs at
   /// every full_check_interval-th update (the cheap O(n^2) test runs at every one;
   /// CovarianceCheckOptions). The full test costs ~10% of a 15-clone update.
@@ -153,6 +162,12 @@ struct MsckfModeOptions {
             "many prior sigmas; 0: off");
     t.Field("td_search_step_sigma", s.td_search_step_sigma, OptionRange::Closed(0.05, 5.0),
             "... in steps of this many prior sigmas");
+    t.Field("window_velocity_solve", s.window_velocity_solve, OptionRange::Any(),
+            "a re-run of the first window without a usable first update: solve the guess's "
+            "velocity error from its bearings and run it again");
+    t.Field("window_velocity_max_sigmas", s.window_velocity_max_sigmas,
+            OptionRange::Closed(0.0, 100.0),
+            "... refused beyond this many prior velocity sigmas");
     t.Field("full_check_interval", s.full_check_interval, OptionRange::AtLeast(1),
             "the full covariance test runs at every N-th update");
   }
