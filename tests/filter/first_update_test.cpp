@@ -74,6 +74,10 @@ TEST(StepControl, AnIterateThatLosesTheTracksIsPulledBack) {
   o.sim.duration_s = 4.0;
   const MonteCarloSummary on = RunMonteCarlo(o);
   o.estimator.msckf.max_step_halvings = 0;
+  // The window velocity solve (session 9) rescues this trial as well (the re-run whose first
+  // update lost its tracks is run again with the velocity corrected): off, to show the step
+  // control on its own.
+  o.estimator.msckf.window_velocity_solve = false;
   const MonteCarloSummary off = RunMonteCarlo(o);
   ASSERT_EQ(on.trials_ok, 1);
   // Without it the trial diverges, which the Monte Carlo's truth check (or the filter's own
