@@ -9,6 +9,8 @@
 // the feature positions and in that velocity error (position error absorbed in the points):
 //   [b_ij]x (R_C_I R_G_Ii^T (p_G_fj - p_hat_G_Ii - dv dt_i) + p_C_I) = 0,
 // a least-squares problem solved with the points eliminated track by track (Schur complement).
+// Its weakest direction, the monocular scale (the error along the motion), is biased by the
+// pixel noise and is left at the prior's mean: a scale error does not put points behind.
 #pragma once
 
 #include <cstdint>
