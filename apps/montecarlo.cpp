@@ -8,6 +8,7 @@
 #include "tdvio/core/error.h"
 #include "core/cli_args.h"
 #include "eval/monte_carlo.h"
+#include "sim/sim_config_yaml.h"
 
 namespace {
 
@@ -23,6 +24,8 @@ int Run(int argc, char** argv) {
       .Option("threads", "worker threads (joined)", "1")
       .Option("out", "JSON output file", "")
       .Option("config", "estimator options yaml (overrides the protocol defaults)", "")
+      .Option("sim-config", "simulation yaml applied over the scenario's (tdvio_sim --config "
+                            "keys, e.g. camera.pixel_noise_px)", "")
       .Option("td-ms", "fixed true td of every trial [ms] (else drawn per trial)", "")
       .Option("td-sigma-ms", "sigma of the per-trial true td [ms]", "")
       .Option("ext-rot-deg", "sigma of the initial extrinsic rotation error per axis [deg]", "")
@@ -30,6 +33,8 @@ int Run(int argc, char** argv) {
       .Option("estimate-td", "1 | 0 (0: td held at its initial value 0)", "1")
       .Option("perturb-init", "1 | 0 (1: initial IMU state drawn from the init prior around "
                               "the truth; 0: exactly the truth)", "1")
+      .Option("perturb-extrinsics", "1 | 0 (0: the initial extrinsic guess is the truth; the "
+                                    "priors keep their sigmas)", "1")
       .Option("estimate-extrinsics", "1 | 0 (0: extrinsics held at their initial guess)", "1")
       .Option("duration-s", "override the scenario duration [s]", "")
       .Option("initial-td-ms", "the estimator's initial td guess [ms]", "0")
@@ -37,6 +42,9 @@ int Run(int argc, char** argv) {
                            "(as tdvio_replay --bootstrap tdicp)", "none");
   if (const std::optional<int> exit_code = args.ParseForMain(argc, argv)) return *exit_code;
   tdvio::MonteCarloOptions o = tdvio::MonteCarloDefaults(args.Get("scenario"));
+  if (!args.Get("sim-config").empty()) {
+    tdvio::sim::ApplySimulationConfigYaml(args.Get("sim-config"), &o.sim);
+  }
   if (!args.Get("config").empty()) {
     const tdvio::InitOptions init = o.estimator.init;
     o.estimator = tdvio::LoadEstimatorOptions(args.Get("config"), o.estimator);
@@ -60,6 +68,7 @@ int Run(int argc, char** argv) {
   if (args.Has("duration-s")) o.sim.duration_s = args.GetDouble("duration-s");
   o.estimator.estimate_td = args.GetInt("estimate-td") != 0;
   o.perturb_initial_state = args.GetInt("perturb-init") != 0;
+  o.perturb_extrinsics = args.GetInt("perturb-extrinsics") != 0;
   if (args.Get("bootstrap") != "none" && args.Get("bootstrap") != "tdicp") {
     throw tdvio::InputError("--bootstrap: expected none or tdicp, got '" + args.Get("bootstrap") + "'");
   }

@@ -24,6 +24,7 @@ set(TDVIO_TEST_LABELS
   # They run the command-line programs.
   "calib/batch_euroc integration"
   "eval/eval_cli integration"
+  "eval/montecarlo_cli integration"
   "pipeline/replay_cli integration"
   "pipeline/rendered_replay integration"
   "pipeline/damaged_recording integration"

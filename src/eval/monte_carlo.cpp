@@ -56,6 +56,17 @@ std::array<double, kNeesBlocks> BlockNeesOf(const EstimationError& err) {
   return b;
 }
 
+// NEES (1 dof) of one extrinsic error component along an axis of the IMU frame: k = 0..2
+// the rotation error dφ_C (a C-frame vector) about IMU x, y, z, k = 3..5 the translation
+// error dp_C_I along them (its marginal variance in that direction).
+double ExtrinsicAxisNees(const EstimationError& err, const Eigen::Quaterniond& q_C_I, int k) {
+  const Eigen::Vector3d a_C = q_C_I.normalized() * Eigen::Vector3d::Unit(k % 3);  // axis in C
+  const int start = k < 3 ? 0 : 3;
+  const double e = a_C.dot(err.extrinsics.segment<3>(start));
+  const double var = a_C.dot(err.P_extrinsics.block<3, 3>(start, start) * a_C);
+  return var > 0.0 ? e * e / var : std::nan("");
+}
+
 // NEES of the IMU state's observable part in VIO: tilt (about G x, y), velocity, biases.
 double ObservableImuNees(const EstimationError& err) {
   const std::array<int, 11> idx{0, 1, 6, 7, 8, 9, 10, 11, 12, 13, 14};
@@ -150,8 +161,10 @@ MonteCarloTrialSetup SetUpMonteCarloTrial(const MonteCarloOptions& options, int 
   // The initial guess: truth perturbed; the priors match the perturbation.
   CameraImuCalibration& guess = setup.guess;
   guess = setup.run.truth.calib;
-  const Eigen::Vector3d dphi = options.extrinsic_rotation_sigma_rad * rng.Normal3();
-  const Eigen::Vector3d dp = options.extrinsic_translation_sigma_m * rng.Normal3();
+  // Drawn also when not applied, so that the trial's later draws stay the same.
+  const double scale = options.perturb_extrinsics ? 1.0 : 0.0;
+  const Eigen::Vector3d dphi = scale * options.extrinsic_rotation_sigma_rad * rng.Normal3();
+  const Eigen::Vector3d dp = scale * options.extrinsic_translation_sigma_m * rng.Normal3();
   guess.q_C_I = (so3::ExpQuat(dphi) * setup.run.truth.calib.q_C_I).normalized();
   guess.p_C_I = setup.run.truth.calib.p_C_I + dp;
   guess.td_s = options.initial_td_s;
@@ -249,7 +262,9 @@ TrialResult RunMonteCarloTrial(const MonteCarloOptions& options, int index) {
       trace << "t_s,status,td_ms,td_sigma_ms,td_true_ms,p_err_m,q_err_deg,nees_imu,used,gated,"
                "tracks,tracks_used,tracks_gated,triangulation_failed,triangulation_behind,"
                "triangulation_large_error,linearisations,nis_per_dof,nees_extrinsics,nees_q_C_I,"
-               "nees_p_C_I,nees_theta_xy,nees_theta_z,nees_p_G_I,nees_v_G_I,nees_bg,nees_ba\n";
+               "nees_p_C_I,nees_theta_xy,nees_theta_z,nees_p_G_I,nees_v_G_I,nees_bg,nees_ba,"
+               "nees_phi_C_Ix,nees_phi_C_Iy,nees_phi_C_Iz,nees_p_C_I_Ix,nees_p_C_I_Iy,"
+               "nees_p_C_I_Iz\n";
     }
     // True landmark positions (G), for the SLAM landmarks' errors.
     std::map<int64_t, Eigen::Vector3d> true_landmarks;
@@ -318,6 +333,12 @@ TrialResult RunMonteCarloTrial(const MonteCarloOptions& options, int index) {
         }
         const std::array<double, kNeesBlocks> blocks = BlockNeesOf(err);
         for (int b = 0; b < 6; ++b) trace << "," << blocks[b];  // the IMU state's blocks
+        // The extrinsics' NEES per axis of the IMU frame (1 dof each; a weakly observable
+        // axis, e.g. along the rotation axis of a planar motion, shows here).
+        for (int b = 0; b < 6; ++b) {
+          trace << ",";
+          if (err.extrinsics_estimated) trace << ExtrinsicAxisNees(err, truth_calib.q_C_I, b);
+        }
         trace << "\n";
       }
       if (fr.t_cam_ns < t_mid_ns) return;

@@ -44,6 +44,9 @@ struct MonteCarloOptions {
   /// Error of the initial extrinsic guess (per axis); the estimator's priors match them.
   double extrinsic_rotation_sigma_rad = 1.0 * kPi / 180.0;
   double extrinsic_translation_sigma_m = 0.10;
+  /// Off: the initial extrinsic guess is the truth (the priors keep the sigmas above), to
+  /// tell the extrinsics' start from their updates in a consistency study.
+  bool perturb_extrinsics = true;
   /// The initial IMU state (attitude about G x, y, z; position; velocity; biases) drawn
   /// from the estimator's ground-truth init prior (estimator.init.groundtruth_sigma_*,
   /// which MonteCarloDefaults sets to the initialiser's sigmas: set those keys in a config

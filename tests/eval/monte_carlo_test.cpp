@@ -1,7 +1,8 @@
 // Monte Carlo driver (eval/monte_carlo.h): trials are deterministic in (options, index); the
 // initial IMU state is drawn from the estimator's init prior around the truth when
 // perturb_initial_state is on (so the NEES is a fair test from the first frame), and is the
-// truth otherwise; a short lm-map run stays consistent either way.
+// truth otherwise; a short lm-map run stays consistent either way; perturb_extrinsics off
+// starts the extrinsics at the truth.
 #include "eval/monte_carlo.h"
 
 #include <cmath>
@@ -31,6 +32,25 @@ TEST(MonteCarlo, TrialsAreDeterministicAndThePerturbationChangesThem) {
   ASSERT_TRUE(c.ok) << c.failure;
   EXPECT_EQ(a.true_td_s, c.true_td_s);  // same simulation and calibration draws
   EXPECT_NE(a.nees_imu, c.nees_imu);    // different initial state
+}
+
+// perturb_extrinsics off: the initial extrinsic guess is the truth, every other draw of the
+// trial (true td, the simulation) stays the one of the perturbed trial.
+TEST(MonteCarlo, ExtrinsicsStartAtTheTruthWhenNotPerturbed) {
+  MonteCarloOptions on = ShortLmMap(true);
+  MonteCarloOptions off = on;
+  off.perturb_extrinsics = false;
+  const MonteCarloTrialSetup a = SetUpMonteCarloTrial(on, 3), b = SetUpMonteCarloTrial(off, 3);
+  ASSERT_TRUE(a.failure.empty() && b.failure.empty());
+  const CameraImuCalibration& truth = b.run.truth.calib;
+  EXPECT_LT(b.guess.q_C_I.angularDistance(truth.q_C_I), 1e-12);
+  EXPECT_LT((b.guess.p_C_I - truth.p_C_I).norm(), 1e-12);
+  EXPECT_GT(a.guess.q_C_I.angularDistance(truth.q_C_I), 1e-4);  // ~1 deg per axis
+  EXPECT_GT((a.guess.p_C_I - truth.p_C_I).norm(), 1e-3);        // ~10 cm per axis
+  EXPECT_EQ(a.run.truth.calib.td_s, b.run.truth.calib.td_s);
+  ASSERT_EQ(a.run.dataset.frames.size(), b.run.dataset.frames.size());
+  EXPECT_EQ(a.run.dataset.frames[5].features.front().uv_px,
+            b.run.dataset.frames[5].features.front().uv_px);
 }
 
 // Map mode observes the whole IMU state, so errors drawn from the prior are corrected and
