@@ -7,6 +7,7 @@
 #include "tdvio/core/constants.h"
 #include "tdvio/core/error.h"
 #include "core/cli_args.h"
+#include "io/csv.h"
 #include "eval/monte_carlo.h"
 #include "sim/sim_config_yaml.h"
 
@@ -78,6 +79,7 @@ int Run(int argc, char** argv) {
   const std::string v = o.validate();
   if (!v.empty()) throw tdvio::InputError("Monte Carlo options: " + v);
 
+  if (!args.Get("out").empty()) tdvio::csv::MakeParentDirectories(args.Get("out"));  // before the trials
   const tdvio::MonteCarloSummary s = tdvio::RunMonteCarlo(o);
   tdvio::PrintMonteCarloTable(s, std::cout);
   if (!args.Get("out").empty()) {
