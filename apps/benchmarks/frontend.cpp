@@ -20,6 +20,7 @@
 #include "sim/scenarios.h"
 #include "sim/sim_config.h"
 #include "sim/simulator.h"
+#include "instruction_count.h"
 
 namespace {
 
@@ -81,6 +82,7 @@ void BM_AprilGridDetectEuroc(benchmark::State& state) {
   grid.tag_spacing_ratio = 0.3;
   tdvio::AprilGridDetector det(grid);
   int64_t n = 0, tags = 0;
+  const tdvio_bench::InstructionSection instructions("AprilGridDetectEuroc");
   for (auto _ : state) {
     for (const cv::Mat& im : imgs) {
       const auto out = det.Detect(im);
@@ -139,6 +141,7 @@ void BM_AprilGridTrackRenderedBoard(benchmark::State& state) {
   const std::vector<cv::Mat>& imgs = board.images;
   const tdvio::AprilGridDetector det(board.grid);
   int64_t n = 0, corners = 0, passes = 0, fell_back = 0;
+  const tdvio_bench::InstructionSection instructions("AprilGridTrackRenderedBoard");
   for (auto _ : state) {
     tdvio::AprilGridDetection previous;
     for (const cv::Mat& im : imgs) {
@@ -216,6 +219,8 @@ void BM_AprilGridTrackBoardVariants(benchmark::State& state) {
   const tdvio::AprilGridDetector det(board.grid);
   const int num_tags = board.grid.tag_rows * board.grid.tag_cols;
   int64_t n = 0, corners = 0, passes = 0, fell_back = 0, tags = 0, dropped = 0;
+  const tdvio_bench::InstructionSection instructions(std::string("AprilGridTrackBoardVariants/") +
+                                                     v.name);
   for (auto _ : state) {
     tdvio::AprilGridDetection previous;
     for (const cv::Mat& im : board.images) {
