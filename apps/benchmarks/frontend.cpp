@@ -2,14 +2,17 @@
 // (frames/s = items_per_second), AprilGrid detection per EuRoC board photo and per rendered
 // ks-board3 frame (single images, and in order with the temporal hint), PNG decode of the
 // rendered frames. Images are loaded / rendered before timing. Data: ../shared/data (skipped with a message when absent).
+#include <algorithm>
 #include <filesystem>
 #include <iterator>
+#include <map>
 #include <fstream>
 #include <string>
 #include <utility>
 #include <vector>
 
 #include <benchmark/benchmark.h>
+#include <Eigen/Core>
 #include <opencv2/core/utility.hpp>
 #include <opencv2/imgcodecs.hpp>
 
@@ -99,6 +102,8 @@ BENCHMARK(BM_AprilGridDetectEuroc)->Unit(benchmark::kMillisecond);
 struct RenderedBoard {
   tdvio::AprilGridTarget grid;
   std::vector<cv::Mat> images;
+  /// Per image: the true projections of the visible corners (id = 4 * tag + k), when known.
+  std::vector<std::map<int64_t, Eigen::Vector2d>> truth;
 };
 RenderedBoard RenderKsBoard3(size_t step) {
   const tdvio::sim::SimulationConfig config = tdvio::sim::ScenarioConfig("ks-board3");
@@ -205,11 +210,42 @@ RenderedBoard RenderVariant(const BoardVariant& v) {
   const tdvio::sim::SimulatedRun run = tdvio::sim::Simulate(config, kSeed);
   const tdvio::sim::ImageRenderer renderer = tdvio::sim::MakeScenarioRenderer(config, kSeed, ro);
   const tdvio::sim::Trajectory trajectory(config.trajectory);
+  // The corners' true projections: the same run without pixel noise on the features.
+  const tdvio::sim::SimulatedRun exact = tdvio::sim::Simulate(tdvio::sim::Noiseless(config), kSeed);
   RenderedBoard out;
   out.grid = tdvio::sim::BoardTarget(config.landmarks);
-  for (size_t k = 0; k < run.dataset.frames.size(); ++k)
+  for (size_t k = 0; k < run.dataset.frames.size(); ++k) {
     out.images.push_back(tdvio::sim::RenderFrame(renderer, trajectory, config, kSeed, k, ro));
+    std::map<int64_t, Eigen::Vector2d> truth;
+    for (const tdvio::FeatureObservation& f : exact.dataset.frames[k].features)
+      truth[f.feature_id] = f.uv_px;
+    out.truth.push_back(std::move(truth));
+  }
   return out;
+}
+
+// Corner errors against the truth of a tracked pass over the board (untimed): median and
+// 99th percentile [px] and the corners more than 1 px off.
+void CornerErrorCounters(const tdvio::AprilGridDetector& det, const RenderedBoard& board,
+                         benchmark::State& state) {
+  std::vector<double> err;
+  int64_t off = 0;
+  tdvio::AprilGridDetection previous;
+  for (size_t k = 0; k < board.images.size(); ++k) {
+    tdvio::AprilGridDetection out = det.Detect(board.images[k], &previous);
+    for (const tdvio::FeatureObservation& c : out.corners) {
+      const auto it = board.truth[k].find(c.feature_id);
+      const double e = it == board.truth[k].end() ? 1e9 : (c.uv_px - it->second).norm();
+      off += e > 1.0;
+      err.push_back(e);
+    }
+    previous = std::move(out);
+  }
+  if (err.empty()) return;
+  std::sort(err.begin(), err.end());
+  state.counters["err_median_px"] = err[err.size() / 2];
+  state.counters["err_p99_px"] = err[err.size() * 99 / 100];
+  state.counters["corners_off_1px"] = static_cast<double>(off);
 }
 
 void BM_AprilGridTrackBoardVariants(benchmark::State& state) {
@@ -219,21 +255,24 @@ void BM_AprilGridTrackBoardVariants(benchmark::State& state) {
   const tdvio::AprilGridDetector det(board.grid);
   const int num_tags = board.grid.tag_rows * board.grid.tag_cols;
   int64_t n = 0, corners = 0, passes = 0, fell_back = 0, tags = 0, dropped = 0;
-  const tdvio_bench::InstructionSection instructions(std::string("AprilGridTrackBoardVariants/") +
-                                                     v.name);
-  for (auto _ : state) {
-    tdvio::AprilGridDetection previous;
-    for (const cv::Mat& im : board.images) {
-      tdvio::AprilGridDetection out = det.Detect(im, &previous);
-      corners += static_cast<int64_t>(out.corners.size());
-      tags += static_cast<int64_t>(out.tags.size());
-      dropped += out.corners_dropped;
-      passes += out.passes;
-      fell_back += out.hint_fell_back;
-      previous = std::move(out);
-      ++n;
+  {
+    const tdvio_bench::InstructionSection instructions(
+        std::string("AprilGridTrackBoardVariants/") + v.name);
+    for (auto _ : state) {
+      tdvio::AprilGridDetection previous;
+      for (const cv::Mat& im : board.images) {
+        tdvio::AprilGridDetection out = det.Detect(im, &previous);
+        corners += static_cast<int64_t>(out.corners.size());
+        tags += static_cast<int64_t>(out.tags.size());
+        dropped += out.corners_dropped;
+        passes += out.passes;
+        fell_back += out.hint_fell_back;
+        previous = std::move(out);
+        ++n;
+      }
     }
   }
+  CornerErrorCounters(det, board, state);
   state.SetItemsProcessed(n);  // images
   const double per = 1.0 / static_cast<double>(n);
   state.counters["corners_per_image"] = static_cast<double>(corners) * per;

@@ -13,7 +13,9 @@
 #include <opencv2/imgproc.hpp>
 
 #include "tdvio/core/error.h"
+#include "core/option_check.h"
 #include "frontend/aprilgrid_geometry.h"
+#include "frontend/image_noise.h"
 
 namespace tdvio {
 
@@ -23,30 +25,7 @@ using aprilgrid::BoundingRect;
 using aprilgrid::FitHomography;
 using aprilgrid::Project;
 
-std::string AprilGridDetectorOptions::validate() const {
-  const std::string why = tag.validate();
-  if (!why.empty()) return "tag." + why;
-  std::ostringstream s;
-  if (max_square_passes < 0 || max_square_passes > 20)
-    s << "max_square_passes must be 0..20, got " << max_square_passes;
-  else if (!(square_margin_ratio >= 0.0 && square_margin_ratio <= 0.5))
-    s << "square_margin_ratio must be in [0, 0.5], got " << square_margin_ratio;
-  else if (!(coarse_decimate >= 1.0 && coarse_decimate <= 8.0))
-    s << "coarse_decimate must be in [1, 8], got " << coarse_decimate;
-  else if (!(crop_margin_tags >= 0.0 && crop_margin_tags <= 10.0))
-    s << "crop_margin_tags must be in [0, 10], got " << crop_margin_tags;
-  else if (!(outlier_threshold_px > 0.0))
-    s << "outlier_threshold_px must be > 0, got " << outlier_threshold_px;
-  else if (!(outlier_threshold_ratio >= 0.0 && outlier_threshold_ratio <= 1.0))
-    s << "outlier_threshold_ratio must be in [0, 1], got " << outlier_threshold_ratio;
-  else if (!(track_margin_ratio >= 0.0 && track_margin_ratio <= 10.0))
-    s << "track_margin_ratio must be in [0, 10], got " << track_margin_ratio;
-  else if (!(track_margin_tags >= 0.0 && track_margin_tags <= 100.0))
-    s << "track_margin_tags must be in [0, 100], got " << track_margin_tags;
-  else if (!(track_min_fraction >= 0.0 && track_min_fraction <= 1.0))
-    s << "track_min_fraction must be in [0, 1], got " << track_min_fraction;
-  return s.str();
-}
+std::string AprilGridDetectorOptions::validate() const { return CheckOptions(*this); }
 
 namespace {
 
@@ -71,18 +50,32 @@ AprilTagDetectorOptions Decimated(AprilTagDetectorOptions o, double decimate) {
   return o;
 }
 
-void AddNew(const std::vector<TagDetection>& found, int num_tags,
-            std::map<int, TagDetection>* tags, int* added) {
+// Keeps the tags of a pass (unrefined) that are new or decoded with a larger decision
+// margin than the one kept, each refined on `gray` by the pass's detector. Only those kept
+// are refined: the painted passes find most known tags again (~1/3 of the refinements).
+void AddNew(const std::vector<TagDetection>& found, const AprilTagDetector& detector,
+            const cv::Mat& gray, int num_tags, std::map<int, TagDetection>* tags, int* added) {
   for (const TagDetection& t : found) {
     if (t.tag_id < 0 || t.tag_id >= num_tags) continue;
     auto it = tags->find(t.tag_id);
-    if (it == tags->end()) {
-      (*tags)[t.tag_id] = t;
-      ++*added;
-    } else if (it->second.decision_margin < t.decision_margin) {
-      it->second = t;
-    }
+    const bool is_new = it == tags->end();
+    if (!is_new && !(it->second.decision_margin < t.decision_margin)) continue;
+    TagDetection& kept = is_new ? (*tags)[t.tag_id] : it->second;
+    kept = t;
+    detector.RefineCorners(gray, &kept);
+    *added += is_new;
   }
+}
+
+// libapriltag's min_white_black_diff for the passes (AprilGridDetectorOptions::noise_*).
+int PassContrast(const cv::Mat& gray, const AprilGridDetectorOptions& o) {
+  const int base = o.tag.min_white_black_diff;
+  if (!(o.noise_contrast_factor > 0.0)) return base;
+  const int stride = std::max(2, static_cast<int>(o.coarse_decimate));
+  const double sigma = EstimatePixelNoiseSigma(gray, stride);
+  const double level = std::min(static_cast<double>(o.noise_contrast_max),
+                                o.noise_contrast_factor * sigma);
+  return std::max(base, static_cast<int>(std::lround(level)));
 }
 
 // The temporal hint's crop for the first pass: the bounding box of the previous frame's
@@ -144,6 +137,7 @@ AprilGridDetection AprilGridDetector::Detect(const cv::Mat& gray,
   AprilGridDetection out;
   std::map<int, TagDetection> tags;
   int added = 0;
+  const int contrast = PassContrast(gray, options_);
   // Temporal hint: the first pass inside the previous board's grown box; when it finds
   // too few tags, forget them and run the whole-image passes below (the single-image
   // detection exactly).
@@ -154,7 +148,8 @@ AprilGridDetection AprilGridDetector::Detect(const cv::Mat& gray,
                gray.size(), &hint_roi)) {
     out.hint_used = true;
     const AprilTagDetector& first = options_.decimated_pass ? decimated_detector_ : detector_;
-    AddNew(first.Detect(gray, gray, hint_roi), num_tags, &tags, &added);
+    AddNew(first.DetectUnrefined(gray, hint_roi, contrast), first, gray, num_tags, &tags,
+           &added);
     ++out.passes;
     // Compared with the previous first pass (the painted passes find many more tags).
     const size_t reference = previous->first_pass_tags > 0
@@ -171,11 +166,15 @@ AprilGridDetection AprilGridDetector::Detect(const cv::Mat& gray,
   }
   // Cheapest pass first; the full resolution over the whole image only when it found none.
   if (options_.decimated_pass && !first_pass_done) {
-    AddNew(decimated_detector_.Detect(gray, gray), num_tags, &tags, &added);
+    AddNew(decimated_detector_.DetectUnrefined(gray, whole, contrast), decimated_detector_,
+           gray, num_tags, &tags, &added);
     ++out.passes;
   }
   if (tags.empty()) {
-    AddNew(detector_.Detect(gray, gray), num_tags, &tags, &added);
+    // The most sensitive pass (a small or distant board), at libapriltag's own contrast
+    // when it is the fallback of the decimated pass.
+    const int c = options_.decimated_pass ? options_.tag.min_white_black_diff : contrast;
+    AddNew(detector_.DetectUnrefined(gray, whole, c), detector_, gray, num_tags, &tags, &added);
     ++out.passes;
   }
   out.first_pass_tags = static_cast<int>(tags.size());
@@ -222,7 +221,7 @@ AprilGridDetection AprilGridDetector::Detect(const cv::Mat& gray,
     PaintSquares(tags, valid, H_img_board, gray, &painted);
     added = 0;
     const AprilTagDetector& det = decimated ? decimated_detector_ : detector_;
-    AddNew(det.Detect(painted, gray, roi), num_tags, &tags, &added);
+    AddNew(det.DetectUnrefined(painted, roi, contrast), det, gray, num_tags, &tags, &added);
     ++out.passes;
     if (added == 0 && !decimated) break;
     decimated = decimated && added > 0;  // full resolution once a decimated pass adds nothing

@@ -21,11 +21,17 @@ namespace tdvio {
 
 struct AprilGridDetectorOptions {
   /// Tag detector settings; the default border is Kalibr's (2 bits), corners refined by
-  /// cornerSubPix (X-junctions with the squares).
+  /// cornerSubPix (X-junctions with the squares). The edge fit (edge_refine) only moved
+  /// cornerSubPix's starting point here, and stopping cornerSubPix at 0.01 px instead of
+  /// 0.001 px moves no corner measurably: both off for speed (issue 15; on the 12 board
+  /// variants of the front-end benchmark the median corner error is unchanged to 2e-4 px
+  /// and the corners found to +-0.07 %, docs/RESULTS.md sec. 4).
   AprilTagDetectorOptions tag = [] {
     AprilTagDetectorOptions o;
     o.black_border_bits = 2;
     o.subpix_refine = true;
+    o.edge_refine = false;
+    o.subpix_epsilon_px = 0.01;
     return o;
   }();
   /// First pass at quad_decimate 2 (about 1/3 of the cost of a full-resolution pass; it
@@ -34,6 +40,18 @@ struct AprilGridDetectorOptions {
   bool decimated_pass = true;
   /// quad_decimate of the decimated passes (libapriltag's cost falls with its square).
   double coarse_decimate = 3.0;
+  /// Noise-adaptive threshold (issue 15, docs/math/frontend.md): libapriltag leaves out of
+  /// its segmentation the 4x4 tiles whose 3x3 tile neighbourhood spans fewer grey levels
+  /// than its min_white_black_diff. At libapriltag's 5, pixel noise of a few grey levels
+  /// turns every flat area (paper, background) into a field of tiny segments that cost
+  /// most of a pass. All passes but one use max(tag.min_white_black_diff,
+  /// min(noise_contrast_max, noise_contrast_factor * sigma)), sigma the image's pixel
+  /// noise (EstimatePixelNoiseSigma, pairs coarse_decimate px apart): the range of 144
+  /// samples of pure noise averages ~5 sigma. The exception, the full-resolution pass over
+  /// the whole image when the first pass finds no tag, keeps tag.min_white_black_diff.
+  /// 0: off (every pass at tag.min_white_black_diff).
+  double noise_contrast_factor = 7.0;
+  int noise_contrast_max = 40;
   /// Passes that paint white all grid squares of the board, placed by the homography of a
   /// found tag next to the square (or by a homography fitted to the checked corners of
   /// the nearest found tags, for squares far from any), and detect again inside the
@@ -73,7 +91,40 @@ struct AprilGridDetectorOptions {
   double track_margin_tags = 2.0;
   double track_min_fraction = 0.5;
 
-  /// "" when valid, else the reason.
+  template <class Self, class Table>
+  static void Fields(Self& s, Table& t) {
+    t.Section("tag", s.tag);
+    t.Field("decimated_pass", s.decimated_pass, OptionRange::Any(),
+            "first pass at coarse_decimate, full resolution only when it finds no tag");
+    t.Field("coarse_decimate", s.coarse_decimate, OptionRange::Closed(1, 8),
+            "quad_decimate of the decimated passes");
+    t.Field("noise_contrast_factor", s.noise_contrast_factor, OptionRange::Closed(0, 50),
+            "libapriltag's min_white_black_diff = this * the image's pixel noise sigma "
+            "(0: off)");
+    t.Field("noise_contrast_max", s.noise_contrast_max, OptionRange::Closed(1, 255),
+            "upper bound of that min_white_black_diff [grey levels]");
+    t.Field("max_square_passes", s.max_square_passes, OptionRange::Closed(0, 20),
+            "passes with the grid squares painted white");
+    t.Field("square_margin_ratio", s.square_margin_ratio, OptionRange::Closed(0, 0.5),
+            "painted square grown by this fraction of its side per edge");
+    t.Field("crop_margin_tags", s.crop_margin_tags, OptionRange::Closed(0, 10),
+            "crop of the painted passes: missing tags' outline grown by this [tag sides]");
+    t.Field("check_outliers", s.check_outliers, OptionRange::Any(),
+            "check every corner against its neighbours' homography");
+    t.Field("outlier_threshold_px", s.outlier_threshold_px, OptionRange::Positive(),
+            "outlier threshold [px] (or outlier_threshold_ratio of the tag side)");
+    t.Field("outlier_threshold_ratio", s.outlier_threshold_ratio, OptionRange::Closed(0, 1),
+            "outlier threshold [tag sides]");
+    t.Field("drop_unrefined", s.drop_unrefined, OptionRange::Any(),
+            "drop corners cornerSubPix could not refine");
+    t.Field("track_margin_ratio", s.track_margin_ratio, OptionRange::Closed(0, 10),
+            "temporal hint: previous box grown by this fraction of its size");
+    t.Field("track_margin_tags", s.track_margin_tags, OptionRange::Closed(0, 100),
+            "temporal hint: ... plus this many tag sides");
+    t.Field("track_min_fraction", s.track_min_fraction, OptionRange::Closed(0, 1),
+            "temporal hint: whole-image pass when the crop finds fewer of the tags");
+  }
+  /// "" when valid, else the reason (names the key).
   std::string validate() const;
 };
 

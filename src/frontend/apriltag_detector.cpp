@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
-#include <sstream>
+#include <string>
 
 #include <Eigen/Eigenvalues>
 #include <Eigen/LU>
@@ -15,31 +15,11 @@ extern "C" {
 }
 
 #include "tdvio/core/error.h"
+#include "core/option_check.h"
 
 namespace tdvio {
 
-std::string AprilTagDetectorOptions::validate() const {
-  std::ostringstream why;
-  if (black_border_bits < 1 || black_border_bits > 3)
-    why << "black_border_bits must be 1..3, got " << black_border_bits;
-  else if (!(quad_decimate >= 1.0))
-    why << "quad_decimate must be >= 1, got " << quad_decimate;
-  else if (!(quad_sigma >= 0.0 || quad_sigma < 0.0))
-    why << "quad_sigma must be finite";
-  else if (!(decode_sharpening >= 0.0))
-    why << "decode_sharpening must be >= 0, got " << decode_sharpening;
-  else if (nthreads < 1)
-    why << "nthreads must be >= 1, got " << nthreads;
-  else if (max_hamming < 0 || max_hamming > 3)
-    why << "max_hamming must be 0..3, got " << max_hamming;
-  else if (!(min_decision_margin >= 0.0))
-    why << "min_decision_margin must be >= 0, got " << min_decision_margin;
-  else if (!(subpix_window_bits > 0.0))
-    why << "subpix_window_bits must be > 0, got " << subpix_window_bits;
-  else if (!(subpix_max_shift_bits > 0.0))
-    why << "subpix_max_shift_bits must be > 0, got " << subpix_max_shift_bits;
-  return why.str();
-}
+std::string AprilTagDetectorOptions::validate() const { return CheckOptions(*this); }
 
 namespace {
 
@@ -216,7 +196,8 @@ bool AprilTagDetector::RefinePoint(const cv::Mat& gray, double bit_px, double ma
   std::vector<cv::Point2f> pt = {
       cv::Point2f(static_cast<float>(uv->x()), static_cast<float>(uv->y()))};
   cv::cornerSubPix(gray, pt, cv::Size(half, half), cv::Size(-1, -1),
-                   cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 40, 1e-3));
+                   cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT,
+                                    o.subpix_max_iterations, o.subpix_epsilon_px));
   const Eigen::Vector2d r(pt[0].x, pt[0].y);
   if (!(std::isfinite(r.x()) && std::isfinite(r.y())) || (r - *uv).norm() > max_shift_px)
     return false;
@@ -232,16 +213,30 @@ std::vector<TagDetection> AprilTagDetector::Detect(const cv::Mat& detect_image,
 
 std::vector<TagDetection> AprilTagDetector::Detect(const cv::Mat& detect_image,
                                                    const cv::Mat& refine_image,
-                                                   const cv::Rect& roi_in) const {
+                                                   const cv::Rect& roi) const {
   CheckGray(detect_image, "detect_image");
   CheckGray(refine_image, "refine_image");
   if (detect_image.size() != refine_image.size())
     throw InputError("AprilTagDetector: detect_image and refine_image differ in size");
+  std::vector<TagDetection> out =
+      DetectUnrefined(detect_image, roi, impl_->options.min_white_black_diff);
+  for (TagDetection& t : out) RefineCorners(refine_image, &t);
+  return out;
+}
+
+std::vector<TagDetection> AprilTagDetector::DetectUnrefined(const cv::Mat& detect_image,
+                                                            const cv::Rect& roi_in,
+                                                            int min_white_black_diff) const {
+  CheckGray(detect_image, "detect_image");
+  if (min_white_black_diff < 1)
+    throw InputError("AprilTagDetector: min_white_black_diff must be >= 1, got " +
+                     std::to_string(min_white_black_diff));
   const cv::Rect roi = roi_in & cv::Rect(0, 0, detect_image.cols, detect_image.rows);
   std::vector<TagDetection> out;
   if (roi.width < 8 || roi.height < 8) return out;  // no tag fits
   image_u8_t im{roi.width, roi.height, static_cast<int32_t>(detect_image.step),
                 const_cast<uint8_t*>(detect_image.ptr<uint8_t>(roi.y) + roi.x)};
+  impl_->td->qtp.min_white_black_diff = min_white_black_diff;
   zarray_t* dets = apriltag_detector_detect(impl_->td, &im);
   // libapriltag's pixels (+0.5 convention) of the crop -> OpenCV pixels of the full image.
   const Eigen::Vector2d offset(roi.x + kApriltagToOpenCvPx, roi.y + kApriltagToOpenCvPx);
@@ -261,7 +256,6 @@ std::vector<TagDetection> AprilTagDetector::Detect(const cv::Mat& detect_image,
     shift(0, 2) = offset.x();
     shift(1, 2) = offset.y();
     t.H_img_tag = shift * H;
-    RefineCorners(refine_image, &t);
     out.push_back(t);
   }
   apriltag_detections_destroy(dets);

@@ -16,6 +16,8 @@
 #include <Eigen/Core>
 #include <opencv2/core.hpp>
 
+#include "tdvio/core/options_table.h"
+
 namespace tdvio {
 
 struct AprilTagDetectorOptions {
@@ -28,6 +30,11 @@ struct AprilTagDetectorOptions {
   bool refine_edges = true;
   double decode_sharpening = 0.25;
   int nthreads = 1;
+  /// libapriltag's qtp.min_white_black_diff: a 4x4 tile of the thresholded image whose
+  /// 3x3 tile neighbourhood spans fewer grey levels than this is left out of the
+  /// segmentation (libapriltag's default 5). Detect(..., min_white_black_diff) overrides it
+  /// per call (the grid detector raises it above the image's noise).
+  int min_white_black_diff = 5;
   /// Bit errors corrected when decoding (0..3); tag36h11 has minimum distance 11.
   int max_hamming = 1;
   /// Detections whose decision margin is below this are dropped.
@@ -46,8 +53,42 @@ struct AprilTagDetectorOptions {
   /// A refinement that moves a corner further than this (in code bits) is rejected and
   /// the libapriltag corner is kept.
   double subpix_max_shift_bits = 0.6;
+  /// cornerSubPix stops when an iteration moves the corner by less than this [px], or
+  /// after subpix_max_iterations.
+  double subpix_epsilon_px = 1e-3;
+  int subpix_max_iterations = 40;
 
-  /// "" when valid, else the reason.
+  template <class Self, class Table>
+  static void Fields(Self& s, Table& t) {
+    t.Field("black_border_bits", s.black_border_bits, OptionRange::Closed(1, 3),
+            "black border of the tags in code bits (Kalibr: 2)");
+    t.Field("quad_decimate", s.quad_decimate, OptionRange::AtLeast(1),
+            "libapriltag quad_decimate");
+    t.Field("quad_sigma", s.quad_sigma, OptionRange::Any(), "libapriltag quad_sigma");
+    t.Field("refine_edges", s.refine_edges, OptionRange::Any(), "libapriltag refine_edges");
+    t.Field("decode_sharpening", s.decode_sharpening, OptionRange::NonNegative(),
+            "libapriltag decode_sharpening");
+    t.Field("nthreads", s.nthreads, OptionRange::AtLeast(1), "libapriltag nthreads");
+    t.Field("min_white_black_diff", s.min_white_black_diff, OptionRange::Closed(1, 255),
+            "libapriltag qtp.min_white_black_diff [grey levels]");
+    t.Field("max_hamming", s.max_hamming, OptionRange::Closed(0, 3),
+            "bit errors corrected when decoding");
+    t.Field("min_decision_margin", s.min_decision_margin, OptionRange::NonNegative(),
+            "detections with a smaller decision margin are dropped");
+    t.Field("edge_refine", s.edge_refine, OptionRange::Any(),
+            "refine the sides on the original image (line fits)");
+    t.Field("subpix_refine", s.subpix_refine, OptionRange::Any(),
+            "refine each corner with cv::cornerSubPix");
+    t.Field("subpix_window_bits", s.subpix_window_bits, OptionRange::Positive(),
+            "cornerSubPix half window [border widths]");
+    t.Field("subpix_max_shift_bits", s.subpix_max_shift_bits, OptionRange::Positive(),
+            "a refinement moving a corner further [code bits] is rejected");
+    t.Field("subpix_epsilon_px", s.subpix_epsilon_px, OptionRange::Positive(),
+            "cornerSubPix stops when an iteration moves the corner less [px]");
+    t.Field("subpix_max_iterations", s.subpix_max_iterations, OptionRange::AtLeast(1),
+            "cornerSubPix iterations at most");
+  }
+  /// "" when valid, else the reason (names the key).
   std::string validate() const;
 };
 
@@ -91,6 +132,12 @@ class AprilTagDetector {
   /// corners and homographies in full-image pixels, refined on the full `refine_image`.
   std::vector<TagDetection> Detect(const cv::Mat& detect_image, const cv::Mat& refine_image,
                                    const cv::Rect& roi) const;
+  /// The same without the corner refinement (corners_px are libapriltag's, corner_refined
+  /// all false: call RefineCorners on those kept) and with libapriltag's
+  /// min_white_black_diff for this call (>= 1; see the option). Throws InputError for an
+  /// empty or non-CV_8UC1 image or min_white_black_diff < 1.
+  std::vector<TagDetection> DetectUnrefined(const cv::Mat& detect_image, const cv::Rect& roi,
+                                            int min_white_black_diff) const;
 
   /// cv::cornerSubPix of one point with the configured window for a tag whose code bits
   /// are `bit_px` wide; false (point unchanged) when the window leaves the image, the

@@ -126,6 +126,18 @@ TEST(AprilGridDetector, RejectsBadGridAndOptions) {
   o = {};
   o.track_min_fraction = 1.5;
   EXPECT_NE(o.validate(), "");
+  o = {};
+  o.noise_contrast_factor = -1;
+  EXPECT_NE(o.validate(), "");
+  o = {};
+  o.noise_contrast_max = 0;
+  EXPECT_NE(o.validate(), "");
+  o = {};
+  o.tag.min_white_black_diff = 0;
+  EXPECT_EQ(o.validate().rfind("tag.min_white_black_diff", 0), 0u) << o.validate();
+  o = {};
+  o.tag.subpix_epsilon_px = 0;
+  EXPECT_NE(o.validate(), "");
   AprilGridDetector det(EurocGrid());
   EXPECT_THROW(det.Detect(cv::Mat()), InputError);
 }
@@ -321,6 +333,50 @@ TEST_P(AprilGridRenderVariants, KeepNinetyPercentOfTheCornersWithinOnePixel) {
             << n_off << " > 1 px\n";
   EXPECT_GE(n_found, n_visible * 9 / 10);
   EXPECT_EQ(n_off, 0u);
+}
+
+// Issue 15's speed-ups against the detector before them (libapriltag's min_white_black_diff
+// 5 in every pass, the edge fit before cornerSubPix, cornerSubPix to 0.001 px), on noisy
+// boards (noise 2 and 6 grey levels; at 6 the adaptive threshold is 40): the same corners
+// found to 1 %, and nearly all of them within 0.02 px of the old position.
+TEST(AprilGridDetector, SpeedSettingsKeepTheCornersOfTheSlowerDetector) {
+  const sim::SimulationConfig config = sim::ScenarioConfig("ks-board3");
+  constexpr uint64_t kSeed = 3;
+  const sim::SimulatedRun run = sim::Simulate(config, kSeed);
+  const AprilGridTarget g = sim::BoardTarget(config.landmarks);
+  const AprilGridDetector fast(g);
+  AprilGridDetectorOptions slow_options;
+  slow_options.noise_contrast_factor = 0.0;
+  slow_options.tag.edge_refine = true;
+  slow_options.tag.subpix_epsilon_px = 1e-3;
+  const AprilGridDetector slow(g, slow_options);
+  for (const double noise : {2.0, 6.0}) {
+    sim::SceneRenderOptions ro;
+    ro.image.noise_sigma_gray = noise;
+    const sim::ImageRenderer renderer = sim::MakeScenarioRenderer(config, kSeed, ro);
+    const sim::Trajectory trajectory(config.trajectory);
+    size_t n_fast = 0, n_slow = 0, n_common = 0, n_close = 0;
+    for (size_t k = 0; k < run.dataset.frames.size(); k += 6) {
+      const cv::Mat image = sim::RenderFrame(renderer, trajectory, config, kSeed, k, ro);
+      const AprilGridDetection a = fast.Detect(image), b = slow.Detect(image);
+      n_fast += a.corners.size();
+      n_slow += b.corners.size();
+      std::map<int64_t, Eigen::Vector2d> old_uv;
+      for (const FeatureObservation& c : b.corners) old_uv[c.feature_id] = c.uv_px;
+      for (const FeatureObservation& c : a.corners) {
+        const auto it = old_uv.find(c.feature_id);
+        if (it == old_uv.end()) continue;
+        ++n_common;
+        n_close += (c.uv_px - it->second).norm() <= 0.02;
+      }
+    }
+    std::cout << "noise " << noise << ": corners " << n_fast << " (before: " << n_slow << "), "
+              << n_common << " common, " << n_close << " within 0.02 px\n";
+    EXPECT_GT(n_slow, 2000u);
+    EXPECT_NEAR(static_cast<double>(n_fast), static_cast<double>(n_slow), 0.01 * n_slow);
+    EXPECT_GE(n_common, n_slow * 99 / 100);
+    EXPECT_GE(n_close, n_common * 98 / 100);
+  }
 }
 
 INSTANTIATE_TEST_SUITE_P(
