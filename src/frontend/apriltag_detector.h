@@ -32,8 +32,8 @@ struct AprilTagDetectorOptions {
   int nthreads = 1;
   /// libapriltag's qtp.min_white_black_diff: a 4x4 tile of the thresholded image whose
   /// 3x3 tile neighbourhood spans fewer grey levels than this is left out of the
-  /// segmentation (libapriltag's default 5). Detect(..., min_white_black_diff) overrides it
-  /// per call (the grid detector raises it above the image's noise).
+  /// segmentation (libapriltag's default 5). DetectUnrefined(..., min_white_black_diff)
+  /// sets it per call (the grid detector raises it above the image's noise).
   int min_white_black_diff = 5;
   /// Bit errors corrected when decoding (0..3); tag36h11 has minimum distance 11.
   int max_hamming = 1;
