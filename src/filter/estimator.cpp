@@ -18,6 +18,7 @@
 #include "filter/health_monitor.h"
 #include "filter/identifiability_monitor.h"
 #include "filter/initial_state.h"
+#include "filter/msckf_mode.h"
 #include "filter/static_init.h"
 #include "filter/window_velocity.h"
 #include "propagation/imu_buffer.h"
@@ -626,10 +627,8 @@ WindowVelocityResult Estimator::Impl::WindowVelocityOfState(const std::vector<Ca
                                                             int64_t t_guess_ns,
                                                             double td_s) const {
   const CameraModel camera(calib.intrinsics);
-  const double pixel_sigma_px =
-      options.msckf.pixel_sigma_px > 0 ? options.msckf.pixel_sigma_px : options.update.pixel_sigma_px;
   return WindowVelocityErrorOf(*state, window, t_guess_ns, td_s, camera,
-                               pixel_sigma_px / calib.intrinsics.fu_px,
+                               MsckfPixelSigmaPx(options) / calib.intrinsics.fu_px,
                                options.init.sigma_velocity_mps);
 }
 

@@ -9,11 +9,15 @@
 
 namespace tdvio {
 
+double MsckfPixelSigmaPx(const EstimatorOptions& o) {
+  return o.msckf.pixel_sigma_px > 0 ? o.msckf.pixel_sigma_px : o.update.pixel_sigma_px;
+}
+
 namespace {
-// The updater's options: msckf's, with its own pixel sigma or the update's.
+// The updater's options: msckf's, with the MSCKF's pixel sigma.
 MsckfOptions UpdaterOptions(const EstimatorOptions& o) {
   MsckfOptions m = o.msckf.updater;
-  m.pixel_sigma_px = o.msckf.pixel_sigma_px > 0 ? o.msckf.pixel_sigma_px : o.update.pixel_sigma_px;
+  m.pixel_sigma_px = MsckfPixelSigmaPx(o);
   return m;
 }
 }  // namespace

@@ -22,6 +22,9 @@
 
 namespace tdvio {
 
+/// The MSCKF's pixel noise: msckf.pixel_sigma_px, or update.pixel_sigma_px when that is 0.
+double MsckfPixelSigmaPx(const EstimatorOptions& o);
+
 class MsckfMode : public EstimatorMode {
  public:
   /// Throws InputError if the msckf options or the intrinsics are invalid. The updater's
