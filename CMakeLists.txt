@@ -84,7 +84,9 @@ target_include_directories(tdvio
 add_library(tdvio_internal INTERFACE)
 add_library(tdvio::internal ALIAS tdvio_internal)
 target_include_directories(tdvio_internal INTERFACE ${PROJECT_SOURCE_DIR}/src)
-target_link_libraries(tdvio_internal INTERFACE tdvio yaml-cpp)
+# Ceres too: some internal headers (src/calib/batch_*terms.h) declare Ceres cost functions,
+# which their tests evaluate.
+target_link_libraries(tdvio_internal INTERFACE tdvio yaml-cpp Ceres::ceres)
 target_link_libraries(tdvio
   PUBLIC Eigen3::Eigen ${OpenCV_LIBS} Threads::Threads
   PRIVATE yaml-cpp)

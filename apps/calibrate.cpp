@@ -87,6 +87,11 @@ int Run(int argc, char** argv) {
               "sparse_normal_cholesky")
       .Option("imu-samples", "point | average: an IMU sample is the value at its stamp or its "
                              "period's mean", "point")
+      .Option("motion", "discrete | spline: IMU states at the frames with preintegration, or a "
+                        "continuous-time B-spline pose (Kalibr's model)", "discrete")
+      .Option("knots-per-s", "motion spline: pose knots per second", "100")
+      .Option("bias-knots-per-s", "motion spline: bias knots per second", "50")
+      .Option("spline-order", "motion spline: order (degree + 1) of the splines, 4 or 6", "6")
       .Option("threads", "solver threads", "2")
       .Flag("fix-td", "hold td at the seed's value")
       .Flag("features", "use cam0/features.csv even when PNGs exist");
@@ -108,6 +113,10 @@ int Run(int argc, char** argv) {
   options.linear_solver = args.GetChoice("linear-solver", tdvio::kBatchLinearSolverChoices);
   options.imu_samples = args.GetChoice("imu-samples", tdvio::kBatchImuSamplesChoices);
   options.imu_model = args.GetChoice("imu-model", tdvio::kBatchImuModelChoices);
+  options.motion = args.GetChoice("motion", tdvio::kBatchMotionModelChoices);
+  options.spline_knots_per_s = args.GetDouble("knots-per-s");
+  options.spline_bias_knots_per_s = args.GetDouble("bias-knots-per-s");
+  options.spline_order = static_cast<int>(args.GetInt("spline-order"));
   const std::string why = options.validate();
   if (!why.empty()) throw tdvio::InputError("options: " + why);
   // The outputs' folders before the work, so a path that cannot be made loses nothing.
@@ -149,6 +158,13 @@ int Run(int argc, char** argv) {
             << "\nimu_noise_scale: " << options.imu_noise_scale << "\nrobust_loss: "
             << tdvio::ChoiceName(tdvio::kBatchRobustLossChoices, options.robust_loss)
             << "\nimu_model: " << tdvio::ChoiceName(tdvio::kBatchImuModelChoices, options.imu_model)
+            << "\nmotion: " << tdvio::ChoiceName(tdvio::kBatchMotionModelChoices, options.motion)
+            << (options.motion == tdvio::BatchMotionModel::kSpline
+                    ? "\nspline_order: " + std::to_string(options.spline_order) +
+                          "\nspline_knots_per_s: " + std::to_string(options.spline_knots_per_s) +
+                          "\nspline_bias_knots_per_s: " +
+                          std::to_string(options.spline_bias_knots_per_s)
+                    : std::string())
             << "\nestimate_td: " << options.estimate_td << "\n";
 
   const bool tdicp = seed_kind == "tdicp-filter" || seed_kind == "tdicp";

@@ -79,7 +79,9 @@ int Run(int argc, char** argv) {
   const std::string v = o.validate();
   if (!v.empty()) throw tdvio::InputError("Monte Carlo options: " + v);
 
-  if (!args.Get("out").empty()) tdvio::csv::MakeParentDirectories(args.Get("out"));  // before the trials
+  // The output folders before the trials.
+  if (!args.Get("out").empty()) tdvio::csv::MakeParentDirectories(args.Get("out"));
+  if (!o.trace_dir.empty()) tdvio::csv::MakeDirectories(o.trace_dir);
   const tdvio::MonteCarloSummary s = tdvio::RunMonteCarlo(o);
   tdvio::PrintMonteCarloTable(s, std::cout);
   if (!args.Get("out").empty()) {

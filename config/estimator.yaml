@@ -46,6 +46,7 @@ update:
   iterations: 10  # linearisations of an iterated update at most; 1: plain EKF updates (in [1, 50])
   iterate_min_spread: 1  # iterate while the state spreads predictions by more than this many pixel sigmas (finite and >= 0)
   first_window_s: 1  # the first update waits for this span of frames and uses them all [s]; 0: off (finite and >= 0)
+  first_window_process_noise: true  # the first window's frames carry the IMU noise between their times and the state's (true | false)
   pnp:
     probability: 0.999  # quantile of the reprojection error under the RANSAC pose beyond which an observation is an outlier (in (0, 1))
     min_observations: 6  # fewer observations in a frame: no check (>= 4)
@@ -57,6 +58,9 @@ msckf:
   pixel_sigma_px: 0  # pixel noise [px]; 0: update.pixel_sigma_px (finite and >= 0)
   gating_probability: 0.95  # chi-square gate per track (dof 2M - 3) (in (0, 1))
   min_track_length: 3  # observations with a clone a track needs (>= 2)
+  max_feature_relative_sigma: 0  # a track whose feature's pixel-noise sigma exceeds this fraction of its distance is not used (once td has settled); 0: off (finite and >= 0)
+  feature_test_max_td_sigma_s: 0.001  # td sigma [s] at or below which max_feature_relative_sigma applies; 0: always (finite and >= 0)
+  second_order_inflation: 0  # scale of the feature's second-order rest added to a track's R; 0: off (finite and >= 0)
   jacobians: oc  # fej: at the first estimates; current; oc: current, observability-constrained (fej | current | oc)
   check_covariance_pd: true  # full positive-semi-definiteness test of P after updates (see full_check_interval) (true | false)
   triangulation:

@@ -30,11 +30,15 @@ set(TDVIO_TEST_LABELS
   "pipeline/damaged_recording integration"
   "calib/tdicp_cli integration"
   "calib/tdicp_encoder_cli integration"
+  # Two 15 s simulated recordings through the spline batch (~10 s CPU, 1 min on a busy machine).
+  "calib/batch_spline slow ^BatchSpline\\.RecoversTdAndExtrinsicsOnSimulatedBoardRecordings$"
   # They read real data (test_support/shared_data.h).
   "camera/camera_model integration ^CameraModel\\.UndistortsEveryRealEurocDetection$"
   "eval/trajectory_error integration ^TrajectoryError\\.RealEurocGroundTruthAgainstItselfTransformed$"
   "filter/estimator integration ^Estimator\\.EurocImuAprilTdNearZeroAndInjectedShiftRecovered$"
   "filter/static_start integration"
+  # Two rendered sequences of 118 frames, each detected both ways (~25 s under load).
+  "frontend/aprilgrid_detector slow ^AprilGridDetector\\.RegionOfInterestGivesWholeImageCornersOnRenderedSequences$"
   "frontend/aprilgrid_detector integration ^AprilGridDetector\\.(BoardLayoutMatchesLandmarksCsv|KalibrYamlGridHasTheDetectorsLayout|EurocPhotosFindAtLeast29TagsWithConsistentCorners)$"
   "frontend/apriltag_detector integration ^AprilTagDetector\\.(NasaFlickr|Duckietown)"
   "frontend/klt_tracker integration ^KltTracker\\.(RansacRejectsAnIndependentlyMovingBlock|EurocMicroTracksSurviveAndAgreeWithGroundTruth)$"

@@ -1,6 +1,6 @@
 // Front-end benchmarks on real data: KLT tracking over the 95 EuRoC V1_01 micro frames
 // (frames/s = items_per_second), AprilGrid detection per EuRoC board photo and per rendered
-// ks-board3 frame (single images, and in order with the temporal hint), PNG decode of the
+// ks-board3 frame (single images, and in order through AprilGridDetector::Track), PNG decode of the
 // rendered frames. Images are loaded / rendered before timing. Data: ../shared/data (skipped with a message when absent).
 #include <algorithm>
 #include <filesystem>
@@ -139,8 +139,9 @@ void BM_AprilGridDetectRenderedBoard(benchmark::State& state) {
 }
 BENCHMARK(BM_AprilGridDetectRenderedBoard)->Unit(benchmark::kMillisecond);
 
-// The same board replayed in order (all 118 frames at 20 Hz) with the temporal hint: each
-// frame's first pass cropped to the previous detection's grown box (as ImageFrontend does).
+// The same board replayed in order (all 118 frames at 20 Hz) through the stateful path the
+// replay takes (AprilGridDetector::Track on one AprilGridTrack, as ImageFrontend does): the
+// first pass cropped to the region of interest predicted from the previous frames.
 void BM_AprilGridTrackRenderedBoard(benchmark::State& state) {
   const RenderedBoard board = RenderKsBoard3(1);
   const std::vector<cv::Mat>& imgs = board.images;
@@ -148,13 +149,12 @@ void BM_AprilGridTrackRenderedBoard(benchmark::State& state) {
   int64_t n = 0, corners = 0, passes = 0, fell_back = 0;
   const tdvio_bench::InstructionSection instructions("AprilGridTrackRenderedBoard");
   for (auto _ : state) {
-    tdvio::AprilGridDetection previous;
+    tdvio::AprilGridTrack track;
     for (const cv::Mat& im : imgs) {
-      tdvio::AprilGridDetection out = det.Detect(im, &previous);
+      const tdvio::AprilGridDetection out = det.Track(im, &track);
       corners += static_cast<int64_t>(out.corners.size());
       passes += out.passes;
       fell_back += out.hint_fell_back;
-      previous = std::move(out);
       ++n;
     }
   }
@@ -166,7 +166,7 @@ void BM_AprilGridTrackRenderedBoard(benchmark::State& state) {
 }
 BENCHMARK(BM_AprilGridTrackRenderedBoard)->Unit(benchmark::kMillisecond);
 
-// The same detection in order with the temporal hint on boards rendered unlike the
+// The same detection in order (Track, as the replay) on boards rendered unlike the
 // project's defaults (issue #15: an independent renderer's boards took 20-22 ms per frame):
 // other noise, optical and motion blur, lighting (contrast, background) and board sizes.
 // Arg: the variant's index in kBoardVariants. Every frame of ks-board3 (seed 3, 118 frames).
@@ -230,16 +230,15 @@ void CornerErrorCounters(const tdvio::AprilGridDetector& det, const RenderedBoar
                          benchmark::State& state) {
   std::vector<double> err;
   int64_t off = 0;
-  tdvio::AprilGridDetection previous;
+  tdvio::AprilGridTrack track;
   for (size_t k = 0; k < board.images.size(); ++k) {
-    tdvio::AprilGridDetection out = det.Detect(board.images[k], &previous);
+    const tdvio::AprilGridDetection out = det.Track(board.images[k], &track);
     for (const tdvio::FeatureObservation& c : out.corners) {
       const auto it = board.truth[k].find(c.feature_id);
       const double e = it == board.truth[k].end() ? 1e9 : (c.uv_px - it->second).norm();
       off += e > 1.0;
       err.push_back(e);
     }
-    previous = std::move(out);
   }
   if (err.empty()) return;
   std::sort(err.begin(), err.end());
@@ -254,20 +253,23 @@ void BM_AprilGridTrackBoardVariants(benchmark::State& state) {
   const RenderedBoard board = RenderVariant(v);
   const tdvio::AprilGridDetector det(board.grid);
   const int num_tags = board.grid.tag_rows * board.grid.tag_cols;
-  int64_t n = 0, corners = 0, passes = 0, fell_back = 0, tags = 0, dropped = 0;
+  int64_t n = 0, corners = 0, passes = 0, fell_back = 0, tags = 0, dropped = 0, cropped = 0;
+  double crop_area = 0;
   {
     const tdvio_bench::InstructionSection instructions(
         std::string("AprilGridTrackBoardVariants/") + v.name);
     for (auto _ : state) {
-      tdvio::AprilGridDetection previous;
+      tdvio::AprilGridTrack track;
       for (const cv::Mat& im : board.images) {
-        tdvio::AprilGridDetection out = det.Detect(im, &previous);
+        const tdvio::AprilGridDetection out = det.Track(im, &track);
         corners += static_cast<int64_t>(out.corners.size());
         tags += static_cast<int64_t>(out.tags.size());
         dropped += out.corners_dropped;
         passes += out.passes;
         fell_back += out.hint_fell_back;
-        previous = std::move(out);
+        cropped += out.hint_used;
+        crop_area += static_cast<double>(out.first_pass_roi.area()) /
+                     static_cast<double>(im.total());
         ++n;
       }
     }
@@ -281,6 +283,10 @@ void BM_AprilGridTrackBoardVariants(benchmark::State& state) {
   state.counters["dropped_per_image"] = static_cast<double>(dropped) * per;
   state.counters["passes_per_image"] = static_cast<double>(passes) * per;
   state.counters["fell_back_per_image"] = static_cast<double>(fell_back) * per;
+  // Frames whose first pass was cropped, and the crop's mean area [of the image] on those.
+  state.counters["cropped_per_image"] = static_cast<double>(cropped) * per;
+  state.counters["crop_area_fraction"] =
+      cropped > 0 ? crop_area / static_cast<double>(cropped) : 0.0;
 }
 BENCHMARK(BM_AprilGridTrackBoardVariants)
     ->DenseRange(0, static_cast<int>(std::size(kBoardVariants)) - 1)

@@ -5,8 +5,12 @@
 // dump of its own, named after the benchmark (callgrind.out.<pid>.<n>, "Dump reason:"):
 //
 //   valgrind --tool=callgrind --instr-atstart=no \
-//     --toggle-collect='tdvio::AprilGridDetector::Detect(cv::Mat const&, tdvio::AprilGridDetection const*) const' \
+//     --toggle-collect='tdvio::AprilGridDetector::Track(cv::Mat const&, tdvio::AprilGridTrack*) const' \
+//     --toggle-collect='tdvio::AprilGridDetector::Detect(cv::Mat const&) const' \
 //     build/tdvio_bench_frontend --benchmark_filter=Variants --benchmark_min_time=0.001
+//
+// (Track, the stateful path of the tracked benchmarks, and Detect, the single images; neither
+// calls the other, so the two toggles never nest.)
 //
 // (then callgrind_annotate per dump; Ir / frames = instructions per frame). Outside
 // valgrind, or without the valgrind headers, the macros do nothing.

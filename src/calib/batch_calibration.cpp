@@ -15,6 +15,8 @@
 #include "tdvio/core/error.h"
 #include "tdvio/core/time.h"
 #include "calib/batch_ceres_terms.h"
+#include "calib/batch_common.h"
+#include "calib/batch_spline.h"
 #include "calib/batch_residual_stats.h"
 #include "calib/batch_seed.h"
 #include "core/option_check.h"
@@ -27,39 +29,11 @@ std::string BatchCalibrationOptions::validate() const { return CheckOptions(*thi
 namespace {
 
 using calib::BoardFrame;
+using calib::MakeLoss;
 using calib::NodeState;
 
 double Seconds(std::chrono::steady_clock::time_point a, std::chrono::steady_clock::time_point b) {
   return std::chrono::duration<double>(b - a).count();
-}
-
-// The frames with at least `min_corners` corners of the board whose capture time, with td
-// moving by up to `margin_s`, stays inside the IMU's span.
-std::vector<BoardFrame> BoardFrames(const Dataset& data, double td_s, int min_corners,
-                                    double margin_s, int64_t* skipped) {
-  std::map<int64_t, Eigen::Vector3d> board;
-  for (const Landmark& l : data.landmarks) board[l.id] = l.p_m;
-  const int64_t lo = data.imu.front().t_ns + SecondsToNs(margin_s);
-  const int64_t hi = data.imu.back().t_ns - SecondsToNs(margin_s);
-  std::vector<BoardFrame> frames;
-  *skipped = 0;
-  for (const CameraFrame& f : data.frames) {
-    const int64_t t_imu = f.t_ns + SecondsToNs(td_s);
-    BoardFrame b;
-    b.t_cam_ns = f.t_ns;
-    for (const FeatureObservation& o : f.features) {
-      auto it = board.find(o.feature_id);
-      if (it == board.end() || !o.uv_px.allFinite()) continue;
-      b.p_B.push_back(it->second);
-      b.uv_px.push_back(o.uv_px);
-    }
-    if (static_cast<int>(b.p_B.size()) < min_corners || t_imu < lo || t_imu > hi) {
-      ++*skipped;
-      continue;
-    }
-    frames.push_back(std::move(b));
-  }
-  return frames;
 }
 
 constexpr double kFirstOrderMove_s = 0.005;
@@ -106,15 +80,6 @@ std::vector<NodeState> MoveNodes(const std::vector<ImuSample>& imu, const ImuNoi
     out[k] = y;
   }
   return out;
-}
-
-std::unique_ptr<ceres::LossFunction> MakeLoss(const BatchCalibrationOptions& o) {
-  switch (o.robust_loss) {
-    case BatchRobustLoss::kHuber: return std::make_unique<ceres::HuberLoss>(o.robust_loss_sigmas);
-    case BatchRobustLoss::kCauchy: return std::make_unique<ceres::CauchyLoss>(o.robust_loss_sigmas);
-    case BatchRobustLoss::kNone: break;
-  }
-  return nullptr;
 }
 
 // The variables of one solve, in the blocks' ambient layouts (batch_ceres_terms.h).
@@ -164,44 +129,20 @@ BatchCalibrationResult CalibrateBatch(const Dataset& data, const ImuNoise& noise
   if (data.imu.size() < 10) throw InputError("batch calibration: fewer than 10 IMU samples");
   const CameraModel camera(seed.calib.intrinsics);
 
-  ImuNoise noise = noise_in;
-  noise.gyro_noise_density *= options.imu_noise_scale;
-  noise.accel_noise_density *= options.imu_noise_scale;
-  noise.gyro_random_walk *= options.imu_random_walk_scale;
-  noise.accel_random_walk *= options.imu_random_walk_scale;
+  const ImuNoise noise = calib::ScaledNoise(noise_in, options);
+  if (options.motion == BatchMotionModel::kSpline) {
+    return calib::CalibrateBatchSpline(data, noise, seed, options, progress);
+  }
 
   BatchCalibrationResult result;
-  result.seed_calib = seed.calib;
-  const double margin_s = 0.2;
-  const std::vector<BoardFrame> frames = BoardFrames(
-      data, seed.calib.td_s, options.min_corners_per_frame, margin_s, &result.frames_skipped);
-  if (frames.size() < 3) {
-    throw InputError("batch calibration: " + std::to_string(frames.size()) +
-                     " frames with at least " + std::to_string(options.min_corners_per_frame) +
-                     " board corners inside the IMU's span; 3 needed");
-  }
-  result.frames_used = static_cast<int64_t>(frames.size());
-
+  calib::BatchStart start = calib::StartBatch(data, camera, seed, options, progress, &result);
+  const std::vector<BoardFrame>& frames = start.frames;
   double td_s = seed.calib.td_s;
   Eigen::Quaterniond q_C_I = seed.calib.q_C_I.normalized();
   Eigen::Vector3d p_C_I = seed.calib.p_C_I;
-  std::vector<int64_t> node_t(frames.size());
-  for (size_t k = 0; k < frames.size(); ++k) node_t[k] = frames[k].t_cam_ns + SecondsToNs(td_s);
-  int pnp_failures = 0;
-  std::vector<NodeState> nodes = calib::InitialNodes(camera, seed, frames, node_t, &pnp_failures);
-  const Eigen::Vector3d g0 = seed.g_B ? Eigen::Vector3d(seed.g_B->normalized() * options.gravity_mps2)
-                                      : calib::GravityFromSpecificForce(data.imu, nodes, node_t,
-                                                                        options.gravity_mps2);
-  Eigen::Quaterniond q_B_G = Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d(0, 0, -1),
-                                                                g0.normalized());
-  {
-    std::ostringstream os;
-    os << "seed (" << seed.source << "): " << frames.size() << " frames ("
-       << result.frames_skipped << " left out), td " << td_s * 1e3 << " ms, "
-       << (seed.trajectory.empty() ? "poses by PnP" : "poses from the seed trajectory");
-    if (pnp_failures > 0) os << " (" << pnp_failures << " PnP failures)";
-    say(os.str());
-  }
+  std::vector<int64_t> node_t = start.node_t_ns;
+  std::vector<NodeState> nodes = start.nodes;
+  Eigen::Quaterniond q_B_G = start.q_B_G;
 
   calib::PoseManifold pose_manifold;
   calib::GravityManifold gravity_manifold;
@@ -295,30 +236,8 @@ BatchCalibrationResult CalibrateBatch(const Dataset& data, const ImuNoise& noise
                              options.outlier_report_sigmas);
     }
 
-    ceres::Solver::Options so;
-    so.linear_solver_type = options.linear_solver == BatchLinearSolver::kSparseSchur
-                                ? ceres::SPARSE_SCHUR
-                                : ceres::SPARSE_NORMAL_CHOLESKY;
-    so.sparse_linear_algebra_library_type = ceres::SUITE_SPARSE;
-    so.num_threads = options.threads;
-    so.max_num_iterations = options.max_iterations;
-    so.function_tolerance = 1e-9;
-    so.gradient_tolerance = 1e-12;
-    so.parameter_tolerance = 1e-10;
-    so.logging_type = ceres::SILENT;
-    ceres::Solver::Summary summary;
-    const auto t0 = std::chrono::steady_clock::now();
-    ceres::Solve(so, problem.get(), &summary);
-    solve_s += Seconds(t0, std::chrono::steady_clock::now());
-    if (solve == 0) result.cost_seed = summary.initial_cost;
-    result.cost_final = summary.final_cost;
-    result.iterations += static_cast<int>(summary.iterations.size()) - 1;
-    result.solves = solve + 1;
-    result.converged = summary.termination_type == ceres::CONVERGENCE;
-    result.message = summary.message;
-    const double dof = static_cast<double>(summary.num_residuals_reduced -
-                                           summary.num_effective_parameters_reduced);
-    result.reduced_chi2 = dof > 0 ? 2.0 * summary.final_cost / dof : 0.0;
+    const std::string line = calib::RunSolve(problem.get(), options, solve, b.td.data(), td_lin_s,
+                                             &result, &solve_s);
 
     for (size_t k = 0; k < nodes.size(); ++k) {
       nodes[k] = calib::NodeFromBlocks(b.pose[k].data(), b.speed[k].data());
@@ -328,12 +247,7 @@ BatchCalibrationResult CalibrateBatch(const Dataset& data, const ImuNoise& noise
     q_B_G = Eigen::Map<const Eigen::Quaterniond>(b.gravity.data()).normalized();
     intrinsics = Eigen::Map<const ImuIntrinsicsVector>(b.intrinsics.data());
     const double td_new = b.td[0];
-    std::ostringstream os;
-    os << "solve " << solve + 1 << ": cost " << summary.initial_cost << " -> "
-       << summary.final_cost << " in " << summary.iterations.size() - 1 << " iterations, "
-       << summary.total_time_in_seconds << " s; td " << td_new * 1e3 << " ms (moved "
-       << (td_new - td_lin_s) * 1e3 << " ms)";
-    say(os.str());
+    say(line);
     td_s = td_new;
     // Done when td has settled; with intrinsics, re-preintegrate at least once at the new
     // intrinsics (their first-order correction is exact only at the linearisation point).
@@ -365,41 +279,12 @@ BatchCalibrationResult CalibrateBatch(const Dataset& data, const ImuNoise& noise
   }
 
   if (options.compute_covariance) {
-    const auto t0 = std::chrono::steady_clock::now();
-    ceres::Covariance::Options co;
-    co.algorithm_type = ceres::SPARSE_QR;
-    co.sparse_linear_algebra_library_type = ceres::SUITE_SPARSE;
-    co.num_threads = options.threads;
-    ceres::Covariance covariance(co);
-    std::vector<std::pair<const double*, const double*>> pairs = {
-        {b.extrinsics.data(), b.extrinsics.data()},
-        {b.extrinsics.data(), b.td.data()},
-        {b.td.data(), b.td.data()}};
-    if (estimate_intrinsics) pairs.emplace_back(b.intrinsics.data(), b.intrinsics.data());
-    if (covariance.Compute(pairs, problem.get())) {
-      Eigen::Matrix<double, 7, 7, Eigen::RowMajor> C;
-      result.covariance_ok = covariance.GetCovarianceMatrixInTangentSpace(
-          {b.extrinsics.data(), b.td.data()}, C.data());
-      if (result.covariance_ok) {
-        result.covariance = C;
-        result.sigmas.rot_sigma_rad = C.diagonal().head<3>().cwiseSqrt();
-        result.sigmas.trans_sigma_m = C.diagonal().segment<3>(3).cwiseSqrt();
-        result.sigmas.td_sigma_s = std::sqrt(C(6, 6));
-      }
-      if (result.covariance_ok && estimate_intrinsics) {
-        const int n = options.imu_model == BatchImuModel::kScaleMisalignment ? kSizeEffectOffset
-                                                                             : kImuIntrinsicsDim;
-        Eigen::MatrixXd Ci(n, n);
-        Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> Cr(n, n);
-        if (covariance.GetCovarianceBlockInTangentSpace(b.intrinsics.data(), b.intrinsics.data(),
-                                                        Cr.data())) {
-          Ci = Cr;
-          result.imu_intrinsics_sigma.head(n) = Ci.diagonal().cwiseMax(0.0).cwiseSqrt();
-        }
-      }
-    }
+    const int n = options.imu_model == BatchImuModel::kScaleMisalignment ? kSizeEffectOffset
+                                                                         : kImuIntrinsicsDim;
+    calib::ComputeCalibrationCovariance(problem.get(), b.extrinsics.data(), b.td.data(),
+                                        estimate_intrinsics ? b.intrinsics.data() : nullptr, n,
+                                        options, &result);
     if (!result.covariance_ok) say("covariance: not computed (rank-deficient problem)");
-    result.covariance_s = Seconds(t0, std::chrono::steady_clock::now());
   }
   result.wall_s = Seconds(t_start, std::chrono::steady_clock::now());
   return result;

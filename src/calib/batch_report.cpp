@@ -49,7 +49,15 @@ void PrintBatchReport(std::ostream& os, const BatchCalibrationResult& r) {
      << "\nresiduals (Kalibr's report):\n";
   PrintStats(os, "cam0 reprojection at the seed", r.reprojection_seed, "px");
   PrintStats(os, "cam0 reprojection", r.reprojection, "px");
-  PrintStats(os, "IMU preintegration (whitened, 9 dof)", r.imu, "sigma");
+  const bool spline = r.motion == BatchMotionModel::kSpline;
+  if (spline) {
+    os << "  motion: spline of order " << r.spline_order << ", " << r.spline_pose_knots
+       << " pose knots (" << r.spline_knots_per_s << "/s), " << r.spline_bias_knots
+       << " bias knots (" << r.spline_bias_knots_per_s << "/s)\n";
+  }
+  PrintStats(os, spline ? "IMU samples (whitened gyro + accelerometer, 6 dof)"
+                        : "IMU preintegration (whitened, 9 dof)",
+             r.imu, "sigma");
   const Eigen::Isometry3d T = r.calib.T_C_I();
   os << std::setprecision(9) << "T_cam_imu:\n" << T.matrix() << "\n" << std::setprecision(6);
   os << "timeshift_cam_imu (t_imu = t_cam + td): " << r.calib.td_s * 1e3 << " ms";
@@ -109,6 +117,14 @@ void WriteBatchSummaryJson(const std::string& path, const BatchCalibrationResult
   w.Bool("covariance_ok", r.covariance_ok);
   w.NumberArray("g_B", {r.g_B.x(), r.g_B.y(), r.g_B.z()});
   w.String("imu_model", ChoiceName(kBatchImuModelChoices, r.imu_model));
+  w.String("motion", ChoiceName(kBatchMotionModelChoices, r.motion));
+  if (r.motion == BatchMotionModel::kSpline) {
+    w.Integer("spline_order", r.spline_order);
+    w.Number("spline_knots_per_s", r.spline_knots_per_s);
+    w.Number("spline_bias_knots_per_s", r.spline_bias_knots_per_s);
+    w.Integer("spline_pose_knots", r.spline_pose_knots);
+    w.Integer("spline_bias_knots", r.spline_bias_knots);
+  }
   w.NumberArray("imu_intrinsics",
                 std::vector<double>(r.imu_intrinsics.data(), r.imu_intrinsics.data() + kImuIntrinsicsDim));
   w.NumberArray("imu_intrinsics_sigma",

@@ -107,12 +107,19 @@ MonteCarloOptions MonteCarloDefaults(const std::string& scenario) {
   o.estimator.init.mode = InitMode::kGroundTruth;
   // The protocols start from a realistic initial error: that of an initialiser (the init
   // sigmas), drawn around the truth (perturb_initial_state), not the ground truth's own.
+  // Kelly & Sukhatme's board scenarios start in motion 0.9 m from the board: there an
+  // initialiser has the board's PnP poses, whose difference gives the velocity to cm/s, so
+  // their start errors are the ground-truth init's own (not a static initialiser's 0.5 m/s,
+  // which is 0.5 m of dead reckoning before the first window's update, at 0.9 m).
+  const bool board_start = scenario.rfind("ks-board", 0) == 0;
   InitOptions& in = o.estimator.init;
-  in.groundtruth_sigma_attitude_rad = in.sigma_roll_pitch_rad;
-  in.groundtruth_sigma_position_m = in.sigma_position_m;
-  in.groundtruth_sigma_velocity_mps = in.sigma_velocity_mps;
-  in.groundtruth_sigma_gyro_bias_rad_s = in.sigma_gyro_bias_rad_s;
-  in.groundtruth_sigma_accel_bias_mps2 = in.sigma_accel_bias_mps2;
+  if (!board_start) {
+    in.groundtruth_sigma_attitude_rad = in.sigma_roll_pitch_rad;
+    in.groundtruth_sigma_position_m = in.sigma_position_m;
+    in.groundtruth_sigma_velocity_mps = in.sigma_velocity_mps;
+    in.groundtruth_sigma_gyro_bias_rad_s = in.sigma_gyro_bias_rad_s;
+    in.groundtruth_sigma_accel_bias_mps2 = in.sigma_accel_bias_mps2;
+  }
   if (scenario == "lm-drift") {
     // sec. 7.2.4: td follows its own (linear) model; the filter models it as a random walk.
     o.td_sigma_s = 0.0;

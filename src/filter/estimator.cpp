@@ -14,7 +14,7 @@
 #include "tdvio/core/time.h"
 #include "camera/camera_model.h"
 #include "filter/estimator_mode.h"
-#include "filter/first_window.h"
+#include "filter/first_window_driver.h"
 #include "filter/health_monitor.h"
 #include "filter/identifiability_monitor.h"
 #include "filter/initial_state.h"
@@ -66,15 +66,14 @@ const EstimatorOptions& Validated(const EstimatorOptions& o, const CameraImuCali
 
 // Shared part: options, IMU buffer, propagation, frame deferral, initialisation and the
 // initial covariance. The per-mode update lives in MapMode / MsckfMode.
-struct Estimator::Impl {
+struct Estimator::Impl : FirstWindowHost {
   Impl(const EstimatorOptions& o, const CameraImuCalibration& c, const ImuNoise& n)
       : options(Validated(o, c, n)),
         calib(c),
         mode(MakeEstimatorMode(options, c.intrinsics)),
         propagator(PropagationFor(options, *mode), n),
         state(std::make_unique<State>(ImuStateValue(), c.q_C_I, c.p_C_I, c.td_s, 0)),
-        first_window(mode->FirstWindowFrames() > 0, mode->FirstWindowFrames(),
-                     o.msckf.relinearize_min_td_change_s, o.msckf.relinearize_passes),
+        first_window(options, mode->FirstWindowFrames()),
         monitor(options.health),
         identifiability(options.identifiability, n.gyro_noise_density, n.accel_noise_density) {
     calib_prior.q_C_I = c.q_C_I;
@@ -87,7 +86,7 @@ struct Estimator::Impl {
   std::unique_ptr<EstimatorMode> mode;
   Propagator propagator;
   std::unique_ptr<State> state;
-  FirstWindowRecorder first_window;
+  FirstWindowDriver first_window;
   HealthMonitor monitor;
   FilterHealth health;
   IdentifiabilityMonitor identifiability;
@@ -99,10 +98,7 @@ struct Estimator::Impl {
   Eigen::Matrix3d known_R_G_B = Eigen::Matrix3d::Identity();
   ImuStateValue recovery_x;  // the IMU state at the loss (MSCKF recovery)
   int64_t recovery_t_ns = 0;
-  bool relinearize_due = false;    // once the IMU covers the recorded window at the new td
-  bool search_due = false;         // coarse td search, once the IMU covers its grid
-  std::string relinearize_message;  // for the next frame's result
-  std::string pending_loss;         // declared by a kept re-run's monitor (AdoptMonitor)
+  std::string pending_loss;  // declared by a kept re-run's monitor (AdoptMonitor)
   ImuBuffer imu;
   bool initialized = false;
   bool flushing = false;  // Flush(): the input has ended
@@ -137,81 +133,22 @@ struct Estimator::Impl {
   FrameResult Initialize(const CameraFrame& frame, int64_t t_target);
   // One frame of an initialised filter: propagate to its IMU time and update.
   void Step(const CameraFrame& frame, int64_t t_target, FrameResult* res);
-  // The MSCKF's first window again from the initial guess, td at its current estimate
-  // (filter/first_window.h); says what it did in *message.
-  void RelinearizeFirstWindow(std::string* message);
-  // Coarse td search (msckf.td_search_sigmas): the first window run at a grid of td values,
-  // the run whose first update used the most tracks kept; says what it did in *message.
-  void SearchFirstWindowTd(std::string* message);
-  struct WindowRun {
-    explicit WindowRun(const HealthOptions& health) : monitor(health) {}
-    size_t left_out = 0;      // frames before the initial guess at this td
-    int dropped = 0;          // frames dropped in the run
-    int64_t tracks_used = 0;  // by its updates
-    // The health monitor fed with the run's own frames (it replaces the filter's when the
-    // run is kept: the monitor judges the history of the filter that runs), and the loss it
-    // declared during the run ("" if none).
-    HealthMonitor monitor;
-    std::string loss;
-    // The mode's deferred first update: tried within the run, and without a usable track; then
-    // the guess's velocity error from the run's clones and bearings at that frame
-    // (msckf.window_velocity_solve).
-    bool attempted = false;
-    bool attempt_failed = false;
-    WindowVelocityResult velocity;
-  };
-  // Rebuilds the state from the first window's guess with td at td_s, with a mode fresh
-  // from fresh_from, and runs the frames again: "" or the reason (state and mode are then
-  // the caller's to restore).
-  std::string RerunFirstWindow(const std::vector<CameraFrame>& frames,
-                               const EstimatorMode& fresh_from, double td_s, WindowRun* run,
-                               const Eigen::Vector3d& dv_G = Eigen::Vector3d::Zero());
+  // FirstWindowHost (filter/first_window_driver.h): the first window's re-runs.
+  const State& filter_state() const override { return *state; }
+  const EstimatorMode& filter_mode() const override { return *mode; }
+  const ImuBuffer& imu_data() const override { return imu; }
+  FilterParts TakeFilter() override { return FilterParts{std::move(state), std::move(mode)}; }
+  void PutFilter(FilterParts parts) override {
+    state = std::move(parts.state);
+    mode = std::move(parts.mode);
+  }
+  std::string RunWindow(const InitGuess& guess, const std::vector<CameraFrame>& frames,
+                        const EstimatorMode& fresh_from, double td_s,
+                        FirstWindowRun* run) override;
   // The guess's velocity error from the current state's clones of `window` and their
   // bearings (filter/window_velocity.h), for a run at td_s from the guess at t_guess_ns.
   WindowVelocityResult WindowVelocityOfState(const std::vector<CameraFrame>& window,
                                              int64_t t_guess_ns, double td_s) const;
-  // A run of the first window at td_s (*run) whose first update found no usable track: the
-  // window run again with the guess's velocity corrected by run->velocity
-  // (msckf.window_velocity_solve). True if that run's first update used tracks (it is then
-  // the filter, *run its record); else the failed run stays. Says what it did in *os.
-  bool RetryWithWindowVelocity(const std::vector<CameraFrame>& frames,
-                               const EstimatorMode& fresh_from, double td_s, WindowRun* run,
-                               std::ostringstream* os);
-  // After a pass: recording resumed, or another pass due (AfterFirstWindowPass in the .cpp).
-  void AfterFirstWindowPass();
-  // Frames the coarse search waits for after the failed first update: a run with td moved
-  // back by td_search_sigmas prior sigmas leaves that many frames out and updates later.
-  int TdSearchExtraFrames() const;
-  static double TdSigma(const State& s);  // td's sigma [s] (0 when td is not estimated)
-  bool TdSearchEnabled() const {
-    return options.msckf.td_search_sigmas > 0.0 && options.estimate_td;
-  }
-  // Runs a due re-linearisation once the IMU covers the recorded window's last frame at
-  // the new td (its IMU time moved with td); again, before any new frame, while a pass
-  // leaves another due (msckf.relinearize_passes).
-  void MaybeRelinearize() {
-    if (search_due && !stopped) {
-      if (!first_window.holds_window() || mode->updates_done() > 0) {
-        search_due = false;  // the recording ended, or the filter has updated by now
-      } else if (flushing ||
-                 (!imu.empty() &&
-                  imu.newest_t_ns() >= first_window.last_frame_t_ns() +
-                                           SecondsToNs(first_window.start_td_s() +
-                                                       options.msckf.td_search_sigmas *
-                                                           options.prior.td_sigma_s))) {
-        search_due = false;
-        SearchFirstWindowTd(&relinearize_message);
-      }
-    }
-    while (relinearize_due && !stopped) {
-      if (imu.empty() || imu.newest_t_ns() < first_window.last_frame_t_ns() +
-                                                 SecondsToNs(state->td().td_s())) {
-        return;
-      }
-      relinearize_due = false;
-      RelinearizeFirstWindow(&relinearize_message);  // keeps the filter if it fails
-    }
-  }
   bool Guess(const CameraFrame& frame, int64_t t_target, InitGuess* g, std::string* why);
   // The health monitor's verdict on a processed frame; a loss is declared and, with
   // health.recover, a re-initialisation begun.
@@ -220,7 +157,7 @@ struct Estimator::Impl {
   std::string HealthVerdict(HealthMonitor* m, const FrameResult& res) const;
   // A kept re-run of the first window: its monitor replaces the filter's, and a loss it
   // declared during the run is declared at the next processed frame.
-  void AdoptMonitor(WindowRun* run) {
+  void AdoptMonitor(FirstWindowRun* run) override {
     monitor = std::move(run->monitor);
     pending_loss = run->loss;
   }
@@ -246,14 +183,18 @@ struct Estimator::Impl {
   // Processes pending frames front to back while the IMU covers them (held while a coarse
   // td search waits for the IMU to cover its grid: the search re-runs the recorded frames).
   void ProcessPending(std::vector<FrameResult>* out) {
-    MaybeRelinearize();
-    while (!pending.empty() && (stopped || (!search_due && Processable(pending.front())))) {
+    RunDueFirstWindow();
+    while (!pending.empty() &&
+           (stopped || (!first_window.search_due() && Processable(pending.front())))) {
       FrameResult r = Process(pending.front());
       pending.pop_front();
       Count(r);
       out->push_back(r);
-      MaybeRelinearize();
+      RunDueFirstWindow();
     }
+  }
+  void RunDueFirstWindow() {
+    if (!stopped) first_window.RunDue(this, flushing);
   }
 };
 
@@ -423,19 +364,12 @@ FrameResult Estimator::Impl::Process(const CameraFrame& frame) {
         identifiability.AddTdSigma(state->t_ns(), std::sqrt(state->covariance()(i, i)));
       }
     }
-    if (!relinearize_message.empty()) {
-      res.message += (res.message.empty() ? "" : "; ") + relinearize_message;
-      relinearize_message.clear();
+    const std::string first_window_message = first_window.TakeMessage();
+    if (!first_window_message.empty()) {
+      res.message += (res.message.empty() ? "" : "; ") + first_window_message;
     }
-    if (initialized && first_window.recording() && res.status != FrameStatus::kDropped) {
-      first_window.Add(frame);
-      if (mode->updates_done() > 0 && first_window.ShouldRelinearize(state->td().td_s())) {
-        relinearize_due = true;
-      } else if (mode->updates_done() == 0 && TdSearchEnabled() &&
-                 first_window.ShouldSearch(mode->first_update_attempted(),
-                                           TdSearchExtraFrames())) {
-        search_due = true;
-      }
+    if (initialized && res.status != FrameStatus::kDropped) {
+      first_window.OnFrame(frame, *mode, state->td().td_s());
     }
   } catch (const FilterError& e) {
     Stop(e.what());
@@ -481,11 +415,9 @@ void Estimator::Impl::Step(const CameraFrame& frame, int64_t t_target, FrameResu
   UpdateWith(frame, pr.w_I_rad_s, res);
 }
 
-std::string Estimator::Impl::RerunFirstWindow(const std::vector<CameraFrame>& frames,
-                                              const EstimatorMode& fresh_from, double td_s,
-                                              WindowRun* run, const Eigen::Vector3d& dv_G) {
-  InitGuess g = first_window.guess();
-  g.x.v_G_I += dv_G;
+std::string Estimator::Impl::RunWindow(const InitGuess& g, const std::vector<CameraFrame>& frames,
+                                       const EstimatorMode& fresh_from, double td_s,
+                                       FirstWindowRun* run) {
   // The window starts at the first frame whose new IMU time is not before the guess (a
   // guess cannot be propagated backwards; with td moved back, a frame or two drop out).
   size_t first = 0;
@@ -529,100 +461,6 @@ std::string Estimator::Impl::RerunFirstWindow(const std::vector<CameraFrame>& fr
   return why;
 }
 
-void Estimator::Impl::AfterFirstWindowPass() {
-  // The re-run's first update moved td by more than the threshold again: once more at the
-  // new td (msckf.relinearize_passes; docs/math/msckf.md, "Re-linearising the first window").
-  // With td moved back, frames before the guess were left out and the re-run's first update
-  // comes with a later frame: the recording goes on until it has.
-  if (mode->updates_done() == 0) {
-    first_window.Resume();
-  } else if (first_window.ShouldRepeat(state->td().td_s())) {
-    relinearize_due = true;
-  }
-}
-
-void Estimator::Impl::RelinearizeFirstWindow(std::string* message) {
-  const double td_s = state->td().td_s();
-  const double moved_ms = 1e3 * (td_s - first_window.start_td_s());
-  const std::vector<CameraFrame> frames = first_window.BeginPass(td_s);
-  // The current filter stays if the rebuild or the re-run fails.
-  std::unique_ptr<State> old_state = std::move(state);
-  std::unique_ptr<EstimatorMode> old_mode = std::move(mode);
-  WindowRun run(options.health);
-  const std::string why = RerunFirstWindow(frames, *old_mode, td_s, &run);
-  if (!message->empty()) *message += "; ";
-  if (!why.empty()) {
-    state = std::move(old_state);
-    mode = std::move(old_mode);
-    first_window.Release();
-    *message += "first window not re-linearised: " + why;
-    return;
-  }
-  std::ostringstream os;
-  os << std::fixed << std::setprecision(3);
-  // The re-run's first update found no usable track (tried within the recorded frames), and
-  // the run before it had moved td within the linear range: that run is kept
-  // (msckf.relinearize_linear_range_sigma; docs/math/msckf.md, "Re-linearising the first
-  // window").
-  const double linear_range_s = options.msckf.relinearize_linear_range_sigma * options.prior.td_sigma_s;
-  if (mode->updates_done() == 0 && mode->first_update_attempted() &&
-      std::abs(moved_ms) <= 1e3 * linear_range_s && TdSigma(*old_state) <= linear_range_s) {
-    state = std::move(old_state);
-    mode = std::move(old_mode);
-    first_window.Release();
-    os << "first window re-run at td " << 1e3 * td_s << " ms discarded (pass "
-       << first_window.passes() << ": its first update had no usable track; the run before "
-       << "had moved td by " << moved_ms << " ms, within the linear range)";
-    *message += os.str();
-    return;
-  }
-  if (run.attempt_failed && options.msckf.window_velocity_solve) {
-    RetryWithWindowVelocity(frames, *old_mode, td_s, &run, &os);
-    os << "; ";
-  }
-  os << "first window re-linearised at td " << 1e3 * td_s
-     << " ms (pass " << first_window.passes() << "; the first update had moved td by "
-     << moved_ms << " ms";
-  if (run.left_out > 0) os << "; " << run.left_out << " frame(s) before the initial guess left out";
-  if (run.dropped > 0) os << "; " << run.dropped << " frame(s) dropped in the re-run";
-  os << ")";
-  *message += os.str();
-  AdoptMonitor(&run);
-  AfterFirstWindowPass();
-}
-
-bool Estimator::Impl::RetryWithWindowVelocity(const std::vector<CameraFrame>& frames,
-                                              const EstimatorMode& fresh_from, double td_s,
-                                              WindowRun* run, std::ostringstream* os) {
-  const double sigma_v = options.init.sigma_velocity_mps;
-  const WindowVelocityResult v = run->velocity;
-  if (!v.ok) {
-    *os << "window velocity not solved: " << v.why;
-    return false;
-  }
-  if (!(v.dv_G.norm() <= options.msckf.window_velocity_max_sigmas * sigma_v)) {
-    *os << "window velocity correction of " << v.dv_G.norm() << " m/s refused (beyond "
-        << options.msckf.window_velocity_max_sigmas << " prior sigmas)";
-    return false;
-  }
-  std::unique_ptr<State> failed_state = std::move(state);
-  std::unique_ptr<EstimatorMode> failed_mode = std::move(mode);
-  WindowRun retry(options.health);
-  const std::string why = RerunFirstWindow(frames, fresh_from, td_s, &retry, v.dv_G);
-  if (!why.empty() || retry.attempt_failed || !retry.attempted) {
-    state = std::move(failed_state);
-    mode = std::move(failed_mode);
-    *os << "the run with the guess's velocity corrected by " << v.dv_G.norm()
-        << " m/s had no usable first update either";
-    return false;
-  }
-  first_window.CorrectGuessVelocity(v.dv_G);
-  *run = std::move(retry);
-  *os << "the guess's velocity corrected by " << v.dv_G.norm() << " m/s (" << v.tracks_used
-      << " tracks of the window)";
-  return true;
-}
-
 WindowVelocityResult Estimator::Impl::WindowVelocityOfState(const std::vector<CameraFrame>& window,
                                                             int64_t t_guess_ns,
                                                             double td_s) const {
@@ -630,69 +468,6 @@ WindowVelocityResult Estimator::Impl::WindowVelocityOfState(const std::vector<Ca
   return WindowVelocityErrorOf(*state, window, t_guess_ns, td_s, camera,
                                MsckfPixelSigmaPx(options) / calib.intrinsics.fu_px,
                                options.init.sigma_velocity_mps);
-}
-
-void Estimator::Impl::SearchFirstWindowTd(std::string* message) {
-  const MsckfModeOptions& k = options.msckf;
-  const std::vector<CameraFrame> frames = first_window.frames();
-  std::unique_ptr<State> old_state = std::move(state);
-  std::unique_ptr<EstimatorMode> old_mode = std::move(mode);
-  std::unique_ptr<State> best_state;
-  std::unique_ptr<EstimatorMode> best_mode;
-  WindowRun best_run(options.health);
-  double best_td_s = 0.0;
-  int64_t best_used = 0;
-  int tried = 0;
-  for (const double td_s : TdSearchGrid(first_window.start_td_s(), options.prior.td_sigma_s,
-                                        k.td_search_sigmas, k.td_search_step_sigma)) {
-    if (imu.newest_t_ns() < frames.back().t_ns + SecondsToNs(td_s)) continue;
-    WindowRun run(options.health);
-    ++tried;
-    if (!RerunFirstWindow(frames, *old_mode, td_s, &run).empty()) continue;
-    // A run whose updates leave td's sigma beyond the linear range has not determined td.
-    if (mode->updates_done() > 0 && run.tracks_used > best_used &&
-        TdSigma(*state) <= k.relinearize_linear_range_sigma * options.prior.td_sigma_s) {
-      best_state = std::move(state);
-      best_mode = std::move(mode);
-      best_td_s = td_s;
-      best_used = run.tracks_used;
-      best_run = std::move(run);
-    }
-  }
-  if (!message->empty()) *message += "; ";
-  std::ostringstream os;
-  os << std::fixed << std::setprecision(3);
-  if (!best_state) {
-    // No run updated: the filter goes on as it was (the health monitor judges it).
-    state = std::move(old_state);
-    mode = std::move(old_mode);
-    os << "coarse td search: no run of the first window determined td (" << tried
-       << " td values)";
-    *message += os.str();
-    return;
-  }
-  state = std::move(best_state);
-  mode = std::move(best_mode);
-  first_window.BeginPass(best_td_s);
-  AdoptMonitor(&best_run);
-  os << "coarse td search: first window run at td " << 1e3 * best_td_s << " ms (of " << tried
-     << " td values; its first update used " << best_used << " tracks)";
-  *message += os.str();
-  AfterFirstWindowPass();
-}
-
-double Estimator::Impl::TdSigma(const State& s) {
-  if (!s.td().estimated()) return 0.0;
-  const int i = s.td().id();
-  return std::sqrt(std::max(s.covariance()(i, i), 0.0));
-}
-
-int Estimator::Impl::TdSearchExtraFrames() const {
-  const std::vector<CameraFrame>& f = first_window.frames();
-  if (f.size() < 2 || f[1].t_ns <= f[0].t_ns) return 0;
-  const double dt_s = 1e-9 * static_cast<double>(f[1].t_ns - f[0].t_ns);
-  return static_cast<int>(
-      std::ceil(options.msckf.td_search_sigmas * options.prior.td_sigma_s / dt_s - 1e-9));
 }
 
 void Estimator::Impl::CheckHealth(FrameResult* res) {
@@ -728,9 +503,7 @@ void Estimator::Impl::DeclareLoss(const std::string& why, int64_t t_ns, FrameRes
   recovery_x = state->imu().value();
   recovery_t_ns = state->t_ns();
   mode = mode->Fresh();
-  first_window = FirstWindowRecorder(false, 0, 0.0);
-  relinearize_due = false;
-  search_due = false;
+  first_window.Disable();
   pending_loss.clear();
   initialized = false;
   recovering = true;

@@ -14,6 +14,7 @@
 #include "tdvio/core/time.h"
 #include "state/state_helper.h"
 #include "update/map_iterated_update.h"
+#include "update/window_pose_noise.h"
 #include "update/pnp_consistency.h"
 
 namespace tdvio {
@@ -268,6 +269,22 @@ ModeUpdate MapMode::Update(State* state, const CameraFrame& frame, const FrameCo
   } else {
     batch.push_back({frame, 0});
   }
+  // The IMU noise between the window's frames and the state's time (update/window_pose_noise.h).
+  Eigen::MatrixXd pose_noise;
+  if (batch.size() > 1 && update_.first_window_process_noise && ctx.propagator != nullptr) {
+    std::vector<int64_t> dts;
+    for (const MapUpdateFrame& f : batch) dts.push_back(f.dt_ns);
+    std::string why;
+    if (WindowPoseNoise(state->imu().value(), state->t_ns(), dts, *ctx.imu, *ctx.propagator,
+                        &pose_noise, &why)) {
+      for (size_t i = 0; i < batch.size(); ++i) {
+        batch[i].pose_noise_cov = pose_noise.block<6, 6>(6 * i, 6 * i);
+      }
+    } else {
+      pose_noise.resize(0, 0);  // without it, as before session 10
+      out.message = "no process noise in the first window: " + why;
+    }
+  }
   // At the prior: while the state's uncertainty spreads the predictions by more than the
   // pixel noise, the chi-square gate is wide and lets gross outliers through (the first
   // updates, with the priors): then each frame's own geometry removes them first
@@ -307,8 +324,9 @@ ModeUpdate MapMode::Update(State* state, const CameraFrame& frame, const FrameCo
   out.observations = counts;
   out.observations.pnp_outlier = pnp_outliers;
   if (batch.size() > 1) {
+    const std::string before = out.message.empty() ? "" : "; " + out.message;
     out.message = "first update with the " + std::to_string(batch.size()) +
-                  " frames of the first window";
+                  " frames of the first window" + before;
   }
   // The same wide spread makes one linearisation a poor one: iterate (update/
   // map_iterated_update.h); the frames of a window always.
@@ -319,14 +337,12 @@ ModeUpdate MapMode::Update(State* state, const CameraFrame& frame, const FrameCo
   out.linearisations = 1;
   if (iterate || batch.size() > 1) {
     // Whitened rows (R = I): a window holds thousands.
-    for (MapLinearization& l : lins) {
-      WhitenRows(&l);
-      AppendRows(&lin, std::move(l), /*identity_noise=*/true);
-    }
+    for (MapLinearization& l : lins) WhitenRows(&l);
+    lin = StackFrames(std::move(lins), /*identity_noise=*/true);
     MapIterationOptions io;
     io.max_iterations = iterate ? update_.iterations : 1;
     MapIterationResult it = IterateMapUpdate(state, batch, map_, lin, ctx.w_I_rad_s, *ctx.imu,
-                                             *ctx.propagator, io);
+                                             *ctx.propagator, io, pose_noise);
     lin = std::move(it.lin);  // compressed, R = I
     out.linearisations = it.iterations;
   } else {

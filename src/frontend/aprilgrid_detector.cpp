@@ -15,6 +15,7 @@
 #include "tdvio/core/error.h"
 #include "core/option_check.h"
 #include "frontend/aprilgrid_geometry.h"
+#include "frontend/aprilgrid_roi.h"
 #include "frontend/image_noise.h"
 
 namespace tdvio {
@@ -78,41 +79,6 @@ int PassContrast(const cv::Mat& gray, const AprilGridDetectorOptions& o) {
   return std::max(base, static_cast<int>(std::lround(level)));
 }
 
-// The temporal hint's crop for the first pass: the bounding box of the previous frame's
-// tag corners grown by track_margin_ratio of its size plus track_margin_tags of its
-// largest tag side, the origin moved down to a multiple of 4 * decimate px (libapriltag
-// thresholds the decimated image in 4x4 tiles and samples every decimate-th pixel, so
-// with this alignment a tag inside the crop meets the same pixels and tiles as in the
-// whole image), clipped to the image. False when there is nothing to crop to.
-bool HintRect(const AprilGridDetection& previous, const AprilGridDetectorOptions& o,
-              double decimate, const cv::Size& size, cv::Rect* roi) {
-  double x0 = 1e300, y0 = 1e300, x1 = -1e300, y1 = -1e300, side = 0;
-  for (const TagDetection& t : previous.tags) {
-    for (int k = 0; k < 4; ++k) {
-      const Eigen::Vector2d& c = t.corners_px[k];
-      if (!c.allFinite()) return false;
-      x0 = std::min(x0, c.x());
-      y0 = std::min(y0, c.y());
-      x1 = std::max(x1, c.x());
-      y1 = std::max(y1, c.y());
-      side = std::max(side, (c - t.corners_px[(k + 1) % 4]).norm());
-    }
-  }
-  if (previous.tags.empty() || !(side < 1e5)) return false;
-  const double gx = o.track_margin_ratio * (x1 - x0) + o.track_margin_tags * side;
-  const double gy = o.track_margin_ratio * (y1 - y0) + o.track_margin_tags * side;
-  const double lim = 1e6;
-  if (!(x0 - gx > -lim && y0 - gy > -lim && x1 + gx < lim && y1 + gy < lim)) return false;
-  const int align = std::max(1, static_cast<int>(std::lround(4.0 * std::floor(decimate))));
-  const int ix0 = std::max(0, static_cast<int>(std::floor((x0 - gx) / align)) * align);
-  const int iy0 = std::max(0, static_cast<int>(std::floor((y0 - gy) / align)) * align);
-  const int ix1 = std::min(size.width, static_cast<int>(std::ceil(x1 + gx)) + 1);
-  const int iy1 = std::min(size.height, static_cast<int>(std::ceil(y1 + gy)) + 1);
-  if (ix1 - ix0 < 8 || iy1 - iy0 < 8) return false;
-  *roi = cv::Rect(ix0, iy0, ix1 - ix0, iy1 - iy0);
-  return true;
-}
-
 }  // namespace
 
 AprilGridDetector::AprilGridDetector(const AprilGridTarget& grid,
@@ -128,8 +94,40 @@ AprilGridDetector::AprilGridDetector(const AprilGridTarget& grid,
       }()),
       decimated_detector_(Decimated(options.tag, options.coarse_decimate)) {}
 
-AprilGridDetection AprilGridDetector::Detect(const cv::Mat& gray,
-                                             const AprilGridDetection* previous) const {
+AprilGridDetection AprilGridDetector::Detect(const cv::Mat& gray) const {
+  return Run(gray, nullptr);
+}
+
+AprilGridDetection AprilGridDetector::Track(const cv::Mat& gray, AprilGridTrack* track) const {
+  if (track == nullptr) throw InputError("AprilGridDetector::Track: no track state given");
+  const AprilGridDetectorOptions& o = options_;
+  const AprilGridDetection& previous = track->previous;
+  // The policy of the header: a crop only with a board in the previous frame, a known
+  // motion and no periodic whole-image pass due.
+  const bool periodic =
+      o.track_full_frame_period > 0 && track->cropped_frames >= o.track_full_frame_period - 1;
+  FirstPassCrop crop;
+  const double decimate = o.decimated_pass ? o.coarse_decimate : 1.0;
+  const int align = std::max(1, static_cast<int>(std::lround(4.0 * std::floor(decimate))));
+  const bool cropped =
+      !previous.tags.empty() && track->motion_px >= 0.0 && !periodic && !gray.empty() &&
+      aprilgrid::AlignedGrownBox(previous.tags,
+                                 o.track_motion_gain * track->motion_px + o.track_margin_px,
+                                 align, gray.size(), &crop.roi);
+  // Compared with the previous first pass (the painted passes find many more tags).
+  crop.reference_tags = static_cast<double>(
+      previous.first_pass_tags > 0 ? previous.first_pass_tags
+                                   : static_cast<int>(previous.tags.size()));
+  AprilGridDetection out = Run(gray, cropped ? &crop : nullptr);  // throws on bad input
+  track->motion_px = previous.tags.empty()
+                         ? -1.0
+                         : aprilgrid::LargestCornerMotionPx(previous.corners, out.corners);
+  track->cropped_frames = out.hint_used && !out.hint_fell_back ? track->cropped_frames + 1 : 0;
+  track->previous = out;
+  return out;
+}
+
+AprilGridDetection AprilGridDetector::Run(const cv::Mat& gray, const FirstPassCrop* crop) const {
   if (gray.empty() || gray.type() != CV_8UC1)
     throw InputError("AprilGridDetector::Detect: expected a non-empty CV_8UC1 image");
   const int num_tags = grid_.tag_rows * grid_.tag_cols;
@@ -138,26 +136,19 @@ AprilGridDetection AprilGridDetector::Detect(const cv::Mat& gray,
   std::map<int, TagDetection> tags;
   int added = 0;
   const int contrast = PassContrast(gray, options_);
-  // Temporal hint: the first pass inside the previous board's grown box; when it finds
-  // too few tags, forget them and run the whole-image passes below (the single-image
-  // detection exactly).
+  // Region of interest: the first pass inside the predicted box; when it finds too few
+  // tags, forget them and run the whole-image passes below (the single-image detection
+  // exactly).
   bool first_pass_done = false;
-  cv::Rect hint_roi;
-  if (previous != nullptr &&
-      HintRect(*previous, options_, options_.decimated_pass ? options_.coarse_decimate : 1.0,
-               gray.size(), &hint_roi)) {
+  if (crop != nullptr) {
     out.hint_used = true;
+    out.first_pass_roi = crop->roi;
     const AprilTagDetector& first = options_.decimated_pass ? decimated_detector_ : detector_;
-    AddNew(first.DetectUnrefined(gray, hint_roi, contrast), first, gray, num_tags, &tags,
+    AddNew(first.DetectUnrefined(gray, crop->roi, contrast), first, gray, num_tags, &tags,
            &added);
     ++out.passes;
-    // Compared with the previous first pass (the painted passes find many more tags).
-    const size_t reference = previous->first_pass_tags > 0
-                                 ? static_cast<size_t>(previous->first_pass_tags)
-                                 : previous->tags.size();
     first_pass_done = !tags.empty() && static_cast<double>(tags.size()) >=
-                                           options_.track_min_fraction *
-                                               static_cast<double>(reference);
+                                           options_.track_min_fraction * crop->reference_tags;
     if (!first_pass_done) {
       out.hint_fell_back = true;
       tags.clear();

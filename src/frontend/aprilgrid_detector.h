@@ -78,18 +78,23 @@ struct AprilGridDetectorOptions {
   /// or moved too far) and that could not be re-refined from a prediction.
   bool drop_unrefined = true;
 
-  /// Temporal hint (Detect with a previous detection; issue 4): the first (decimated)
-  /// pass runs only inside the previous detection's corner bounding box grown on every
-  /// side by track_margin_ratio of the box's size plus track_margin_tags tag sides (the
-  /// previous frame's largest tag side in px; room for the motion between frames). The
-  /// crop's origin is aligned to 4 * coarse_decimate px (libapriltag's threshold tiles),
-  /// so a tag inside it is detected exactly as in the whole image. When the crop finds
-  /// fewer than track_min_fraction of the tags the previous frame's first pass found
-  /// (AprilGridDetection::first_pass_tags, or its tags when 0; board moved far, frames
-  /// skipped), they are forgotten and the whole-image pass runs as without the hint.
-  double track_margin_ratio = 0.25;
-  double track_margin_tags = 2.0;
+  /// Region of interest from the previous board (Track; issue 4's temporal hint, issue 15's
+  /// region of interest; the policy is stated at AprilGridDetector::Track). The first
+  /// (decimated) pass runs only inside the previous detection's tag-corner bounding box
+  /// grown on every side by track_motion_gain times the largest motion of a corner between
+  /// the last two detections plus track_margin_px (room for a change of the motion, and for
+  /// libapriltag's white surround and threshold tiles at the crop's edge). The crop's edges
+  /// are aligned to 4 * coarse_decimate px (libapriltag's threshold tiles), so a tag inside
+  /// it is detected exactly as in the whole image. When the crop finds fewer than
+  /// track_min_fraction of the tags the previous frame's first pass found
+  /// (AprilGridDetection::first_pass_tags, or its tags when 0; the board moved further
+  /// than predicted, frames skipped), they are forgotten and the whole-image pass runs as
+  /// without history. Every track_full_frame_period-th frame the first pass is the
+  /// whole image regardless (0: only when needed).
+  double track_motion_gain = 1.5;
+  double track_margin_px = 24.0;
   double track_min_fraction = 0.5;
+  int track_full_frame_period = 10;
 
   template <class Self, class Table>
   static void Fields(Self& s, Table& t) {
@@ -117,12 +122,14 @@ struct AprilGridDetectorOptions {
             "outlier threshold [tag sides]");
     t.Field("drop_unrefined", s.drop_unrefined, OptionRange::Any(),
             "drop corners cornerSubPix could not refine");
-    t.Field("track_margin_ratio", s.track_margin_ratio, OptionRange::Closed(0, 10),
-            "temporal hint: previous box grown by this fraction of its size");
-    t.Field("track_margin_tags", s.track_margin_tags, OptionRange::Closed(0, 100),
-            "temporal hint: ... plus this many tag sides");
+    t.Field("track_motion_gain", s.track_motion_gain, OptionRange::Closed(0, 10),
+            "region of interest: previous box grown by this x the last corner motion ...");
+    t.Field("track_margin_px", s.track_margin_px, OptionRange::Closed(0, 1000),
+            "... plus this [px]");
     t.Field("track_min_fraction", s.track_min_fraction, OptionRange::Closed(0, 1),
-            "temporal hint: whole-image pass when the crop finds fewer of the tags");
+            "region of interest: whole-image pass when the crop finds fewer of the tags");
+    t.Field("track_full_frame_period", s.track_full_frame_period, OptionRange::Closed(0, 100000),
+            "region of interest: whole-image first pass every this many frames (0: off)");
   }
   /// "" when valid, else the reason (names the key).
   std::string validate() const;
@@ -137,10 +144,26 @@ struct AprilGridDetection {
   /// Tags found by the first pass(es), before the painted passes (the temporal hint's
   /// reference: the painted passes find many more).
   int first_pass_tags = 0;
-  /// Temporal hint: the first pass was cropped to the previous detection's box...
+  /// Region of interest (Track): the first pass was cropped to the previous board...
   bool hint_used = false;
   /// ... and found too few tags there, so the whole-image pass ran as well.
   bool hint_fell_back = false;
+  /// The crop of the first pass when hint_used (full-image pixels), else empty.
+  cv::Rect first_pass_roi;
+};
+
+/// Per-stream state of the region of interest (AprilGridDetector::Track): what the previous
+/// frames of one camera stream showed. Plain data owned by the caller, one per stream
+/// (ImageFrontend keeps one); Reset() it when frames were skipped. Default: no history.
+struct AprilGridTrack {
+  AprilGridDetection previous;  ///< the last frame's detection (no tags: board not found)
+  /// Largest motion of a corner between the last two detections [px]; < 0: unknown (fewer
+  /// than two consecutive detections with a corner in common).
+  double motion_px = -1.0;
+  /// Consecutive frames whose first pass was cropped (without fallback) since the last
+  /// whole-image first pass.
+  int cropped_frames = 0;
+  void Reset() { *this = AprilGridTrack{}; }
 };
 
 /// Not thread-safe (owns libapriltag detectors): one instance per thread.
@@ -150,20 +173,36 @@ class AprilGridDetector {
   explicit AprilGridDetector(const AprilGridTarget& grid,
                              const AprilGridDetectorOptions& options = {});
 
-  /// Detects the grid in an 8-bit grayscale image (throws InputError otherwise).
-  AprilGridDetection Detect(const cv::Mat& gray) const { return Detect(gray, nullptr); }
-  /// The same with a temporal hint: `previous` is the detection in the preceding frame of
-  /// the same camera (nullptr or no tags: no hint, exactly Detect(gray)). Only the first
-  /// pass's search area depends on it (see AprilGridDetectorOptions::track_*); the result
-  /// is the single-image detection's whenever the board stays inside the grown box.
-  /// Stateless: the caller keeps the previous detection (ImageFrontend does).
-  AprilGridDetection Detect(const cv::Mat& gray, const AprilGridDetection* previous) const;
+  /// Detects the grid in an 8-bit grayscale image (throws InputError otherwise), without
+  /// history: the whole image.
+  AprilGridDetection Detect(const cv::Mat& gray) const;
+
+  /// The same for the next frame of a stream whose state is *track (not null), which is
+  /// then updated with this frame's detection. Region-of-interest policy (the options
+  /// track_*): the first pass is cropped to the previous board's box grown by
+  /// track_motion_gain x track->motion_px + track_margin_px when (1) the previous frame
+  /// found the board, (2) the corner motion between the last two detections is known,
+  /// and (3) fewer than track_full_frame_period - 1 frames in a row were cropped (a
+  /// periodic whole-image pass, so that re-entering or newly visible tags far from the
+  /// box are not missed for long); otherwise, and when the crop finds fewer than
+  /// track_min_fraction of the previous first pass's tags (then the whole image is
+  /// searched again, one pass more), the result is exactly Detect(gray). Only the first
+  /// pass depends on the history: the painted passes search the predicted outlines of the
+  /// missing tags, the outlier check is unchanged. Bad input throws InputError and leaves
+  /// *track as it was. Const: the state is the caller's (ImageFrontend keeps it).
+  AprilGridDetection Track(const cv::Mat& gray, AprilGridTrack* track) const;
 
   const AprilGridTarget& grid() const { return grid_; }
   const AprilGridDetectorOptions& options() const { return options_; }
 
  private:
   using CornerMask = std::map<int, std::array<bool, 4>>;  ///< tag id -> corner k kept
+  /// The first pass's crop and the tags the previous first pass found there.
+  struct FirstPassCrop {
+    cv::Rect roi;
+    double reference_tags = 0;
+  };
+  AprilGridDetection Run(const cv::Mat& gray, const FirstPassCrop* crop) const;
   void PaintSquares(const std::map<int, TagDetection>& tags, const CornerMask& valid,
                     const Eigen::Matrix3d& H_img_board, const cv::Mat& gray,
                     cv::Mat* image) const;

@@ -32,7 +32,7 @@ bool ImageFrontend::Process(CameraFrame* frame, std::string* why) {
     return ok;
   };
   auto skip = [&]() {
-    previous_grid_.reset();  // the hint is only for consecutive frames
+    grid_track_.Reset();  // the history is only for consecutive frames
     return done(false);
   };
   if (frame->image_path.empty()) {
@@ -57,7 +57,7 @@ bool ImageFrontend::Process(CameraFrame* frame, std::string* why) {
 
 bool ImageFrontend::ProcessImage(const cv::Mat& gray, CameraFrame* frame, std::string* why) {
   auto skip = [&]() {
-    previous_grid_.reset();  // the hint is only for consecutive frames
+    grid_track_.Reset();  // the history is only for consecutive frames
     return false;
   };
   if (gray.empty() || gray.type() != CV_8UC1) {
@@ -75,12 +75,10 @@ bool ImageFrontend::ProcessImage(const cv::Mat& gray, CameraFrame* frame, std::s
   if (klt_) {
     frame->features = klt_->Track(gray, frame->t_ns);
   } else {
-    AprilGridDetection det =
-        grid_->Detect(gray, previous_grid_ ? &*previous_grid_ : nullptr);
+    const AprilGridDetection det = grid_->Track(gray, &grid_track_);
     counters_.grid_hint_used += det.hint_used;
     counters_.grid_hint_fell_back += det.hint_fell_back;
     frame->features = det.corners;
-    previous_grid_ = std::move(det);
   }
   ++counters_.images_processed;
   counters_.observations += static_cast<int64_t>(frame->features.size());

@@ -6,7 +6,6 @@
 
 #include <cstdint>
 #include <memory>
-#include <optional>
 #include <string>
 #include <vector>
 
@@ -27,7 +26,7 @@ struct ImageFrontendCounters {
   int64_t observations = 0;       ///< features / corners produced
   double wall_s = 0;  ///< time spent in Process (with prefetching: waiting, not decoding)
   double read_s = 0;  ///< time spent decoding the image files (on the prefetch thread if any)
-  int64_t grid_hint_used = 0;     ///< AprilGrid frames detected with the previous frame's hint
+  int64_t grid_hint_used = 0;  ///< AprilGrid frames whose first pass was cropped (Track)
   int64_t grid_hint_fell_back = 0;  ///< ... of which the whole-image pass was needed
 };
 
@@ -42,8 +41,8 @@ class ImageFrontend {
 
   /// Reads frame->image_path and replaces frame->features with the front end's output.
   /// Returns false with *why set (and counts it) when the image cannot be used.
-  /// AprilGrid mode passes the previous frame's detection as a temporal hint
-  /// (AprilGridDetector::Detect(gray, previous)); a frame that cannot be used forgets it.
+  /// AprilGrid mode detects with the stream's region of interest (AprilGridDetector::Track
+  /// on this front end's AprilGridTrack); a frame that cannot be used forgets the history.
   bool Process(CameraFrame* frame, std::string* why);
 
   /// The same on an image already decoded (8-bit gray, the calibration's size): replaces
@@ -56,9 +55,9 @@ class ImageFrontend {
   /// (image_prefetcher.h). Process then takes them from there; the output is unchanged.
   void PrefetchImages(const std::vector<CameraFrame>& frames, std::size_t depth);
 
-  /// Forgets the AprilGrid hint (the next frame is detected as a single image), e.g.
+  /// Forgets the AprilGrid history (the next frame is detected as a single image), e.g.
   /// after the caller dropped frames.
-  void ResetTracking() { previous_grid_.reset(); }
+  void ResetTracking() { grid_track_.Reset(); }
 
   const ImageFrontendCounters& counters() const { return counters_; }
 
@@ -66,7 +65,7 @@ class ImageFrontend {
   CameraIntrinsics intrinsics_;
   std::unique_ptr<KltTracker> klt_;
   std::unique_ptr<AprilGridDetector> grid_;
-  std::optional<AprilGridDetection> previous_grid_;  ///< per-sequence hint state
+  AprilGridTrack grid_track_;  ///< the stream's region-of-interest state
   std::unique_ptr<ImagePrefetcher> prefetcher_;
   ImageFrontendCounters counters_;
 };

@@ -2,11 +2,13 @@
 
 #include <algorithm>
 #include <cmath>
+#include <string>
 #include <utility>
 #include <vector>
 
 #include <Eigen/Cholesky>
 
+#include "tdvio/core/error.h"
 #include "tdvio/core/time.h"
 #include "math/so3.h"
 #include "update/measurement_compression.h"
@@ -89,13 +91,39 @@ bool IteratePoint(const State& state, const std::vector<Variable*>& vars,
   return true;
 }
 
+MapLinearization StackFrames(std::vector<MapLinearization>&& frames, bool identity_noise) {
+  bool any_g = false;
+  Eigen::Index rows = 0;
+  for (const MapLinearization& f : frames) {
+    any_g = any_g || f.G.size() > 0;
+    rows += f.r.size();
+  }
+  Eigen::MatrixXd G;
+  if (any_g) G = Eigen::MatrixXd::Zero(rows, 6 * static_cast<Eigen::Index>(frames.size()));
+  MapLinearization out;
+  Eigen::Index row = 0;
+  for (size_t i = 0; i < frames.size(); ++i) {
+    MapLinearization& f = frames[i];
+    const Eigen::Index n = f.r.size();
+    if (f.G.size() > 0) G.block(row, 6 * static_cast<Eigen::Index>(i), n, 6) = f.G;
+    row += n;
+    f.G.resize(0, 0);
+    AppendRows(&out, std::move(f), identity_noise);
+  }
+  out.G = std::move(G);
+  return out;
+}
+
 MapLinearization LinearizeFrames(State* state, const std::vector<MapUpdateFrame>& frames,
                                  const MapUpdater& updater, const Eigen::VectorXd& dx,
                                  bool gate, bool whiten, const Eigen::Vector3d& w_I_rad_s,
                                  const ImuBuffer& imu, const Propagator& propagator,
                                  std::string* why) {
-  MapLinearization out;
-  out.vars = updater.Variables(state);
+  const std::vector<Variable*> vars = updater.Variables(state);
+  int m = 0;
+  for (const Variable* v : vars) m += v->size();
+  std::vector<MapLinearization> per_frame;
+  per_frame.reserve(frames.size());
   for (const MapUpdateFrame& f : frames) {
     MapLinearization l;
     if (f.dt_ns == 0 && dx.size() == 0) {
@@ -103,36 +131,88 @@ MapLinearization LinearizeFrames(State* state, const std::vector<MapUpdateFrame>
     } else {
       MapLinearizationPoint at;
       std::string w;
-      if (!IteratePoint(*state, out.vars, updater, dx, f.dt_ns, w_I_rad_s, imu, propagator,
-                        &at, &w)) {
+      if (!IteratePoint(*state, vars, updater, dx, f.dt_ns, w_I_rad_s, imu, propagator, &at,
+                        &w)) {
         if (why != nullptr) *why = w;
+        l.vars = vars;
+        l.H.resize(0, m);
+        l.r.resize(0);
+        per_frame.push_back(std::move(l));  // keeps the frames' G blocks in place
         continue;
       }
+      at.pose_noise_cov = f.pose_noise_cov;
       l = updater.Linearize(state, f.frame, at, gate);
     }
     if (whiten) WhitenRows(&l);
-    AppendRows(&out, std::move(l), /*identity_noise=*/whiten);
+    per_frame.push_back(std::move(l));
   }
+  MapLinearization out = StackFrames(std::move(per_frame), /*identity_noise=*/whiten);
+  out.vars = vars;
   if (out.H.rows() == 0) {
-    int m = 0;
-    for (const Variable* v : out.vars) m += v->size();
     out.H.resize(0, m);
     out.r.resize(0);
     out.R.resize(0, 0);
+    out.G.resize(0, 0);
   }
   return out;
+}
+
+bool FoldPoseNoise(MapLinearization* lin, const Eigen::MatrixXd& pose_noise, double* dropped_sq) {
+  *dropped_sq = 0.0;
+  if (lin->G.size() == 0) return true;
+  const Eigen::Index n = lin->H.cols(), g = lin->G.cols();
+  if (pose_noise.rows() != g || pose_noise.cols() != g) {
+    throw FilterError("FoldPoseNoise: pose noise " + std::to_string(pose_noise.rows()) + " x " +
+                      std::to_string(pose_noise.cols()) + " for " + std::to_string(g) +
+                      " columns of G");
+  }
+  Eigen::MatrixXd A(lin->r.size(), n + g);
+  A << lin->H, lin->G;
+  Eigen::VectorXd r = std::move(lin->r);
+  CompressMeasurementInPlace(&A, &r, dropped_sq);
+  const Eigen::MatrixXd Gc = A.rightCols(g);
+  Eigen::MatrixXd S = Gc * pose_noise * Gc.transpose();
+  S.diagonal().array() += 1.0;
+  const Eigen::LLT<Eigen::MatrixXd> llt(S);
+  if (llt.info() != Eigen::Success) return false;  // rows of a far-off iterate (huge G)
+  lin->H = llt.matrixL().solve(A.leftCols(n));
+  lin->r = llt.matrixL().solve(r);
+  lin->G.resize(0, 0);
+  return true;
 }
 
 MapIterationResult IterateMapUpdate(State* state, const std::vector<MapUpdateFrame>& frames,
                                     const MapUpdater& updater, const MapLinearization& lin0,
                                     const Eigen::Vector3d& w_I_rad_s, const ImuBuffer& imu,
                                     const Propagator& propagator,
-                                    const MapIterationOptions& options) {
+                                    const MapIterationOptions& options,
+                                    const Eigen::MatrixXd& pose_noise) {
   MapIterationResult out;
   out.iterations = 1;
   out.dx = Eigen::VectorXd::Zero(lin0.H.cols());
+  // Every linearisation over dx alone, the frames' pose noise marginalised; what the
+  // compression leaves out of the objective is kept beside it.
+  bool with_noise = pose_noise.size() > 0;
+  auto fold = [&](MapLinearization* l, double* dropped_sq) {
+    *dropped_sq = 0.0;
+    if (!with_noise) {
+      l->G.resize(0, 0);
+      return true;
+    }
+    return FoldPoseNoise(l, pose_noise, dropped_sq);
+  };
   MapLinearization lin = lin0;  // at the state: dx = 0
   if (lin.R.size() > 0) WhitenRows(&lin);
+  double lin_dropped = 0.0;
+  if (!fold(&lin, &lin_dropped)) {
+    // Not at the prior's own rows in practice; then without the pose noise throughout, so
+    // that every iterate is compared on the same objective.
+    with_noise = false;
+    lin = lin0;
+    if (lin.R.size() > 0) WhitenRows(&lin);
+    lin.G.resize(0, 0);
+    out.why = "the first window's pose noise could not be folded at the prior";
+  }
   Eigen::VectorXd dx = out.dx;
   auto finish = [&]() {
     // The update from the prior with the last linearisation: x0 [+] K (r + H dx), R = I.
@@ -160,7 +240,7 @@ MapIterationResult IterateMapUpdate(State* state, const std::vector<MapUpdateFra
   auto cost = [&](const Eigen::VectorXd& d, const MapLinearization& l) {
     return d.dot(P_inv * d) + l.r.squaredNorm();
   };
-  double J = cost(dx, lin);
+  double J = cost(dx, lin) + lin_dropped;
   Eigen::VectorXd step;
   if (!GaussNewtonStep(P_inv, lin, lin.r, &step)) {
     out.why = "information matrix not positive definite";
@@ -182,10 +262,16 @@ MapIterationResult IterateMapUpdate(State* state, const std::vector<MapUpdateFra
         out.why = why.empty() ? "an observation left the view at an iterate" : why;
         continue;
       }
-      const double Jc = cost(cand, l);
+      double l_dropped = 0.0;
+      if (!fold(&l, &l_dropped)) {
+        out.why = "the marginal noise of an iterate is not positive definite";
+        continue;
+      }
+      const double Jc = cost(cand, l) + l_dropped;
       if (Jc < J) {
         dx = cand;
         lin = std::move(l);
+        lin_dropped = l_dropped;
         J = Jc;
         accepted = true;
         break;

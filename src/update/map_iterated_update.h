@@ -43,6 +43,9 @@ struct MapIterationOptions {
 struct MapUpdateFrame {
   CameraFrame frame;
   int64_t dt_ns = 0;
+  /// The IMU noise between its time and the state's in its pose error (the diagonal block of
+  /// WindowPoseNoise, update/window_pose_noise.h): in the gate's S_i.
+  Eigen::Matrix<double, 6, 6> pose_noise_cov = Eigen::Matrix<double, 6, 6>::Zero();
 };
 
 struct MapIterationResult {
@@ -66,6 +69,11 @@ bool IteratePoint(const State& state, const std::vector<Variable*>& vars,
                   const Eigen::Vector3d& w_I_rad_s, const ImuBuffer& imu,
                   const Propagator& propagator, MapLinearizationPoint* at, std::string* why);
 
+/// Frames' linearisations stacked in order (AppendRows), each frame's G in its own 6-column
+/// block (frame i: columns 6i..6i+5; zero where a frame has none); G empty when no frame has
+/// one. identity_noise: whitened rows, R left empty.
+MapLinearization StackFrames(std::vector<MapLinearization>&& frames, bool identity_noise);
+
 /// The frames linearised at the iterate dx and stacked (rows in frame order, counts summed),
 /// with or without the gate; whiten: each frame's rows multiplied by R^-1/2 and R left
 /// empty (the identity: a window's thousands of rows), else R block diagonal. A frame whose point cannot be reached is left out (and
@@ -80,10 +88,24 @@ MapLinearization LinearizeFrames(State* state, const std::vector<MapUpdateFrame>
 /// (state->t_ns() = the state's frame's t_cam + td_0), over the observations lin0 kept (frames holds them), in
 /// information form (m x m systems, m the error dimension, whatever the number of rows).
 /// Does not change the state.
+/// pose_noise (6F x 6F, the frames' order; WindowPoseNoise): the IMU noise between the
+/// frames' times and the state's, marginalised in every linearisation (FoldPoseNoise); empty:
+/// none (lin0 and the iterates then need no G).
 MapIterationResult IterateMapUpdate(State* state, const std::vector<MapUpdateFrame>& frames,
                                     const MapUpdater& updater, const MapLinearization& lin0,
                                     const Eigen::Vector3d& w_I_rad_s, const ImuBuffer& imu,
                                     const Propagator& propagator,
-                                    const MapIterationOptions& options);
+                                    const MapIterationOptions& options,
+                                    const Eigen::MatrixXd& pose_noise = Eigen::MatrixXd());
+
+/// Whitened rows r = H dx + G w + n (n ~ N(0, I), w ~ N(0, pose_noise)) made rows over dx alone
+/// with the marginal noise G pose_noise G^T + I whitened: [H G | r] QR-compressed to at most
+/// dx's + w's dimension rows, then multiplied by L^-1, L L^T = I + G_c pose_noise G_c^T; G
+/// left empty. *dropped_sq = |r|^2 - |r_c|^2, the part of the objective r^T (I + G S G^T)^-1 r
+/// that the compression leaves out (the rows orthogonal to [H G]; 0 when nothing was
+/// compressed). No-op when lin->G is empty. False (lin unusable) when I + G_c S G_c^T is
+/// numerically not positive definite (the huge Jacobians of a far-off iterate); throws
+/// FilterError when pose_noise does not match G's columns.
+bool FoldPoseNoise(MapLinearization* lin, const Eigen::MatrixXd& pose_noise, double* dropped_sq);
 
 }  // namespace tdvio

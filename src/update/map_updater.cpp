@@ -138,6 +138,7 @@ MapLinearization MapUpdater::Linearize(State* state, const CameraFrame& frame,
   const double var_t = options_.timestamp_jitter_sigma_s * options_.timestamp_jitter_sigma_s;
 
   std::vector<Eigen::Matrix<double, 2, Eigen::Dynamic>> rows_H;
+  std::vector<Eigen::Matrix<double, 2, 6>> rows_G;  // shifted points only (lin.G)
   std::vector<Eigen::Vector2d> rows_r, rows_htd;
   for (const FeatureObservation& obs : frame.features) {
     if (!obs.uv_px.allFinite()) {
@@ -156,10 +157,10 @@ MapLinearization MapUpdater::Linearize(State* state, const CameraFrame& frame,
       continue;
     }
     Eigen::Matrix<double, 2, Eigen::Dynamic> Hi = Eigen::MatrixXd::Zero(2, m);
+    Eigen::Matrix<double, 2, 6> dz_dpose;
+    dz_dpose << J.dz_dtheta_G, J.dz_dp_G_I;
     if (at.shifted) {
       // The pose at the observation time through the IMU from the state's time.
-      Eigen::Matrix<double, 2, 6> dz_dpose;
-      dz_dpose << J.dz_dtheta_G, J.dz_dp_G_I;
       Hi.block<2, ImuState::kSize>(0, c_imu) = dz_dpose * at.dpose_dimu;
     } else {
       Hi.block<2, 3>(0, c_imu + ImuState::kTheta) = J.dz_dtheta_G;
@@ -176,6 +177,7 @@ MapLinearization MapUpdater::Linearize(State* state, const CameraFrame& frame,
     lin.max_state_sigma_px = std::max(lin.max_state_sigma_px, std::sqrt(0.5 * Si.trace()));
     Si.diagonal().array() += var_px;
     if (var_t > 0) Si += var_t * J.dz_dtd * J.dz_dtd.transpose();
+    if (at.shifted) Si += dz_dpose * at.pose_noise_cov * dz_dpose.transpose();
     const double gamma = ri.dot(Si.ldlt().solve(ri));
     if (gate && !(gamma <= gate_threshold_)) {
       ++lin.counts.gated;
@@ -184,6 +186,7 @@ MapLinearization MapUpdater::Linearize(State* state, const CameraFrame& frame,
     lin.counts.nis_used += gamma;
     lin.counts.nis_dof += 2;
     rows_H.push_back(Hi);
+    if (at.shifted) rows_G.push_back(dz_dpose);
     rows_r.push_back(ri);
     rows_htd.push_back(J.dz_dtd);
     lin.used_ids.push_back(obs.feature_id);
@@ -193,8 +196,10 @@ MapLinearization MapUpdater::Linearize(State* state, const CameraFrame& frame,
   lin.H.resize(k, m);
   lin.r.resize(k);
   Eigen::VectorXd htd(k);
+  if (at.shifted) lin.G.resize(k, 6);
   for (size_t i = 0; i < rows_r.size(); ++i) {
     lin.H.block(2 * i, 0, 2, m) = rows_H[i];
+    if (at.shifted) lin.G.block<2, 6>(2 * i, 0) = rows_G[i];
     lin.r.segment<2>(2 * i) = rows_r[i];
     htd.segment<2>(2 * i) = rows_htd[i];
   }
@@ -234,6 +239,7 @@ void WhitenRows(MapLinearization* lin) {
     const Eigen::LLT<Eigen::MatrixXd> llt(lin->R);
     lin->H = llt.matrixL().solve(lin->H);
     lin->r = llt.matrixL().solve(lin->r);
+    if (lin->G.size() > 0) lin->G = llt.matrixL().solve(lin->G);
   }
   lin->R.resize(0, 0);
 }

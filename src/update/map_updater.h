@@ -65,6 +65,10 @@ struct MapLinearizationPoint {
   MapPredictionInput in;
   Eigen::Matrix<double, 6, 15> dpose_dimu = Eigen::Matrix<double, 6, 15>::Identity();
   bool shifted = false;  ///< dpose_dimu is not [I 0]
+  /// Covariance of that pose error beyond dpose_dimu times the state's: the IMU noise between
+  /// the observation time and the state's (the first window's earlier frames,
+  /// update/window_pose_noise.h); in the gate's S_i. Zero at the state's own time.
+  Eigen::Matrix<double, 6, 6> pose_noise_cov = Eigen::Matrix<double, 6, 6>::Zero();
 };
 
 /// A linearised frame: r ~= H dx + n over `vars` (H columns in that order).
@@ -73,6 +77,10 @@ struct MapLinearization {
   Eigen::MatrixXd H;
   Eigen::VectorXd r;
   Eigen::MatrixXd R;
+  /// d r / d (the pose error of the rows' frame beyond dpose_dimu) [dtheta_G, dp_G_I]: rows x 6
+  /// for a shifted linearisation of one frame (MapLinearizationPoint::shifted; empty when not
+  /// shifted), rows x 6F with a block per frame for a stack of F frames (StackFrames).
+  Eigen::MatrixXd G;
   ObservationCounts counts;
   std::vector<int64_t> used_ids;  ///< landmark ids of the rows, 2 rows each
   /// Largest RMS spread of a prediction from the state's uncertainty alone,
@@ -83,10 +91,12 @@ struct MapLinearization {
 
 /// Appends b's rows to a (linearisations over the same variables): H and r stacked, counts
 /// summed, ids concatenated; R block diagonal, or (identity_noise, for whitened rows) not
-/// kept: a.R is left empty for the caller to set.
+/// kept: a.R is left empty for the caller to set. G is not stacked (StackFrames,
+/// update/map_iterated_update.h, puts each frame's in its own block).
 void AppendRows(MapLinearization* a, MapLinearization&& b, bool identity_noise = false);
 
-/// Rows multiplied by R^-1/2 (R = L L^T: H <- L^-1 H, r <- L^-1 r); R left empty (identity).
+/// Rows multiplied by R^-1/2 (R = L L^T: H <- L^-1 H, r <- L^-1 r, G <- L^-1 G); R left
+/// empty (identity).
 void WhitenRows(MapLinearization* lin);
 
 class MapUpdater {

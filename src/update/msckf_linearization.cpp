@@ -161,6 +161,7 @@ MsckfTrackStatus LinearizeTrack(const State& state, const MsckfTrack& track,
     system->H_f.block<2, 3>(2 * k, 0) = J_f;
     ++k;
   }
+  system->H_f_gram = system->H_f.transpose() * system->H_f;
   if (jacobians == MsckfJacobians::kOc) {
     std::vector<Eigen::Vector3d> p_fej;
     p_fej.reserve(m);

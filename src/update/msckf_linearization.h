@@ -41,6 +41,9 @@ struct MsckfFeatureSystem {
   Eigen::MatrixXd H_x;
   Eigen::MatrixXd H_f;
   Eigen::VectorXd r;
+  /// H_f^T H_f before the observability constraint (H_f_gram / sigma_px^2: the feature's
+  /// information from the pixel noise; update/feature_linearity.h).
+  Eigen::Matrix3d H_f_gram = Eigen::Matrix3d::Zero();
 };
 
 /// Observability constraint (docs/math/msckf.md, "Observability-constrained Jacobians";

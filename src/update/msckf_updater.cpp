@@ -16,6 +16,7 @@
 #include "state/gauge.h"
 #include "state/state_helper.h"
 #include "update/chi2.h"
+#include "update/feature_linearity.h"
 #include "update/measurement_compression.h"
 #include "update/nullspace.h"
 
@@ -110,6 +111,13 @@ void MsckfUpdater::BuildStacked(const State& state, const std::vector<MsckfTrack
     Eigen::VectorXd r;
   };
   std::vector<Accepted> accepted;
+  // The feature linearity test applies once td has settled (docs/math/msckf.md,
+  // "Low-parallax tracks"): the first window, td still far off, needs those tracks.
+  const int td_id = state.td().id();
+  const double td_variance = td_id >= 0 ? state.covariance()(td_id, td_id) : 0.0;
+  const double td_max = options_.feature_test_max_td_sigma_s;
+  const bool test_linearity = options_.max_feature_relative_sigma > 0.0 &&
+                              (td_max == 0.0 || td_variance <= td_max * td_max);
   MsckfFeatureSystem sys;
   for (const MsckfTrack& track : tracks) {
     ++cnt.tracks;
@@ -126,6 +134,19 @@ void MsckfUpdater::BuildStacked(const State& state, const std::vector<MsckfTrack
     }
     if (st == MsckfTrackStatus::kProjectionFailed) {
       ++cnt.projection_failed;
+      continue;
+    }
+    if (test_linearity && !(FeatureRelativeSigma(state, sys, options_.pixel_sigma_px) <=
+                            options_.max_feature_relative_sigma)) {
+      ++cnt.poorly_conditioned;
+      continue;
+    }
+    // R = sigma^2 I + scale S (the feature's second-order rest), by whitening the rows.
+    if (options_.second_order_inflation > 0.0 &&
+        !WhitenBySecondOrderRest(state, camera_, options_.pixel_sigma_px,
+                                 options_.second_order_inflation, &sys,
+                                 options_.triangulation.min_depth_m)) {
+      ++cnt.poorly_conditioned;
       continue;
     }
     // Left null-space projection removes dp_f (Mourikis & Roumeliotis 2007 eq. 23-24).

@@ -36,6 +36,7 @@ void MsckfCounters::Add(const MsckfCounters& o) {
   triangulation_failed += o.triangulation_failed;
   for (int i = 0; i < kNumTriangulationStatus; ++i) triangulation[i] += o.triangulation[i];
   projection_failed += o.projection_failed;
+  poorly_conditioned += o.poorly_conditioned;
   gated += o.gated;
   nis_used += o.nis_used;
   nis_dof += o.nis_dof;
@@ -59,7 +60,8 @@ std::string MsckfCounters::Summary() const {
        << "=" << triangulation[i];
     first = false;
   }
-  os << "} projection_failed=" << projection_failed << " gated=" << gated
+  os << "} projection_failed=" << projection_failed
+     << " poorly_conditioned=" << poorly_conditioned << " gated=" << gated
      << " obs_used=" << observations_used << " obs_without_clone=" << observations_without_clone
      << " obs_undistort_failed=" << observations_undistort_failed
      << " obs_duplicate=" << observations_duplicate << " updates=" << updates

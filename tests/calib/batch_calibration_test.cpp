@@ -10,19 +10,12 @@
 #include "sim/scenarios.h"
 #include "sim/sim_config.h"
 #include "sim/simulator.h"
+#include "calib/batch_test_seed.h"
 
 namespace tdvio {
 namespace {
 
-// The truth moved by 2 deg (about (1, -1, 1)), 3 cm, and td = 0 (the true td is 25 ms).
-BatchSeed OffSeed(const sim::SimTruth& truth) {
-  CameraImuCalibration c = truth.calib;
-  c.q_C_I = (so3::ExpQuat(Eigen::Vector3d(1, -1, 1).normalized() * 2.0 * kDegToRad) * c.q_C_I)
-                .normalized();
-  c.p_C_I += Eigen::Vector3d(0.03, -0.02, 0.01);
-  c.td_s = 0.0;
-  return BatchSeedFromCamchain(c);
-}
+using testing::OffSeed;
 
 struct Errors {
   double rot_rad, trans_m, td_s;

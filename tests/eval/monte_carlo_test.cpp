@@ -67,27 +67,64 @@ TEST(MonteCarlo, ShortMapRunIsConsistentFromAPerturbedStart) {
   }
 }
 
+// ks-board1 with the calibration known (td fixed at td_s, both ways) and the start at the truth.
+MonteCarloOptions KnownCalibrationBoard(int trials, double td_s) {
+  MonteCarloOptions o = MonteCarloDefaults("ks-board1");
+  o.trials = trials;
+  o.seed = 1;
+  o.threads = 2;
+  o.perturb_initial_state = false;
+  o.fixed_td = true;
+  o.fixed_td_s = td_s;
+  o.initial_td_s = td_s;
+  o.extrinsic_rotation_sigma_rad = 0;
+  o.extrinsic_translation_sigma_m = 0;
+  o.estimator.estimate_td = false;
+  o.estimator.estimate_extrinsics = false;
+  return o;
+}
+
 // A board scenario (landmarks in the board frame B, the board away from G's origin): the
 // filter's world frame has the board's origin, and the truth is compared in that frame. With
 // the calibration known and the start at the truth, every trial stays on track and the
 // position error stays small (before, the truth was taken in the simulator's G: every trial
 // "diverged" or lost track within 2 s).
 TEST(MonteCarlo, BoardScenarioIsJudgedInTheBoardOriginFrame) {
-  MonteCarloOptions o = MonteCarloDefaults("ks-board1");
-  o.trials = 4;
-  o.seed = 1;
-  o.threads = 2;
-  o.perturb_initial_state = false;
-  o.fixed_td = true;
-  o.fixed_td_s = 0.025;
-  o.initial_td_s = 0.025;
-  o.extrinsic_rotation_sigma_rad = 0;
-  o.extrinsic_translation_sigma_m = 0;
-  o.estimator.estimate_td = false;
-  o.estimator.estimate_extrinsics = false;
-  const MonteCarloSummary s = RunMonteCarlo(o);
+  const MonteCarloSummary s = RunMonteCarlo(KnownCalibrationBoard(4, 0.025));
   EXPECT_EQ(s.trials_ok, 4);
   EXPECT_LT(s.rmse_p_I_m, 0.05);
+}
+
+// The map mode's first window on a board seen close up (docs/math/map_update.md, "Process
+// noise in the first window"): with the IMU noise between the window's frames and the state
+// modelled, the filter is consistent (IMU NEES ~15 of 15); without it (the model before
+// session 10) the board's corners are taken to fix the gyro bias: NEES 45 on these trials.
+TEST(MonteCarlo, BoardFirstWindowIsConsistentWithItsProcessNoise) {
+  MonteCarloOptions o = KnownCalibrationBoard(8, 0.0);
+  const MonteCarloSummary with = RunMonteCarlo(o);
+  EXPECT_EQ(with.trials_ok, 8);
+  EXPECT_GT(with.nees_imu, 9.0);
+  EXPECT_LT(with.nees_imu, 21.0);
+  o.estimator.update.first_window_process_noise = false;
+  const MonteCarloSummary without = RunMonteCarlo(o);
+  EXPECT_GT(without.nees_imu, 30.0);
+}
+
+// The board scenarios' own protocol (td drawn, extrinsics 1 deg / 2 cm off, the start as a
+// board initialiser gives it): every trial converges and stays near consistent (20-trial
+// runs give extrinsics NEES 5.4-6.7 of 6, one 8.5; before session 10, 22-28 with 4-5 of 20
+// trials lost).
+TEST(MonteCarlo, BoardProtocolConvergesConsistently) {
+  MonteCarloOptions o = MonteCarloDefaults("ks-board2");
+  o.trials = 8;
+  o.seed = 3;
+  o.threads = 2;
+  const MonteCarloSummary s = RunMonteCarlo(o);
+  EXPECT_EQ(s.trials_ok, 8);
+  EXPECT_LT(s.nees_imu, 25.0);
+  EXPECT_LT(s.nees_extrinsics, 12.0);
+  EXPECT_LT(s.nees_td, 2.5);
+  EXPECT_LT(s.rmse_td_ms, 0.5);
 }
 
 }  // namespace

@@ -43,8 +43,7 @@ class MonteCarloCli : public ::testing::Test {
 
 TEST_F(MonteCarloCli, SimConfigOverridesTheScenarioAndTheTraceHasTheExtrinsicAxes) {
   const std::string sim = tmp_.Write("short.yaml", "scenario: lm-map\nduration_s: 4\ncamera:\n  pixel_noise_px: 0.5\n");
-  const std::string dir = tmp_.path() + "/trace";
-  std::filesystem::create_directories(dir);
+  const std::string dir = tmp_.path() + "/runs/trace";  // made by the program
   const testing::CliRun r =
       RunCommand(Q(kMonteCarlo) + " --scenario lm-map --trials 1 --seed 3 --sim-config " +
                      Q(sim) + " --perturb-extrinsics 0 --trace-dir " + Q(dir),

@@ -118,10 +118,13 @@ TEST(AprilGridDetector, RejectsBadGridAndOptions) {
   o.crop_margin_tags = -1;
   EXPECT_NE(o.validate(), "");
   o = {};
-  o.track_margin_ratio = -0.1;
+  o.track_motion_gain = -0.1;
   EXPECT_NE(o.validate(), "");
   o = {};
-  o.track_margin_tags = std::nan("");
+  o.track_margin_px = std::nan("");
+  EXPECT_NE(o.validate(), "");
+  o = {};
+  o.track_full_frame_period = -1;
   EXPECT_NE(o.validate(), "");
   o = {};
   o.track_min_fraction = 1.5;
@@ -315,24 +318,41 @@ TEST_P(AprilGridRenderVariants, KeepNinetyPercentOfTheCornersWithinOnePixel) {
   const sim::Trajectory trajectory(config.trajectory);
   const AprilGridDetector det(sim::BoardTarget(config.landmarks));
   size_t n_visible = 0, n_found = 0, n_off = 0;
-  AprilGridDetection previous;
+  AprilGridTrack track;
   for (size_t k = 0; k < run.dataset.frames.size(); k += 3) {
     const cv::Mat image = sim::RenderFrame(renderer, trajectory, config, kSeed, k, ro);
     std::map<int64_t, Eigen::Vector2d> truth;
     for (const FeatureObservation& f : run.dataset.frames[k].features) truth[f.feature_id] = f.uv_px;
     n_visible += truth.size();
-    AprilGridDetection out = det.Detect(image, k > 0 ? &previous : nullptr);
+    const AprilGridDetection out = det.Track(image, &track);
     for (const FeatureObservation& c : out.corners) {
       const auto it = truth.find(c.feature_id);
       ++n_found;
       n_off += it == truth.end() || (c.uv_px - it->second).norm() > 1.0;
     }
-    previous = std::move(out);
   }
   std::cout << v.name << ": " << n_visible << " visible corners, " << n_found << " found, "
             << n_off << " > 1 px\n";
   EXPECT_GE(n_found, n_visible * 9 / 10);
   EXPECT_EQ(n_off, 0u);
+}
+
+// The corners of `b` whose id `a` has too, and of those the ones within tol_px of a's.
+struct CornerAgreement {
+  size_t common = 0, close = 0;
+};
+CornerAgreement CompareCorners(const AprilGridDetection& a, const AprilGridDetection& b,
+                               double tol_px) {
+  std::map<int64_t, Eigen::Vector2d> uv;
+  for (const FeatureObservation& c : a.corners) uv[c.feature_id] = c.uv_px;
+  CornerAgreement out;
+  for (const FeatureObservation& c : b.corners) {
+    const auto it = uv.find(c.feature_id);
+    if (it == uv.end()) continue;
+    ++out.common;
+    out.close += (c.uv_px - it->second).norm() <= tol_px;
+  }
+  return out;
 }
 
 // Issue 15's speed-ups against the detector before them (libapriltag's min_white_black_diff
@@ -361,14 +381,9 @@ TEST(AprilGridDetector, SpeedSettingsKeepTheCornersOfTheSlowerDetector) {
       const AprilGridDetection a = fast.Detect(image), b = slow.Detect(image);
       n_fast += a.corners.size();
       n_slow += b.corners.size();
-      std::map<int64_t, Eigen::Vector2d> old_uv;
-      for (const FeatureObservation& c : b.corners) old_uv[c.feature_id] = c.uv_px;
-      for (const FeatureObservation& c : a.corners) {
-        const auto it = old_uv.find(c.feature_id);
-        if (it == old_uv.end()) continue;
-        ++n_common;
-        n_close += (c.uv_px - it->second).norm() <= 0.02;
-      }
+      const CornerAgreement agree = CompareCorners(b, a, 0.02);
+      n_common += agree.common;
+      n_close += agree.close;
     }
     std::cout << "noise " << noise << ": corners " << n_fast << " (before: " << n_slow << "), "
               << n_common << " common, " << n_close << " within 0.02 px\n";
@@ -401,78 +416,163 @@ struct RenderedSequence {
   std::vector<cv::Mat> images;
 };
 
-// Consecutive rendered ks-board3 frames [first, first + count) (seed 3, noiseless).
-RenderedSequence RenderKsBoard3(size_t first, size_t count) {
+// Consecutive rendered ks-board3 frames [first, first + count) (seed 3): noiseless with the
+// default background, or with `ro` (e.g. a textured wall behind the board, pixel noise).
+RenderedSequence RenderKsBoard3(size_t first, size_t count,
+                                const sim::SceneRenderOptions* ro = nullptr) {
   const sim::SimulationConfig config = sim::Noiseless(sim::ScenarioConfig("ks-board3"));
   constexpr uint64_t kSeed = 3;
   const sim::SimulatedRun run = sim::Simulate(config, kSeed);
-  const sim::ImageRenderer renderer = sim::MakeScenarioRenderer(config, kSeed);
+  const sim::SceneRenderOptions options = ro != nullptr ? *ro : sim::SceneRenderOptions{};
+  const sim::ImageRenderer renderer = sim::MakeScenarioRenderer(config, kSeed, options);
   const sim::Trajectory trajectory(config.trajectory);
   RenderedSequence seq;
   seq.grid = sim::BoardTarget(config.landmarks);
   for (size_t k = first; k < std::min(first + count, run.dataset.frames.size()); ++k)
-    seq.images.push_back(sim::RenderFrame(renderer, trajectory, config, kSeed, k));
+    seq.images.push_back(sim::RenderFrame(renderer, trajectory, config, kSeed, k, options));
   return seq;
 }
 
-// Temporal hint over every frame of the rendered ks-board3 sequence (20 Hz, the board
-// seen from many angles, partly outside the image): each frame, detected with the
-// previous frame's tracked detection as the hint, gives the same corner ids and
-// positions (within 0.05 px) as the single-image detection; the hint is used on every
-// frame after the first and almost never falls back.
-TEST(AprilGridDetector, TrackingGivesSingleImageCornersOnRenderedSequence) {
-  const RenderedSequence seq = RenderKsBoard3(0, 1000);
-  ASSERT_GT(seq.images.size(), 100u);
-  const AprilGridDetector det(seq.grid);
-  AprilGridDetection previous;
-  int used = 0, fell_back = 0, single_passes = 0, tracked_passes = 0;
-  double worst = 0;
-  size_t corners = 0;
-  for (size_t k = 0; k < seq.images.size(); ++k) {
-    const AprilGridDetection single = det.Detect(seq.images[k]);
-    const AprilGridDetection tracked = det.Detect(seq.images[k], k > 0 ? &previous : nullptr);
-    EXPECT_EQ(tracked.hint_used, k > 0 && !previous.tags.empty()) << "frame " << k;
-    used += tracked.hint_used;
-    fell_back += tracked.hint_fell_back;
-    single_passes += single.passes;
-    tracked_passes += tracked.passes;
-    const double d = MaxCornerDifference(single, tracked);
-    EXPECT_GE(d, 0.0) << "frame " << k << ": corner ids differ (" << single.corners.size()
-                      << " single, " << tracked.corners.size() << " tracked)";
-    EXPECT_LE(d, 0.05) << "frame " << k;
-    worst = std::max(worst, d);
-    corners += tracked.corners.size();
-    previous = tracked;
-  }
-  std::cout << "ks-board3 tracked: " << seq.images.size() << " frames, " << corners
-            << " corners, hint used " << used << ", fell back " << fell_back
-            << ", max difference to single-image " << worst << " px, passes " << tracked_passes
-            << " (single-image " << single_passes << ")\n";
-  EXPECT_EQ(used, static_cast<int>(seq.images.size()) - 1);
-  EXPECT_LE(fell_back, used / 10);
+sim::SceneRenderOptions TexturedWall() {
+  sim::SceneRenderOptions ro;
+  ro.image.noise_sigma_gray = 3.0;
+  ro.image.blur_sigma_px = 0.5;
+  ro.board_backdrop_m = 0.6;
+  return ro;
 }
 
-// A jump: the hint is a detection from far away in the sequence (frames skipped) or a
-// board moved to where the current board is not. The crop then finds fewer than half of
-// the hint's tags, the whole-image pass runs, and the result is the single-image one.
-TEST(AprilGridDetector, TrackingFallsBackAfterAJump) {
+// The region of interest over every frame of the rendered ks-board3 sequence (20 Hz, the
+// board seen from many angles, partly outside the image), on the default background and
+// with a textured wall behind the board: each frame, detected through Track, gives the
+// same corner ids as the whole-image detection and the same positions to 0.02 px, not
+// 1e-6 px: libapriltag computes in float in the crop's own coordinates, so a quad's corners
+// come out ~3e-5 px apart (float rounding at a few hundred px) and cornerSubPix, started
+// there, stops anywhere within its 0.01 px step (tag.subpix_epsilon_px); the tolerance is
+// twice that. The crop is used on most frames, almost never falls back, and a whole-image
+// first pass runs at least every track_full_frame_period frames.
+TEST(AprilGridDetector, RegionOfInterestGivesWholeImageCornersOnRenderedSequences) {
+  const sim::SceneRenderOptions wall = TexturedWall();
+  for (const sim::SceneRenderOptions* ro : {static_cast<const sim::SceneRenderOptions*>(nullptr),
+                                            &wall}) {
+    const RenderedSequence seq = RenderKsBoard3(0, 1000, ro);
+    ASSERT_GT(seq.images.size(), 100u);
+    const AprilGridDetector det(seq.grid);
+    const int period = det.options().track_full_frame_period;
+    ASSERT_GT(period, 1);
+    AprilGridTrack track;
+    int cropped = 0, fell_back = 0, identical = 0, in_a_row = 0;
+    double worst = 0, area = 0;
+    size_t corners = 0;
+    for (size_t k = 0; k < seq.images.size(); ++k) {
+      const AprilGridDetection whole = det.Detect(seq.images[k]);
+      const AprilGridDetection tracked = det.Track(seq.images[k], &track);
+      // Never on the first two frames (no motion known yet).
+      if (k < 2) EXPECT_FALSE(tracked.hint_used) << "frame " << k;
+      const bool crop_only = tracked.hint_used && !tracked.hint_fell_back;
+      in_a_row = crop_only ? in_a_row + 1 : 0;
+      EXPECT_LT(in_a_row, period) << "frame " << k;
+      EXPECT_EQ(track.cropped_frames, in_a_row) << "frame " << k;
+      cropped += tracked.hint_used;
+      fell_back += tracked.hint_fell_back;
+      if (tracked.hint_used) {
+        EXPECT_FALSE(tracked.first_pass_roi.empty());
+        area += static_cast<double>(tracked.first_pass_roi.area()) /
+                static_cast<double>(seq.images[k].total());
+      }
+      const double d = MaxCornerDifference(whole, tracked);
+      EXPECT_GE(d, 0.0) << "frame " << k << ": corner ids differ (" << whole.corners.size()
+                        << " whole image, " << tracked.corners.size() << " tracked)";
+      EXPECT_LE(d, 0.02) << "frame " << k;
+      identical += d == 0.0;
+      worst = std::max(worst, d);
+      corners += tracked.corners.size();
+    }
+    const int n = static_cast<int>(seq.images.size());
+    std::cout << (ro ? "textured wall" : "default background") << ": " << n << " frames, "
+              << corners << " corners, cropped " << cropped << " (mean area "
+              << area / std::max(cropped, 1) << " of the image), fell back " << fell_back
+              << ", identical to the whole image on " << identical << " frames, max difference "
+              << worst << " px\n";
+    // Frames 0 and 1 and every period-th one are whole-image passes by the policy.
+    EXPECT_GE(cropped, (n - 2) * (period - 1) / period - 2);
+    EXPECT_LE(fell_back, cropped / 10);
+  }
+}
+
+// The board leaves the view and comes back: the frames of the sequence shifted sideways
+// step by step until no tag is left in the image, two empty frames, and back. Every frame
+// gives the whole-image detection's corners; once a frame has no board the next one is a
+// whole-image pass (nothing to crop to), and on re-entry the crop resumes only after two
+// frames with the board (the motion must be known again).
+TEST(AprilGridDetector, RegionOfInterestFallsBackWhenTheBoardLeavesAndReenters) {
+  const RenderedSequence seq = RenderKsBoard3(30, 1);
+  ASSERT_EQ(seq.images.size(), 1u);
+  const cv::Mat& base = seq.images[0];
+  const AprilGridDetector det(seq.grid);
+  ASSERT_GE(det.Detect(base).tags.size(), 20u);
+  std::vector<int> shifts;
+  for (int s = 0; s <= 800; s += 40) shifts.push_back(s);    // leaves to the right
+  shifts.push_back(800);                                     // ... stays out
+  for (int s = 800; s >= -40; s -= 40) shifts.push_back(s);  // comes back
+  AprilGridTrack track;
+  bool left = false, reentered = false;
+  int frames_with_board = 0;
+  for (size_t i = 0; i < shifts.size(); ++i) {
+    const cv::Mat m = (cv::Mat_<double>(2, 3) << 1, 0, shifts[i], 0, 1, 0);
+    cv::Mat image;
+    cv::warpAffine(base, image, m, base.size(), cv::INTER_NEAREST, cv::BORDER_CONSTANT,
+                   cv::Scalar(100));
+    const AprilGridDetection whole = det.Detect(image);
+    const AprilGridDetection tracked = det.Track(image, &track);
+    EXPECT_EQ(tracked.tags.size(), whole.tags.size()) << "shift " << shifts[i];
+    const double d = MaxCornerDifference(whole, tracked);
+    EXPECT_GE(d, 0.0) << "shift " << shifts[i];
+    EXPECT_LE(d, 0.02) << "shift " << shifts[i];
+    // Consecutive frames with the board before this one: a crop needs two.
+    const int run_before = frames_with_board;
+    if (run_before < 2) EXPECT_FALSE(tracked.hint_used) << "shift " << shifts[i];
+    const bool found = !tracked.tags.empty();
+    frames_with_board = found ? frames_with_board + 1 : 0;
+    if (!found) left = true;
+    if (left && found) reentered = true;
+    if (reentered && run_before == 2) EXPECT_TRUE(tracked.hint_used) << "shift " << shifts[i];
+  }
+  EXPECT_TRUE(left);
+  EXPECT_TRUE(reentered);
+  EXPECT_GE(frames_with_board, 5);
+}
+
+// A jump: the history is from far away in the sequence (frames skipped and not reset) or
+// its board sits where the current board is not. When the crop finds fewer than half of
+// the previous tags (always in the second case), the whole-image pass runs and the result
+// is the whole-image one; otherwise the corners found are the whole image's.
+TEST(AprilGridDetector, RegionOfInterestFallsBackAfterAJump) {
   const RenderedSequence seq = RenderKsBoard3(0, 1000);
   ASSERT_GT(seq.images.size(), 100u);
   const AprilGridDetector det(seq.grid);
   int fell_back = 0;
   for (size_t k = 0; k + 60 < seq.images.size(); k += 20) {
-    const AprilGridDetection far = det.Detect(seq.images[k + 60]);
     const AprilGridDetection single = det.Detect(seq.images[k]);
     ASSERT_GE(single.tags.size(), 4u) << "frame " << k;
-    // Real skip: the detection 3 s later as the hint.
-    const AprilGridDetection skipped = det.Detect(seq.images[k], &far);
+    // Real skip: the detection 3 s later as the history, motion at rest.
+    AprilGridTrack skipped_track;
+    skipped_track.previous = det.Detect(seq.images[k + 60]);
+    skipped_track.motion_px = 0.0;
+    const AprilGridDetection skipped = det.Track(seq.images[k], &skipped_track);
     EXPECT_TRUE(skipped.hint_used);
     fell_back += skipped.hint_fell_back;
-    const double d = MaxCornerDifference(single, skipped);
-    EXPECT_GE(d, 0.0) << "frame " << k;
-    EXPECT_LE(d, 0.05) << "frame " << k;
-    // Synthetic jump: the board's tags squeezed into a 40 px box in the image corner
-    // farthest from the current board (no tag fits there), all tags kept.
+    if (skipped.hint_fell_back) {
+      EXPECT_EQ(MaxCornerDifference(single, skipped), 0.0) << "frame " << k;
+    } else {
+      // The crop found enough tags: a tag the crop misses and the painted passes do not
+      // free can be lost until the next whole-image pass; the corners found agree.
+      EXPECT_GE(skipped.corners.size(), single.corners.size() * 9 / 10) << "frame " << k;
+      const CornerAgreement agree = CompareCorners(single, skipped, 0.02);
+      EXPECT_EQ(agree.common, skipped.corners.size()) << "frame " << k;
+      EXPECT_EQ(agree.close, agree.common) << "frame " << k;
+    }
+    // Synthetic jump: the board's tags squeezed into an 8 px box in the image corner
+    // farthest from the current board (no tag fits in the crop), all tags kept.
     double cx = 0, cy = 0;
     for (const auto& c : single.corners) {
       cx += c.uv_px.x() / static_cast<double>(single.corners.size());
@@ -480,22 +580,57 @@ TEST(AprilGridDetector, TrackingFallsBackAfterAJump) {
     }
     const Eigen::Vector2d origin(cx < seq.images[k].cols / 2 ? seq.images[k].cols - 40 : 0,
                                  cy < seq.images[k].rows / 2 ? seq.images[k].rows - 40 : 0);
-    AprilGridDetection moved = single;
-    for (auto& t : moved.tags)
+    AprilGridTrack moved;
+    moved.previous = single;
+    moved.motion_px = 0.0;
+    for (auto& t : moved.previous.tags)
       for (int i = 0; i < 4; ++i)
         t.corners_px[i] = origin + Eigen::Vector2d(i == 1 || i == 2 ? 8 : 0, i >= 2 ? 8 : 0);
-    const AprilGridDetection jumped = det.Detect(seq.images[k], &moved);
+    const AprilGridDetection jumped = det.Track(seq.images[k], &moved);
     EXPECT_TRUE(jumped.hint_used) << "frame " << k;
     EXPECT_TRUE(jumped.hint_fell_back) << "frame " << k;
     EXPECT_EQ(MaxCornerDifference(single, jumped), 0.0) << "frame " << k;
     EXPECT_EQ(jumped.passes, single.passes + 1) << "frame " << k;
+    EXPECT_EQ(moved.cropped_frames, 0);  // the fallback was a whole-image pass
   }
   std::cout << "skips of 60 frames: " << fell_back << " fell back\n";
-  // No hint (empty previous detection): exactly the single-image path.
-  const AprilGridDetection none;
-  const AprilGridDetection a = det.Detect(seq.images[0], &none);
+  // No history: exactly the whole-image path, and the track now holds this frame.
+  AprilGridTrack none;
+  const AprilGridDetection a = det.Track(seq.images[0], &none);
   EXPECT_FALSE(a.hint_used);
   EXPECT_EQ(MaxCornerDifference(a, det.Detect(seq.images[0])), 0.0);
+  EXPECT_EQ(MaxCornerDifference(none.previous, a), 0.0);
+  EXPECT_LT(none.motion_px, 0.0);
+}
+
+// Bad input to the stateful path: an empty image, a colour or 16-bit image, or no track
+// state throw InputError; the track is left as it was, and the next good frame continues
+// from it (cropped, with the result of the whole-image detection).
+TEST(AprilGridDetector, RegionOfInterestRejectsBadImagesAndKeepsTheTrack) {
+  const RenderedSequence seq = RenderKsBoard3(40, 4);
+  ASSERT_EQ(seq.images.size(), 4u);
+  const AprilGridDetector det(seq.grid);
+  AprilGridTrack track;
+  for (size_t k = 0; k < 3; ++k) det.Track(seq.images[k], &track);
+  ASSERT_GE(track.motion_px, 0.0);
+  const AprilGridTrack before = track;
+  cv::Mat colour, wide;
+  cv::cvtColor(seq.images[3], colour, cv::COLOR_GRAY2BGR);
+  seq.images[3].convertTo(wide, CV_16U);
+  for (const cv::Mat* bad : {&colour, &wide}) {
+    EXPECT_THROW(det.Track(*bad, &track), InputError);
+    EXPECT_EQ(MaxCornerDifference(track.previous, before.previous), 0.0);
+    EXPECT_EQ(track.motion_px, before.motion_px);
+    EXPECT_EQ(track.cropped_frames, before.cropped_frames);
+  }
+  EXPECT_THROW(det.Track(cv::Mat(), &track), InputError);
+  EXPECT_THROW(det.Track(seq.images[3], nullptr), InputError);
+  EXPECT_THROW(det.Detect(colour), InputError);
+  EXPECT_EQ(track.cropped_frames, before.cropped_frames);
+  const AprilGridDetection next = det.Track(seq.images[3], &track);
+  EXPECT_TRUE(next.hint_used);
+  EXPECT_LE(MaxCornerDifference(next, det.Detect(seq.images[3])), 0.02);
+  EXPECT_GE(MaxCornerDifference(next, det.Detect(seq.images[3])), 0.0);
 }
 
 }  // namespace

@@ -1,5 +1,6 @@
 #include "pipeline/image_frontend.h"
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 
@@ -112,9 +113,9 @@ TEST(ImageFrontend, KltTracksFeaturesAcrossShiftedImages) {
   std::filesystem::remove_all(dir);
 }
 
-// AprilGrid mode over rendered ks-board3 PNGs (seed 3): the front end passes the previous
-// frame's detection as the hint (counted), gives the corners of the single-image
-// detection of each file, and forgets the hint after a missing frame.
+// AprilGrid mode over rendered ks-board3 PNGs (seed 3): the front end detects through its
+// own AprilGridTrack (the cropped frames counted), gives the corners of the single-image
+// detection of each file, and forgets the history after a missing frame.
 TEST(ImageFrontend, AprilGridUsesThePreviousFrameAndResetsAfterASkip) {
   const sim::SimulationConfig config = sim::Noiseless(sim::ScenarioConfig("ks-board3"));
   constexpr uint64_t kSeed = 3;
@@ -132,7 +133,7 @@ TEST(ImageFrontend, AprilGridUsesThePreviousFrameAndResetsAfterASkip) {
     std::string why;
     if (k == 24) {
       EXPECT_FALSE(fe.Process(&f, &why));
-      EXPECT_EQ(fe.counters().grid_hint_used, 3);
+      EXPECT_EQ(fe.counters().grid_hint_used, 2);
       continue;
     }
     f.image_path = dir + "/f" + std::to_string(k) + ".png";
@@ -146,9 +147,10 @@ TEST(ImageFrontend, AprilGridUsesThePreviousFrameAndResetsAfterASkip) {
       EXPECT_EQ(f.features[i].feature_id, ref.corners[i].feature_id);
       EXPECT_LT((f.features[i].uv_px - ref.corners[i].uv_px).norm(), 0.05) << "frame " << k;
     }
-    // Hint on every frame but the first and the one after the skip.
-    const int64_t expected_hints = k < 24 ? static_cast<int64_t>(k - 20)
-                                           : static_cast<int64_t>(k - 22);
+    // A crop on every frame but the first two of each run (the motion between two
+    // detections must be known): 22, 23, then 27.
+    const int64_t expected_hints = k < 24 ? std::max<int64_t>(0, static_cast<int64_t>(k) - 21)
+                                           : 2 + std::max<int64_t>(0, static_cast<int64_t>(k) - 26);
     EXPECT_EQ(fe.counters().grid_hint_used, expected_hints) << "frame " << k;
   }
   EXPECT_EQ(fe.counters().images_processed, 7);

@@ -3,6 +3,7 @@
 // seeded clone window (NEES and gate rate).
 #include "update/msckf_updater.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <vector>
@@ -14,6 +15,7 @@
 #include "math/so3.h"
 #include "sim/sim_config.h"
 #include "state/state_helper.h"
+#include "update/feature_linearity.h"
 #include "update/nullspace.h"
 #include "test_support/numeric_diff.h"
 #include "test_support/test_rng.h"
@@ -526,6 +528,64 @@ TEST(MsckfUpdater, RejectionCounters) {
   EXPECT_TRUE(res.updated);
   EXPECT_EQ(up.counters().tracks_used, 2);
   EXPECT_NE(c.Summary().find("large_reprojection_error=1"), std::string::npos) << c.Summary();
+}
+
+// max_feature_relative_sigma: a track beyond it is not used (and counted), but only once
+// td's sigma is at or below feature_test_max_td_sigma_s (the scene's: 2 ms).
+TEST(MsckfUpdater, PoorlyConditionedTracksAreNotUsedOnceTdHasSettled) {
+  sim::SimRng rng = testing::TestRng(32);
+  Scene s = MakeScene(6, 4, &rng);
+  const std::vector<MsckfTrack> tracks = Observe(s, 0.5, &rng);
+  MsckfOptions o;
+  o.pixel_sigma_px = 0.5;
+  std::vector<double> rel;
+  {
+    MsckfUpdater up(o, sim::CameraSimConfig::EurocIntrinsics());
+    for (const MsckfTrack& t : tracks) {
+      MsckfFeatureSystem sys;
+      ASSERT_EQ(up.Linearize(*s.state, t, &sys), MsckfTrackStatus::kUsed);
+      rel.push_back(FeatureRelativeSigma(*s.state, sys, o.pixel_sigma_px));
+      EXPECT_TRUE(std::isfinite(rel.back()) && rel.back() > 0.0);
+    }
+  }
+  std::vector<double> sorted = rel;
+  std::sort(sorted.begin(), sorted.end());
+  o.max_feature_relative_sigma = 0.5 * (sorted[1] + sorted[2]);  // two pass, two do not
+  const double td_sigma_s = std::sqrt(s.state->Covariance(s.state->td())(0, 0));
+  ASSERT_NEAR(td_sigma_s, 0.002, 1e-3);
+  for (const double td_max : {0.5 * td_sigma_s, 2.0 * td_sigma_s, 0.0}) {
+    o.feature_test_max_td_sigma_s = td_max;
+    sim::SimRng same = testing::TestRng(32);
+    Scene copy = MakeScene(6, 4, &same);  // the scene of s, before its update
+    MsckfUpdater up(o, sim::CameraSimConfig::EurocIntrinsics());
+    const MsckfUpdateResult res = up.Update(copy.state.get(), tracks);
+    const bool applied = td_max == 0.0 || td_max >= td_sigma_s;
+    EXPECT_EQ(res.counts.poorly_conditioned, applied ? 2 : 0) << "td_max " << td_max;
+    EXPECT_EQ(res.counts.tracks_used, applied ? 2 : 4) << res.counts.Summary();
+    EXPECT_EQ(res.counts.tracks_rejected(), applied ? 2 : 0);
+    if (applied) EXPECT_NE(res.counts.Summary().find("poorly_conditioned=2"), std::string::npos);
+  }
+}
+
+// second_order_inflation: the update takes less information from the same tracks (R
+// larger), and exactly the plain update's at scale 0.
+TEST(MsckfUpdater, SecondOrderInflationWeakensTheUpdate) {
+  MsckfOptions o;
+  o.pixel_sigma_px = 0.5;
+  double trace[2] = {0.0, 0.0};
+  for (int with = 0; with < 2; ++with) {
+    sim::SimRng rng = testing::TestRng(33);
+    Scene s = MakeScene(6, 6, &rng);
+    const std::vector<MsckfTrack> tracks = Observe(s, 0.5, &rng);
+    o.second_order_inflation = with ? 1.0 : 0.0;
+    MsckfUpdater up(o, sim::CameraSimConfig::EurocIntrinsics());
+    const MsckfUpdateResult res = up.Update(s.state.get(), tracks);
+    ASSERT_TRUE(res.updated);
+    EXPECT_EQ(res.counts.tracks_used, 6) << res.counts.Summary();
+    trace[with] = s.state->Covariance(s.state->extrinsics()).trace();
+  }
+  EXPECT_GT(trace[1], trace[0]);
+  EXPECT_LT(trace[1], 1.5 * trace[0]);  // a second-order term: small on this scene
 }
 
 TEST(MsckfUpdater, ChiSquareGateRejectsOutlier) {

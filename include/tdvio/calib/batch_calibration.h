@@ -3,8 +3,10 @@
 // random walks, board corners observed at t_cam + td with td a parameter, the extrinsics
 // T_C_I, gravity in the board frame; Ceres with a sparse solver (SuiteSparse) and a robust
 // loss; the covariance of td and the extrinsics from the solution.
-// Derivation, the choice of discrete states over a B-spline, and the approximations:
-// docs/math/batch_calibration.md.
+// The motion may instead be a continuous-time B-spline (options.motion = kSpline, Kalibr's
+// model: the IMU samples as the spline's rate and specific force, the biases as splines).
+// Derivation, the choice of discrete states as the default, the spline's parametrisation,
+// and the approximations: docs/math/batch_calibration.md.
 //
 // Usage:
 //   BatchSeed seed = BatchSeedFromCamchain(calib);          // or from the filter / TD-ICP
@@ -57,6 +59,14 @@ enum class BatchImuInterpolation { kLinear, kCubic };
 inline constexpr OptionChoice<BatchImuInterpolation> kBatchImuInterpolationChoices[] = {
     {BatchImuInterpolation::kLinear, "linear"}, {BatchImuInterpolation::kCubic, "cubic"}};
 
+/// The motion model between the frames (docs/math/batch_calibration.md): discrete IMU states
+/// at the frames joined by preintegrated IMU factors, or a continuous-time B-spline pose
+/// (Kalibr's model; the IMU samples as its angular rate and specific force, the biases as
+/// splines).
+enum class BatchMotionModel { kDiscrete, kSpline };
+inline constexpr OptionChoice<BatchMotionModel> kBatchMotionModelChoices[] = {
+    {BatchMotionModel::kDiscrete, "discrete"}, {BatchMotionModel::kSpline, "spline"}};
+
 enum class BatchRobustLoss { kNone, kHuber, kCauchy };
 inline constexpr OptionChoice<BatchRobustLoss> kBatchRobustLossChoices[] = {
     {BatchRobustLoss::kNone, "none"}, {BatchRobustLoss::kHuber, "huber"},
@@ -75,6 +85,12 @@ struct BatchCalibrationOptions {
   bool estimate_td = true;
   bool estimate_extrinsics = true;
   BatchImuModel imu_model = BatchImuModel::kCalibrated;
+  BatchMotionModel motion = BatchMotionModel::kDiscrete;
+  /// motion spline: knots per second of the pose spline (Kalibr's kalibr_calibrate_imu_camera:
+  /// 100), of the bias splines (Kalibr: 50), and the splines' order (degree + 1; Kalibr: 6).
+  double spline_knots_per_s = 100.0;
+  double spline_bias_knots_per_s = 50.0;
+  int spline_order = 6;
   /// The readings between samples (docs/math/batch_calibration.md): a Catmull-Rom cubic
   /// through the samples, integrated in imu_substeps sub-steps per sample interval; with
   /// imu_samples average, the samples' box average is undone first.
@@ -117,6 +133,19 @@ struct BatchCalibrationOptions {
             "estimate T_cam_imu");
     t.Choice("imu_model", s.imu_model, kBatchImuModelChoices,
              "IMU intrinsics estimated (Kalibr's IMU models)");
+    t.Choice("motion", s.motion, kBatchMotionModelChoices,
+             "motion model: discrete states with preintegration, or a B-spline");
+    t.Field("spline_knots_per_s", s.spline_knots_per_s, OptionRange::Closed(1.0, 1000.0),
+            "pose spline knots per second (motion spline)");
+    t.Field("spline_bias_knots_per_s", s.spline_bias_knots_per_s, OptionRange::Closed(0.1, 1000.0),
+            "bias spline knots per second (motion spline)");
+    t.Field("spline_order", s.spline_order, OptionRange::Closed(4, 6),
+            "order (degree + 1) of the splines: 4 or 6 (motion spline)");
+    t.Require(s.spline_order == 4 || s.spline_order == 6, "spline_order", "be 4 or 6");
+    t.Require(s.motion == BatchMotionModel::kDiscrete || s.imu_samples == BatchImuSamples::kPoint,
+              "imu_samples", "be point with motion spline (samples are the spline's values)");
+    t.Require(s.motion == BatchMotionModel::kDiscrete || s.imu_model == BatchImuModel::kCalibrated,
+              "imu_model", "be calibrated with motion spline (the spline has no IMU intrinsics)");
     t.Choice("imu_interpolation", s.imu_interpolation, kBatchImuInterpolationChoices,
              "IMU readings between samples");
     t.Field("imu_substeps", s.imu_substeps, OptionRange::Closed(1, 32),
@@ -202,12 +231,19 @@ struct BatchCalibrationResult {
   BatchImuInterpolation imu_interpolation = BatchImuInterpolation::kCubic;
   int imu_substeps = 4;
   BatchImuSamples imu_samples = BatchImuSamples::kPoint;
+  BatchMotionModel motion = BatchMotionModel::kDiscrete;
+  /// motion spline: the splines' order, knot rates and numbers of control points.
+  int spline_order = 0;
+  double spline_knots_per_s = 0, spline_bias_knots_per_s = 0;
+  int64_t spline_pose_knots = 0, spline_bias_knots = 0;
   ImuIntrinsicsVector imu_intrinsics = ImuIntrinsicsVector::Zero();  ///< zero when not estimated
   ImuIntrinsicsVector imu_intrinsics_sigma = ImuIntrinsicsVector::Zero();
   std::vector<BatchSeedState> trajectory;  ///< the estimated IMU states at t_cam + td
   BatchResidualStats reprojection_seed;    ///< corners at the seed [px]
   BatchResidualStats reprojection;         ///< corners at the solution [px]
-  BatchResidualStats imu;                  ///< whitened preintegration factors [sigma]
+  /// Whitened IMU residuals [sigma]: preintegration factors (9 dof, motion discrete) or
+  /// samples (gyro + accelerometer, 6 dof, motion spline).
+  BatchResidualStats imu;
   int64_t frames_used = 0, frames_skipped = 0, corners_used = 0;
   int solves = 0, iterations = 0;
   double cost_seed = 0, cost_final = 0;

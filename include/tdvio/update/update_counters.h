@@ -56,6 +56,9 @@ struct MsckfCounters {
   /// Triangulation failures by TriangulationStatus (index = static_cast<int>(status)).
   std::array<int64_t, kNumTriangulationStatus> triangulation{};
   int64_t projection_failed = 0;
+  /// Not used: the feature too nonlinear (MsckfOptions::max_feature_relative_sigma), or
+  /// its second-order inflation failed (second_order_inflation: Hessian or Cholesky).
+  int64_t poorly_conditioned = 0;
   int64_t gated = 0;
   /// As ObservationCounts::nis_used / nis_dof, over the used tracks (after the null-space
   /// projection: 2 x views - 3 dof each).
@@ -70,7 +73,7 @@ struct MsckfCounters {
   int64_t rows_after_compression = 0;
 
   int64_t tracks_rejected() const {
-    return too_short + triangulation_failed + projection_failed + gated;
+    return too_short + triangulation_failed + projection_failed + poorly_conditioned + gated;
   }
   void Add(const MsckfCounters& o);
   /// One line "tracks=.. used=.. too_short=.. triangulation{reason=n ..} ..." for logs.

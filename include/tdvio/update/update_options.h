@@ -59,6 +59,10 @@ struct MapUpdaterOptions {
   /// its own time (one frame alone does not tell td from the initial pose); 0: the first
   /// frame updates alone.
   double first_window_s = 1.0;
+  /// The first window's earlier frames carry the IMU noise between their times and the
+  /// state's (docs/math/map_update.md, "Process noise in the first window"); false: their
+  /// poses are taken as exact functions of the state's (the model before session 10).
+  bool first_window_process_noise = true;
   /// While the state's spread makes the gate wide, observations inconsistent with the
   /// frame's RANSAC-PnP pose are removed before the update.
   PnpConsistencyOptions pnp;
@@ -81,6 +85,8 @@ struct MapUpdaterOptions {
             "iterate while the state spreads predictions by more than this many pixel sigmas");
     t.Field("first_window_s", s.first_window_s, OptionRange::NonNegative(),
             "the first update waits for this span of frames and uses them all [s]; 0: off");
+    t.Field("first_window_process_noise", s.first_window_process_noise, OptionRange::Any(),
+            "the first window's frames carry the IMU noise between their times and the state's");
     t.Section("pnp", s.pnp);
   }
   std::string validate() const;  ///< "" when valid, else the reason
@@ -150,6 +156,19 @@ struct MsckfOptions {
   double gating_probability = 0.95;  ///< chi-square gate per feature (dof 2M-3), in (0, 1)
   bool enable_gating = true;         ///< (tests) false: no gate
   int min_track_length = 3;          ///< observations with a clone; >= 2
+  /// Linearity test of a track's feature (docs/math/msckf.md, "Low-parallax tracks"): a
+  /// track whose triangulated feature has a pixel-noise sigma (its largest axis,
+  /// sigma_px / sqrt(lambda_min(H_f^T H_f))) above this fraction of its distance to the
+  /// newest camera is not used, once td's sigma is at or below feature_test_max_td_sigma_s
+  /// (the first window, td still far off, needs those tracks). 0: off.
+  double max_feature_relative_sigma = 0.0;
+  /// td's sigma [s] at or below which max_feature_relative_sigma applies; 0: always.
+  double feature_test_max_td_sigma_s = 1e-3;
+  /// R of a track inflated by the second-order rest of its feature's error
+  /// (docs/math/msckf.md, "Low-parallax tracks"): sigma^2 I + scale * S, S the covariance
+  /// of 1/2 dp_f^T (d^2 uv / dp_f^2) dp_f with dp_f ~ N(0, sigma^2 (H_f^T H_f)^-1); the track
+  /// is whitened by it before the null-space projection. 0: off.
+  double second_order_inflation = 0.0;
   /// Linearisation of the clone blocks and H_f (fej and oc need the clones' first
   /// estimates to be the values the propagation's FEJ Phi transports, see msckf_mode.cpp).
   MsckfJacobians jacobians = MsckfJacobians::kOc;
@@ -175,6 +194,15 @@ struct MsckfOptions {
             "chi-square gate per track (dof 2M - 3)");
     t.Field("min_track_length", s.min_track_length, OptionRange::AtLeast(2),
             "observations with a clone a track needs");
+    t.Field("max_feature_relative_sigma", s.max_feature_relative_sigma,
+            OptionRange::NonNegative(),
+            "a track whose feature's pixel-noise sigma exceeds this fraction of its distance "
+            "is not used (once td has settled); 0: off");
+    t.Field("feature_test_max_td_sigma_s", s.feature_test_max_td_sigma_s,
+            OptionRange::NonNegative(),
+            "td sigma [s] at or below which max_feature_relative_sigma applies; 0: always");
+    t.Field("second_order_inflation", s.second_order_inflation, OptionRange::NonNegative(),
+            "scale of the feature's second-order rest added to a track's R; 0: off");
     t.Choice("jacobians", s.jacobians, kMsckfJacobiansChoices,
              "fej: at the first estimates; current; oc: current, observability-constrained");
     t.Field("check_covariance_pd", s.check_covariance_pd, OptionRange::Any(),
