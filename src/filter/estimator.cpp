@@ -360,8 +360,7 @@ FrameResult Estimator::Impl::Process(const CameraFrame& frame) {
     if (initialized && IsProcessed(res.status)) {
       CheckHealth(&res);
       if (initialized && state->td().estimated()) {
-        const int i = state->td().id();
-        identifiability.AddTdSigma(state->t_ns(), std::sqrt(state->covariance()(i, i)));
+        identifiability.AddTdSigma(state->t_ns(), state->td_sigma_s());
       }
     }
     const std::string first_window_message = first_window.TakeMessage();

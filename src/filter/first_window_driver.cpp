@@ -12,12 +12,6 @@
 
 namespace tdvio {
 
-double TdSigmaOf(const State& s) {
-  if (!s.td().estimated()) return 0.0;
-  const int i = s.td().id();
-  return std::sqrt(std::max(s.covariance()(i, i), 0.0));
-}
-
 FirstWindowDriver::FirstWindowDriver(const EstimatorOptions& options, int window_frames)
     : options_(options),
       recorder_(window_frames > 0, window_frames, options.msckf.relinearize_min_td_change_s,
@@ -117,7 +111,7 @@ void FirstWindowDriver::Relinearize(FirstWindowHost* host) {
   const double linear_range_s =
       options_.msckf.relinearize_linear_range_sigma * options_.prior.td_sigma_s;
   if (host->filter_mode().updates_done() == 0 && host->filter_mode().first_update_attempted() &&
-      std::abs(moved_ms) <= 1e3 * linear_range_s && TdSigmaOf(*old.state) <= linear_range_s) {
+      std::abs(moved_ms) <= 1e3 * linear_range_s && old.state->td_sigma_s() <= linear_range_s) {
     host->PutFilter(std::move(old));
     recorder_.Release();
     os << "first window re-run at td " << 1e3 * td_s << " ms discarded (pass "
@@ -191,7 +185,7 @@ void FirstWindowDriver::SearchTd(FirstWindowHost* host) {
     // A run whose updates leave td's sigma beyond the linear range has not determined td.
     const double linear_range_s = k.relinearize_linear_range_sigma * options_.prior.td_sigma_s;
     if (host->filter_mode().updates_done() > 0 && run.tracks_used > best_used &&
-        TdSigmaOf(host->filter_state()) <= linear_range_s) {
+        host->filter_state().td_sigma_s() <= linear_range_s) {
       best = host->TakeFilter();
       best_td_s = td_s;
       best_used = run.tracks_used;

@@ -126,7 +126,4 @@ class FirstWindowDriver {
   std::string message_;
 };
 
-/// td's sigma in s (0 when td is not estimated).
-double TdSigmaOf(const State& s);
-
 }  // namespace tdvio

@@ -28,8 +28,7 @@ MapMode::MapMode(const EstimatorOptions& options, const CameraIntrinsics& intrin
 
 int64_t MapMode::imu_lookahead_ns(const State& state) const {
   if (update_.iterations <= 1 || !state.td().estimated()) return 0;
-  const double sigma_td_s = std::sqrt(state.covariance()(state.td().id(), state.td().id()));
-  return SecondsToNs(std::min(3.0 * sigma_td_s, 0.5));
+  return SecondsToNs(std::min(3.0 * state.td_sigma_s(), 0.5));
 }
 
 std::unique_ptr<EstimatorMode> MapMode::Fresh() const {

@@ -111,10 +111,8 @@ ModeUpdate SlamMode::Update(State* state, const CameraFrame& frame, const FrameC
   // 3. Tracks of the other features. The first MSCKF update (the first window) has not been
   // done while updates_done_ is 0: until then every ended track is its (bootstrap). So it is
   // while td's sigma is above slam.init_max_td_sigma_s (when set): no landmark yet.
-  const int td_id = state->td().id();
-  const double td_variance = td_id >= 0 ? state->covariance()(td_id, td_id) : 0.0;
-  const bool td_unsettled = slam_.init_max_td_sigma_s > 0 &&
-                            td_variance > slam_.init_max_td_sigma_s * slam_.init_max_td_sigma_s;
+  const bool td_unsettled =
+      slam_.init_max_td_sigma_s > 0 && state->td_sigma_s() > slam_.init_max_td_sigma_s;
   const bool bootstrap = updates_done_ == 0 || td_unsettled;
   std::vector<MsckfTrack> ended = EndedTracks(state, t, others);
   if (!slam_.hybrid && !bootstrap) {

@@ -1,6 +1,8 @@
 #include "state/state.h"
 
+#include <algorithm>
 #include <cassert>
+#include <cmath>
 #include <string>
 
 #include "tdvio/core/error.h"
@@ -57,6 +59,12 @@ Eigen::MatrixXd State::Covariance(const std::vector<const Variable*>& vars) cons
     for (int i = 0; i < v->size(); ++i) idx.push_back(v->id() + i);
   }
   return P_(idx, idx);
+}
+
+double State::td_sigma_s() const {
+  if (!td_->estimated()) return 0.0;
+  const int i = td_->id();
+  return std::sqrt(std::max(P_(i, i), 0.0));
 }
 
 Eigen::MatrixXd State::Covariance(const Variable& var) const {

@@ -68,6 +68,8 @@ class State {
   Eigen::MatrixXd Covariance(const std::vector<const Variable*>& vars) const;
   /// Marginal covariance of one estimated variable.
   Eigen::MatrixXd Covariance(const Variable& var) const;
+  /// td's sigma [s] from the covariance (0 when td is not estimated).
+  double td_sigma_s() const;
   /// Variables in the covariance, by increasing id.
   const std::vector<Variable*>& estimated_variables() { return order_; }
   std::vector<const Variable*> estimated_variables() const {

@@ -113,11 +113,9 @@ void MsckfUpdater::BuildStacked(const State& state, const std::vector<MsckfTrack
   std::vector<Accepted> accepted;
   // The feature linearity test applies once td has settled (docs/math/msckf.md,
   // "Low-parallax tracks"): the first window, td still far off, needs those tracks.
-  const int td_id = state.td().id();
-  const double td_variance = td_id >= 0 ? state.covariance()(td_id, td_id) : 0.0;
   const double td_max = options_.feature_test_max_td_sigma_s;
   const bool test_linearity = options_.max_feature_relative_sigma > 0.0 &&
-                              (td_max == 0.0 || td_variance <= td_max * td_max);
+                              (td_max == 0.0 || state.td_sigma_s() <= td_max);
   MsckfFeatureSystem sys;
   for (const MsckfTrack& track : tracks) {
     ++cnt.tracks;

@@ -45,6 +45,14 @@ TEST(StateHelper, AddToCovarianceRejectsBadPriorAndDuplicates) {
   EXPECT_EQ(st.dim(), 1);
 }
 
+TEST(State, TdSigmaIsZeroUntilEstimatedThenFromTheCovariance) {
+  State st(ImuStateValue(), Eigen::Quaterniond::Identity(), Eigen::Vector3d::Zero(), 0.0, 0);
+  EXPECT_EQ(st.td_sigma_s(), 0.0);
+  StateHelper::AddToCovariance(&st, &st.imu(), Eigen::MatrixXd::Identity(15, 15));
+  StateHelper::AddToCovariance(&st, &st.td(), Eigen::MatrixXd::Identity(1, 1) * 4e-6);
+  EXPECT_DOUBLE_EQ(st.td_sigma_s(), 2e-3);
+}
+
 TEST(StateHelper, EkfUpdateIsJosephAndKeepsPsymmetricPd) {
   auto st = MakeState();
   const Eigen::MatrixXd P0 = st->covariance();
