@@ -8,21 +8,6 @@
 
 namespace tdvio {
 
-namespace {
-
-// Camera pose of clone t: R_C_G and p_G_C (T_G_C = T_G_I T_I_C).
-bool CameraOfClone(const State& state, int64_t t, Eigen::Matrix3d* R_C_G, Eigen::Vector3d* p_G_C) {
-  const PoseVariable* c = state.clone(t);
-  if (c == nullptr) return false;
-  const Extrinsics& ex = state.extrinsics();
-  const Eigen::Matrix3d R_G_C = c->R_G_I() * ex.R_C_I().transpose();
-  *R_C_G = R_G_C.transpose();
-  *p_G_C = c->p_G_I() - R_G_C * ex.p_C_I();
-  return true;
-}
-
-}  // namespace
-
 double FeatureRelativeSigma(const State& state, const MsckfFeatureSystem& system,
                             double sigma_px) {
   // docs/math/msckf.md, "Low-parallax tracks": the feature's covariance from the pixel

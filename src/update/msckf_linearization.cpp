@@ -48,6 +48,17 @@ const char* MsckfTrackStatusName(MsckfTrackStatus status) {
   return "unknown";
 }
 
+bool CameraOfClone(const State& state, int64_t t_cam_ns, Eigen::Matrix3d* R_C_G,
+                   Eigen::Vector3d* p_G_C) {
+  const PoseVariable* c = state.clone(t_cam_ns);
+  if (c == nullptr) return false;
+  const Extrinsics& ex = state.extrinsics();
+  const Eigen::Matrix3d R_G_C = c->R_G_I() * ex.R_C_I().transpose();
+  *R_C_G = R_G_C.transpose();
+  *p_G_C = c->p_G_I() - R_G_C * ex.p_C_I();
+  return true;
+}
+
 bool PredictPixel(const CameraModel& camera, const Eigen::Matrix3d& R_G_I,
                   const Eigen::Vector3d& p_G_I, const Eigen::Matrix3d& R_C_I,
                   const Eigen::Vector3d& p_C_I, const Eigen::Vector3d& p_G_f,

@@ -69,6 +69,11 @@ bool PredictPixel(const CameraModel& camera, const Eigen::Matrix3d& R_G_I,
                   Eigen::Matrix<double, 2, 6>* duv_dextrinsics = nullptr,
                   Eigen::Matrix<double, 2, 3>* duv_dpf = nullptr, double min_depth_m = 1e-3);
 
+/// Camera pose of the clone keyed t_cam_ns at the current extrinsics: R_C_G and p_G_C
+/// (T_G_C = T_G_I T_I_C). False if there is no such clone.
+bool CameraOfClone(const State& state, int64_t t_cam_ns, Eigen::Matrix3d* R_C_G,
+                   Eigen::Vector3d* p_G_C);
+
 /// Triangulates one track from the state's clones and extrinsics and linearises its
 /// observations (no null-space projection, no gate): the clone blocks at the clones' first
 /// estimates (jacobians kFej) or current values (kCurrent, kOc; with kOc the returned

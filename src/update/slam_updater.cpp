@@ -212,9 +212,9 @@ std::vector<LandmarkInitStatus> SlamUpdater::Initialize(State* state,
                                                            C, Eigen::EigenvaluesOnly)
                                                            .eigenvalues()
                                                            .maxCoeff()));
-      const PoseVariable* newest = state->clone(sys.clone_keys.back());
-      const Eigen::Matrix3d R_G_C = newest->R_G_I() * state->extrinsics().R_C_I().transpose();
-      const Eigen::Vector3d p_G_C = newest->p_G_I() - R_G_C * state->extrinsics().p_C_I();
+      Eigen::Matrix3d R_C_G;
+      Eigen::Vector3d p_G_C;
+      CameraOfClone(*state, sys.clone_keys.back(), &R_C_G, &p_G_C);  // LinearizeTrack used it
       const double distance = (sys.p_G_f - p_G_C).norm();
       if (!(sigma_max <= max_relative_sigma * distance)) {
         status.push_back(LandmarkInitStatus::kPoorlyConditioned);
