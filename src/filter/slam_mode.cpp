@@ -27,9 +27,9 @@ SlamMode::SlamMode(const EstimatorOptions& options, const CameraIntrinsics& intr
       given_(options),
       slam_(options.slam),
       slam_updater_(updater_.options(), intrinsics),  // the MSCKF part's: shared
-      init_length_(options.slam.hybrid ? tracks_.max_track_length()
-                                       : std::min(options.slam.init_observations,
-                                                  tracks_.max_track_length())) {}
+      init_length_(options.slam.hybrid || options.slam.init_observations == 0
+                       ? tracks_.max_track_length()
+                       : std::min(options.slam.init_observations, tracks_.max_track_length())) {}
 
 std::unique_ptr<EstimatorMode> SlamMode::Fresh() const {
   return std::make_unique<SlamMode>(given_, slam_updater_.camera().intrinsics());

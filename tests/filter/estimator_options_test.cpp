@@ -107,6 +107,12 @@ TEST(EstimatorOptions, RangesAndConditionsComeFromTheTable) {
   o.slam.max_landmarks = 10;
   o.slam.init_observations = 2;
   EXPECT_NE(o.validate().find("slam.init_observations"), std::string::npos) << o.validate();
+  o.slam.init_observations = 3;
+  EXPECT_EQ(o.validate(), "");
+  o.slam.init_observations = 0;  // the MSCKF track length
+  EXPECT_EQ(o.validate(), "");
+  o.slam.init_observations = -1;
+  EXPECT_NE(o.validate().find("slam.init_observations"), std::string::npos) << o.validate();
 }
 
 TEST(EstimatorOptions, MovedAndUnknownKeysAreNamed) {

@@ -2,7 +2,8 @@
 // simulator: 50 wall landmarks re-observed around the room, 100 temporary points per frame,
 // true td 20 ms, estimate started at 0), both variants keep the landmark cap, keep persistent
 // landmarks out of view and update them again when they come back, marginalise temporary
-// ones, and end with td and the landmarks consistent with the truth.
+// ones, and end with td and the landmarks consistent with the truth; pure EKF-SLAM's
+// landmarks come from tracks of the whole window unless told otherwise.
 #include <algorithm>
 #include <cmath>
 #include <map>
@@ -28,11 +29,15 @@ struct SlamRun {
   double final_td_error_s = 0, final_td_sigma_s = 0;
   double landmark_nees = 0;
   int landmarks_at_end = 0;
+  /// Fewest frames a feature had been seen in when it entered the state (its track's length
+  /// at the initialisation, or more).
+  int min_frames_seen_at_init = 1 << 30;
   bool stopped = false;
 };
 
+// init_observations < 0: the default.
 SlamRun RunRoom(bool hybrid, int max_landmarks, double duration_s,
-                double init_max_td_sigma_s = 0.0) {
+                double init_max_td_sigma_s = 0.0, int init_observations = -1) {
   sim::SimulationConfig cfg = sim::ScenarioConfig("lm-room");
   cfg.duration_s = duration_s;
   cfg.time_offset.td0_s = 0.020;
@@ -48,6 +53,7 @@ SlamRun RunRoom(bool hybrid, int max_landmarks, double duration_s,
   o.slam.hybrid = hybrid;
   o.slam.max_landmarks = max_landmarks;
   o.slam.init_max_td_sigma_s = init_max_td_sigma_s;
+  if (init_observations >= 0) o.slam.init_observations = init_observations;
   o.init.mode = InitMode::kGroundTruth;
   o.update.pixel_sigma_px = run.truth.pixel_noise_px;
   o.prior.td_sigma_s = 0.03;
@@ -64,13 +70,20 @@ SlamRun RunRoom(bool hybrid, int max_landmarks, double duration_s,
 
   SlamRun out;
   std::set<int64_t> prev_ids, was_out_of_view;
+  std::map<int64_t, int> frames_seen;
   ReplayOptions ro;
   ro.on_processed = [&](const FrameResult& fr, const Estimator& e) {
     const std::vector<LandmarkEstimate> lms = e.landmarks();
     out.max_landmarks_seen = std::max(out.max_landmarks_seen, static_cast<int>(lms.size()));
     std::set<int64_t> in_frame, ids;
-    for (const FeatureObservation& f : frame_of.at(fr.t_cam_ns)->features) in_frame.insert(f.feature_id);
+    for (const FeatureObservation& f : frame_of.at(fr.t_cam_ns)->features) {
+      in_frame.insert(f.feature_id);
+      ++frames_seen[f.feature_id];
+    }
     for (const LandmarkEstimate& l : lms) {
+      if (prev_ids.count(l.feature_id) == 0) {
+        out.min_frames_seen_at_init = std::min(out.min_frames_seen_at_init, frames_seen[l.feature_id]);
+      }
       ids.insert(l.feature_id);
       if (in_frame.count(l.feature_id) == 0) {
         ++out.kept_out_of_view;
@@ -122,6 +135,20 @@ TEST(SlamMode, PureEkfSlamKeepsTheCapAndPersistentLandmarksAndFindsTd) {
   // (47.5 s).
   const SlamRun r = RunRoom(false, 60, 55.0);
   ExpectSound(r, 60);
+}
+
+// slam.init_observations: by default (0) pure EKF-SLAM initialises a landmark only from a track
+// of the MSCKF track length (msckf.max_clones = 15 observations); a given length (5) lets
+// shorter tracks in (docs/math/slam.md, "How long a baseline").
+TEST(SlamMode, PureEkfSlamInitialisesFromWholeWindowTracksByDefault) {
+  const SlamRun whole = RunRoom(false, 60, 20.0);
+  EXPECT_FALSE(whole.stopped);
+  EXPECT_GT(whole.max_landmarks_seen, 0);
+  EXPECT_GE(whole.min_frames_seen_at_init, 15);
+  const SlamRun five = RunRoom(false, 60, 20.0, 0.0, 5);
+  EXPECT_FALSE(five.stopped);
+  EXPECT_GE(five.min_frames_seen_at_init, 5);
+  EXPECT_LT(five.min_frames_seen_at_init, 15);
 }
 
 // slam.init_max_td_sigma_s: no landmark while td's sigma is above it. A wait td never ends

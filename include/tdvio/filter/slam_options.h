@@ -21,9 +21,13 @@ struct SlamOptions {
   /// is then an MSCKF constraint.
   int max_landmarks = 50;
   /// Pure EKF-SLAM: a live track may become a landmark once it spans this many frames (and
-  /// is well conditioned, below), until it reaches the MSCKF track length. The hybrid uses the
-  /// MSCKF track length (msckf.max_track_length).
-  int init_observations = 5;
+  /// is well conditioned, below), until it reaches the MSCKF track length; 0: the MSCKF track
+  /// length (msckf.max_track_length), which the hybrid always uses. A Cartesian landmark
+  /// triangulated from a short baseline carries a large error into every later linearisation
+  /// of its observations, and the extrinsics pay for it: on lm-room 5 frames give a T_C_I
+  /// NEES of 10.1, the 15-frame track length 7.6, a 20-clone window 6.5 (docs/RESULTS.md §12,
+  /// session 12; docs/math/slam.md, "Delayed initialisation").
+  int init_observations = 0;
   /// A landmark seen in at least this many frames is persistent: kept in the state when it
   /// leaves the view (re-observed later: loop correction) until the cap needs its room.
   /// Others are temporary: marginalised at the first frame that does not see them.
@@ -46,8 +50,11 @@ struct SlamOptions {
             "true: SLAM + MSCKF hybrid; false: pure EKF-SLAM");
     t.Field("max_landmarks", s.max_landmarks, OptionRange::AtLeast(1),
             "landmarks in the state at most");
-    t.Field("init_observations", s.init_observations, OptionRange::AtLeast(3),
-            "pure EKF-SLAM: frames a track spans before it may become a landmark");
+    t.Field("init_observations", s.init_observations, OptionRange::AtLeast(0),
+            "pure EKF-SLAM: frames a track spans before it may become a landmark; 0: the "
+            "MSCKF track length");
+    t.Require(s.init_observations == 0 || s.init_observations >= 3, "init_observations",
+              "be 0 (the MSCKF track length) or >= 3");
     t.Field("persistent_min_observations", s.persistent_min_observations,
             OptionRange::AtLeast(1),
             "a landmark seen in this many frames is kept when out of view (persistent)");
