@@ -26,7 +26,7 @@ struct SlamOptions {
   /// triangulated from a short baseline carries a large error into every later linearisation
   /// of its observations, and the extrinsics pay for it: on lm-room 5 frames give a T_C_I
   /// NEES of 10.1, the 15-frame track length 7.6, a 20-clone window 6.5 (docs/RESULTS.md §12,
-  /// session 12; docs/math/slam.md, "Delayed initialisation").
+  /// session 12; docs/math/slam.md, "How long a baseline").
   int init_observations = 0;
   /// A landmark seen in at least this many frames is persistent: kept in the state when it
   /// leaves the view (re-observed later: loop correction) until the cap needs its room.
