@@ -94,7 +94,7 @@ msckf:
 slam:
   hybrid: true  # true: SLAM + MSCKF hybrid; false: pure EKF-SLAM (true | false)
   max_landmarks: 50  # landmarks in the state at most (>= 1)
-  init_observations: 0  # pure EKF-SLAM: frames a track spans before it may become a landmark; 0: the MSCKF track length (>= 0)
+  init_observations: 5  # pure EKF-SLAM: frames a track spans before it may become a landmark; 0: the MSCKF track length (>= 0)
   persistent_min_observations: 30  # a landmark seen in this many frames is kept when out of view (persistent) (>= 1)
   max_init_relative_sigma: 0.05  # a new landmark's pixel-noise sigma at most this fraction of its distance (in [0, 1])
   init_max_td_sigma_s: 0  # no new landmark while td's sigma is above this [s]; 0: no wait (finite and >= 0)

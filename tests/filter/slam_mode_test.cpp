@@ -3,7 +3,7 @@
 // true td 20 ms, estimate started at 0), both variants keep the landmark cap, keep persistent
 // landmarks out of view and update them again when they come back, marginalise temporary
 // ones, and end with td and the landmarks consistent with the truth; pure EKF-SLAM's
-// landmarks come from tracks of the whole window unless told otherwise.
+// landmarks come from tracks of the length it is given.
 #include <algorithm>
 #include <cmath>
 #include <map>
@@ -137,18 +137,18 @@ TEST(SlamMode, PureEkfSlamKeepsTheCapAndPersistentLandmarksAndFindsTd) {
   ExpectSound(r, 60);
 }
 
-// slam.init_observations: by default (0) pure EKF-SLAM initialises a landmark only from a track
-// of the MSCKF track length (msckf.max_clones = 15 observations); a given length (5) lets
-// shorter tracks in (docs/math/slam.md, "How long a baseline").
-TEST(SlamMode, PureEkfSlamInitialisesFromWholeWindowTracksByDefault) {
-  const SlamRun whole = RunRoom(false, 60, 20.0);
-  EXPECT_FALSE(whole.stopped);
-  EXPECT_GT(whole.max_landmarks_seen, 0);
-  EXPECT_GE(whole.min_frames_seen_at_init, 15);
-  const SlamRun five = RunRoom(false, 60, 20.0, 0.0, 5);
+// slam.init_observations: pure EKF-SLAM initialises a landmark from a track of that many
+// frames (5 by default) or, with 0, only from a track of the MSCKF track length
+// (msckf.max_clones = 15 observations; docs/math/slam.md, "How long a baseline").
+TEST(SlamMode, PureEkfSlamInitialisesFromTracksOfTheGivenLength) {
+  const SlamRun five = RunRoom(false, 60, 20.0);
   EXPECT_FALSE(five.stopped);
   EXPECT_GE(five.min_frames_seen_at_init, 5);
   EXPECT_LT(five.min_frames_seen_at_init, 15);
+  const SlamRun whole = RunRoom(false, 60, 20.0, 0.0, 0);
+  EXPECT_FALSE(whole.stopped);
+  EXPECT_GT(whole.max_landmarks_seen, 0);
+  EXPECT_GE(whole.min_frames_seen_at_init, 15);
 }
 
 // slam.init_max_td_sigma_s: no landmark while td's sigma is above it. A wait td never ends
