@@ -14,6 +14,7 @@ void HealthMonitor::Reset() {
   last_update_t_ns_ = 0;
   first_t_ns_ = -1;
   refused_since_update_ = 0;
+  ended_before_init_since_update_ = 0;
   declared_ = false;
 }
 
@@ -54,7 +55,9 @@ std::string HealthMonitor::AddFrame(int64_t t_ns, const FrameResult& r, double t
     have_update_ = true;
     last_update_t_ns_ = t_ns;
     refused_since_update_ = 0;
+    ended_before_init_since_update_ = 0;
   } else {
+    ended_before_init_since_update_ += r.msckf.ended_before_init;
     // What the state itself refused: gated, or behind the camera at the estimate (map: also
     // inconsistent with the frame's PnP pose; MSCKF: triangulated behind a clone or with a
     // large reprojection error at the clones' poses). Not tracks too short or without
@@ -83,6 +86,17 @@ std::string HealthMonitor::AddFrame(int64_t t_ns, const FrameResult& r, double t
     why << "locked out: no update for " << DtSeconds(t_ns, since) << " s, "
         << refused_since_update_ << " " << (msckf ? "tracks" : "observations")
         << " refused (gated or behind the camera) since";
+  }
+  // Starved (pure EKF-SLAM): no update for lockout_s while the tracks end before they span
+  // the frames a landmark needs; nothing is refused, nothing is used: the filter dead-reckons.
+  if (why.str().empty() && r.status != FrameStatus::kUpdated && r.status != FrameStatus::kHeld &&
+      DtSeconds(t_ns, since) >= options_.lockout_s &&
+      ended_before_init_since_update_ >= options_.min_gated_items) {
+    why << "starved: no update for " << DtSeconds(t_ns, since) << " s, "
+        << ended_before_init_since_update_
+        << " tracks lost before they spanned the frames a landmark needs "
+           "(slam.init_observations; the features do not live that long: lower it, or use "
+           "the hybrid)";
   }
   if (why.str().empty()) return "";
   declared_ = true;

@@ -1,7 +1,8 @@
 // The filter's health from what it sees (docs/math/health.md): the chi-square gate's
 // statistics over a sliding window, the time since the last update while observations
-// arrive, and the state's own sanity (td range, velocity sigma, a finite covariance). No
-// ground truth. One Estimator owns one.
+// arrive (refused, or pure EKF-SLAM tracks that end too short to use), and the state's own
+// sanity (td range, velocity sigma, a finite covariance). No ground truth. One Estimator
+// owns one.
 #pragma once
 
 #include <cstdint>
@@ -41,6 +42,7 @@ class HealthMonitor {
   int64_t last_update_t_ns_ = 0;
   int64_t first_t_ns_ = -1;        ///< first frame since Reset
   int64_t refused_since_update_ = 0;  ///< items the estimate refused since the last update
+  int64_t ended_before_init_since_update_ = 0;  ///< pure EKF-SLAM tracks too short, since
   bool declared_ = false;
 };
 

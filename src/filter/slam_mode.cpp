@@ -135,7 +135,13 @@ ModeUpdate SlamMode::Update(State* state, const CameraFrame& frame, const FrameC
                !tr.observations.empty() && tr.observations.back().t_cam_ns == t) {
       tracks_.Restore(std::move(tr));  // pure: tracked on, it may qualify later
     } else {
-      out.observations.unused_track += static_cast<int64_t>(tr.observations.size());
+      const int n = static_cast<int>(tr.observations.size());
+      out.observations.unused_track += n;
+      // Pure: lost before it spanned init_length_ frames (a feature that does not live long
+      // enough for this setting; the health monitor's "starved").
+      if (n < init_length_ && n >= updater_.options().min_track_length) {
+        ++out.msckf.ended_before_init;
+      }
     }
   };
   for (MsckfTrack& tr : ended) {

@@ -217,6 +217,14 @@ std::vector<std::string> RunWarnings(const ReplayResult& result) {
   }
   const int64_t tracks_tested = c.msckf.tracks_used + c.msckf.gated;
   check_gate(c.msckf.gated, tracks_tested, result.msckf_gating_probability, "feature tracks");
+  // Pure EKF-SLAM: most tracks lost before they spanned the initialisation's frames.
+  if (c.msckf.ended_before_init >= 100 && c.msckf.ended_before_init > c.msckf.tracks_used) {
+    out.push_back(std::to_string(c.msckf.ended_before_init) + " feature tracks (more than the " +
+                  std::to_string(c.msckf.tracks_used) +
+                  " used) were lost before they spanned the frames a landmark needs "
+                  "(slam.init_observations) and were not used: lower it, or use the hybrid "
+                  "(slam.hybrid: true), which makes them MSCKF constraints");
+  }
   // Map mode: a frame without update had no observation of the map or had all of them
   // gated (in MSCKF mode a frame on which no track ended has none, normally).
   const int64_t after_init = c.frames_used + c.frames_no_update;

@@ -38,6 +38,7 @@ void MsckfCounters::Add(const MsckfCounters& o) {
   projection_failed += o.projection_failed;
   poorly_conditioned += o.poorly_conditioned;
   gated += o.gated;
+  ended_before_init += o.ended_before_init;
   nis_used += o.nis_used;
   nis_dof += o.nis_dof;
   observations_used += o.observations_used;
@@ -66,6 +67,7 @@ std::string MsckfCounters::Summary() const {
      << " obs_undistort_failed=" << observations_undistort_failed
      << " obs_duplicate=" << observations_duplicate << " updates=" << updates
      << " rows=" << rows_before_compression << "->" << rows_after_compression;
+  if (ended_before_init > 0) os << " ended_before_init=" << ended_before_init;
   return os.str();
 }
 

@@ -94,6 +94,34 @@ TEST(HealthMonitor, MsckfAtRestWithoutParallaxIsNoLockout) {
   EXPECT_NE(why.find("tracks"), std::string::npos) << why;
 }
 
+TEST(HealthMonitor, PureSlamWhoseTracksEndTooShortIsStarved) {
+  HealthMonitor m{HealthOptions{}};  // lockout 2 s, 20 items
+  // Pure EKF-SLAM after its first window: landmarks updated, then every track ends before
+  // it spans the initialisation's frames (2 per frame) and no landmark is left to update.
+  FrameResult used;
+  used.status = FrameStatus::kUpdated;
+  used.observations.used = 30;
+  EXPECT_EQ(Feed(&m, 0, 40, used), "");
+  FrameResult starved;
+  starved.status = FrameStatus::kNoUpdate;
+  starved.msckf.ended_before_init = 2;
+  // Declared once 2 s have passed since the last update (frame 39), not before.
+  EXPECT_EQ(Feed(&m, 40, 39, starved), "") << "under 2 s without an update";
+  const std::string why = Feed(&m, 79, 1, starved);
+  EXPECT_NE(why.find("starved"), std::string::npos) << why;
+  EXPECT_NE(why.find("slam.init_observations"), std::string::npos) << why;
+  // An update in between starts the count again; too few such tracks are not enough.
+  HealthMonitor m2{HealthOptions{}};
+  EXPECT_EQ(Feed(&m2, 0, 40, used), "");
+  FrameResult few = starved;
+  few.msckf.ended_before_init = 0;
+  EXPECT_EQ(Feed(&m2, 40, 200, few), "") << "10 s without update, no track ended short";
+  EXPECT_EQ(Feed(&m2, 240, 1, used), "");
+  EXPECT_EQ(Feed(&m2, 241, 100, few), "");
+  EXPECT_EQ(Feed(&m2, 341, 9, starved), "") << "5 s since the update, but 18 tracks: under 20";
+  EXPECT_NE(Feed(&m2, 350, 1, starved), "") << "20 tracks";
+}
+
 TEST(HealthMonitor, StateSanity) {
   {
     HealthMonitor m{HealthOptions{}};

@@ -151,6 +151,41 @@ TEST(SlamMode, PureEkfSlamInitialisesFromTracksOfTheGivenLength) {
   EXPECT_GE(whole.min_frames_seen_at_init, 15);
 }
 
+// Pure EKF-SLAM whose features do not live the frames a landmark needs (lm-loop: points
+// tracked 15 frames; a 20-clone window with init_observations 0 = 20) has no visual update
+// after its first window: the health monitor says so ("starved", naming the option) instead
+// of letting it dead-reckon in silence. At the track length (15) it is not starved.
+TEST(SlamMode, PureEkfSlamWithTracksShorterThanItsInitialisationSaysItIsStarved) {
+  auto run = [](int init_observations) {
+    sim::SimulationConfig cfg = sim::ScenarioConfig("lm-loop");
+    cfg.duration_s = 15.0;
+    const sim::SimulatedRun sr = sim::Simulate(cfg, 4);
+    EstimatorOptions o;
+    o.mode = FilterMode::kSlam;
+    o.slam.hybrid = false;
+    o.slam.init_observations = init_observations;
+    o.msckf.max_clones = 20;
+    o.health.recover = false;
+    o.init.mode = InitMode::kGroundTruth;
+    o.update.pixel_sigma_px = sr.truth.pixel_noise_px;
+    Estimator est(o, sr.truth.calib, sr.truth.noise);
+    GroundTruthSample g0;
+    EXPECT_TRUE(InterpolateGroundTruth(sr.dataset.groundtruth, sr.dataset.frames.front().t_ns, &g0));
+    est.SetGroundTruthInit(g0);
+    return RunReplay(sr.dataset, &est, ReplayOptions{});
+  };
+  const ReplayResult starved = run(0);
+  EXPECT_TRUE(starved.health.lost);
+  EXPECT_NE(starved.health.reason.find("starved"), std::string::npos) << starved.health.reason;
+  EXPECT_NE(starved.health.reason.find("slam.init_observations"), std::string::npos);
+  EXPECT_GT(starved.counters.msckf.ended_before_init, 100);
+  const ReplayResult fed = run(15);
+  EXPECT_FALSE(fed.health.lost) << fed.health.reason;
+  // Points that leave the view sooner (lm-loop moves at ~5 m/s) still end short.
+  EXPECT_GT(fed.counters.msckf.tracks_used, 100) << fed.counters.msckf.Summary();
+  EXPECT_LT(fed.counters.msckf.ended_before_init, starved.counters.msckf.ended_before_init);
+}
+
 // slam.init_max_td_sigma_s: no landmark while td's sigma is above it. A wait td never ends
 // (1 us) leaves the hybrid an MSCKF that still finds td; a 1 ms wait ends, and the run is
 // as sound as without it.

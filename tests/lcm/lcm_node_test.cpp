@@ -28,15 +28,18 @@ struct NodeSetup {
 };
 
 /// lm-map, 8 s (IMU 100 Hz, camera 10 Hz), from a guess 10 ms off in td and 1 deg / 1 cm off
-/// in the extrinsics; map mode from the ground truth.
-NodeSetup MakeSetup() {
+/// in the extrinsics; map mode from the ground truth. kSlam: lm-room (its own rates), the
+/// hybrid.
+NodeSetup MakeSetup(FilterMode mode = FilterMode::kMap) {
   NodeSetup s;
-  sim::SimulationConfig cfg = sim::ScenarioConfig("lm-map");
+  sim::SimulationConfig cfg = sim::ScenarioConfig(mode == FilterMode::kMap ? "lm-map" : "lm-room");
   cfg.duration_s = 8.0;
-  cfg.imu.rate_hz = 100.0;
-  cfg.camera.rate_hz = 10.0;
+  if (mode == FilterMode::kMap) {
+    cfg.imu.rate_hz = 100.0;
+    cfg.camera.rate_hz = 10.0;
+  }
   s.run = sim::Simulate(cfg, /*seed=*/5);
-  s.options.mode = FilterMode::kMap;
+  s.options.mode = mode;
   s.options.init.mode = InitMode::kGroundTruth;
   s.options.update.pixel_sigma_px = s.run.truth.pixel_noise_px;
   s.options.propagation.gravity_mps2 = s.run.truth.gravity_mps2;
@@ -80,7 +83,7 @@ struct Published {
 // counts each cause.
 void RunNode(const NodeSetup& s, int corrupt_every, Published* pub, LcmNodeCounters* counters,
              StreamingStatus* status, std::optional<StreamOutput>* latest,
-             DecodeCounters* injected) {
+             DecodeCounters* injected, size_t* landmarks_at_end = nullptr) {
   LcmNodeOptions no;
   no.imu_lcm_queue = 100000;  // memq queues what is published before Run() handles it
   no.frame_lcm_queue = 10000;
@@ -91,7 +94,9 @@ void RunNode(const NodeSetup& s, int corrupt_every, Published* pub, LcmNodeCount
   no.streaming.max_imu_lead_s = 0.0;
   no.streaming.imu_queue_capacity = static_cast<int>(s.run.dataset.imu.size()) + 1;
   StreamingEstimator est(no.streaming, s.options, s.guess, s.run.truth.noise);
-  est.SetMapLandmarks(s.run.dataset.landmarks, LandmarkFrame::kWorld);
+  if (s.options.mode == FilterMode::kMap) {
+    est.SetMapLandmarks(s.run.dataset.landmarks, LandmarkFrame::kWorld);
+  }
   est.SetGroundTruthInit(s.gt0);
   LcmNode node("memq://", no, &est);
   node.lcm().subscribe(no.channels.estimate, &Published::OnEstimate, pub);
@@ -145,12 +150,15 @@ void RunNode(const NodeSetup& s, int corrupt_every, Published* pub, LcmNodeCount
   *counters = node.counters();
   *status = est.Status();
   *latest = est.Latest();
+  if (landmarks_at_end) *landmarks_at_end = est.Landmarks().size();
 }
 
-TEST(LcmNode, SimulatedStreamInEstimatesOutAsTheReplay) {
-  const NodeSetup s = MakeSetup();
+// Every message in, one estimate out per frame, and the replay's td at the end.
+void ExpectStreamInEstimatesOutAsTheReplay(const NodeSetup& s) {
   Estimator det(s.options, s.guess, s.run.truth.noise);
-  det.SetMapLandmarks(s.run.dataset.landmarks, LandmarkFrame::kWorld);
+  if (s.options.mode == FilterMode::kMap) {
+    det.SetMapLandmarks(s.run.dataset.landmarks, LandmarkFrame::kWorld);
+  }
   det.SetGroundTruthInit(s.gt0);
   const ReplayResult replay = RunReplay(s.run.dataset, &det);
   ASSERT_FALSE(replay.records.empty());
@@ -161,8 +169,11 @@ TEST(LcmNode, SimulatedStreamInEstimatesOutAsTheReplay) {
   StreamingStatus st;
   std::optional<StreamOutput> latest;
   DecodeCounters injected;
-  RunNode(s, 0, &pub, &c, &st, &latest, &injected);
+  size_t landmarks = 0;
+  RunNode(s, 0, &pub, &c, &st, &latest, &injected, &landmarks);
   const Dataset& ds = s.run.dataset;
+  EXPECT_EQ(landmarks, replay.landmarks.size());
+  if (s.options.mode == FilterMode::kSlam) EXPECT_GT(landmarks, 0u);
   EXPECT_EQ(c.imu_received, static_cast<int64_t>(ds.imu.size()));
   EXPECT_EQ(c.features_received, static_cast<int64_t>(ds.frames.size()));
   EXPECT_EQ(c.decode.total(), 0);
@@ -192,6 +203,15 @@ TEST(LcmNode, SimulatedStreamInEstimatesOutAsTheReplay) {
   EXPECT_EQ(last->td_s, latest->estimate.td_s);
   EXPECT_NEAR(last->td_s, td_replay, 1e-4);
   EXPECT_NEAR(last->td_s, s.run.truth.calib.td_s, 3e-3);
+}
+
+TEST(LcmNode, SimulatedStreamInEstimatesOutAsTheReplay) {
+  ExpectStreamInEstimatesOutAsTheReplay(MakeSetup());
+}
+
+// The SLAM mode (the hybrid, landmarks in the state) through the node as through the replay.
+TEST(LcmNode, SlamModeStreamInEstimatesOutAsTheReplay) {
+  ExpectStreamInEstimatesOutAsTheReplay(MakeSetup(FilterMode::kSlam));
 }
 
 TEST(LcmNode, CorruptMessagesAreCountedByCauseAndSkipped) {

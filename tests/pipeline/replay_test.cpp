@@ -245,5 +245,19 @@ TEST(RunWarnings, FlagsAGateRateFarAboveItsProbability) {
   EXPECT_NE(w[0].find("no usable update"), std::string::npos) << w[0];
 }
 
+TEST(RunWarnings, FlagsPureSlamTracksLostBeforeTheInitialisation) {
+  ReplayResult r;
+  r.counters.frames_used = 100;
+  r.counters.msckf.tracks = 400;
+  r.counters.msckf.tracks_used = 400;
+  r.counters.msckf.ended_before_init = 300;  // fewer than used: no warning
+  EXPECT_TRUE(RunWarnings(r).empty());
+  r.counters.msckf.ended_before_init = 500;
+  const std::vector<std::string> w = RunWarnings(r);
+  ASSERT_EQ(w.size(), 1u);
+  EXPECT_NE(w[0].find("slam.init_observations"), std::string::npos) << w[0];
+  EXPECT_NE(w[0].find("500 feature tracks"), std::string::npos) << w[0];
+}
+
 }  // namespace
 }  // namespace tdvio

@@ -28,8 +28,8 @@ struct SlamOptions {
   /// NEES of 10.1, the 15-frame track length 7.6, 20 frames with a 20-clone window 6.5
   /// (docs/RESULTS.md §12, session 12; docs/math/slam.md, "How long a baseline"). But only
   /// tracks that live that long are used: with 0 and tracks shorter than the window pure
-  /// EKF-SLAM has no visual update at all (lm-loop's 15-frame tracks with 20 clones), so the
-  /// default stays 5.
+  /// EKF-SLAM has no visual update at all (lm-loop's 15-frame tracks with 20 clones: the
+  /// health monitor then declares it "starved", docs/math/health.md), so the default stays 5.
   int init_observations = 5;
   /// A landmark seen in at least this many frames is persistent: kept in the state when it
   /// leaves the view (re-observed later: loop correction) until the cap needs its room.

@@ -60,6 +60,10 @@ struct MsckfCounters {
   /// its second-order inflation failed (second_order_inflation: Hessian or Cholesky).
   int64_t poorly_conditioned = 0;
   int64_t gated = 0;
+  /// Pure EKF-SLAM: tracks of at least min_track_length observations lost before they
+  /// spanned the frames a landmark needs (slam.init_observations): not used. Not counted in
+  /// tracks (nothing was tried with them); filter/health.h calls a filter starved on them.
+  int64_t ended_before_init = 0;
   /// As ObservationCounts::nis_used / nis_dof, over the used tracks (after the null-space
   /// projection: 2 x views - 3 dof each).
   double nis_used = 0.0;
