@@ -103,6 +103,7 @@ health:
   max_gated_fraction: 0.6  # diverging when more than this fraction of the gated items failed over the window (in (0, 1))
   min_gated_items: 20  # ... over at least this many items (>= 1)
   lockout_s: 2  # locked out after this long without an update while observations are refused [s] (finite and > 0)
+  starved_s: 5  # starved after this long without an update while tracks end too short [s] (finite and > 0)
   max_abs_td_s: 1  # diverged when |td| exceeds this [s] (finite and > 0)
   max_velocity_sigma_mps: 10  # diverged when a velocity sigma exceeds this [m/s] (finite and > 0)
   max_imu_gap_s: 0.5  # longer IMU gaps are not propagated through: re-initialise after them [s] (finite and > 0)

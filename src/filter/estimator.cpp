@@ -99,6 +99,7 @@ struct Estimator::Impl : FirstWindowHost {
   ImuStateValue recovery_x;  // the IMU state at the loss (MSCKF recovery)
   int64_t recovery_t_ns = 0;
   std::string pending_loss;  // declared by a kept re-run's monitor (AdoptMonitor)
+  bool starved = false;      // the loss is a starvation: over at the next update
   ImuBuffer imu;
   bool initialized = false;
   bool flushing = false;  // Flush(): the input has ended
@@ -470,6 +471,17 @@ WindowVelocityResult Estimator::Impl::WindowVelocityOfState(const std::vector<Ca
 }
 
 void Estimator::Impl::CheckHealth(FrameResult* res) {
+  if (starved) {
+    // A starved filter was not re-initialised; an update ends the loss.
+    if (res->status != FrameStatus::kUpdated) return;
+    starved = false;
+    health.lost = false;
+    ++health.recoveries;
+    monitor.Reset();
+    res->message += std::string(res->message.empty() ? "" : "; ") +
+                    "recovered: visual updates again after starving";
+    return;
+  }
   std::string why;
   std::swap(why, pending_loss);
   if (why.empty()) why = HealthVerdict(&monitor, *res);
@@ -494,6 +506,11 @@ void Estimator::Impl::DeclareLoss(const std::string& why, int64_t t_ns, FrameRes
   if (health.losses == 0) health.first_lost_t_ns = t_ns;
   ++health.losses;
   res->message += (res->message.empty() ? "" : "; ") + std::string("lost track: ") + why;
+  // Starved: a re-initialisation cannot bring measurements back (docs/math/health.md).
+  if (why.rfind("starved", 0) == 0) {
+    starved = true;
+    return;
+  }
   if (!options.health.recover) return;
   // Re-initialise from the next frames, keeping the calibration learned so far.
   calib_prior = CalibrationPriorOf(*state);

@@ -87,10 +87,10 @@ std::string HealthMonitor::AddFrame(int64_t t_ns, const FrameResult& r, double t
         << refused_since_update_ << " " << (msckf ? "tracks" : "observations")
         << " refused (gated or behind the camera) since";
   }
-  // Starved (pure EKF-SLAM): no update for lockout_s while the tracks end before they span
+  // Starved (pure EKF-SLAM): no update for starved_s while the tracks end before they span
   // the frames a landmark needs; nothing is refused, nothing is used: the filter dead-reckons.
   if (why.str().empty() && r.status != FrameStatus::kUpdated && r.status != FrameStatus::kHeld &&
-      DtSeconds(t_ns, since) >= options_.lockout_s &&
+      DtSeconds(t_ns, since) >= options_.starved_s &&
       ended_before_init_since_update_ >= options_.min_gated_items) {
     why << "starved: no update for " << DtSeconds(t_ns, since) << " s, "
         << ended_before_init_since_update_

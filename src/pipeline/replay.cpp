@@ -159,6 +159,10 @@ std::string DiagnoseRun(const ReplayResult& result) {
        << DtSeconds(result.health.lost_t_ns, result.t0_ns) << " s (" << result.health.reason
        << ") and did not recover by the end";
     if (result.health.losses > 1) os << " (" << result.health.losses << " losses in all)";
+    if (result.health.reason.rfind("starved", 0) == 0) {
+      os << ": the estimate dead-reckoned from then on";  // the reason says what to change
+      return os.str();
+    }
     os << ". If the sensor was moving, the initial td or T_cam_imu is probably too far off for "
           "the filter to converge: start from a better guess (e.g. a TD-ICP bootstrap of td and "
           "the rotation) or widen the priors in --config";

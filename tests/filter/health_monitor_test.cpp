@@ -95,7 +95,7 @@ TEST(HealthMonitor, MsckfAtRestWithoutParallaxIsNoLockout) {
 }
 
 TEST(HealthMonitor, PureSlamWhoseTracksEndTooShortIsStarved) {
-  HealthMonitor m{HealthOptions{}};  // lockout 2 s, 20 items
+  HealthMonitor m{HealthOptions{}};  // starved after 5 s, 20 items
   // Pure EKF-SLAM after its first window: landmarks updated, then every track ends before
   // it spans the initialisation's frames (2 per frame) and no landmark is left to update.
   FrameResult used;
@@ -105,9 +105,9 @@ TEST(HealthMonitor, PureSlamWhoseTracksEndTooShortIsStarved) {
   FrameResult starved;
   starved.status = FrameStatus::kNoUpdate;
   starved.msckf.ended_before_init = 2;
-  // Declared once 2 s have passed since the last update (frame 39), not before.
-  EXPECT_EQ(Feed(&m, 40, 39, starved), "") << "under 2 s without an update";
-  const std::string why = Feed(&m, 79, 1, starved);
+  // Declared once 5 s have passed since the last update (frame 39), not before.
+  EXPECT_EQ(Feed(&m, 40, 99, starved), "") << "under 5 s without an update";
+  const std::string why = Feed(&m, 139, 1, starved);
   EXPECT_NE(why.find("starved"), std::string::npos) << why;
   EXPECT_NE(why.find("slam.init_observations"), std::string::npos) << why;
   // An update in between starts the count again; too few such tracks are not enough.

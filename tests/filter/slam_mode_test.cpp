@@ -151,39 +151,67 @@ TEST(SlamMode, PureEkfSlamInitialisesFromTracksOfTheGivenLength) {
   EXPECT_GE(whole.min_frames_seen_at_init, 15);
 }
 
-// Pure EKF-SLAM whose features do not live the frames a landmark needs (lm-loop: points
-// tracked 15 frames; a 20-clone window with init_observations 0 = 20) has no visual update
-// after its first window: the health monitor says so ("starved", naming the option) instead
-// of letting it dead-reckon in silence. At the track length (15) it is not starved.
+// Pure EKF-SLAM on lm-loop (points tracked 15 frames), 20 clones, with
+// slam.init_observations `init`; `short_from_s`..`short_to_s`: the feature ids change every
+// 4 frames there, so no track lives longer.
+ReplayResult RunLoopPure(int init_observations, double duration_s, double short_from_s = 0,
+                         double short_to_s = 0) {
+  sim::SimulationConfig cfg = sim::ScenarioConfig("lm-loop");
+  cfg.duration_s = duration_s;
+  sim::SimulatedRun sr = sim::Simulate(cfg, 4);
+  const int64_t t0 = sr.dataset.frames.front().t_ns;
+  for (size_t k = 0; k < sr.dataset.frames.size(); ++k) {
+    CameraFrame& f = sr.dataset.frames[k];
+    const double t_s = 1e-9 * static_cast<double>(f.t_ns - t0);
+    if (t_s < short_from_s || t_s >= short_to_s) continue;
+    for (FeatureObservation& o : f.features) o.feature_id += 1'000'000 * static_cast<int64_t>(k / 4 + 1);
+  }
+  EstimatorOptions o;
+  o.mode = FilterMode::kSlam;
+  o.slam.hybrid = false;
+  o.slam.init_observations = init_observations;
+  o.msckf.max_clones = 20;
+  o.init.mode = InitMode::kGroundTruth;
+  o.update.pixel_sigma_px = sr.truth.pixel_noise_px;
+  Estimator est(o, sr.truth.calib, sr.truth.noise);
+  GroundTruthSample g0;
+  EXPECT_TRUE(InterpolateGroundTruth(sr.dataset.groundtruth, t0, &g0));
+  est.SetGroundTruthInit(g0);
+  return RunReplay(sr.dataset, &est, ReplayOptions{});
+}
+
+// Pure EKF-SLAM whose features do not live the frames a landmark needs (lm-loop's 15-frame
+// tracks, init_observations 0 = the 20-clone window) has no visual update after its first
+// window: the health monitor says so ("starved", naming the option) instead of letting it
+// dead-reckon in silence, and does not re-initialise it. At the track length (15) it is
+// not starved.
 TEST(SlamMode, PureEkfSlamWithTracksShorterThanItsInitialisationSaysItIsStarved) {
-  auto run = [](int init_observations) {
-    sim::SimulationConfig cfg = sim::ScenarioConfig("lm-loop");
-    cfg.duration_s = 15.0;
-    const sim::SimulatedRun sr = sim::Simulate(cfg, 4);
-    EstimatorOptions o;
-    o.mode = FilterMode::kSlam;
-    o.slam.hybrid = false;
-    o.slam.init_observations = init_observations;
-    o.msckf.max_clones = 20;
-    o.health.recover = false;
-    o.init.mode = InitMode::kGroundTruth;
-    o.update.pixel_sigma_px = sr.truth.pixel_noise_px;
-    Estimator est(o, sr.truth.calib, sr.truth.noise);
-    GroundTruthSample g0;
-    EXPECT_TRUE(InterpolateGroundTruth(sr.dataset.groundtruth, sr.dataset.frames.front().t_ns, &g0));
-    est.SetGroundTruthInit(g0);
-    return RunReplay(sr.dataset, &est, ReplayOptions{});
-  };
-  const ReplayResult starved = run(0);
+  const ReplayResult starved = RunLoopPure(0, 15.0);
   EXPECT_TRUE(starved.health.lost);
   EXPECT_NE(starved.health.reason.find("starved"), std::string::npos) << starved.health.reason;
   EXPECT_NE(starved.health.reason.find("slam.init_observations"), std::string::npos);
+  EXPECT_EQ(starved.health.losses, 1);
+  EXPECT_EQ(starved.health.recoveries, 0) << "no re-initialisation for a starved filter";
   EXPECT_GT(starved.counters.msckf.ended_before_init, 100);
-  const ReplayResult fed = run(15);
+  const ReplayResult fed = RunLoopPure(15, 15.0);
   EXPECT_FALSE(fed.health.lost) << fed.health.reason;
+  EXPECT_EQ(fed.health.losses, 0);
   // Points that leave the view sooner (lm-loop moves at ~5 m/s) still end short.
   EXPECT_GT(fed.counters.msckf.tracks_used, 100) << fed.counters.msckf.Summary();
   EXPECT_LT(fed.counters.msckf.ended_before_init, starved.counters.msckf.ended_before_init);
+}
+
+// A starvation that ends (tracks of at most 4 frames from 8 to 16 s, then the scenario's
+// own again): declared after 5 s without an update, over at the next update.
+TEST(SlamMode, StarvationEndsWithTheNextUpdate) {
+  const ReplayResult r = RunLoopPure(15, 25.0, 8.0, 16.0);
+  EXPECT_EQ(r.health.losses, 1);
+  EXPECT_NE(r.health.reason.find("starved"), std::string::npos) << r.health.reason;
+  EXPECT_FALSE(r.health.lost);
+  EXPECT_EQ(r.health.recoveries, 1);
+  const double lost_s = 1e-9 * static_cast<double>(r.health.first_lost_t_ns - r.t0_ns);
+  EXPECT_GT(lost_s, 13.0);
+  EXPECT_LT(lost_s, 16.5);
 }
 
 // slam.init_max_td_sigma_s: no landmark while td's sigma is above it. A wait td never ends

@@ -245,6 +245,21 @@ TEST(RunWarnings, FlagsAGateRateFarAboveItsProbability) {
   EXPECT_NE(w[0].find("no usable update"), std::string::npos) << w[0];
 }
 
+TEST(DiagnoseRun, AStarvedFilterIsToldWhatToChangeNotToFixTd) {
+  ReplayResult r;
+  r.counters.frames_used = 100;
+  r.health.lost = true;
+  r.health.losses = 1;
+  r.health.reason = "starved: no update for 5 s, 300 tracks lost before they spanned the frames "
+                    "a landmark needs (slam.init_observations; ...)";
+  const std::string d = DiagnoseRun(r);
+  EXPECT_NE(d.find("slam.init_observations"), std::string::npos) << d;
+  EXPECT_NE(d.find("dead-reckoned"), std::string::npos) << d;
+  EXPECT_EQ(d.find("TD-ICP"), std::string::npos) << d;
+  r.health.reason = "diverging: 30 of 40 tracks failed the chi-square gate";
+  EXPECT_NE(DiagnoseRun(r).find("TD-ICP"), std::string::npos);
+}
+
 TEST(RunWarnings, FlagsPureSlamTracksLostBeforeTheInitialisation) {
   ReplayResult r;
   r.counters.frames_used = 100;

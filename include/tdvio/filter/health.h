@@ -27,6 +27,11 @@ struct HealthOptions {
   /// least min_gated_items gated or behind the camera since the last update). Tracks an
   /// MSCKF cannot use at rest (too short, no parallax) do not count.
   double lockout_s = 2.0;
+  /// Starved (pure EKF-SLAM): no update for this long [s] while the tracks end before they
+  /// span the frames a landmark needs (at least min_gated_items of them). Not a divergence:
+  /// the filter is not re-initialised (that cannot bring measurements back), and the loss is
+  /// over at its next update.
+  double starved_s = 5.0;
   /// Diverged: |td| beyond this [s] or a velocity sigma beyond max_velocity_sigma_mps, or a
   /// non-finite covariance.
   double max_abs_td_s = 1.0;
@@ -48,6 +53,8 @@ struct HealthOptions {
             "... over at least this many items");
     t.Field("lockout_s", s.lockout_s, OptionRange::Positive(),
             "locked out after this long without an update while observations are refused [s]");
+    t.Field("starved_s", s.starved_s, OptionRange::Positive(),
+            "starved after this long without an update while tracks end too short [s]");
     t.Field("max_abs_td_s", s.max_abs_td_s, OptionRange::Positive(),
             "diverged when |td| exceeds this [s]");
     t.Field("max_velocity_sigma_mps", s.max_velocity_sigma_mps, OptionRange::Positive(),
@@ -61,12 +68,13 @@ struct HealthOptions {
 
 /// The health monitor's report (Estimator::health()).
 struct FilterHealth {
-  bool lost = false;            ///< diverged or locked out, and not yet recovered
+  bool lost = false;            ///< diverged, locked out or starved, and not yet recovered
   std::string reason;           ///< why, in words, when lost (else the last loss's reason)
   int64_t lost_t_ns = 0;        ///< IMU time of the (last) loss
   int64_t first_lost_t_ns = 0;  ///< IMU time of the first loss (0: never)
   int losses = 0;               ///< losses declared (including IMU gaps that forced a restart)
-  int recoveries = 0;           ///< re-initialisations done after a loss
+  int recoveries = 0;           ///< re-initialisations done after a loss (and starvations
+                                ///< ended by an update)
 };
 
 }  // namespace tdvio
