@@ -68,12 +68,17 @@ void PrintCalibration(const tdvio::EstimateSnapshot& e) {
 }
 
 // The streaming form: each sensor's driver calls Add* from its own thread; the library's
-// filter thread does the rest. Here two threads play the drivers, as fast as they can
-// (frame_policy block: no frame is dropped; live drivers keep the default drop_oldest).
+// filter thread does the rest. Here two threads play the drivers, as fast as they can, so
+// one may run ahead of the other by the whole recording: frame_policy block (no frame is
+// dropped), no IMU lead and an IMU queue that holds the whole input, so that the filter
+// sees the two streams in stamp order whatever the threads' timing (live drivers keep the
+// defaults: drop_oldest, a 2 s lead, a bounded queue; tdvio/pipeline/streaming_estimator.h).
 int RunStreaming(const tdvio::Dataset& data, const tdvio::EstimatorOptions& options,
                  const tdvio::CameraImuCalibration& guess, const tdvio::ImuNoise& noise) {
   tdvio::StreamingOptions so;
   so.frame_policy = tdvio::FramePolicy::kBlock;
+  so.max_imu_lead_s = 0.0;
+  so.imu_queue_capacity = static_cast<int>(data.imu.size()) + 1;
   tdvio::StreamingEstimator streamer(so, options, guess, noise);
   if (options.mode == tdvio::FilterMode::kMap) {
     streamer.SetMapLandmarks(data.landmarks, tdvio::LandmarkFrame::kBoard);
