@@ -68,7 +68,7 @@ tdvio::RunBootstrap Bootstrap(const tdvio::Dataset& dataset, const tdvio::ImuNoi
   rb.prior_inflation = bo.prior_inflation;
   const tdvio::TdIcpCalibration& c = b.calibration;
   rb.td_s = b.seeded.td_s;
-  rb.td_sigma_s = c.result.td_sigma_s;
+  rb.td_sigma_s = c.td_sigma_s;
   rb.rotation_change_deg = c.rotation_change_deg;
   rb.window_start_s = 1e-9 * static_cast<double>(c.window_start_ns - dataset.frames.front().t_ns);
   rb.window_end_s = 1e-9 * static_cast<double>(c.window_end_ns - dataset.frames.front().t_ns);

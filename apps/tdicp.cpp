@@ -44,6 +44,9 @@ int main(int argc, char** argv) {
       .Option("variant", "paper | interpolated", "interpolated")
       .Option("pixel-sigma-px", "corner / track noise per coordinate [px] (default: board "
                                 "0.5, tracks 1.0)", "")
+      .Option("refine-corners", "board source: refine td and the rotation over the corners, 1 | 0 "
+                                "(a rotation-only maximum-likelihood fit; default: "
+                                "board.refine_corners)", "")
       .Option("td-shift-ms", "add this shift to every camera timestamp (injection test)", "0")
       .Option("rotation-offset-deg", "rotate the input T_cam_imu by this angle about the "
                                      "axis (1, -1, 1)/sqrt(3) of the camera first (basin test)", "0")
@@ -73,6 +76,13 @@ int main(int argc, char** argv) {
     if (!args.Get("pixel-sigma-px").empty()) {
       options.board.pixel_sigma_px = args.GetDouble("pixel-sigma-px");
       options.tracks.pixel_sigma_px = options.board.pixel_sigma_px;
+    }
+    if (!args.Get("refine-corners").empty()) {
+      const std::string v = args.Get("refine-corners");
+      if (v != "0" && v != "1") {
+        throw tdvio::InputError("--refine-corners: expected 1 or 0, got '" + v + "'");
+      }
+      options.board.refine_corners = v == "1";
     }
     if (!tdvio::ParseTdIcpVariant(args.Get("variant"), &options.tdicp.variant)) {
       throw tdvio::InputError("--variant: expected paper or interpolated, got '" +
@@ -127,7 +137,20 @@ int main(int argc, char** argv) {
       return 3;
     }
     tdvio::WriteTdIcpCamchain(out.string(), c, info.target_sensor);
-    std::cout << "td " << 1e3 * c.calib.td_s << " ms (sigma " << 1e3 * c.result.td_sigma_s
+    if (c.refinement.ran) {
+      const tdvio::TdIcpCornerRefinement& r = c.refinement;
+      std::cout << "corner refinement: ";
+      if (r.ok) {
+        std::cout << "td " << 1e3 * r.td_s << " ms (sigma " << 1e3 * r.td_sigma_s
+                  << " ms; TD-ICP's " << 1e3 * r.tdicp_td_s << " ms), rotation moved "
+                  << r.rotation_change_deg << " deg, " << r.corners << " corners of " << r.frames
+                  << " frames, RMS " << r.rms_px << " px, " << r.outer_iterations
+                  << " re-linearisations, wall " << r.wall_s << " s\n";
+      } else {
+        std::cout << r.message << "\n";
+      }
+    }
+    std::cout << "td " << 1e3 * c.calib.td_s << " ms (sigma " << 1e3 * c.td_sigma_s
               << " ms), rotation changed by " << c.rotation_change_deg << " deg, "
               << c.result.iterations << " iterations, " << c.result.inliers << "/"
               << c.result.pairs << " inliers, residual " << c.result.residual_rms_rad * tdvio::kRadToDeg

@@ -154,7 +154,8 @@ BoardCurve BuildBoardCurve(const CameraModel& camera, const std::vector<CameraFr
   const std::string why = CheckOptions(options, "board");
   if (!why.empty()) throw InputError("board curve options: " + why);
   BoardCurve out;
-  for (const CameraFrame& f : frames) {
+  for (size_t i = 0; i < frames.size(); ++i) {
+    const CameraFrame& f = frames[i];
     const BoardPose pose = EstimateBoardPose(camera, f.features, landmarks, options);
     if (!pose.ok) {
       ++out.frames_skipped;
@@ -165,6 +166,8 @@ BoardCurve BuildBoardCurve(const CameraModel& camera, const std::vector<CameraFr
     s.rho = mrp::FromQuaternion(pose.q_C_B.conjugate());
     s.cov_rad2 = pose.rot_cov_rad2;
     out.curve.push_back(s);
+    out.frame_index.push_back(i);
+    out.p_C_B_m.push_back(pose.p_C_B);
     ++out.frames_used;
   }
   return out;

@@ -43,6 +43,10 @@ BoardPose EstimateBoardPose(const CameraModel& camera, const std::vector<Feature
 
 struct BoardCurve {
   OrientationCurve curve;   ///< rho of R_B_C per usable frame, stamped t_cam
+  /// Per curve point: the index of its frame in the frames given, and the board's position
+  /// in that camera (the PnP fit's p_C_B; the corner refinement starts there).
+  std::vector<size_t> frame_index;
+  std::vector<Eigen::Vector3d> p_C_B_m;
   int frames_used = 0, frames_skipped = 0;
 };
 

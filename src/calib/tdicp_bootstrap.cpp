@@ -40,9 +40,9 @@ TdIcpBootstrap BootstrapTdIcp(const Dataset& dataset, const CameraImuCalibration
       b.ok = true;
       b.seeded = b.calibration.calib;
       const double rot_sigma =
-          std::sqrt(b.calibration.result.rot_cov_S_D_rad2.diagonal().cwiseMax(0.0).maxCoeff());
+          std::sqrt(b.calibration.rot_cov_rad2.diagonal().cwiseMax(0.0).maxCoeff());
       const bool tracks = options.calibration.source == TdIcpSource::kTracks;
-      b.td_prior_sigma_s = std::max(options.prior_inflation * b.calibration.result.td_sigma_s,
+      b.td_prior_sigma_s = std::max(options.prior_inflation * b.calibration.td_sigma_s,
                                     tracks ? options.tracks_min_td_sigma_s : options.min_td_sigma_s);
       b.rotation_prior_sigma_rad =
           std::max(options.prior_inflation * rot_sigma,

@@ -9,6 +9,7 @@
 #include "calib/orientation_curve_board.h"
 #include "calib/orientation_curve_imu.h"
 #include "calib/orientation_curve_tracks.h"
+#include "calib/tdicp_corner_refinement.h"
 #include "camera/camera_model.h"
 #include "core/option_check.h"
 #include "math/mrp.h"
@@ -80,10 +81,11 @@ TdIcpCalibration Calibrate(const Dataset& dataset, const CameraImuCalibration& i
 
   const CameraModel camera(initial.intrinsics);
   OrientationCurve source_curve;
+  BoardCurve board_curve;
   if (board) {
-    const BoardCurve source = BuildBoardCurve(camera, frames, dataset.landmarks, options.board);
-    source_curve = source.curve;
-    out.frames_used = source.frames_used;
+    board_curve = BuildBoardCurve(camera, frames, dataset.landmarks, options.board);
+    source_curve = board_curve.curve;
+    out.frames_used = board_curve.frames_used;
   } else {
     const TracksCurve source = BuildTracksCurve(camera, frames, options.tracks);
     source_curve = source.curve;
@@ -160,16 +162,55 @@ TdIcpCalibration Calibrate(const Dataset& dataset, const CameraImuCalibration& i
     last = r.bg_correction_rad_s;
     ++out.bias_rounds;
   }
-  out.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
   if (!out.result.converged) {
+    out.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
     out.message = out.result.message;
     return out;
   }
   out.ok = true;
   out.calib.q_C_I = out.result.q_S_D;
   out.calib.td_s = out.result.td_s;
+  out.td_sigma_s = out.result.td_sigma_s;
+  out.rot_cov_rad2 = out.result.rot_cov_S_D_rad2;
+  if (board && !encoder_target && options.board.refine_corners) {
+    CornerRefinementStart start;
+    start.q_C_I = out.result.q_S_D;
+    start.q_I0_B = out.result.q_D0_W;
+    start.td_s = out.result.td_s;
+    start.bg_rad_s = out.gyro_bias_rad_s;
+    start.estimate_bias = tdicp.estimate_bias;
+    const CornerRefinement r = RefineOverCorners(camera, frames, dataset.landmarks, board_curve,
+                                                 imu, imu_options, start, options.board);
+    TdIcpCornerRefinement& o = out.refinement;
+    o.ran = true;
+    o.ok = r.ok;
+    o.message = r.message;
+    o.tdicp_td_s = out.result.td_s;
+    o.frames = r.frames;
+    o.corners = r.corners;
+    o.outer_iterations = r.outer_iterations;
+    o.solver_iterations = r.solver_iterations;
+    o.wall_s = r.wall_s;
+    if (r.ok) {
+      o.td_s = r.td_s;
+      o.td_sigma_s = r.td_sigma_s;
+      o.rotation_change_deg = so3::LogQuat(out.result.q_S_D.conjugate() * r.q_C_I).norm() * kRadToDeg;
+      // Left perturbation in C to the right one in I: delta_I = R_C_I^T delta_C.
+      const Eigen::Matrix3d R = r.q_C_I.toRotationMatrix();
+      const Eigen::Matrix3d cov_right = R.transpose() * r.rot_cov_C_I_rad2 * R;
+      o.rot_sigma_rad = cov_right.diagonal().cwiseMax(0.0).cwiseSqrt();
+      o.rms_px = r.rms_px;
+      out.calib.q_C_I = r.q_C_I;
+      out.calib.td_s = r.td_s;
+      out.td_sigma_s = r.td_sigma_s;
+      out.rot_cov_rad2 = cov_right;
+    } else {
+      out.message = r.message + "; TD-ICP's answer kept";
+    }
+  }
+  out.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
   out.rotation_change_deg =
-      so3::LogQuat(initial.q_C_I.conjugate() * out.result.q_S_D).norm() * kRadToDeg;
+      so3::LogQuat(initial.q_C_I.conjugate() * out.calib.q_C_I).norm() * kRadToDeg;
   return out;
 }
 

@@ -55,8 +55,8 @@ void WriteTdIcpCamchain(const std::string& path, const TdIcpCalibration& c,
                         const std::string& target_sensor) {
   if (!c.ok) throw InputError("TD-ICP gave no calibration to write to " + path + ": " + c.message);
   CameraImuSigmas sigmas;
-  sigmas.td_sigma_s = c.result.td_sigma_s;
-  sigmas.rot_sigma_rad = c.result.rot_cov_S_D_rad2.diagonal().cwiseMax(0.0).cwiseSqrt();
+  sigmas.td_sigma_s = c.td_sigma_s;
+  sigmas.rot_sigma_rad = c.rot_cov_rad2.diagonal().cwiseMax(0.0).cwiseSqrt();
   sigmas.trans_sigma_m.setZero();
   WriteKalibrCamchain(path, c.calib, sigmas);
   std::ofstream f(path, std::ios::app);
@@ -64,6 +64,10 @@ void WriteTdIcpCamchain(const std::string& path, const TdIcpCalibration& c,
        "# rotation of T_cam_imu are TD-ICP's estimates (sigmas: timeshift_cam_imu_sigma, and\n"
        "# T_cam_imu_sigma.rot_rad of the right perturbation of R_cam_imu); the translation of\n"
        "# T_cam_imu is the INPUT's, not estimated (T_cam_imu_sigma.trans_m = 0).\n";
+  if (c.refinement.ok) {
+    f << "# Both refined over the board corners (board.refine_corners; TD-ICP's own timeshift:\n"
+         "# " << c.refinement.tdicp_td_s << " s, in tdicp.json).\n";
+  }
   if (target_sensor != "imu") {
     f << "# Target sensor: the " << target_sensor << " encoder, not the IMU: the rotation of\n"
          "# T_cam_imu is R_cam_encoder (camera from the encoder's frame) and timeshift_cam_imu\n"
@@ -84,13 +88,15 @@ void WriteTdIcpJson(std::ostream& os, const TdIcpRunInfo& info,
   j.Number("max_delay_s", options.tdicp.max_delay_s);
   j.Bool("ok", c.ok).String("message", c.message);
   j.Bool("converged", c.result.converged);
-  j.Number("td_s", c.ok ? c.result.td_s : c.calib.td_s);
-  j.Number("td_sigma_s", c.result.td_sigma_s);
+  j.Number("td_s", c.calib.td_s);  // the answer: refined when the refinement answered
+  j.Number("td_sigma_s", c.td_sigma_s);
+  j.Number("tdicp_td_s", c.ok ? c.result.td_s : c.calib.td_s);  // TD-ICP's own
+  j.Number("tdicp_td_sigma_s", c.result.td_sigma_s);
   j.Number("tau_s", c.result.tau_s);
   j.Number("initial_tau_s", c.result.initial_tau_s);
   j.Number("cross_correlation_td_s", -c.result.cross_correlation_tau_s);
   WriteQuaternion(&j, "q_C_I_xyzw", c.calib.q_C_I);
-  const Eigen::Vector3d rs = c.result.rot_cov_S_D_rad2.diagonal().cwiseMax(0.0).cwiseSqrt();
+  const Eigen::Vector3d rs = c.rot_cov_rad2.diagonal().cwiseMax(0.0).cwiseSqrt();
   j.NumberArray("rotation_sigma_deg", {rs.x() * kRadToDeg, rs.y() * kRadToDeg, rs.z() * kRadToDeg});
   j.Number("rotation_change_deg", c.rotation_change_deg);
   j.NumberArray("gyro_bias_rad_s", {c.gyro_bias_rad_s.x(), c.gyro_bias_rad_s.y(), c.gyro_bias_rad_s.z()});
@@ -102,6 +108,15 @@ void WriteTdIcpJson(std::ostream& os, const TdIcpRunInfo& info,
     j.Integer("keyframes", c.keyframes).Integer("chains", c.chains);
     j.Integer("steps_essential", c.steps_essential).Integer("steps_rotation_only", c.steps_rotation_only);
   }
+  j.BeginObject("corner_refinement");
+  j.Bool("ran", c.refinement.ran).Bool("ok", c.refinement.ok).String("message", c.refinement.message);
+  j.Number("td_s", c.refinement.td_s).Number("td_sigma_s", c.refinement.td_sigma_s);
+  j.Number("rotation_change_deg", c.refinement.rotation_change_deg);
+  j.Integer("frames", c.refinement.frames).Integer("corners", c.refinement.corners);
+  j.Integer("outer_iterations", c.refinement.outer_iterations);
+  j.Integer("solver_iterations", c.refinement.solver_iterations);
+  j.Number("rms_px", c.refinement.rms_px).Number("wall_s", c.refinement.wall_s);
+  j.EndObject();
   j.Integer("imu_samples", c.imu_samples);
   j.Number("source_rotation_deg", c.source_rotation_rad * kRadToDeg);
   j.Integer("iterations", c.result.iterations);

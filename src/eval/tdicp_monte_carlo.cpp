@@ -189,22 +189,31 @@ TdIcpTrial RunTdIcpTrial(const TdIcpMonteCarloOptions& options, int board, int i
   guess.td_s = 0.0;
   guess.q_C_I = run.truth.calib.q_C_I * so3::ExpQuat(perturb);
   const double true_tau = -trial.true_td_s;
+  // TD-ICP's own answer (result), whether or not it was refined afterwards.
   auto score = [&](const TdIcpCalibration& c, TdIcpMethodResult* m) {
     m->ok = c.ok;
     m->tau_error_s = c.result.tau_s - true_tau;
     m->rotation_error_deg =
-        so3::LogQuat(run.truth.calib.q_C_I.conjugate() * c.calib.q_C_I).norm() * kRadToDeg;
+        so3::LogQuat(run.truth.calib.q_C_I.conjugate() * c.result.q_S_D).norm() * kRadToDeg;
     m->iterations = c.result.iterations;
-    m->wall_s = c.wall_s;
+    m->wall_s = c.wall_s - c.refinement.wall_s;
   };
   TdIcpCalibrationOptions o = options.calibration;
   o.board.pixel_sigma_px = run.truth.pixel_noise_px;
   o.tdicp.variant = TdIcpVariant::kPaper;
+  o.board.refine_corners = false;  // the paper's algorithm alone
   const TdIcpCalibration paper = CalibrateTdIcp(run.dataset, guess, run.truth.noise.gyro_noise_density, o);
   score(paper, &trial.paper);
   o.tdicp.variant = TdIcpVariant::kInterpolated;
+  o.board.refine_corners = true;
   const TdIcpCalibration interp = CalibrateTdIcp(run.dataset, guess, run.truth.noise.gyro_noise_density, o);
   score(interp, &trial.interpolated);
+  trial.refined.ok = interp.ok && interp.refinement.ok;
+  trial.refined.tau_error_s = -interp.calib.td_s - true_tau;
+  trial.refined.rotation_error_deg =
+      so3::LogQuat(run.truth.calib.q_C_I.conjugate() * interp.calib.q_C_I).norm() * kRadToDeg;
+  trial.refined.iterations = interp.refinement.outer_iterations;
+  trial.refined.wall_s = interp.refinement.wall_s;
   trial.cross_correlation.ok = std::isfinite(interp.result.cross_correlation_tau_s);
   trial.cross_correlation.tau_error_s = interp.result.cross_correlation_tau_s - true_tau;
   trial.cross_correlation.rotation_error_deg = std::nan("");
@@ -226,6 +235,7 @@ TdIcpMonteCarloSummary RunTdIcpMonteCarlo(const TdIcpMonteCarloOptions& options)
   for (int b : options.boards) {
     s.paper.push_back(Stats(s.trials, b, &TdIcpTrial::paper));
     s.interpolated.push_back(Stats(s.trials, b, &TdIcpTrial::interpolated));
+    s.refined.push_back(Stats(s.trials, b, &TdIcpTrial::refined));
     s.cross_correlation.push_back(Stats(s.trials, b, &TdIcpTrial::cross_correlation));
   }
   s.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -255,6 +265,9 @@ void PrintTdIcpMonteCarloTable(const TdIcpMonteCarloSummary& s, std::ostream& os
   for (size_t i = 0; i < s.options.boards.size(); ++i) {
     row(s.options.boards[i], "paper", s.paper[i], true);
     row(s.options.boards[i], "interpolated", s.interpolated[i], true);
+    if (s.options.sensor == TdIcpSensor::kImu) {
+      row(s.options.boards[i], "+ corner refine", s.refined[i], true);
+    }
     row(s.options.boards[i], "cross-correlation", s.cross_correlation[i], false);
   }
   os << std::defaultfloat << "wall " << s.wall_s << " s\n";
@@ -277,6 +290,7 @@ void WriteTdIcpMonteCarloJson(const TdIcpMonteCarloSummary& s, std::ostream& os)
     j.String("scenario", "ks-board" + std::to_string(s.options.boards[i]));
     WriteStats(&j, "paper", s.paper[i]);
     WriteStats(&j, "interpolated", s.interpolated[i]);
+    if (s.options.sensor == TdIcpSensor::kImu) WriteStats(&j, "refined", s.refined[i]);
     WriteStats(&j, "cross_correlation", s.cross_correlation[i]);
     j.EndObject();
   }
@@ -287,6 +301,7 @@ void WriteTdIcpMonteCarloJson(const TdIcpMonteCarloSummary& s, std::ostream& os)
     j.Integer("set", t.board).Integer("trial", t.index).Number("true_td_s", t.true_td_s);
     WriteMethod(&j, "paper", t.paper);
     WriteMethod(&j, "interpolated", t.interpolated);
+    if (s.options.sensor == TdIcpSensor::kImu) WriteMethod(&j, "refined", t.refined);
     WriteMethod(&j, "cross_correlation", t.cross_correlation);
     j.EndObject();
   }

@@ -52,7 +52,9 @@ struct TdIcpMethodResult {
 struct TdIcpTrial {
   int board = 0, index = 0;
   double true_td_s = 0;
-  TdIcpMethodResult paper, interpolated, cross_correlation;
+  /// refined: the interpolated variant's answer refined over the corners (IMU target only;
+  /// board.refine_corners).
+  TdIcpMethodResult paper, interpolated, refined, cross_correlation;
 };
 
 /// Statistics of one method over one board's trials (the columns of Table 1).
@@ -68,8 +70,9 @@ struct TdIcpMethodStats {
 struct TdIcpMonteCarloSummary {
   TdIcpMonteCarloOptions options;
   std::vector<TdIcpTrial> trials;
-  /// Per board (options.boards order): paper, interpolated, cross-correlation.
-  std::vector<TdIcpMethodStats> paper, interpolated, cross_correlation;
+  /// Per board (options.boards order): paper, interpolated, refined (IMU target only),
+  /// cross-correlation.
+  std::vector<TdIcpMethodStats> paper, interpolated, refined, cross_correlation;
   double wall_s = 0;
 };
 

@@ -110,7 +110,7 @@ TEST(TdIcpBootstrap, SeedsTdRotationAndInflatedPriors) {
   EXPECT_NEAR(b.seeded.td_s, -0.150, 1e-3);
   EXPECT_LT(so3::LogQuat(b.seeded.q_C_I.conjugate() * run.truth.calib.q_C_I).norm() * kRadToDeg, 0.3);
   EXPECT_GE(b.td_prior_sigma_s, o.min_td_sigma_s);
-  EXPECT_GE(b.td_prior_sigma_s, o.prior_inflation * b.calibration.result.td_sigma_s);
+  EXPECT_GE(b.td_prior_sigma_s, o.prior_inflation * b.calibration.td_sigma_s);
   EXPECT_GE(b.rotation_prior_sigma_rad, o.min_rotation_sigma_rad);
 }
 

@@ -152,10 +152,38 @@ TEST(TdIcpRealBoardCli, TheWholeRecordingWithoutARestPeriod) {
   ASSERT_EQ(r.exit_code, 0) << r.err << r.out;
   const std::string js = ReadText(tmp.File("out/tdicp.json"));
   EXPECT_EQ(JsonNumber(js, "frames_in_window"), 1439.0) << js;
-  EXPECT_NEAR(JsonNumber(js, "td_s"), 0.0, 1e-3) << js;  // the map filter: +0.006 ms
+  // The map filter: +0.006 ms. TD-ICP alone: -0.62 ms; refined over the corners -0.23 ms.
+  EXPECT_NEAR(JsonNumber(js, "td_s"), 0.0, 0.5e-3) << js;
+  EXPECT_NEAR(JsonNumber(js, "tdicp_td_s"), 0.0, 1e-3) << js;
   const CameraImuCalibration got = LoadKalibrCamchain(out);
   const CameraImuCalibration ref = LoadKalibrCamchain(d + "/reference-camchain-imucam.yaml");
-  EXPECT_LT(so3::LogQuat(got.q_C_I.conjugate() * ref.q_C_I).norm() * kRadToDeg, 0.6);
+  EXPECT_LT(so3::LogQuat(got.q_C_I.conjugate() * ref.q_C_I).norm() * kRadToDeg, 0.3);
+}
+
+// Issue #14 item 2 on the two 20 s windows TD-ICP alone put furthest from the map filter's
+// td (+0.006 ms): -0.59 ms (0-20 s) and -0.54 ms (40-60 s); refined over the corners they
+// are within 0.5 ms (-0.39 and -0.23 ms; docs/RESULTS.md §10).
+TEST(TdIcpRealBoardCli, TwentySecondWindowsRefinedWithinHalfAMillisecondOfTheFilter) {
+  if (!fs::exists(kTdIcp)) GTEST_SKIP() << "tdvio_tdicp not built";
+  const std::string d = testing::RepoDataPath("euroc_imu_april");
+  for (const char* start : {"0", "40"}) {
+    testing::TempDir tmp;
+    const std::string out = tmp.File("out/calibration.yaml");
+    const CliRun r = RunCommand(Q(kTdIcp) + " --dataset " + Q(d) + " --camchain " +
+                                    Q(d + "/initial-camchain-imucam.yaml") + " --imu " +
+                                    Q(d + "/imu.yaml") + " --start-s " + start +
+                                    " --duration-s 20 --rotation-offset-deg 5 --out " + Q(out),
+                                tmp.path());
+    ASSERT_EQ(r.exit_code, 0) << r.err << r.out;
+    const std::string js = ReadText(tmp.File("out/tdicp.json"));
+    EXPECT_NEAR(JsonNumber(js, "td_s"), 0.006e-3, 0.5e-3) << start << ": " << js;
+    // The answer is the refinement's, not TD-ICP's own.
+    EXPECT_EQ(JsonNumber(js, "td_s", "corner_refinement"), JsonNumber(js, "td_s")) << js;
+    EXPECT_GT(std::abs(JsonNumber(js, "td_s") - JsonNumber(js, "tdicp_td_s")), 1e-5) << js;
+    const CameraImuCalibration got = LoadKalibrCamchain(out);
+    const CameraImuCalibration ref = LoadKalibrCamchain(d + "/reference-camchain-imucam.yaml");
+    EXPECT_LT(so3::LogQuat(got.q_C_I.conjugate() * ref.q_C_I).norm() * kRadToDeg, 0.5) << start;
+  }
 }
 
 TEST(TdIcpReplayCli, BootstrapOnTheRealBoardWritesItsBlockAndConverges) {

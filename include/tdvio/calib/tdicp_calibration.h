@@ -42,6 +42,10 @@ struct TdIcpBoardOptions {
   double pixel_sigma_px = 0.5;  ///< corner noise per coordinate
   int min_corners = 8;          ///< frames with fewer known corners are left out
   double max_rms_px = 5.0;      ///< frames with a worse refined reprojection RMS are left out
+  /// TD-ICP's answer refined by a rotation-only maximum-likelihood fit over the corners, the
+  /// IMU's orientation at each frame tied to the next by the gyro's noise
+  /// (docs/math/tdicp.md, "Corner refinement").
+  bool refine_corners = true;
 
   template <class Self, class Table>
   static void Fields(Self& s, Table& t) {
@@ -50,7 +54,21 @@ struct TdIcpBoardOptions {
     t.Field("min_corners", s.min_corners, OptionRange::AtLeast(4), "fewest corners per frame");
     t.Field("max_rms_px", s.max_rms_px, OptionRange::Positive(),
             "largest reprojection RMS of a used frame [px]");
+    t.Field("refine_corners", s.refine_corners, OptionRange::Any(),
+            "refine td and the rotation over the corners (rotation-only maximum likelihood)");
   }
+};
+
+/// The corner refinement of the board source's answer (TdIcpBoardOptions::refine_corners).
+struct TdIcpCornerRefinement {
+  bool ran = false, ok = false;
+  std::string message;             ///< why not, when ran and !ok
+  double td_s = 0, td_sigma_s = 0;
+  double tdicp_td_s = 0;           ///< TD-ICP's, where it started
+  double rotation_change_deg = 0;  ///< from TD-ICP's R_C_I
+  Eigen::Vector3d rot_sigma_rad = Eigen::Vector3d::Zero();  ///< of R_C_I's right perturbation
+  int frames = 0, corners = 0, outer_iterations = 0, solver_iterations = 0;
+  double rms_px = 0, wall_s = 0;
 };
 
 /// Tracks source curve (no board, for VIO): each frame's rotation against a keyframe from
@@ -165,6 +183,13 @@ struct TdIcpCalibration {
   Eigen::Vector3d rate_bias_rad_s = Eigen::Vector3d::Zero();
   int bias_rounds = 0;  ///< re-integrations with a corrected bias (result: all rounds)
   double source_rotation_rad = 0;  ///< largest angle of the source curve from its first point
+  /// Board source with refine_corners: the refinement, whose td and rotation are then the
+  /// answer in calib (TD-ICP's own stay in result).
+  TdIcpCornerRefinement refinement;
+  /// Sigma of calib.td_s and covariance of calib.q_C_I's right perturbation [rad^2]: the
+  /// refinement's when it answered, else TD-ICP's (result.td_sigma_s, rot_cov_S_D_rad2).
+  double td_sigma_s = 0;
+  Eigen::Matrix3d rot_cov_rad2 = Eigen::Matrix3d::Zero();
   double curves_wall_s = 0;        ///< building the two curves
   double wall_s = 0;               ///< curves + registration
 };
