@@ -1,7 +1,8 @@
 // TD-ICP on a dataset (Kelly & Sukhatme 2010): builds the source curve of the camera (board
 // corners, or relative rotations from feature tracks) and the IMU target curve over a
 // window, runs Algorithm 1 (tdvio/calib/tdicp.h) and gives the camera-IMU calibration it
-// implies: td = -tau, the estimated rotation R_C_I = R_S_D, the input's translation.
+// implies: td = -tau, the estimated rotation R_C_I = R_S_D, the input's translation; for the
+// board source both then refined over the corners (TdIcpBoardOptions::refine_corners).
 // Derivation: docs/math/tdicp.md.
 #pragma once
 
@@ -168,9 +169,9 @@ struct TdIcpCalibration {
   std::string message;           ///< why not (or a note)
   TdIcpResult result;
   /// The calibration: intrinsics and p_C_I from the input, q_C_I and td_s from TD-ICP (the
-  /// input's when !ok).
+  /// corner refinement's when it answered; the input's when !ok).
   CameraImuCalibration calib;
-  double rotation_change_deg = 0;  ///< angle between the input's R_C_I and TD-ICP's
+  double rotation_change_deg = 0;  ///< angle between the input's R_C_I and calib's
   int64_t window_start_ns = 0, window_end_ns = 0;  ///< camera stamps of the window
   int frames_in_window = 0, frames_used = 0;
   /// Tracks source: keyframes of the chain used, its steps by the essential matrix and by
