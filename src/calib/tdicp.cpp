@@ -49,17 +49,6 @@ OrientationCurve CorrectedTarget(const OrientationCurve& target, const Eigen::Ve
   return out;
 }
 
-// The target curve at time t (geodesic between samples); false outside it.
-bool TargetPointAt(const CurveView& D, double t, TargetPoint* p) {
-  if (t < D.t_s.front() || t > D.t_s.back()) return false;
-  size_t j = D.LowerBound(t);
-  if (j > 0) --j;
-  if (j + 1 >= D.t_s.size()) j = D.t_s.size() - 2;
-  const double s = (t - D.t_s[j]) / (D.t_s[j + 1] - D.t_s[j]);
-  *p = InterpolateTarget(D, j, std::clamp(s, 0.0, 1.0));
-  return true;
-}
-
 bool TargetAt(const CurveView& D, double t, Eigen::Quaterniond* q) {
   TargetPoint p;
   if (!TargetPointAt(D, t, &p)) return false;

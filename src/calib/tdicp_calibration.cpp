@@ -182,30 +182,21 @@ TdIcpCalibration Calibrate(const Dataset& dataset, const CameraImuCalibration& i
     const CornerRefinement r = RefineOverCorners(camera, frames, dataset.landmarks, board_curve,
                                                  imu, imu_options, start, options.board);
     TdIcpCornerRefinement& o = out.refinement;
+    o = r.report;
     o.ran = true;
-    o.ok = r.ok;
-    o.message = r.message;
     o.tdicp_td_s = out.result.td_s;
-    o.frames = r.frames;
-    o.corners = r.corners;
-    o.outer_iterations = r.outer_iterations;
-    o.solver_iterations = r.solver_iterations;
-    o.wall_s = r.wall_s;
-    if (r.ok) {
-      o.td_s = r.td_s;
-      o.td_sigma_s = r.td_sigma_s;
+    if (o.ok) {
       o.rotation_change_deg = so3::LogQuat(out.result.q_S_D.conjugate() * r.q_C_I).norm() * kRadToDeg;
       // Left perturbation in C to the right one in I: delta_I = R_C_I^T delta_C.
       const Eigen::Matrix3d R = r.q_C_I.toRotationMatrix();
       const Eigen::Matrix3d cov_right = R.transpose() * r.rot_cov_C_I_rad2 * R;
       o.rot_sigma_rad = cov_right.diagonal().cwiseMax(0.0).cwiseSqrt();
-      o.rms_px = r.rms_px;
       out.calib.q_C_I = r.q_C_I;
-      out.calib.td_s = r.td_s;
-      out.td_sigma_s = r.td_sigma_s;
+      out.calib.td_s = o.td_s;
+      out.td_sigma_s = o.td_sigma_s;
       out.rot_cov_rad2 = cov_right;
     } else {
-      out.message = r.message + "; TD-ICP's answer kept";
+      out.message = o.message + "; TD-ICP's answer kept";
     }
   }
   out.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();

@@ -49,6 +49,16 @@ TargetPoint InterpolateTarget(const CurveView& target, size_t j, double s) {
   return p;
 }
 
+bool TargetPointAt(const CurveView& target, double t_s, TargetPoint* out) {
+  if (t_s < target.t_s.front() || t_s > target.t_s.back()) return false;
+  size_t j = target.LowerBound(t_s);
+  if (j > 0) --j;
+  if (j + 1 >= target.t_s.size()) j = target.t_s.size() - 2;
+  const double s = (t_s - target.t_s[j]) / (target.t_s[j + 1] - target.t_s[j]);
+  *out = InterpolateTarget(target, j, std::clamp(s, 0.0, 1.0));
+  return true;
+}
+
 namespace {
 
 double Angle(const Eigen::Quaterniond& a, const Eigen::Quaterniond& b) {

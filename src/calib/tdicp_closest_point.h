@@ -44,6 +44,9 @@ struct TargetPoint {
 /// bias Jacobian linear).
 TargetPoint InterpolateTarget(const CurveView& target, size_t j, double s);
 
+/// The target curve at time t_s (geodesic between samples); false outside it.
+bool TargetPointAt(const CurveView& target, double t_s, TargetPoint* out);
+
 /// The closest point to q_query (a source point mapped by the current rotations into D0)
 /// with stamp in [t_center_s - half_window_s, t_center_s + half_window_s]. False when the
 /// window holds no target sample.

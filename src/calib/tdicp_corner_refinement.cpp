@@ -9,6 +9,7 @@
 #include <ceres/rotation.h>
 #include <Eigen/Sparse>
 
+#include "calib/tdicp_closest_point.h"
 #include "math/mrp.h"
 #include "math/so3.h"
 
@@ -107,27 +108,18 @@ struct GyroFactor {
   }
 };
 
-// The target curve at IMU time t (geodesic between its samples): R_I0_I, the rate over the
-// segment in I, d_delta_d_bg interpolated. False outside the curve.
-bool CurveAt(const OrientationCurve& curve, double t_ns, Eigen::Matrix3d* R, Eigen::Vector3d* w,
-             Eigen::Matrix3d* J_bg) {
-  if (curve.size() < 2 || !(t_ns >= static_cast<double>(curve.front().t_ns)) ||
-      !(t_ns < static_cast<double>(curve.back().t_ns))) {
+// The gyro curve at the frame's IMU time t_cam + td: R_I0_I, the rate there (of its
+// segment, in I) and d_delta_d_bg (tdicp_closest_point.h). False outside the curve.
+bool CurveAt(const CurveView& curve, int64_t t_cam_ns, double td_s, Eigen::Matrix3d* R,
+             Eigen::Vector3d* w, Eigen::Matrix3d* J_bg) {
+  const int64_t epoch_ns = curve.curve->front().t_ns;
+  TargetPoint p;
+  if (!TargetPointAt(curve, 1e-9 * static_cast<double>(t_cam_ns - epoch_ns) + td_s, &p)) {
     return false;
   }
-  const auto it = std::upper_bound(curve.begin(), curve.end(), t_ns,
-                                   [](double t, const OrientationSample& s) {
-                                     return t < static_cast<double>(s.t_ns);
-                                   });
-  const OrientationSample& b = *it;
-  const OrientationSample& a = *(it - 1);
-  const double dt_s = 1e-9 * static_cast<double>(b.t_ns - a.t_ns);
-  const double s = (t_ns - static_cast<double>(a.t_ns)) / static_cast<double>(b.t_ns - a.t_ns);
-  const Eigen::Matrix3d Ra = mrp::ToRotationMatrix(a.rho);
-  const Eigen::Vector3d step = so3::Log(Ra.transpose() * mrp::ToRotationMatrix(b.rho));
-  *R = Ra * so3::Exp(s * step);
-  *w = step / dt_s;
-  *J_bg = (1.0 - s) * a.d_delta_d_bg + s * b.d_delta_d_bg;
+  *R = p.q.toRotationMatrix();
+  *w = p.rate_rad_s;
+  *J_bg = p.d_delta_d_bg;
   return true;
 }
 
@@ -192,14 +184,14 @@ CornerRefinement RefineOverCorners(const CameraModel& camera,
   const double q_gyro = imu_options.gyro_noise_density * imu_options.gyro_noise_density;
 
   // The frames within the IMU's span at the start, their orientations on the gyro curve.
+  ImuCurve curve = IntegrateImuCurve(imu, curve_options);
   std::vector<FrameData> data;
   {
-    const ImuCurve curve = IntegrateImuCurve(imu, curve_options);
+    const CurveView view(curve.curve, curve.curve.front().t_ns);
     for (size_t i = 0; i < board.frame_index.size(); ++i) {
       FrameData d;
       d.frame = board.frame_index[i];
-      const double t_ns = static_cast<double>(frames[d.frame].t_ns) + 1e9 * td_s;
-      if (!CurveAt(curve.curve, t_ns, &d.R, &d.w, &d.J_bg)) continue;
+      if (!CurveAt(view, frames[d.frame].t_ns, td_s, &d.R, &d.w, &d.J_bg)) continue;
       // The camera's position in the board frame from the PnP fit: p_B_C = -R_B_C p_C_B.
       d.p_B_C = -mrp::ToRotationMatrix(board.curve[i].rho) * board.p_C_B_m[i];
       for (const FeatureObservation& o : frames[d.frame].features) {
@@ -212,7 +204,7 @@ CornerRefinement RefineOverCorners(const CameraModel& camera,
     }
   }
   if (data.size() < 3) {
-    out.message = "corner refinement: only " + std::to_string(data.size()) +
+    out.report.message = "corner refinement: only " + std::to_string(data.size()) +
                   " board frames within the IMU's span";
     return out;
   }
@@ -224,12 +216,14 @@ CornerRefinement RefineOverCorners(const CameraModel& camera,
   bool converged = false;
   std::unique_ptr<ceres::Problem> problem;
   for (int outer = 0; outer < kMaxOuterIterations && !converged; ++outer) {
-    curve_options.given_bg_rad_s = bg;
-    const ImuCurve curve = IntegrateImuCurve(imu, curve_options);
+    if (outer > 0) {  // the bias moved: integrate again (the first pass uses the start's)
+      curve_options.given_bg_rad_s = bg;
+      curve = IntegrateImuCurve(imu, curve_options);
+    }
+    const CurveView view(curve.curve, curve.curve.front().t_ns);
     for (FrameData& d : data) {
-      const double t_ns = static_cast<double>(frames[d.frame].t_ns) + 1e9 * td_s;
-      if (!CurveAt(curve.curve, t_ns, &d.Rc, &d.w, &d.J_bg)) {
-        out.message = "corner refinement: td moved a frame out of the IMU's span";
+      if (!CurveAt(view, frames[d.frame].t_ns, td_s, &d.Rc, &d.w, &d.J_bg)) {
+        out.report.message = "corner refinement: td moved a frame out of the IMU's span";
         return out;
       }
       d.eps.setZero();
@@ -269,11 +263,11 @@ CornerRefinement RefineOverCorners(const CameraModel& camera,
     so.num_threads = 1;
     ceres::Solver::Summary summary;
     ceres::Solve(so, problem.get(), &summary);
-    out.solver_iterations += static_cast<int>(summary.iterations.size());
-    out.outer_iterations = outer + 1;
-    out.corners = corners;
+    out.report.solver_iterations += static_cast<int>(summary.iterations.size());
+    out.report.outer_iterations = outer + 1;
+    out.report.corners = corners;
     if (!summary.IsSolutionUsable() || !g.allFinite()) {
-      out.message = "corner refinement: the solver failed (" + summary.message + ")";
+      out.report.message = "corner refinement: the solver failed (" + summary.message + ")";
       return out;
     }
     double largest_eps = 0;
@@ -288,7 +282,7 @@ CornerRefinement RefineOverCorners(const CameraModel& camera,
                 largest_eps < kRotationTolerance_rad;
   }
   if (!converged) {
-    out.message = "corner refinement: not converged in " + std::to_string(kMaxOuterIterations) +
+    out.report.message = "corner refinement: not converged in " + std::to_string(kMaxOuterIterations) +
                   " re-linearisations";
     return out;
   }
@@ -315,14 +309,14 @@ CornerRefinement RefineOverCorners(const CameraModel& camera,
   Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt(H);
   const int dim_g = start.estimate_bias ? kG : kG - 3;
   if (ldlt.info() != Eigen::Success) {
-    out.message = "corner refinement: the fit does not determine td and the rotations";
+    out.report.message = "corner refinement: the fit does not determine td and the rotations";
     return out;
   }
   const Eigen::MatrixXd E = Eigen::MatrixXd::Identity(crs.num_cols, dim_g);
   const Eigen::MatrixXd X = ldlt.solve(E);
   const Eigen::MatrixXd cov = X.topRows(dim_g);
   if (!cov.allFinite() || !(cov(3, 3) > 0)) {
-    out.message = "corner refinement: the fit does not determine td";
+    out.report.message = "corner refinement: the fit does not determine td";
     return out;
   }
   double sum_r2 = 0;
@@ -339,15 +333,15 @@ CornerRefinement RefineOverCorners(const CameraModel& camera,
       ++n;
     }
   }
-  out.ok = true;
-  out.td_s = td_s;
-  out.td_sigma_s = std::sqrt(cov(3, 3));
+  out.report.ok = true;
+  out.report.td_s = td_s;
+  out.report.td_sigma_s = std::sqrt(cov(3, 3));
   out.q_C_I = Eigen::Quaterniond(R_C_I).normalized();
   out.rot_cov_C_I_rad2 = cov.topLeftCorner<3, 3>();
   out.bg_rad_s = bg;
-  out.frames = static_cast<int>(data.size());
-  out.rms_px = n > 0 ? std::sqrt(sum_r2 / (2.0 * n)) : 0.0;
-  out.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  out.report.frames = static_cast<int>(data.size());
+  out.report.rms_px = n > 0 ? std::sqrt(sum_r2 / (2.0 * n)) : 0.0;
+  out.report.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return out;
 }
 

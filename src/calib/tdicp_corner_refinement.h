@@ -35,18 +35,13 @@ struct CornerRefinementStart {
 };
 
 struct CornerRefinement {
-  bool ok = false;
-  std::string message;        ///< why not
-  double td_s = 0;
-  double td_sigma_s = 0;      ///< from the fit's information (pixel sigma, gyro density)
+  /// ok, message, td_s, td_sigma_s (from the fit's information: pixel sigma, gyro density),
+  /// the counts, rms_px and wall_s; CalibrateTdIcp adds the rest (ran, TD-ICP's td, the
+  /// rotation's change and sigmas).
+  TdIcpCornerRefinement report;
   Eigen::Quaterniond q_C_I = Eigen::Quaterniond::Identity();
   Eigen::Matrix3d rot_cov_C_I_rad2 = Eigen::Matrix3d::Zero();  ///< left perturbation of R_C_I
   Eigen::Vector3d bg_rad_s = Eigen::Vector3d::Zero();
-  int frames = 0, corners = 0;
-  int outer_iterations = 0;   ///< re-linearisations (the curve re-interpolated and re-integrated)
-  int solver_iterations = 0;  ///< Ceres iterations over all of them
-  double rms_px = 0;          ///< corner residual RMS at the answer
-  double wall_s = 0;
 };
 
 /// One corner's residual (pixels): p_C = Exp(phi) R0_C_B (p_B - p_B_C) with
