@@ -507,7 +507,7 @@ void Estimator::Impl::DeclareLoss(const std::string& why, int64_t t_ns, FrameRes
   ++health.losses;
   res->message += (res->message.empty() ? "" : "; ") + std::string("lost track: ") + why;
   // Starved: a re-initialisation cannot bring measurements back (docs/math/health.md).
-  if (why.rfind("starved", 0) == 0) {
+  if (IsStarvedReason(why)) {
     starved = true;
     return;
   }

@@ -92,7 +92,7 @@ std::string HealthMonitor::AddFrame(int64_t t_ns, const FrameResult& r, double t
   if (why.str().empty() && r.status != FrameStatus::kUpdated && r.status != FrameStatus::kHeld &&
       DtSeconds(t_ns, since) >= options_.starved_s &&
       ended_before_init_since_update_ >= options_.min_gated_items) {
-    why << "starved: no update for " << DtSeconds(t_ns, since) << " s, "
+    why << kStarvedReason << ": no update for " << DtSeconds(t_ns, since) << " s, "
         << ended_before_init_since_update_
         << " tracks lost before they spanned the frames a landmark needs "
            "(slam.init_observations; the features do not live that long: lower it, or use "

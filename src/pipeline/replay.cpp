@@ -159,7 +159,7 @@ std::string DiagnoseRun(const ReplayResult& result) {
        << DtSeconds(result.health.lost_t_ns, result.t0_ns) << " s (" << result.health.reason
        << ") and did not recover by the end";
     if (result.health.losses > 1) os << " (" << result.health.losses << " losses in all)";
-    if (result.health.reason.rfind("starved", 0) == 0) {
+    if (IsStarvedReason(result.health.reason)) {
       os << ": the estimate dead-reckoned from then on";  // the reason says what to change
       return os.str();
     }

@@ -66,6 +66,11 @@ struct HealthOptions {
   }
 };
 
+/// A starvation's reason (FilterHealth::reason) begins with this word: not a divergence, so
+/// the filter is not re-initialised and the loss ends at the next update.
+inline constexpr char kStarvedReason[] = "starved";
+inline bool IsStarvedReason(const std::string& reason) { return reason.rfind(kStarvedReason, 0) == 0; }
+
 /// The health monitor's report (Estimator::health()).
 struct FilterHealth {
   bool lost = false;            ///< diverged, locked out or starved, and not yet recovered
